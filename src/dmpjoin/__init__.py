@@ -1,0 +1,84 @@
+"""dmpjoin: learn movements as modified dynamic movement primitives and join them smoothly.
+
+Implements Kulvicius, Ning, Tamosiunaite and Wörgötter, "Modified dynamic movement
+primitives for joining movement sequences" (ICRA 2011): the modified DMP (piecewise-linear
+goal, sigmoidal gate, time-indexed kernels), learning, joining by overlapping kernels,
+and handwriting as its showcase.
+
+Notation (paper symbol ↔ name here)
+------------------------------------
+========================  ======================================================
+paper                     dmpjoin
+========================  ======================================================
+y, ẏ, ÿ                   ``Trajectory.y``, ``.yd``, ``.ydd``
+z                         scaled velocity ``tau * yd`` (internal state)
+τ                         ``tau``
+α_z, β_z                  ``alpha_z``, ``beta_z``
+s, g                      ``start``, ``goal``
+T (T')                    ``duration`` (of a joined primitive: sum of segments)
+r (Eqs. 3, 7, 20)         ``Primitive.goal_function``
+v (Eqs. 4, 8)             ``Primitive.gate``
+α_v^s                     ``ModifiedDMP.gate_steepness``
+α_v^e, α_g                ``OriginalDMP.alpha_v``, ``OriginalDMP.alpha_g``
+ψ_i, c_i, σ_i, h_i        ``Primitive.kernel_matrix``, ``centres``, ``widths``
+w_i                       ``Primitive.weights``
+α_w                       ``ModifiedDMP.alpha_w``
+n, m                      ``n_kernels``, ``Primitive.n_segments``
+μ, L                      ``learning_rate``, ``n_iter``
+γ                         the demonstration (target)
+d_pos, d_vel (12–14)      ``junction_deviation``
+========================  ======================================================
+"""
+
+from __future__ import annotations
+
+from .demonstration import Demonstration, read_demonstration
+from .errors import (
+    DimensionMismatchError,
+    DivergenceWarning,
+    DmpjoinError,
+    FileFormatError,
+    InvalidDemonstrationError,
+    InvalidParameterError,
+    NonFiniteError,
+    NonIncreasingTimeError,
+    ShapeMismatchError,
+    TooFewSamplesError,
+    UnknownCharacterError,
+    UnstableStepError,
+    UnsupportedVersionError,
+    ZeroLengthMovementError,
+)
+from .joining import join, join_simple
+from .learning import fit
+from .primitive import ModifiedDMP, OriginalDMP, Primitive
+from .trajectory import Trajectory
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Demonstration",
+    "DimensionMismatchError",
+    "DivergenceWarning",
+    "DmpjoinError",
+    "FileFormatError",
+    "InvalidDemonstrationError",
+    "InvalidParameterError",
+    "ModifiedDMP",
+    "NonFiniteError",
+    "NonIncreasingTimeError",
+    "OriginalDMP",
+    "Primitive",
+    "ShapeMismatchError",
+    "TooFewSamplesError",
+    "Trajectory",
+    "UnknownCharacterError",
+    "UnstableStepError",
+    "UnsupportedVersionError",
+    "ZeroLengthMovementError",
+    "__version__",
+    "fit",
+    "join",
+    "join_simple",
+    "read_demonstration",
+]

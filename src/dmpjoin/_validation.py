@@ -1,0 +1,56 @@
+"""Validation helpers shared by the public constructors (checked once at the boundary)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import InvalidParameterError, NonFiniteError, ShapeMismatchError
+
+FloatArray = NDArray[np.float64]
+
+__all__ = ["FloatArray", "as_float_array", "as_vector", "frozen", "positive_float"]
+
+
+def as_float_array(value: ArrayLike, name: str) -> FloatArray:
+    """Convert ``value`` to a float64 array and reject NaN, inf and non-numeric data."""
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be numeric array data: {exc}") from None
+    if not np.all(np.isfinite(array)):
+        bad = int(np.count_nonzero(~np.isfinite(array)))
+        raise NonFiniteError(f"{name} contains {bad} NaN or infinite value(s)")
+    return array
+
+
+def as_vector(value: ArrayLike, n_dims: int, name: str) -> FloatArray:
+    """A length-``n_dims`` vector from a scalar or a matching array."""
+    array = as_float_array(value, name)
+    if array.ndim == 0:
+        return np.full(n_dims, float(array))
+    array = array.reshape(-1)
+    if array.shape != (n_dims,):
+        raise ShapeMismatchError(f"{name} must have {n_dims} element(s), got shape {array.shape}")
+    return array
+
+
+def positive_float(value: Any, name: str, *, allow_zero: bool = False) -> float:
+    """A finite positive float (or non-negative with ``allow_zero``)."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a number, got {value!r}") from None
+    if not np.isfinite(number) or number < 0 or (number == 0 and not allow_zero):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise InvalidParameterError(f"{name} must be finite and {bound}, got {value!r}")
+    return number
+
+
+def frozen(array: FloatArray) -> FloatArray:
+    """A read-only copy-free view (the array is owned by a frozen dataclass)."""
+    array = np.ascontiguousarray(array)
+    array.flags.writeable = False
+    return array

@@ -1,0 +1,316 @@
+"""Demonstrations: timed samples of a movement, their validation, readers and resampling."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ._validation import FloatArray, as_float_array, as_vector, frozen, positive_float
+from .errors import (
+    DmpjoinError,
+    FileFormatError,
+    NonIncreasingTimeError,
+    ShapeMismatchError,
+    TooFewSamplesError,
+    ZeroLengthMovementError,
+)
+
+__all__ = ["MIN_SAMPLES", "Demonstration", "read_demonstration"]
+
+#: Fewest samples a demonstration may have (second-order velocity estimates need three).
+MIN_SAMPLES = 4
+#: Relative spread of the sample intervals below which time stamps count as uniform.
+UNIFORM_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class Demonstration:
+    """A demonstrated movement: strictly increasing time stamps and positions.
+
+    Parameters
+    ----------
+    t : array of shape (n_samples,)
+        Time stamps in seconds, strictly increasing; need not start at 0 (learning
+        uses ``t - t[0]``). Non-uniform stamps are resampled onto a uniform grid
+        with the same first and last time and the median interval, by a cubic spline
+        through the samples (``scipy.interpolate.CubicSpline``, not-a-knot ends).
+    y : array of shape (n_samples,) or (n_samples, n_dims)
+        Positions in the data's own units (for handwriting: mm). Any real dtype; it is
+        converted to float64.
+    start_velocity, end_velocity : array of shape (n_dims,), optional
+        Velocity at the first and last sample (units per second). Estimated from the
+        data by second-order one-sided differences when not given. A movement cut out
+        of a longer one is moving at its ends: these are data, not zero.
+    names : tuple of str, optional
+        Names of the dimensions (default ``x0, x1, ...``; ``x, y`` for 2-D).
+
+    Raises
+    ------
+    NonFiniteError
+        NaN or inf in ``t`` or ``y``.
+    TooFewSamplesError
+        Fewer than ``MIN_SAMPLES`` samples.
+    NonIncreasingTimeError
+        Time stamps that do not strictly increase.
+    ShapeMismatchError
+        ``t`` and ``y`` of different lengths, or a velocity of the wrong size.
+    ZeroLengthMovementError
+        Positions that never change.
+    """
+
+    t: FloatArray
+    y: FloatArray
+    start_velocity: FloatArray | None = None
+    end_velocity: FloatArray | None = None
+    names: tuple[str, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        t = as_float_array(self.t, "t")
+        y = as_float_array(self.y, "y")
+        if t.ndim != 1:
+            raise ShapeMismatchError(f"t must be one-dimensional, got shape {t.shape}")
+        if y.ndim == 1:
+            y = y[:, None]
+        if y.ndim != 2:
+            raise ShapeMismatchError(f"y must have shape (n_samples, n_dims), got {y.shape}")
+        if y.shape[0] != t.shape[0]:
+            raise ShapeMismatchError(
+                f"t has {t.shape[0]} samples but y has {y.shape[0]}; they must match"
+            )
+        if y.shape[1] < 1:
+            raise ShapeMismatchError("y must have at least one dimension")
+        if t.shape[0] < MIN_SAMPLES:
+            raise TooFewSamplesError(
+                f"a demonstration needs at least {MIN_SAMPLES} samples, got {t.shape[0]}"
+            )
+        steps = np.diff(t)
+        if np.any(steps <= 0):
+            first = int(np.argmax(steps <= 0))
+            raise NonIncreasingTimeError(
+                f"time stamps must strictly increase; t[{first + 1}] = {t[first + 1]!r} "
+                f"follows t[{first}] = {t[first]!r}"
+            )
+        if float(np.ptp(y, axis=0).max()) == 0.0:
+            raise ZeroLengthMovementError(
+                "the demonstration does not move: every sample has the same position"
+            )
+        if steps.max() - steps.min() > UNIFORM_TOLERANCE * steps.mean():
+            t, y = _resample_uniform(t, y)
+        n_dims = y.shape[1]
+        dt = (t[-1] - t[0]) / (t.shape[0] - 1)
+        velocity = np.gradient(y, dt, axis=0, edge_order=2)
+        start = velocity[0] if self.start_velocity is None else self.start_velocity
+        end = velocity[-1] if self.end_velocity is None else self.end_velocity
+        names = tuple(self.names) or _default_names(n_dims)
+        if len(names) != n_dims:
+            raise ShapeMismatchError(f"{len(names)} names given for {n_dims} dimension(s)")
+        object.__setattr__(self, "t", frozen(t))
+        object.__setattr__(self, "y", frozen(y))
+        object.__setattr__(
+            self, "start_velocity", frozen(as_vector(start, n_dims, "start_velocity"))
+        )
+        object.__setattr__(self, "end_velocity", frozen(as_vector(end, n_dims, "end_velocity")))
+        object.__setattr__(self, "names", names)
+
+    @classmethod
+    def from_samples(
+        cls, y: ArrayLike, dt: float, *, t0: float = 0.0, **kwargs: Any
+    ) -> Demonstration:
+        """A demonstration sampled every ``dt`` seconds from ``t0``.
+
+        Parameters
+        ----------
+        y : array of shape (n_samples,) or (n_samples, n_dims)
+        dt : float
+            Sample interval in seconds (``1 / 200`` for a 200 Hz tablet).
+        t0 : float, default=0.0
+        **kwargs
+            Passed to the constructor (velocities, names).
+        """
+        dt = positive_float(dt, "dt")
+        y_array = np.asarray(y)
+        return cls(t0 + dt * np.arange(y_array.shape[0]), y_array, **kwargs)
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples."""
+        return int(self.t.shape[0])
+
+    @property
+    def n_dims(self) -> int:
+        """Number of dimensions."""
+        return int(self.y.shape[1])
+
+    @property
+    def dt(self) -> float:
+        """Sample interval in seconds."""
+        return float((self.t[-1] - self.t[0]) / (self.n_samples - 1))
+
+    @property
+    def duration(self) -> float:
+        """Time from the first to the last sample, in seconds (the paper's T)."""
+        return float(self.t[-1] - self.t[0])
+
+    @property
+    def velocity(self) -> FloatArray:
+        """Velocity by second-order central differences, shape (n_samples, n_dims).
+
+        The first and last rows are the boundary velocities.
+        """
+        yd = np.gradient(self.y, self.dt, axis=0, edge_order=2)
+        yd[0] = self.start_velocity
+        yd[-1] = self.end_velocity
+        return np.asarray(yd)
+
+    def split(self, index: int) -> tuple[Demonstration, Demonstration]:
+        """Cut at sample ``index``, which ends the first half and starts the second.
+
+        The velocity at the cut is the central estimate of the whole movement, handed to
+        both halves, as for a letter cut out of a couplet.
+        """
+        if not MIN_SAMPLES - 1 <= index <= self.n_samples - MIN_SAMPLES:
+            raise TooFewSamplesError(
+                f"cutting at sample {index} leaves a part with fewer than {MIN_SAMPLES} samples"
+            )
+        velocity = self.velocity
+        first = Demonstration(
+            self.t[: index + 1], self.y[: index + 1], velocity[0], velocity[index], self.names
+        )
+        second = Demonstration(
+            self.t[index:], self.y[index:], velocity[index], velocity[-1], self.names
+        )
+        return first, second
+
+
+def _default_names(n_dims: int) -> tuple[str, ...]:
+    if n_dims == 2:
+        return ("x", "y")
+    if n_dims == 3:
+        return ("x", "y", "z")
+    return tuple(f"x{i}" for i in range(n_dims))
+
+
+def _resample_uniform(t: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Cubic-spline resampling onto ``linspace(t[0], t[-1], n)``, n from the median interval."""
+    from scipy.interpolate import CubicSpline
+
+    n = max(MIN_SAMPLES, round((t[-1] - t[0]) / float(np.median(np.diff(t)))) + 1)
+    grid = np.linspace(t[0], t[-1], n)
+    return grid, np.asarray(CubicSpline(t, y, axis=0)(grid))
+
+
+def read_demonstration(path: str | os.PathLike[str], *, dt: float | None = None) -> Demonstration:
+    """Read a demonstration from CSV, ``.npy``, ``.npz`` or JSON.
+
+    Formats
+    -------
+    CSV
+        A header row. With a first column named ``t`` it holds the time stamps (s) and
+        the other columns the dimensions (their names are kept). Without a ``t`` column,
+        every column is a dimension and ``dt`` must be given.
+    ``.npy``
+        A 2-D array. With ``dt`` every column is a dimension; without, column 0 is ``t``.
+    ``.npz``
+        Arrays ``t`` (or a scalar ``dt``) and ``y``; optional ``start_velocity``,
+        ``end_velocity``.
+    JSON
+        An object ``{"t": [...], "y": [[...], ...]}`` (or ``"dt"`` instead of ``"t"``),
+        optional ``"names"``, ``"start_velocity"``, ``"end_velocity"``.
+
+    Raises
+    ------
+    FileFormatError
+        Unreadable, malformed or truncated content, or an unknown extension.
+    FileNotFoundError
+        No such file.
+    """
+    source = Path(path)
+    suffix = source.suffix.lower()
+    if not source.exists():
+        raise FileNotFoundError(f"no such demonstration file: {source}")
+    try:
+        if suffix == ".csv":
+            return _read_csv(source, dt)
+        if suffix == ".npy":
+            array = np.load(source, allow_pickle=False)
+            return _from_table(np.asarray(array), dt, (), source)
+        if suffix == ".npz":
+            with np.load(source, allow_pickle=False) as archive:
+                return _from_mapping({k: archive[k] for k in archive.files}, dt, source)
+        if suffix == ".json":
+            with source.open(encoding="utf-8") as handle:
+                data = json.load(handle)
+            if not isinstance(data, dict):
+                raise FileFormatError(f"{source}: expected a JSON object with 't' and 'y'")
+            return _from_mapping(data, dt, source)
+    except DmpjoinError:
+        raise
+    except (OSError, EOFError, ValueError, KeyError, TypeError) as exc:
+        raise FileFormatError(f"{source}: cannot read demonstration ({exc})") from None
+    raise FileFormatError(
+        f"{source}: unknown demonstration format {suffix!r} (csv, npy, npz, json)"
+    )
+
+
+def _read_csv(source: Path, dt: float | None) -> Demonstration:
+    with source.open(newline="", encoding="utf-8") as handle:
+        rows = [row for row in csv.reader(handle) if row and any(cell.strip() for cell in row)]
+    if len(rows) < 2:
+        raise FileFormatError(f"{source}: a CSV demonstration needs a header and data rows")
+    header = [cell.strip() for cell in rows[0]]
+    width = len(header)
+    for number, row in enumerate(rows[1:], start=2):
+        if len(row) != width:
+            raise FileFormatError(
+                f"{source}: line {number} has {len(row)} fields, the header has {width}"
+            )
+    try:
+        table = np.array([[float(cell) for cell in row] for row in rows[1:]])
+    except ValueError as exc:
+        raise FileFormatError(f"{source}: non-numeric value ({exc})") from None
+    if header[0].lower() == "t":
+        if dt is not None:
+            raise FileFormatError(f"{source}: has a 't' column; do not also give dt")
+        return _from_table(table, None, tuple(header[1:]), source)
+    if dt is None:
+        raise FileFormatError(f"{source}: no 't' column; give the sample interval dt")
+    return _from_table(table, dt, tuple(header), source)
+
+
+def _from_table(
+    table: np.ndarray, dt: float | None, names: tuple[str, ...], source: Path
+) -> Demonstration:
+    if table.ndim == 1 and dt is not None:
+        table = table[:, None]
+    if table.ndim != 2:
+        raise FileFormatError(f"{source}: expected a 2-D table, got shape {table.shape}")
+    if dt is not None:
+        return Demonstration.from_samples(table, dt, names=names)
+    if table.shape[1] < 2:
+        raise FileFormatError(f"{source}: needs a t column and at least one dimension")
+    return Demonstration(table[:, 0], table[:, 1:], names=names)
+
+
+def _from_mapping(data: Any, dt: float | None, source: Path) -> Demonstration:
+    if "y" not in data:
+        raise FileFormatError(f"{source}: missing 'y'")
+    y = np.asarray(data["y"], dtype=float)
+    kwargs: dict[str, Any] = {}
+    for key in ("start_velocity", "end_velocity"):
+        if key in data and data[key] is not None:
+            kwargs[key] = np.asarray(data[key], dtype=float)
+    if "names" in data:
+        kwargs["names"] = tuple(str(n) for n in np.atleast_1d(data["names"]))
+    if "t" in data:
+        return Demonstration(np.asarray(data["t"], dtype=float), y, **kwargs)
+    step = data.get("dt", dt)
+    if step is None:
+        raise FileFormatError(f"{source}: needs 't' or 'dt'")
+    return Demonstration.from_samples(y, float(np.asarray(step)), **kwargs)

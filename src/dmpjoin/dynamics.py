@@ -1,0 +1,166 @@
+"""The transformation system (Eqs. 1–2): discretisations and the vectorised linear rollout.
+
+With state ``x = (y, z)`` per dimension and input ``u(t) = alpha_z beta_z r(t) + f(t)``,
+Eqs. 1–2 read ``tau xdot = A x + B u`` with ``A = [[0, 1], [-alpha_z beta_z, -alpha_z]]``
+and ``B = [0, 1]``. Because ``r`` and ``f`` depend on time only, a rollout is a linear
+recurrence ``x[k+1] = Phi x[k] + G0 u[k] + G1 u[k+1]``, evaluated here as a
+second-order IIR filter in compiled code (``scipy.signal.lfilter``): no Python loop
+over steps, dimensions or kernels.
+
+Integrators
+-----------
+``"exact"`` (default)
+    Exact discretisation of the linear system with the input linear between samples
+    (first-order hold): stable for every step size, exact for piecewise-linear input.
+``"euler"``
+    The paper's semi-implicit Euler: ``z += dt/tau * (alpha_z (beta_z (r - y) - z) + f)``,
+    then ``y += dt/tau * z``. First order; unstable above a step size it reports.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import linalg, signal
+
+from ._validation import FloatArray
+from .errors import InvalidParameterError, UnstableStepError
+
+__all__ = ["INTEGRATORS", "Discretisation", "discretise", "euler_max_step", "simulate"]
+
+INTEGRATORS = ("exact", "euler")
+
+
+@dataclass(frozen=True)
+class Discretisation:
+    """One step of the transformation system: ``x' = Phi x + G0 u + G1 u_next``.
+
+    Attributes
+    ----------
+    phi : array of shape (2, 2)
+    g0, g1 : array of shape (2,)
+    dt : float
+        Step in seconds.
+    integrator : str
+    """
+
+    phi: FloatArray
+    g0: FloatArray
+    g1: FloatArray
+    dt: float
+    integrator: str
+
+
+def euler_max_step(alpha_z: float, beta_z: float, tau: float = 1.0) -> float:
+    """Largest step (s) at which the semi-implicit Euler step is stable.
+
+    Notes
+    -----
+    With ``h = dt / tau`` the step matrix has trace ``2 - h alpha_z - h^2 alpha_z beta_z``
+    and determinant ``1 - h alpha_z``; Jury's conditions give ``h alpha_z < 2`` and
+    ``alpha_z beta_z h^2 + 2 alpha_z h - 4 < 0``.
+    """
+    k = alpha_z * beta_z
+    root = (-alpha_z + np.sqrt(alpha_z**2 + 4.0 * k)) / k if k > 0 else np.inf
+    return float(tau * min(2.0 / alpha_z, root))
+
+
+def discretise(
+    alpha_z: float, beta_z: float, tau: float, dt: float, integrator: str = "exact"
+) -> Discretisation:
+    """Discretise Eqs. 1–2 for step ``dt`` (seconds).
+
+    Parameters
+    ----------
+    alpha_z, beta_z : float
+        Gains (per second).
+    tau : float
+        Temporal scaling.
+    dt : float
+        Step size in seconds.
+    integrator : {"exact", "euler"}, default="exact"
+
+    Raises
+    ------
+    UnstableStepError
+        ``integrator="euler"`` with a step at or above :func:`euler_max_step`.
+    InvalidParameterError
+        Unknown integrator.
+    """
+    a = np.array([[0.0, 1.0], [-alpha_z * beta_z, -alpha_z]]) / tau
+    b = np.array([0.0, 1.0]) / tau
+    if integrator == "exact":
+        m = np.zeros((4, 4))
+        m[:2, :2] = a
+        m[:2, 2] = b
+        m[2, 3] = 1.0 / dt
+        e = linalg.expm(m * dt)
+        phi, gamma_a, gamma_b = e[:2, :2], e[:2, 2], e[:2, 3]
+        return Discretisation(phi, gamma_a - gamma_b, gamma_b, dt, integrator)
+    if integrator == "euler":
+        limit = euler_max_step(alpha_z, beta_z, tau)
+        if dt >= limit:
+            raise UnstableStepError(
+                f"semi-implicit Euler is unstable at dt = {dt:.6g} s for alpha_z = {alpha_z:g}, "
+                f"beta_z = {beta_z:g}, tau = {tau:g}: use dt < {limit:.6g} s "
+                f"or integrator='exact' (stable at any step)"
+            )
+        h = dt / tau
+        step_z = np.array([[1.0, 0.0], [-h * alpha_z * beta_z, 1.0 - h * alpha_z]])
+        step_y = np.array([[1.0, h], [0.0, 1.0]])
+        phi = step_y @ step_z
+        g0 = step_y @ np.array([0.0, h])
+        return Discretisation(phi, g0, np.zeros(2), dt, integrator)
+    raise InvalidParameterError(f"unknown integrator {integrator!r}; use one of {INTEGRATORS}")
+
+
+def simulate(
+    disc: Discretisation, y0: FloatArray, z0: FloatArray, u: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Run the linear recurrence for every dimension (and every column) at once.
+
+    Parameters
+    ----------
+    disc : Discretisation
+    y0, z0 : array of shape (n_cols,)
+        Initial position and scaled velocity ``z = tau * ydot``.
+    u : array of shape (n_steps, n_cols)
+        Input ``alpha_z beta_z r + f`` on the grid.
+
+    Returns
+    -------
+    y, z : arrays of shape (n_steps, n_cols)
+
+    Notes
+    -----
+    By Cayley–Hamilton, for k >= 2 each state component obeys
+    ``x[k] = tr x[k-1] - det x[k-2] + N2 u[k] + N1 u[k-1] + N0 u[k-2]`` with
+    ``N2 = G1``, ``N1 = G0 + (Phi - tr I) G1`` and ``N0 = (Phi - tr I) G0``: a
+    second-order IIR filter whose state is set from ``x[0]`` and ``x[1]``.
+    """
+    n_steps = u.shape[0]
+    x0 = np.stack([y0, z0])
+    states = np.empty((n_steps, 2, u.shape[1]))
+    states[0] = x0
+    if n_steps == 1:
+        return states[:, 0], states[:, 1]
+    x1 = disc.phi @ x0 + np.outer(disc.g0, u[0]) + np.outer(disc.g1, u[1])
+    states[1] = x1
+    if n_steps > 2:
+        tr = float(np.trace(disc.phi))
+        det = float(np.linalg.det(disc.phi))
+        shifted = disc.phi - tr * np.eye(2)
+        numerators = np.stack([disc.g1, disc.g0 + shifted @ disc.g1, shifted @ disc.g0])
+        a = np.array([1.0, -tr, det])
+        for row in range(2):
+            b = numerators[:, row]
+            # transposed direct form II state continuing after samples 0 and 1
+            zi = np.stack(
+                [
+                    b[1] * u[1] + b[2] * u[0] - a[1] * x1[row] - a[2] * x0[row],
+                    b[2] * u[1] - a[2] * x1[row],
+                ]
+            )
+            states[2:, row], _ = signal.lfilter(b, a, u[2:], axis=0, zi=zi)
+    return states[:, 0], states[:, 1]

@@ -1,0 +1,200 @@
+"""Joining primitives: overlapping kernels (Eqs. 15–20) and the simple baseline."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+import numpy as np
+from scipy.special import expit
+
+from ._validation import as_vector, positive_float
+from .errors import DimensionMismatchError, InvalidParameterError
+from .primitive import ModifiedDMP, Primitive
+from .trajectory import Trajectory
+
+__all__ = ["join", "join_simple"]
+
+
+def _check_sequence(primitives: Sequence[Primitive]) -> list[Primitive]:
+    items: list[Primitive] = [primitives] if isinstance(primitives, Primitive) else list(primitives)
+    if not items:
+        raise InvalidParameterError("nothing to join: give at least one primitive")
+    for index, item in enumerate(items):
+        if not isinstance(item, Primitive):
+            raise TypeError(f"item {index} is a {type(item).__name__}, not a Primitive")
+    dims = {p.n_dims for p in items}
+    if len(dims) > 1:
+        listed = ", ".join(str(p.n_dims) for p in items)
+        raise DimensionMismatchError(
+            f"cannot join primitives of different dimension (n_dims: {listed})"
+        )
+    return items
+
+
+def _gains(p: Primitive) -> tuple[float, ...]:
+    cfg = p.config
+    steep = cfg.gate_steepness if isinstance(cfg, ModifiedDMP) else 0.0
+    return (cfg.alpha_z, float(cfg.beta_z or 0.0), cfg.tau, steep)
+
+
+def join(
+    primitives: Sequence[Primitive],
+    *,
+    keep_positions: bool = False,
+    compensate_gate: bool = True,
+) -> Primitive:
+    """Join modified primitives into one by overlapping kernels (Eqs. 15–20).
+
+    Parameters
+    ----------
+    primitives : sequence of Primitive
+        m >= 1 modified DMPs (possibly joined ones) of equal dimension and gains.
+    keep_positions : bool, default=False
+        False places each primitive to start where the previous one ends (its whole
+        goal function translated); True keeps each one's own start and goal.
+    compensate_gate : bool, default=True
+        Each primitive learned its last kernels under its own sigmoid gate, which falls
+        to 0.5 at its end; inside the joined primitive the gate there is ~1. True
+        multiplies every weight by the ratio of the primitive's own gate to the joined
+        gate at the kernel's centre, so ``v w`` at each centre is kept (an extension).
+        False concatenates the weights as they are (Eq. 19, the paper).
+
+    Returns
+    -------
+    Primitive
+        Duration ``T' = sum T_j``; centres ``(O_j + c_i T_j) / T'`` (Eqs. 15–16);
+        widths ``sigma_i T_j / T'`` (Eqs. 17–18); weights concatenated (Eq. 19); the
+        goal function's segments concatenated (Eq. 20); one gate at T'. ``join([p])``
+        is ``p``. Cost is linear in the number of primitives.
+
+    Raises
+    ------
+    DimensionMismatchError
+        Primitives of different dimension.
+    InvalidParameterError
+        No primitives, an original DMP (kernels in phase cannot be overlapped; use
+        :func:`join_simple`), or different gains.
+    """
+    items = _check_sequence(primitives)
+    for index, p in enumerate(items):
+        if not isinstance(p.config, ModifiedDMP):
+            raise InvalidParameterError(
+                f"primitive {index} is an original DMP: overlap joining needs modified DMPs "
+                "(kernels in normalised time); use join_simple for original DMPs"
+            )
+    gains = {_gains(p) for p in items}
+    if len(gains) > 1:
+        raise InvalidParameterError(
+            "cannot join primitives with different alpha_z, beta_z, tau or gate_steepness"
+        )
+    if len(items) == 1:
+        return items[0]
+    first = items[0]
+    cfg = first.config
+    assert isinstance(cfg, ModifiedDMP)
+    durations = np.array([p.base_duration for p in items])
+    total = float(durations.sum())
+    offsets = np.cumsum(durations) - durations
+    n_per = np.array([p.n_kernels for p in items])
+    centres_own = np.concatenate([p.centres for p in items])
+    duration_k = np.repeat(durations, n_per)
+    offset_k = np.repeat(offsets, n_per)
+    centres = (offset_k + centres_own * duration_k) / total
+    widths = np.concatenate([p.widths for p in items]) * duration_k / total
+    alpha_w = np.repeat([p.config.alpha_w for p in items], n_per)  # type: ignore[union-attr]
+    weights = np.concatenate([p.weights for p in items]) * alpha_w[:, None]
+    if compensate_gate:
+        steep = cfg.gate_steepness
+        own_gate = expit(-steep * (centres_own * duration_k - duration_k))
+        joined_gate = expit(-steep * (centres * total - total))
+        weights *= (own_gate / joined_gate)[:, None]
+    starts = [p.segment_starts for p in items]
+    goals = [p.segment_goals for p in items]
+    if not keep_positions:
+        displacement = np.array([p.goal - p.start for p in items])
+        before = np.concatenate([np.zeros((1, first.n_dims)), np.cumsum(displacement, axis=0)[:-1]])
+        shift = first.start + before - np.array([p.start for p in items])
+        n_seg = [p.n_segments for p in items]
+        shift_seg = np.repeat(shift, n_seg, axis=0)
+        starts_arr = np.concatenate(starts) + shift_seg
+        goals_arr = np.concatenate(goals) + shift_seg
+    else:
+        starts_arr, goals_arr = np.concatenate(starts), np.concatenate(goals)
+    return Primitive(
+        config=dataclasses.replace(cfg, alpha_w=1.0),
+        weights=weights,
+        centres=centres,
+        widths=widths,
+        segment_durations=np.concatenate([p.segment_durations for p in items]),
+        segment_starts=starts_arr,
+        segment_goals=goals_arr,
+        start_velocity=first.start_velocity,
+        end_velocity=items[-1].end_velocity,
+        dt=min(p.dt for p in items),
+        names=first.names,
+        info={"method": "join", "n_joined": len(items), "compensate_gate": compensate_gate},
+    )
+
+
+def join_simple(
+    primitives: Sequence[Primitive],
+    *,
+    dt: float | None = None,
+    keep_positions: bool = False,
+    hand_over_velocity: bool = False,
+    extra_time: float = 0.0,
+) -> Trajectory:
+    """The paper's baseline: run each primitive to its end, start the next from there.
+
+    Parameters
+    ----------
+    primitives : sequence of Primitive
+        Any kind, equal dimension.
+    dt : float, optional
+        Step; default the smallest of the primitives' sample intervals.
+    keep_positions : bool, default=False
+        False starts each primitive where the previous one ended (its goal moved by the
+        same offset); True keeps each one's own start and goal (the position may jump).
+    hand_over_velocity : bool, default=False
+        False starts every primitive after the first at rest, as in the paper's baseline;
+        True hands the previous one's final velocity over. The first one starts with its
+        own recorded start velocity.
+    extra_time : float, default=0.0
+        Seconds appended after the last primitive.
+
+    Returns
+    -------
+    Trajectory
+        Concatenated in time, ``junction_times`` at the hand-overs.
+    """
+    items = _check_sequence(primitives)
+    step = min(p.dt for p in items) if dt is None else positive_float(dt, "dt")
+    extra = positive_float(extra_time, "extra_time", allow_zero=True)
+    result: Trajectory | None = None
+    junctions: list[float] = []
+    for index, p in enumerate(items):
+        last = index == len(items) - 1
+        start = goal = None
+        velocity = p.start_velocity
+        if result is not None:
+            velocity = np.zeros(p.n_dims)
+            if not keep_positions:
+                start = result.y[-1]
+                goal = start + (p.goal - p.start)
+            if hand_over_velocity:
+                velocity = result.yd[-1]
+        piece = p.rollout(
+            dt=step,
+            start=start,
+            goal=goal,
+            start_velocity=as_vector(velocity, p.n_dims, "start_velocity"),
+            extra_time=extra if last else 0.0,
+        )
+        if result is None:
+            result = piece
+        else:
+            junctions.append(float(result.t[-1]))
+            result = result.concatenate(piece.shifted(float(result.t[-1])))
+    assert result is not None
+    return dataclasses.replace(result, junction_times=np.array(junctions))

@@ -1,0 +1,136 @@
+"""Gaussian kernels: time-indexed (Eq. 10, joined by Eqs. 15–18) and phase-indexed (Eq. 6).
+
+The modified DMP's kernels live in normalised time ``x = t / (tau T)``. A joined
+primitive has ``m * n`` of them, so they are evaluated *banded*: each kernel only on
+the samples within ``BAND`` widths of its centre (and at least up to its neighbouring
+centres), giving a sparse ``(n_steps, n_kernels)`` matrix whose size grows linearly
+with the length of the sequence.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import sparse
+
+from ._validation import FloatArray
+from .errors import InvalidParameterError
+
+__all__ = [
+    "BAND",
+    "REFERENCE_OVERLAP",
+    "default_sigma",
+    "modified_centres",
+    "normalised_time_kernels",
+    "phase_kernels",
+]
+
+#: Half-width of a kernel's band, in kernel widths: exp(-BAND**2 / 2) < 1.3e-14.
+BAND = 8.0
+#: sigma * (n - 1) of the paper's defaults (sigma = 0.05, n = 15): how much
+#: neighbouring kernels overlap. The default width keeps it for any n.
+REFERENCE_OVERLAP = 0.05 * 14
+
+
+def modified_centres(n_kernels: int) -> FloatArray:
+    """Evenly spaced centres in normalised time, ``c_i = (i - 1) / (n - 1)`` (Eq. 15, m = 1).
+
+    Parameters
+    ----------
+    n_kernels : int
+        n >= 1. A single kernel sits at 0 (it is then constant after normalisation).
+
+    Returns
+    -------
+    array of shape (n_kernels,)
+    """
+    if n_kernels < 1:
+        raise InvalidParameterError(f"n_kernels must be >= 1, got {n_kernels}")
+    if n_kernels == 1:
+        return np.zeros(1)
+    return np.linspace(0.0, 1.0, n_kernels)
+
+
+def default_sigma(n_kernels: int) -> float:
+    """Default kernel width in normalised time: 0.05 for n = 15, ``0.7 / (n - 1)`` in general.
+
+    Neighbouring kernels then overlap as in the paper whatever ``n_kernels`` is.
+    """
+    if n_kernels < 1:
+        raise InvalidParameterError(f"n_kernels must be >= 1, got {n_kernels}")
+    return 0.5 if n_kernels == 1 else REFERENCE_OVERLAP / (n_kernels - 1)
+
+
+def normalised_time_kernels(
+    x: FloatArray, centres: FloatArray, sigmas: FloatArray
+) -> sparse.csc_matrix:
+    """Normalised Gaussian kernels ``psi_i / sum_j psi_j`` on normalised time ``x`` (Eq. 10).
+
+    Parameters
+    ----------
+    x : array of shape (n_steps,)
+        Normalised time, non-decreasing (``t / (tau T)``, held at 1 after the end).
+    centres : array of shape (n_kernels,)
+        Non-decreasing centres ``c'`` (Eqs. 15–16).
+    sigmas : array of shape (n_kernels,)
+        Widths ``sigma'`` (Eqs. 17–18).
+
+    Returns
+    -------
+    sparse matrix of shape (n_steps, n_kernels)
+        Rows sum to 1. Entries further than ``BAND`` widths from a kernel's centre (and
+        beyond its neighbouring centres) are left out; they are below 1.3e-14 of the
+        kernel's peak.
+
+    Notes
+    -----
+    Each row is a softmax of ``-(x - c_i)^2 / (2 sigma_i^2)`` stabilised by the row's
+    value at its neighbouring centres, so the normalisation never divides 0 by 0.
+    """
+    n_steps, n_kernels = x.shape[0], centres.shape[0]
+    gaps = np.diff(centres)
+    reach_left = np.concatenate([[0.0], gaps])
+    reach_right = np.concatenate([gaps, [0.0]])
+    half_left = np.maximum(BAND * sigmas, reach_left)
+    half_right = np.maximum(BAND * sigmas, reach_right)
+    lo = np.searchsorted(x, centres - half_left, side="left")
+    hi = np.searchsorted(x, centres + half_right, side="right")
+    if n_kernels:
+        lo[0] = 0
+        hi[-1] = n_steps
+    counts = hi - lo
+    colptr = np.concatenate([[0], np.cumsum(counts)])
+    total = int(colptr[-1])
+    rows = np.repeat(lo - colptr[:-1], counts) + np.arange(total)
+    cols = np.repeat(np.arange(n_kernels), counts)
+    log_psi = -0.5 * ((x[rows] - centres[cols]) / sigmas[cols]) ** 2
+    # stabiliser: the larger log-activation of the two centres around each sample
+    right = np.clip(np.searchsorted(centres, x, side="left"), 0, n_kernels - 1)
+    left = np.clip(right - 1, 0, n_kernels - 1)
+    neighbour = np.maximum(
+        -0.5 * ((x - centres[left]) / sigmas[left]) ** 2,
+        -0.5 * ((x - centres[right]) / sigmas[right]) ** 2,
+    )
+    data = np.exp(log_psi - neighbour[rows])
+    row_sums = np.bincount(rows, weights=data, minlength=n_steps)
+    data /= row_sums[rows]
+    return sparse.csc_matrix((data, rows, colptr), shape=(n_steps, n_kernels))
+
+
+def phase_kernels(v: FloatArray, centres: FloatArray, h: FloatArray) -> FloatArray:
+    """Normalised phase kernels ``psi_i / sum_j psi_j``, ``psi_i = exp(-h_i (v - c_i)^2)`` (Eq. 6).
+
+    Parameters
+    ----------
+    v : array of shape (n_steps,)
+        Phase of the exponential decay system (Eq. 4).
+    centres, h : array of shape (n_kernels,)
+
+    Returns
+    -------
+    array of shape (n_steps, n_kernels)
+        Rows sum to 1 (a softmax, so no 0/0 however small ``v`` gets).
+    """
+    log_psi = -h[None, :] * (v[:, None] - centres[None, :]) ** 2
+    log_psi -= log_psi.max(axis=1, keepdims=True)
+    psi = np.exp(log_psi)
+    return np.asarray(psi / psi.sum(axis=1, keepdims=True))

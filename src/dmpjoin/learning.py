@@ -1,0 +1,265 @@
+"""Learning the weights from a demonstration: least squares, the delta rule (Eq. 11), LWR.
+
+Because the forcing term depends on time only and Eqs. 1–2 are linear, the learned
+positions are affine in the weights: ``y = y_free + G W``, where ``y_free`` is the
+response to the goal function and the initial state, and column ``i`` of ``G`` is the
+response to kernel ``i``'s forcing ``v psi_i / sum psi``. All three methods use this:
+``"lstsq"`` solves it exactly, ``"delta"`` iterates the paper's rule on it (each
+iteration is exactly a rollout), ``"lwr"`` fits the target forcing term kernel by kernel.
+The demonstration's start velocity is the initial state (READING-NOTES, last section).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+from typing import Any, Literal
+
+import numpy as np
+
+from ._validation import FloatArray, positive_float
+from .demonstration import Demonstration
+from .dynamics import discretise, simulate
+from .errors import DivergenceWarning, InvalidParameterError
+from .kernels import modified_centres
+from .primitive import Config, ModifiedDMP, OriginalDMP, Primitive
+
+__all__ = ["METHODS", "fit"]
+
+METHODS = ("lstsq", "delta", "lwr")
+Method = Literal["lstsq", "delta", "lwr"]
+
+#: The delta rule stops when its error has grown for this many iterations in a row
+#: and exceeds its best value by DIVERGENCE_FACTOR.
+DIVERGENCE_PATIENCE = 5
+DIVERGENCE_FACTOR = 1.5
+
+
+def fit(
+    demo: Demonstration,
+    config: Config | None = None,
+    method: Method = "lstsq",
+    *,
+    ridge: float = 0.0,
+    learning_rate: float = 0.1,
+    n_iter: int | None = None,
+    start_velocity: Literal["data", "zero"] = "data",
+) -> Primitive:
+    """Learn a primitive from a demonstration.
+
+    Parameters
+    ----------
+    demo : Demonstration
+    config : ModifiedDMP or OriginalDMP, optional
+        Default ``ModifiedDMP()``. Rates given per sample are converted with the
+        demonstration's sample interval.
+    method : {"lstsq", "delta", "lwr"}, default="lstsq"
+        ``"lstsq"``: exact least squares of the positions through the linear response
+        (optionally with a ridge term). ``"delta"``: the paper's delta rule (Eq. 11).
+        ``"lwr"``: locally weighted regression on the target forcing term (the classic
+        Schaal/Ijspeert fit; any kind, the baseline users of the original DMP know).
+    ridge : float, default=0.0
+        lstsq only: ``ridge * mean(diag(G^T G))`` is added to the normal equations.
+    learning_rate : float, default=0.1
+        Delta rule mu in its scale-free form
+        ``Delta w_i = mu * alpha_z * beta_z * [gamma(k_i) - y(k_i)]``, ``k_i`` the sample
+        at kernel i's centre (READING-NOTES on Eq. 11): mu = 1 would cancel a static
+        error in one iteration, so the paper's mu = 0.1 converges with any gains.
+    n_iter : int, optional
+        Delta rule iterations L; default 100 (modified) or 500 (original), the paper's.
+    start_velocity : {"data", "zero"}, default="data"
+        ``"data"`` starts learning at the demonstration's start velocity (a letter cut out
+        of a word is already moving); ``"zero"`` assumes rest (the classic assumption).
+
+    Returns
+    -------
+    Primitive
+        With ``info`` holding the method, the training RMSE and, for the delta rule,
+        the iterations run and whether it stopped on divergence.
+
+    Warns
+    -----
+    DivergenceWarning
+        The delta rule's error grew: it stops and returns the best weights it saw.
+
+    Raises
+    ------
+    InvalidParameterError
+        Unknown method, or invalid learning parameters.
+    TypeError
+        ``demo`` is not a Demonstration.
+    """
+    if not isinstance(demo, Demonstration):
+        raise TypeError(f"fit expects a Demonstration, got {type(demo).__name__}")
+    config = ModifiedDMP() if config is None else config
+    if not isinstance(config, ModifiedDMP | OriginalDMP):
+        raise TypeError(f"config must be ModifiedDMP or OriginalDMP, got {config!r}")
+    if method not in METHODS:
+        raise InvalidParameterError(f"unknown method {method!r}; use one of {METHODS}")
+    if start_velocity not in ("data", "zero"):
+        raise InvalidParameterError("start_velocity must be 'data' or 'zero'")
+    cfg = config.per_second(demo.dt)
+    template = _template(demo, cfg, start_velocity)
+    t = demo.t - demo.t[0]
+    system = _LinearResponse(template, t)
+    if method == "lstsq":
+        weights = _lstsq(system, demo.y, positive_float(ridge, "ridge", allow_zero=True))
+        info: dict[str, Any] = {}
+    elif method == "delta":
+        default_iter = 100 if isinstance(cfg, ModifiedDMP) else 500
+        weights, info = _delta(
+            system,
+            demo.y,
+            template,
+            positive_float(learning_rate, "learning_rate"),
+            _check_iterations(default_iter if n_iter is None else n_iter),
+        )
+    else:
+        weights = _lwr(template, demo, t)
+        info = {}
+    residual = system.positions(weights) - demo.y
+    info.update(
+        method=method,
+        rmse=float(np.sqrt(np.mean(np.sum(residual**2, axis=1)))),
+        start_velocity=start_velocity,
+    )
+    return dataclasses.replace(template, weights=weights, info=info)
+
+
+def _check_iterations(n_iter: Any) -> int:
+    if isinstance(n_iter, bool) or not isinstance(n_iter, int | np.integer) or n_iter < 1:
+        raise InvalidParameterError(f"n_iter must be a positive integer, got {n_iter!r}")
+    return int(n_iter)
+
+
+def _template(demo: Demonstration, cfg: Config, start_velocity: str) -> Primitive:
+    """The primitive with zero weights: kernels, goal function and boundary values."""
+    base_duration = demo.duration / cfg.tau
+    n = cfg.n_kernels
+    if isinstance(cfg, ModifiedDMP):
+        assert cfg.sigma is not None
+        centres = modified_centres(n)
+        widths = np.full(n, cfg.sigma)
+    else:
+        centres = np.exp(-cfg.alpha_v * np.linspace(0.0, base_duration, n))
+        widths = np.full(n, cfg.h)
+    assert demo.start_velocity is not None and demo.end_velocity is not None
+    velocity = demo.start_velocity if start_velocity == "data" else np.zeros(demo.n_dims)
+    return Primitive(
+        config=cfg,
+        weights=np.zeros((n, demo.n_dims)),
+        centres=centres,
+        widths=widths,
+        segment_durations=np.array([base_duration]),
+        segment_starts=demo.y[:1],
+        segment_goals=demo.y[-1:],
+        start_velocity=velocity,
+        end_velocity=demo.end_velocity,
+        dt=demo.dt,
+        names=demo.names,
+    )
+
+
+class _LinearResponse:
+    """``y(W) = y_free + G W`` on the demonstration's grid (exactly the rollout)."""
+
+    def __init__(self, template: Primitive, t: FloatArray) -> None:
+        cfg = template.config
+        assert cfg.beta_z is not None
+        disc = discretise(cfg.alpha_z, cfg.beta_z, cfg.tau, float(t[1] - t[0]), cfg.integrator)
+        gain = cfg.alpha_z * cfg.beta_z
+        r = template.goal_function(t)
+        z0 = cfg.tau * template.start_velocity
+        self.y_free, _ = simulate(disc, template.start.copy(), z0, gain * r)
+        self.basis = template.basis(t)
+        k = self.basis.shape[1]
+        self.gain_matrix, _ = simulate(disc, np.zeros(k), np.zeros(k), self.basis)
+
+    def positions(self, weights: FloatArray) -> FloatArray:
+        return np.asarray(self.y_free + self.gain_matrix @ weights)
+
+
+def _lstsq(system: _LinearResponse, target: FloatArray, ridge: float) -> FloatArray:
+    g = system.gain_matrix
+    rhs = target - system.y_free
+    if ridge > 0:
+        normal = g.T @ g
+        normal[np.diag_indices_from(normal)] += ridge * float(np.mean(np.diag(normal)))
+        return np.asarray(np.linalg.solve(normal, g.T @ rhs))
+    weights, *_ = np.linalg.lstsq(g, rhs, rcond=None)
+    return np.asarray(weights)
+
+
+def _centre_samples(template: Primitive, n_samples: int) -> np.ndarray:
+    """Sample index k_i at each kernel's centre (Eq. 11)."""
+    if isinstance(template.config, ModifiedDMP):
+        fraction = template.centres
+    else:
+        # phase centres were placed at evenly spaced times
+        fraction = np.linspace(0.0, 1.0, template.n_kernels)
+    return np.clip(np.rint(fraction * (n_samples - 1)).astype(int), 0, n_samples - 1)
+
+
+def _delta(
+    system: _LinearResponse,
+    target: FloatArray,
+    template: Primitive,
+    learning_rate: float,
+    n_iter: int,
+) -> tuple[FloatArray, dict[str, Any]]:
+    cfg = template.config
+    assert cfg.beta_z is not None
+    rate = learning_rate * cfg.alpha_z * cfg.beta_z
+    samples = _centre_samples(template, target.shape[0])
+    weights = np.zeros((template.n_kernels, target.shape[1]))
+    best, best_error, growing, previous = weights.copy(), np.inf, 0, np.inf
+    errors: list[float] = []
+    diverged = False
+    for _ in range(n_iter):
+        y = system.positions(weights)
+        error = float(np.sqrt(np.mean(np.sum((target - y) ** 2, axis=1))))
+        errors.append(error)
+        if not np.isfinite(error):
+            diverged = True
+            break
+        if error < best_error:
+            best, best_error = weights.copy(), error
+        growing = growing + 1 if error > previous else 0
+        previous = error
+        if growing >= DIVERGENCE_PATIENCE and error > DIVERGENCE_FACTOR * best_error:
+            diverged = True
+            break
+        weights = weights + rate * (target[samples] - y[samples])
+    else:
+        final = float(np.sqrt(np.mean(np.sum((target - system.positions(weights)) ** 2, axis=1))))
+        if final <= best_error:
+            best, best_error = weights, final
+    if diverged:
+        warnings.warn(
+            f"delta rule diverged after {len(errors)} of {n_iter} iterations "
+            f"(error grew from {best_error:.3g} to {errors[-1]:.3g}); returning the best "
+            "weights seen. Lower learning_rate, widen the kernels or use method='lstsq'.",
+            DivergenceWarning,
+            stacklevel=3,
+        )
+    return best, {"n_iter": len(errors), "diverged": diverged, "errors": errors}
+
+
+def _lwr(template: Primitive, demo: Demonstration, t: FloatArray) -> FloatArray:
+    """Locally weighted regression of the target forcing ``f_target ~ w_i v`` per kernel."""
+    cfg = template.config
+    assert cfg.beta_z is not None
+    tau = cfg.tau
+    yd = demo.velocity
+    ydd = np.gradient(yd, demo.dt, axis=0, edge_order=2)
+    r = template.goal_function(t)
+    f_target = tau**2 * ydd - cfg.alpha_z * (cfg.beta_z * (r - demo.y) - tau * yd)
+    v = template.gate(t)
+    if isinstance(cfg, OriginalDMP):
+        psi = np.exp(-template.widths[None, :] * (v[:, None] - template.centres[None, :]) ** 2)
+    else:
+        x = t / (tau * template.base_duration)
+        psi = np.exp(-0.5 * ((x[:, None] - template.centres[None, :]) / template.widths) ** 2)
+    numerator = (psi * v[:, None]).T @ f_target
+    denominator = (psi * v[:, None] ** 2).sum(axis=0)[:, None]
+    return np.asarray(numerator / np.maximum(denominator, np.finfo(float).tiny))

@@ -1,0 +1,455 @@
+"""Hyper-parameters (ModifiedDMP, OriginalDMP) and the learned, frozen Primitive."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from . import kernels, systems
+from ._validation import FloatArray, as_float_array, as_vector, frozen, positive_float
+from .dynamics import INTEGRATORS, discretise, simulate
+from .errors import InvalidParameterError, ShapeMismatchError
+from .trajectory import Trajectory
+
+__all__ = ["Config", "ModifiedDMP", "OriginalDMP", "Primitive"]
+
+RateUnit = Literal["second", "sample"]
+
+#: Default sigmoid steepness alpha_v^s, per second. The gate falls from 0.99 to 0.01
+#: within 92 ms around T and is below 5e-5 at T + 0.1 s, so the end point is reached
+#: (|g - y| small) a few tenths of a second after T, set by alpha_z (see README).
+DEFAULT_GATE_STEEPNESS = 100.0
+
+
+def _check_gains(alpha_z: float, beta_z: float | None, tau: float, integrator: str) -> float:
+    positive_float(alpha_z, "alpha_z")
+    positive_float(tau, "tau")
+    if integrator not in INTEGRATORS:
+        raise InvalidParameterError(f"unknown integrator {integrator!r}; use one of {INTEGRATORS}")
+    return alpha_z / 4.0 if beta_z is None else positive_float(beta_z, "beta_z")
+
+
+def _check_n_kernels(n_kernels: Any) -> None:
+    if isinstance(n_kernels, bool) or not isinstance(n_kernels, int | np.integer):
+        raise TypeError(f"n_kernels must be an integer, got {n_kernels!r}")
+    if n_kernels < 1:
+        raise InvalidParameterError(f"n_kernels must be >= 1, got {n_kernels}")
+
+
+def _check_unit(rate_unit: str) -> None:
+    if rate_unit not in ("second", "sample"):
+        raise InvalidParameterError(f"rate_unit must be 'second' or 'sample', got {rate_unit!r}")
+
+
+@dataclass(frozen=True)
+class ModifiedDMP:
+    """Hyper-parameters of the modified DMP (Eqs. 1, 2, 7–10).
+
+    Parameters
+    ----------
+    n_kernels : int, default=15
+        n, Gaussian kernels evenly spaced in normalised time.
+    sigma : float, optional
+        Kernel width in normalised time. Default 0.05 for n = 15 and ``0.7 / (n - 1)``
+        otherwise, so neighbouring kernels overlap as in the paper.
+    alpha_z : float, default=25.0
+        Per second.
+    beta_z : float, optional
+        Default ``alpha_z / 4`` (critically damped).
+    tau : float, default=1.0
+        Temporal scaling: a rollout lasts ``tau * T``.
+    alpha_w : float, default=1.0
+        Scale of the forcing term (Eq. 9): 1 stretches or squeezes the shape when start
+        or goal change; other values scale it.
+    gate_steepness : float, default=100.0
+        ``alpha_v^s`` of the sigmoid gate (Eq. 8), in ``rate_unit``.
+    rate_unit : {"second", "sample"}, default="second"
+        Unit of ``gate_steepness``. ``"sample"`` takes the paper's per-sample values
+        and converts them with the demonstration's sample interval when fitting.
+    integrator : {"exact", "euler"}, default="exact"
+    """
+
+    n_kernels: int = 15
+    sigma: float | None = None
+    alpha_z: float = 25.0
+    beta_z: float | None = None
+    tau: float = 1.0
+    alpha_w: float = 1.0
+    gate_steepness: float = DEFAULT_GATE_STEEPNESS
+    rate_unit: RateUnit = "second"
+    integrator: str = "exact"
+
+    kind: ClassVar[str] = "modified"
+
+    def __post_init__(self) -> None:
+        _check_n_kernels(self.n_kernels)
+        object.__setattr__(
+            self, "beta_z", _check_gains(self.alpha_z, self.beta_z, self.tau, self.integrator)
+        )
+        if self.sigma is None:
+            object.__setattr__(self, "sigma", kernels.default_sigma(self.n_kernels))
+        positive_float(self.sigma, "sigma")
+        positive_float(self.gate_steepness, "gate_steepness")
+        _check_unit(self.rate_unit)
+        if not np.isfinite(self.alpha_w):
+            raise InvalidParameterError(f"alpha_w must be finite, got {self.alpha_w!r}")
+
+    def per_second(self, dt: float) -> ModifiedDMP:
+        """The same configuration with rates per second (``dt``: sample interval)."""
+        if self.rate_unit == "second":
+            return self
+        return dataclasses.replace(
+            self, gate_steepness=self.gate_steepness / dt, rate_unit="second"
+        )
+
+
+@dataclass(frozen=True)
+class OriginalDMP:
+    """Hyper-parameters of the original DMP (Eqs. 1–6): delayed goal, exponential phase.
+
+    Parameters
+    ----------
+    n_kernels : int, default=15
+        n, Gaussian kernels in phase, centred at the phase of evenly spaced times.
+    h : float, default=150.0
+        Kernel width in phase (Eq. 6), the paper's value.
+    alpha_z : float, default=25.0
+        Per second.
+    beta_z : float, optional
+        Default ``alpha_z / 4``.
+    tau : float, default=1.0
+    alpha_v : float, default=0.1
+        ``alpha_v^e`` of the exponential decay (Eq. 4), in ``rate_unit``. The paper uses
+        0.1 (steep) and 0.02 (shallow) per sample at 200 Hz.
+    alpha_g : float, default=0.1
+        Rate of the delayed goal (Eq. 3), in ``rate_unit`` (Fig. 1: 0.1 per sample).
+    rate_unit : {"second", "sample"}, default="sample"
+    integrator : {"exact", "euler"}, default="exact"
+    """
+
+    n_kernels: int = 15
+    h: float = 150.0
+    alpha_z: float = 25.0
+    beta_z: float | None = None
+    tau: float = 1.0
+    alpha_v: float = 0.1
+    alpha_g: float = 0.1
+    rate_unit: RateUnit = "sample"
+    integrator: str = "exact"
+
+    kind: ClassVar[str] = "original"
+
+    def __post_init__(self) -> None:
+        _check_n_kernels(self.n_kernels)
+        object.__setattr__(
+            self, "beta_z", _check_gains(self.alpha_z, self.beta_z, self.tau, self.integrator)
+        )
+        positive_float(self.h, "h")
+        positive_float(self.alpha_v, "alpha_v")
+        positive_float(self.alpha_g, "alpha_g")
+        _check_unit(self.rate_unit)
+
+    def per_second(self, dt: float) -> OriginalDMP:
+        """The same configuration with rates per second (``dt``: sample interval)."""
+        if self.rate_unit == "second":
+            return self
+        return dataclasses.replace(
+            self, alpha_v=self.alpha_v / dt, alpha_g=self.alpha_g / dt, rate_unit="second"
+        )
+
+
+Config = ModifiedDMP | OriginalDMP
+
+
+@dataclass(frozen=True)
+class Primitive:
+    """A learned movement primitive: configuration, kernels, weights and boundary values.
+
+    Made by :func:`dmpjoin.fit` and :func:`dmpjoin.join`; never changed in place (use
+    :func:`dataclasses.replace`). A joined primitive is an ordinary primitive with
+    ``m > 1`` goal segments (Eq. 20).
+
+    Parameters
+    ----------
+    config : ModifiedDMP or OriginalDMP
+        Rates per second.
+    weights : array of shape (n_kernels, n_dims)
+    centres : array of shape (n_kernels,)
+        In normalised time (modified) or in phase (original).
+    widths : array of shape (n_kernels,)
+        ``sigma_i`` in normalised time (modified) or ``h_i`` (original).
+    segment_durations : array of shape (m,)
+        ``T_j`` in seconds at ``tau = 1``.
+    segment_starts, segment_goals : array of shape (m, n_dims)
+        ``s_j``, ``g_j`` of the goal function.
+    start_velocity, end_velocity : array of shape (n_dims,)
+        Velocities of the demonstration at its ends (units per second at ``config.tau``).
+    dt : float
+        Sample interval of the demonstration, the default rollout step.
+    names : tuple of str
+    """
+
+    config: Config
+    weights: FloatArray
+    centres: FloatArray
+    widths: FloatArray
+    segment_durations: FloatArray
+    segment_starts: FloatArray
+    segment_goals: FloatArray
+    start_velocity: FloatArray
+    end_velocity: FloatArray
+    dt: float
+    names: tuple[str, ...] = ()
+    info: dict[str, Any] = field(default_factory=dict, compare=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.config, ModifiedDMP | OriginalDMP):
+            raise TypeError(f"config must be ModifiedDMP or OriginalDMP, got {self.config!r}")
+        if self.config.rate_unit != "second":
+            raise InvalidParameterError("a Primitive's config must have rates per second")
+        weights = as_float_array(self.weights, "weights")
+        if weights.ndim == 1:
+            weights = weights[:, None]
+        n_kernels, n_dims = weights.shape
+        durations = as_float_array(self.segment_durations, "segment_durations").reshape(-1)
+        m = durations.shape[0]
+        if m < 1 or np.any(durations <= 0):
+            raise InvalidParameterError("segment durations must be positive")
+        if isinstance(self.config, OriginalDMP) and m != 1:
+            raise InvalidParameterError("an original DMP has exactly one goal segment")
+        checks = {
+            "centres": (n_kernels,),
+            "widths": (n_kernels,),
+            "segment_starts": (m, n_dims),
+            "segment_goals": (m, n_dims),
+            "start_velocity": (n_dims,),
+            "end_velocity": (n_dims,),
+        }
+        for name, shape in checks.items():
+            value = as_float_array(getattr(self, name), name)
+            value = value.reshape(shape) if value.size == int(np.prod(shape)) else value
+            if value.shape != shape:
+                raise ShapeMismatchError(f"{name} must have shape {shape}, got {value.shape}")
+            object.__setattr__(self, name, frozen(value))
+        if np.any(self.widths <= 0):
+            raise InvalidParameterError("kernel widths must be positive")
+        if np.any(np.diff(self.centres) < 0) and isinstance(self.config, ModifiedDMP):
+            raise InvalidParameterError("kernel centres must be non-decreasing in time")
+        object.__setattr__(self, "weights", frozen(weights))
+        object.__setattr__(self, "segment_durations", frozen(durations))
+        object.__setattr__(self, "dt", positive_float(self.dt, "dt"))
+        names = tuple(self.names) or tuple(f"x{i}" for i in range(n_dims))
+        if len(names) != n_dims:
+            raise ShapeMismatchError(f"{len(names)} names for {n_dims} dimension(s)")
+        object.__setattr__(self, "names", names)
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def kind(self) -> str:
+        """``"modified"`` or ``"original"``."""
+        return self.config.kind
+
+    @property
+    def n_dims(self) -> int:
+        """Number of dimensions."""
+        return int(self.weights.shape[1])
+
+    @property
+    def n_kernels(self) -> int:
+        """Number of kernels (``m * n`` for a joined primitive)."""
+        return int(self.weights.shape[0])
+
+    @property
+    def n_segments(self) -> int:
+        """Number of joined primitives, m."""
+        return int(self.segment_durations.shape[0])
+
+    @property
+    def start(self) -> FloatArray:
+        """Start position s, shape (n_dims,)."""
+        return self.segment_starts[0]
+
+    @property
+    def goal(self) -> FloatArray:
+        """Goal (end point) g, shape (n_dims,)."""
+        return self.segment_goals[-1]
+
+    @property
+    def base_duration(self) -> float:
+        """T' (sum of the segment durations) in seconds at tau = 1."""
+        return float(self.segment_durations.sum())
+
+    @property
+    def duration(self) -> float:
+        """Movement time ``tau T`` in seconds at the configured tau."""
+        return self.config.tau * self.base_duration
+
+    @property
+    def junction_times(self) -> FloatArray:
+        """Times of the junctions between joined segments (s, at the configured tau)."""
+        return np.asarray(self.config.tau * np.cumsum(self.segment_durations)[:-1])
+
+    # ------------------------------------------------------------------ signals
+    def goal_function(self, t: FloatArray, tau: float | None = None) -> FloatArray:
+        """Goal function r(t), shape (n_steps, n_dims) (Eqs. 3, 7, 20)."""
+        tau = self.config.tau if tau is None else tau
+        if isinstance(self.config, OriginalDMP):
+            return systems.delayed_goal(t, self.start, self.goal, self.config.alpha_g, tau)
+        return systems.piecewise_linear_goal(
+            t, self.segment_durations, self.segment_starts, self.segment_goals, tau
+        )
+
+    def gate(self, t: FloatArray, tau: float | None = None) -> FloatArray:
+        """Gate v(t): sigmoid (Eq. 8) or exponential phase (Eq. 4), shape (n_steps,)."""
+        tau = self.config.tau if tau is None else tau
+        if isinstance(self.config, OriginalDMP):
+            return systems.exponential_decay(t, self.config.alpha_v, tau)
+        return systems.sigmoid_gate(t, self.base_duration, self.config.gate_steepness, tau)
+
+    def kernel_matrix(self, t: FloatArray, tau: float | None = None) -> Any:
+        """Normalised kernels on ``t``: sparse (modified, banded) or dense (original).
+
+        Shape (n_steps, n_kernels). The modified DMP's normalised time is held at 1 after
+        the end (kernels keep their values at T; the gate then removes the forcing).
+        """
+        tau = self.config.tau if tau is None else tau
+        if isinstance(self.config, OriginalDMP):
+            return kernels.phase_kernels(self.gate(t, tau), self.centres, self.widths)
+        x = np.minimum(t / (tau * self.base_duration), 1.0)
+        return kernels.normalised_time_kernels(x, self.centres, self.widths)
+
+    def basis(self, t: FloatArray, tau: float | None = None) -> FloatArray:
+        """Dense ``v(t) psi_i(t) / sum_j psi_j(t)``, shape (n_steps, n_kernels).
+
+        The forcing term is ``alpha_w * basis @ weights`` (Eqs. 5, 9).
+        """
+        psi = self.kernel_matrix(t, tau)
+        dense = psi.toarray() if hasattr(psi, "toarray") else psi
+        return np.asarray(dense * self.gate(t, tau)[:, None])
+
+    def forcing(
+        self, t: FloatArray, tau: float | None = None, alpha_w: float | None = None
+    ) -> FloatArray:
+        """Forcing term f(t), shape (n_steps, n_dims) (Eq. 5 or Eq. 9)."""
+        scale = 1.0
+        if isinstance(self.config, ModifiedDMP):
+            scale = self.config.alpha_w if alpha_w is None else alpha_w
+        psi = self.kernel_matrix(t, tau)
+        return np.asarray(scale * self.gate(t, tau)[:, None] * (psi @ self.weights))
+
+    # ------------------------------------------------------------------ generalisation
+    def moved(self, start: ArrayLike | None = None, goal: ArrayLike | None = None) -> Primitive:
+        """The primitive with a new start and/or goal; the weights are unchanged.
+
+        The goal function gains a ramp, linear in time, from ``start - s`` at 0 to
+        ``goal - g`` at T' (so translating both translates the movement exactly, and a
+        single segment ramps from the new start to the new goal, Eq. 7). With
+        ``alpha_w = 1`` this stretches or squeezes the shape (Section II-A).
+        """
+        if start is None and goal is None:
+            return self
+        new_start = self.start if start is None else as_vector(start, self.n_dims, "start")
+        new_goal = self.goal if goal is None else as_vector(goal, self.n_dims, "goal")
+        shift_start = new_start - self.start
+        shift_goal = new_goal - self.goal
+        ends = np.cumsum(self.segment_durations) / self.base_duration
+        begins = ends - self.segment_durations / self.base_duration
+        starts = self.segment_starts + shift_start + np.outer(begins, shift_goal - shift_start)
+        goals = self.segment_goals + shift_start + np.outer(ends, shift_goal - shift_start)
+        return dataclasses.replace(self, segment_starts=starts, segment_goals=goals)
+
+    # ------------------------------------------------------------------ rollout
+    def resolve_tau(self, duration: float | None, tau: float | None) -> float:
+        """The tau of a rollout given an optional movement ``duration`` or ``tau``."""
+        if duration is not None and tau is not None:
+            raise InvalidParameterError("give duration or tau, not both")
+        if duration is not None:
+            return positive_float(duration, "duration") / self.base_duration
+        return self.config.tau if tau is None else positive_float(tau, "tau")
+
+    def rollout(
+        self,
+        dt: float | None = None,
+        start: ArrayLike | None = None,
+        goal: ArrayLike | None = None,
+        duration: float | None = None,
+        tau: float | None = None,
+        start_velocity: ArrayLike | None = None,
+        extra_time: float = 0.0,
+        *,
+        integrator: str | None = None,
+        alpha_w: float | None = None,
+    ) -> Trajectory:
+        """Integrate the primitive open loop, vectorised (no Python loop over steps).
+
+        Parameters
+        ----------
+        dt : float, optional
+            Step in seconds; default the demonstration's sample interval. The grid is
+            ``linspace(0, tau T + extra_time, n)`` with ``n`` the nearest whole number of
+            steps, so the last sample is exactly at the end.
+        start, goal : array of shape (n_dims,), optional
+            New start and goal (see :meth:`moved`).
+        duration : float, optional
+            Movement time in seconds (sets ``tau = duration / T``).
+        tau : float, optional
+            Temporal scaling; default ``config.tau``. Not together with ``duration``.
+        start_velocity : array of shape (n_dims,), optional
+            Initial velocity (units/s). Default: the demonstration's, scaled by the
+            change of tau. Pass 0 to start at rest.
+        extra_time : float, default=0.0
+            Seconds past the end, to show convergence to the goal.
+        integrator : {"exact", "euler"}, optional
+            Default ``config.integrator``.
+        alpha_w : float, optional
+            Forcing scale (modified DMP), default ``config.alpha_w``.
+
+        Returns
+        -------
+        Trajectory
+            ``t`` (n,), ``y``, ``yd``, ``ydd`` (n, n_dims).
+
+        Raises
+        ------
+        UnstableStepError
+            Euler with a step that is too large; the message gives the safe bound.
+        InvalidParameterError, ShapeMismatchError
+            Invalid arguments.
+        """
+        tau_run = self.resolve_tau(duration, tau)
+        step = self.dt if dt is None else positive_float(dt, "dt")
+        extra = positive_float(extra_time, "extra_time", allow_zero=True)
+        total = tau_run * self.base_duration + extra
+        n_steps = max(2, round(total / step) + 1)
+        t = np.linspace(0.0, total, n_steps)
+        moved = self.moved(start, goal)
+        if start_velocity is None:
+            z0 = self.config.tau * self.start_velocity
+        else:
+            z0 = tau_run * as_vector(start_velocity, self.n_dims, "start_velocity")
+        return moved._integrate(t, tau_run, z0, integrator, alpha_w)
+
+    def _integrate(
+        self,
+        t: FloatArray,
+        tau: float,
+        z0: FloatArray,
+        integrator: str | None,
+        alpha_w: float | None,
+    ) -> Trajectory:
+        cfg = self.config
+        assert cfg.beta_z is not None
+        disc = discretise(
+            cfg.alpha_z, cfg.beta_z, tau, float(t[1] - t[0]), integrator or cfg.integrator
+        )
+        r = self.goal_function(t, tau)
+        f = self.forcing(t, tau, alpha_w)
+        gain = cfg.alpha_z * cfg.beta_z
+        y, z = simulate(disc, self.start.copy(), z0, gain * r + f)
+        ydd = (cfg.alpha_z * (cfg.beta_z * (r - y) - z) + f) / tau**2
+        junctions = tau * np.cumsum(self.segment_durations)[:-1]
+        return Trajectory(t, y, z / tau, ydd, junctions)

@@ -1,0 +1,109 @@
+"""Goal functions (Eqs. 3, 7, 20) and gates (Eqs. 4, 8): open-loop functions of time.
+
+Every function here is written in terms of ``t / tau``, so ``tau`` is an exact
+temporal scaling of the whole system.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._validation import FloatArray
+
+__all__ = ["delayed_goal", "exponential_decay", "piecewise_linear_goal", "sigmoid_gate"]
+
+
+def piecewise_linear_goal(
+    t: FloatArray,
+    segment_durations: FloatArray,
+    segment_starts: FloatArray,
+    segment_goals: FloatArray,
+    tau: float = 1.0,
+) -> FloatArray:
+    """Piecewise-linear goal function r (Eq. 7 for one segment, Eq. 20 for several).
+
+    Segment j ramps from ``s_j`` to ``g_j`` over ``[O_j, O_j + T_j]`` (``O_j`` the sum
+    of the earlier durations, times ``tau``); after the last segment ``r`` holds ``g_m``.
+    Following READING-NOTES, the ramp reaches ``g_j`` at the segment's last sample
+    (``T_j`` is the time of the last sample, the paper's ``T - Delta_t``).
+
+    Parameters
+    ----------
+    t : array of shape (n_steps,)
+        Time in seconds.
+    segment_durations : array of shape (m,)
+        ``T_j`` in seconds (at tau = 1).
+    segment_starts, segment_goals : array of shape (m, n_dims)
+        ``s_j`` and ``g_j``.
+    tau : float, default=1.0
+
+    Returns
+    -------
+    array of shape (n_steps, n_dims)
+    """
+    s = t / tau
+    ends = np.cumsum(segment_durations)
+    offsets = ends - segment_durations
+    j = np.clip(np.searchsorted(ends, s, side="left"), 0, len(ends) - 1)
+    fraction = np.clip((s - offsets[j]) / segment_durations[j], 0.0, 1.0)
+    return np.asarray(
+        segment_starts[j] + fraction[:, None] * (segment_goals[j] - segment_starts[j])
+    )
+
+
+def sigmoid_gate(t: FloatArray, duration: float, steepness: float, tau: float = 1.0) -> FloatArray:
+    """Sigmoidal decay ``v(t) = 1 / (1 + exp(alpha_v^s (t / tau - T)))`` (Eq. 8).
+
+    Eq. 8 is garbled in the text; this is the logistic function centred at ``tau T``
+    (READING-NOTES): ``v(0) ~ 1``, ``v(tau T) = 0.5``, ``v -> 0`` after.
+
+    Parameters
+    ----------
+    t : array of shape (n_steps,)
+    duration : float
+        T in seconds (at tau = 1).
+    steepness : float
+        ``alpha_v^s`` per second.
+    tau : float, default=1.0
+
+    Returns
+    -------
+    array of shape (n_steps,)
+    """
+    from scipy.special import expit
+
+    return np.asarray(expit(-steepness * (t / tau - duration)))
+
+
+def exponential_decay(t: FloatArray, alpha_v: float, tau: float = 1.0) -> FloatArray:
+    """Exponential decay (phase) ``v(t) = exp(-alpha_v^e t / tau)``, the solution of Eq. 4.
+
+    Parameters
+    ----------
+    t : array of shape (n_steps,)
+    alpha_v : float
+        ``alpha_v^e`` per second.
+    tau : float, default=1.0
+    """
+    return np.asarray(np.exp(-alpha_v * t / tau))
+
+
+def delayed_goal(
+    t: FloatArray, start: FloatArray, goal: FloatArray, alpha_g: float, tau: float = 1.0
+) -> FloatArray:
+    """Delayed goal ``r(t) = g + (s - g) exp(-alpha_g t / tau)``, the solution of Eq. 3.
+
+    Parameters
+    ----------
+    t : array of shape (n_steps,)
+    start, goal : array of shape (n_dims,)
+    alpha_g : float
+        Per second.
+    tau : float, default=1.0
+
+    Returns
+    -------
+    array of shape (n_steps, n_dims)
+    """
+    decay = np.exp(-alpha_g * t / tau)[:, None]
+    return np.asarray(goal + (start - goal) * decay)
