@@ -49,9 +49,12 @@ from .errors import (
     UnsupportedVersionError,
     ZeroLengthMovementError,
 )
+from .io import load, save
 from .joining import join, join_simple
 from .learning import fit
+from .metrics import junction_deviation
 from .primitive import ModifiedDMP, OriginalDMP, Primitive
+from .stepper import Stepper
 from .trajectory import Trajectory
 
 __version__ = "0.1.0"
@@ -70,6 +73,7 @@ __all__ = [
     "OriginalDMP",
     "Primitive",
     "ShapeMismatchError",
+    "Stepper",
     "TooFewSamplesError",
     "Trajectory",
     "UnknownCharacterError",
@@ -80,5 +84,8 @@ __all__ = [
     "fit",
     "join",
     "join_simple",
+    "junction_deviation",
+    "load",
     "read_demonstration",
+    "save",
 ]

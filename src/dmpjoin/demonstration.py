@@ -136,7 +136,8 @@ class Demonstration:
         """
         dt = positive_float(dt, "dt")
         y_array = np.asarray(y)
-        return cls(t0 + dt * np.arange(y_array.shape[0]), y_array, **kwargs)
+        t = t0 + dt * np.arange(y_array.shape[0], dtype=np.float64)
+        return cls(t, y_array, **kwargs)
 
     @property
     def n_samples(self) -> int:

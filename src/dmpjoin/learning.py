@@ -33,6 +33,10 @@ Method = Literal["lstsq", "delta", "lwr"]
 #: and exceeds its best value by DIVERGENCE_FACTOR.
 DIVERGENCE_PATIENCE = 5
 DIVERGENCE_FACTOR = 1.5
+#: Relative singular-value cut-off of the least-squares solve: directions of the weight
+#: space the demonstration cannot resolve (kernels whose gate or phase has vanished) are
+#: left at zero instead of receiving huge, fragile weights.
+RCOND = 1e-10
 
 
 def fit(
@@ -186,7 +190,7 @@ def _lstsq(system: _LinearResponse, target: FloatArray, ridge: float) -> FloatAr
         normal = g.T @ g
         normal[np.diag_indices_from(normal)] += ridge * float(np.mean(np.diag(normal)))
         return np.asarray(np.linalg.solve(normal, g.T @ rhs))
-    weights, *_ = np.linalg.lstsq(g, rhs, rcond=None)
+    weights, *_ = np.linalg.lstsq(g, rhs, rcond=RCOND)
     return np.asarray(weights)
 
 

@@ -119,7 +119,7 @@ def end_point_error(result: Trajectory, goal: ArrayLike, at_time: float | None =
 
 
 def settling_time(result: Trajectory, goal: ArrayLike, tolerance: float) -> float:
-    """First time after which ``||y - goal|| <= tolerance`` for every later sample (inf if never)."""
+    """First time after which ``||y - goal|| <= tolerance`` for all later samples (or inf)."""
     g = as_float_array(goal, "goal").reshape(-1)
     outside = np.linalg.norm(result.y - g, axis=1) > tolerance
     if not outside.any():
