@@ -1,0 +1,134 @@
+"""Outputs of written handwriting and plots of the core: SVG, G-code, CSV, PNG, JSON.
+
+:func:`write_outputs` writes a chosen set of files into a directory; each format also
+has its own function. Plotting imports matplotlib only when a plot is drawn.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from ..errors import InvalidParameterError
+from ..handwriting.model import Handwriting
+from .csv import read_path_csv, write_path_csv
+from .gcode import handwriting_to_gcode, parse_gcode, write_gcode
+from .plot import plot_handwriting, plot_signals, plot_trajectory, save_figure
+from .summary import summary, write_summary
+from .svg import handwriting_to_svg, read_svg_paths, write_svg
+
+__all__ = [
+    "FILE_NAMES",
+    "FORMATS",
+    "handwriting_to_gcode",
+    "handwriting_to_svg",
+    "parse_gcode",
+    "plot_handwriting",
+    "plot_signals",
+    "plot_trajectory",
+    "read_path_csv",
+    "read_svg_paths",
+    "save_figure",
+    "summary",
+    "write_gcode",
+    "write_outputs",
+    "write_path_csv",
+    "write_summary",
+    "write_svg",
+]
+
+#: File written for each format by :func:`write_outputs`.
+FILE_NAMES: dict[str, str] = {
+    "svg": "handwriting.svg",
+    "png": "handwriting.png",
+    "gcode": "handwriting.gcode",
+    "csv": "path.csv",
+    "summary": "summary.json",
+}
+
+#: Formats :func:`write_outputs` accepts (``summary`` is always written).
+FORMATS: tuple[str, ...] = ("svg", "png", "gcode", "csv")
+
+
+def _write_png(hw: Handwriting, path: Path, **options: Any) -> Path:
+    plot_handwriting(hw, path, **options)
+    return path
+
+
+def _write_summary(hw: Handwriting, path: Path, **options: Any) -> Path:
+    if options:
+        raise InvalidParameterError(f"summary takes no options, got {sorted(options)}")
+    return write_summary(hw, path)
+
+
+_WRITERS: dict[str, Any] = {
+    "svg": write_svg,
+    "png": _write_png,
+    "gcode": write_gcode,
+    "csv": write_path_csv,
+    "summary": _write_summary,
+}
+
+
+def write_outputs(
+    hw: Handwriting,
+    outdir: str | os.PathLike[str],
+    formats: Iterable[str] = FORMATS,
+    **options: Mapping[str, Any],
+) -> dict[str, Path]:
+    """Write ``hw`` in several formats into ``outdir`` (created if missing).
+
+    Parameters
+    ----------
+    hw : Handwriting
+    outdir : path-like
+    formats : iterable of {"svg", "png", "gcode", "csv"}, default=all four
+        ``handwriting.svg`` (:func:`write_svg`), ``handwriting.png``
+        (:func:`plot_handwriting`), ``handwriting.gcode`` (:func:`write_gcode`),
+        ``path.csv`` (:func:`write_path_csv`). ``summary.json`` (:func:`write_summary`)
+        is always written.
+    **options : dict
+        Keyword arguments of one format's writer, keyed by the format name, e.g.
+        ``svg={"margin_mm": 5}, gcode={"scale": 0.5, "feed_max": 3000}``,
+        ``png={"dpi": 200}``.
+
+    Returns
+    -------
+    dict of str to Path
+        The file written for each format, ``"summary"`` included.
+
+    Raises
+    ------
+    InvalidParameterError
+        An unknown format name (the message lists the valid ones), options for an
+        unknown format or options that are not a mapping. Each file is written
+        atomically; files written before an error are kept.
+    """
+    chosen = [formats] if isinstance(formats, str) else list(formats)
+    unknown = sorted({name for name in chosen if name not in FORMATS})
+    if unknown:
+        raise InvalidParameterError(
+            f"unknown output format(s) {', '.join(map(repr, unknown))}; "
+            f"valid formats are {', '.join(map(repr, FORMATS))}"
+        )
+    bad_options = sorted(set(options) - set(_WRITERS))
+    if bad_options:
+        raise InvalidParameterError(
+            f"options for unknown format(s) {', '.join(map(repr, bad_options))}; "
+            f"valid names are {', '.join(map(repr, _WRITERS))}"
+        )
+    for name, value in options.items():
+        if not isinstance(value, Mapping):
+            raise InvalidParameterError(
+                f"options for {name!r} must be a dict of keyword arguments, got {value!r}"
+            )
+    directory = Path(outdir)
+    directory.mkdir(parents=True, exist_ok=True)
+    written: dict[str, Path] = {}
+    for name in [*dict.fromkeys(chosen), "summary"]:
+        target = directory / FILE_NAMES[name]
+        _WRITERS[name](hw, target, **dict(options.get(name, {})))
+        written[name] = target
+    return written

@@ -1,0 +1,306 @@
+"""Plots with matplotlib, imported lazily: handwriting (Fig. 5), trajectories, signals (Fig. 2).
+
+Every function draws on axes or a figure you pass (``ax=`` / ``fig=``) or on a new
+:class:`matplotlib.figure.Figure` (not registered with pyplot, so nothing is shown and
+nothing leaks; it works with any backend, Agg included), and returns what it drew on.
+Nothing here calls ``plt.show``. :func:`save_figure` writes a figure atomically.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .._atomic import atomic_write_bytes
+from .._validation import FloatArray, positive_float
+from ..errors import InvalidParameterError, MissingDependencyError
+from ..handwriting.model import Handwriting
+from ..primitive import Primitive
+from ..trajectory import Trajectory
+from ._geometry import bounding_box
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ..demonstration import Demonstration
+
+__all__ = ["plot_handwriting", "plot_signals", "plot_trajectory", "save_figure"]
+
+PEN_COLOR = "black"
+TRAVEL_STYLE: dict[str, Any] = {"color": "0.6", "linestyle": "--", "linewidth": 0.8, "alpha": 0.7}
+JUNCTION_COLOR = "tab:red"
+
+
+def _new_figure(**kwargs: Any) -> Figure:
+    try:
+        from matplotlib.figure import Figure
+    except ImportError as exc:  # pragma: no cover - matplotlib is a dependency
+        raise MissingDependencyError("plotting needs matplotlib: pip install matplotlib") from exc
+    return Figure(**kwargs)
+
+
+def save_figure(fig: Figure, path: str | os.PathLike[str], *, dpi: float = 150.0) -> Path:
+    """Render ``fig`` into memory, then write it to ``path`` atomically.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : path-like
+        The suffix picks the format (``.png``, ``.svg``, ``.pdf``; no suffix: PNG).
+    dpi : float, default=150
+
+    Returns
+    -------
+    Path
+    """
+    target = Path(path)
+    fmt = target.suffix.lstrip(".").lower() or "png"
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format=fmt, dpi=positive_float(dpi, "dpi"), bbox_inches="tight")
+    atomic_write_bytes(target, buffer.getvalue())
+    return target
+
+
+def _interp_rows(t_query: FloatArray, t: FloatArray, y: FloatArray) -> FloatArray:
+    """Linear interpolation of each column of ``y`` (n, d) at ``t_query`` (k,)."""
+    return np.column_stack([np.interp(t_query, t, y[:, d]) for d in range(y.shape[1])])
+
+
+def _mark_junctions(axes: Sequence[Axes], times: FloatArray) -> None:
+    for ax in axes:
+        for time in times:
+            ax.axvline(float(time), color=JUNCTION_COLOR, linewidth=0.7, linestyle=":")
+
+
+def plot_handwriting(
+    hw: Handwriting,
+    path: str | os.PathLike[str] | None = None,
+    *,
+    fig: Figure | None = None,
+    dpi: float = 150.0,
+    title: str | None = None,
+) -> Figure:
+    """The written text above its x and y velocity profiles, like the paper's Fig. 5.
+
+    Parameters
+    ----------
+    hw : Handwriting
+    path : path-like, optional
+        Also save the figure there (atomically; format from the suffix).
+    fig : matplotlib.figure.Figure, optional
+        An empty figure to draw on; default a new one sized to the text.
+    dpi : float, default=150
+        Resolution when saving.
+    title : str, optional
+        Default: the text and the joining method.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        With three axes: the path (equal aspect; pen-down strokes solid, pen-up travel
+        faint and dashed, junctions as red dots), then ``ẋ(t)`` and ``ẏ(t)`` (mm/s)
+        with a dotted vertical line at every junction time.
+    """
+    xmin, ymin, xmax, ymax = _extent(hw)
+    if fig is None:
+        aspect = (ymax - ymin) / max(xmax - xmin, 1e-9)
+        text_height = float(np.clip(9.0 * aspect, 1.2, 6.0))
+        fig = _new_figure(figsize=(10.0, text_height + 4.2), layout="constrained")
+    else:
+        text_height = 2.0
+    grid = fig.add_gridspec(3, 1, height_ratios=[text_height, 1.8, 1.8])
+    ax_path = fig.add_subplot(grid[0])
+    ax_vx = fig.add_subplot(grid[1])
+    ax_vy = fig.add_subplot(grid[2], sharex=ax_vx)
+
+    junction_xy = []
+    junction_times = []
+    for index, stroke in enumerate(hw.strokes):
+        traj = stroke.trajectory
+        label = "pen down" if index == 0 else None
+        ax_path.plot(traj.y[:, 0], traj.y[:, 1], color=PEN_COLOR, linewidth=1.4, label=label)
+        ax_vx.plot(traj.t, traj.yd[:, 0], color=PEN_COLOR, linewidth=1.0)
+        ax_vy.plot(traj.t, traj.yd[:, 1], color=PEN_COLOR, linewidth=1.0)
+        if stroke.junction_times.size:
+            junction_times.append(stroke.junction_times)
+            junction_xy.append(_interp_rows(stroke.junction_times, traj.t, traj.y[:, :2]))
+    for index, travel in enumerate(hw.travels):
+        label = "pen up" if index == 0 else None
+        ax_path.plot(travel.y[:, 0], travel.y[:, 1], label=label, **TRAVEL_STYLE)
+        ax_vx.plot(travel.t, travel.yd[:, 0], **TRAVEL_STYLE)
+        ax_vy.plot(travel.t, travel.yd[:, 1], **TRAVEL_STYLE)
+    if junction_xy:
+        points = np.concatenate(junction_xy)
+        ax_path.plot(
+            points[:, 0],
+            points[:, 1],
+            linestyle="none",
+            marker="o",
+            markersize=3.5,
+            color=JUNCTION_COLOR,
+            label="junction",
+            zorder=3,
+        )
+        _mark_junctions([ax_vx, ax_vy], np.concatenate(junction_times))
+    ax_path.set_aspect("equal", adjustable="datalim")
+    ax_path.set_xlabel("x (mm)")
+    ax_path.set_ylabel("y (mm)")
+    if hw.strokes:
+        ax_path.legend(loc="upper right", fontsize="small", frameon=False)
+    for ax, name in ((ax_vx, "ẋ (mm/s)"), (ax_vy, "ẏ (mm/s)")):
+        ax.set_ylabel(name)
+        ax.axhline(0.0, color="0.85", linewidth=0.6, zorder=0)
+    ax_vx.tick_params(labelbottom=False)
+    ax_vy.set_xlabel("time (s)")
+    ax_path.set_title(title if title is not None else f"“{hw.text}” ({hw.method} joining)")
+    if path is not None:
+        save_figure(fig, path, dpi=dpi)
+    return fig
+
+
+def _extent(hw: Handwriting) -> tuple[float, float, float, float]:
+    return bounding_box(
+        [s.trajectory.y[:, :2] for s in hw.strokes] + [t.y[:, :2] for t in hw.travels]
+    )
+
+
+def _axes(ax: Any, n: int, name: str, **figure_kwargs: Any) -> list[Axes]:
+    """``n`` axes: the ones given (a sequence of ``n``) or a new figure's column of ``n``."""
+    if ax is None:
+        fig = _new_figure(layout="constrained", **figure_kwargs)
+        return list(np.atleast_1d(fig.subplots(n, 1, sharex=True)))
+    axes = [ax] if not isinstance(ax, Sequence | np.ndarray) else list(np.ravel(ax))
+    if len(axes) != n:
+        raise InvalidParameterError(f"{name} needs a sequence of {n} axes, got {len(axes)}")
+    return axes
+
+
+def plot_trajectory(
+    traj: Trajectory,
+    demo: Demonstration | None = None,
+    ax: Sequence[Axes] | None = None,
+) -> tuple[Axes, Axes]:
+    """Positions and speed over time, with junction markers.
+
+    Parameters
+    ----------
+    traj : Trajectory
+    demo : Demonstration, optional
+        Drawn dashed underneath for comparison (same dimensions).
+    ax : (Axes, Axes), optional
+        Position and speed axes; default a new figure with both.
+
+    Returns
+    -------
+    (Axes, Axes)
+        Top: each dimension of ``y(t)``; bottom: the speed ``|ẏ(t)|``. Junction times
+        are dotted vertical lines, and red dots on the speed.
+    """
+    ax_pos, ax_speed = _axes(ax, 2, "plot_trajectory", figsize=(8.0, 5.0))
+    for d in range(traj.n_dims):
+        color = f"C{d % 10}"
+        if demo is not None and d < demo.n_dims:
+            ax_pos.plot(demo.t, demo.y[:, d], color=color, linestyle="--", alpha=0.6)
+        ax_pos.plot(traj.t, traj.y[:, d], color=color, label=f"y[{d}]")
+    if demo is not None:
+        demo_speed = np.linalg.norm(demo.velocity, axis=1)
+        ax_speed.plot(demo.t, demo_speed, color="0.5", linestyle="--", label="demonstration")
+    ax_speed.plot(traj.t, traj.speed, color=PEN_COLOR, label="rollout")
+    junctions = traj.junction_times
+    if junctions.size:
+        _mark_junctions([ax_pos, ax_speed], junctions)
+        ax_speed.plot(
+            junctions,
+            np.interp(junctions, traj.t, traj.speed),
+            linestyle="none",
+            marker="o",
+            markersize=4,
+            color=JUNCTION_COLOR,
+            label="junction",
+        )
+    ax_pos.set_ylabel("position")
+    ax_pos.legend(loc="best", fontsize="small", frameon=False)
+    ax_speed.set_ylabel("speed (units/s)")
+    ax_speed.set_xlabel("time (s)")
+    ax_speed.legend(loc="best", fontsize="small", frameon=False)
+    return ax_pos, ax_speed
+
+
+def plot_signals(
+    primitive: Primitive,
+    ax: Sequence[Axes] | None = None,
+    *,
+    dim: int = 0,
+    dt: float | None = None,
+    extra_time: float | None = None,
+    inset: bool = True,
+) -> tuple[Axes, Axes, Axes, Axes, Axes]:
+    """The signals of a (joined) primitive, the panels of the paper's Fig. 2.
+
+    Parameters
+    ----------
+    primitive : Primitive
+    ax : sequence of 5 Axes, optional
+        Default a new figure with five stacked panels.
+    dim : int, default=0
+        Which dimension to show in panels B–E.
+    dt : float, optional
+        Step of the rollout; default the primitive's.
+    extra_time : float, optional
+        Seconds shown past the end; default 10 % of the duration.
+    inset : bool, default=True
+        For two or more dimensions, draw the path (dims 0 and 1) as an inset of D.
+
+    Returns
+    -------
+    tuple of 5 Axes
+        A) gate v(t) (Eq. 8 or Eq. 4); B) goal function r(t) (Eqs. 7, 20; Eq. 3 for the
+        original DMP); C) weighted kernels ψ_i(t) w_i v(t) (normalised ψ, Eqs. 9–10,
+        15–19); D) position y(t); E) velocity ẏ(t). Junctions are dotted lines.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``dim`` out of range or a wrong number of axes.
+    """
+    if isinstance(dim, bool) or not isinstance(dim, int | np.integer):
+        raise InvalidParameterError(f"dim must be an integer, got {dim!r}")
+    if not 0 <= dim < primitive.n_dims:
+        raise InvalidParameterError(f"dim must be between 0 and {primitive.n_dims - 1}, got {dim}")
+    extra = 0.1 * primitive.duration if extra_time is None else extra_time
+    traj = primitive.rollout(dt=dt, extra_time=extra)
+    t = traj.t
+    axes = _axes(ax, 5, "plot_signals", figsize=(8.0, 9.0))
+    ax_v, ax_r, ax_k, ax_y, ax_yd = axes
+    name = primitive.names[dim]
+    ax_v.plot(t, primitive.gate(t), color=PEN_COLOR)
+    ax_v.set_ylabel("v")
+    ax_r.plot(t, primitive.goal_function(t)[:, dim], color=PEN_COLOR)
+    ax_r.set_ylabel(f"r ({name})")
+    weighted = primitive.basis(t) * primitive.weights[:, dim]
+    ax_k.plot(t, weighted, linewidth=0.8)
+    ax_k.set_ylabel("ψᵢ wᵢ v")
+    ax_y.plot(t, traj.y[:, dim], color=PEN_COLOR)
+    ax_y.set_ylabel(f"y ({name})")
+    ax_yd.plot(t, traj.yd[:, dim], color=PEN_COLOR)
+    ax_yd.set_ylabel(f"ẏ ({name})")
+    ax_yd.set_xlabel("time (s)")
+    for letter, axis in zip("ABCDE", axes, strict=True):
+        axis.text(0.01, 0.92, letter, transform=axis.transAxes, fontweight="bold", va="top")
+    _mark_junctions(axes, primitive.junction_times)
+    if inset and primitive.n_dims >= 2:
+        inner = ax_y.inset_axes((0.74, 0.08, 0.24, 0.84))
+        inner.plot(traj.y[:, 0], traj.y[:, 1], color=PEN_COLOR, linewidth=0.8)
+        if primitive.junction_times.size:
+            points = _interp_rows(primitive.junction_times, t, traj.y[:, :2])
+            inner.plot(points[:, 0], points[:, 1], "o", markersize=2.5, color=JUNCTION_COLOR)
+        inner.set_aspect("equal", adjustable="datalim")
+        inner.set_xticks([])
+        inner.set_yticks([])
+    return ax_v, ax_r, ax_k, ax_y, ax_yd

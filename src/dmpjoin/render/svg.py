@@ -1,0 +1,257 @@
+"""SVG output: one plain ``<path>`` per pen-down stroke, in millimetres.
+
+The file is meant for pen plotters (vpype, Inkscape, AxiDraw): the page is sized in mm,
+the ``viewBox`` is in mm, and the y flip (handwriting has y up, SVG has y down) is baked
+into the coordinates, so no ``transform`` is needed.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from xml.sax.saxutils import escape, quoteattr
+
+import numpy as np
+
+from .._atomic import atomic_write_text
+from .._validation import FloatArray, positive_float
+from ..errors import FileFormatError
+from ..handwriting.model import Handwriting
+from ._geometry import bounding_box, check_decimals, format_number, simplify_indices
+
+__all__ = ["handwriting_to_svg", "read_svg_paths", "write_svg"]
+
+SVG_NS = "http://www.w3.org/2000/svg"
+INKSCAPE_NS = "http://www.inkscape.org/namespaces/inkscape"
+
+
+def handwriting_to_svg(
+    hw: Handwriting,
+    *,
+    margin_mm: float = 10.0,
+    stroke_width_mm: float = 0.5,
+    decimals: int = 3,
+    tolerance_mm: float = 0.0,
+    color: str = "black",
+) -> str:
+    """The pen-down strokes of ``hw`` as an SVG document in millimetres.
+
+    Parameters
+    ----------
+    hw : Handwriting
+    margin_mm : float, default=10.0
+        Blank border around the strokes' bounding box.
+    stroke_width_mm : float, default=0.5
+        Line width (a fine-liner is about 0.3–0.5 mm).
+    decimals : int, default=3
+        Decimals of every coordinate, so a coordinate is within ``0.5 * 10**-decimals``
+        mm of the trajectory's.
+    tolerance_mm : float, default=0.0
+        Drop samples lying within this distance of the simplified path
+        (Ramer–Douglas–Peucker); 0 keeps every sample that is not exactly collinear.
+    color : str, default="black"
+        SVG stroke colour.
+
+    Returns
+    -------
+    str
+        The document. The page is ``width x height`` mm with ``viewBox="0 0 width
+        height"``; a point ``(x, y)`` of the handwriting is drawn at
+        ``(x + origin_x, origin_y - y)``, where ``origin_x``/``origin_y`` are written as
+        the root's ``data-origin-x``/``data-origin-y`` attributes (the page position of
+        the first baseline's left end) so :func:`read_svg_paths` can undo it.
+
+    Notes
+    -----
+    Each stroke is ``<path id="stroke-<i>" data-letters="..." d="M x y L x y ...">`` in
+    writing order inside one top-level group (an Inkscape layer named ``pen-down``,
+    which vpype reads as one layer). Pen-up travel is not drawn.
+    """
+    margin = positive_float(margin_mm, "margin_mm", allow_zero=True)
+    width_line = positive_float(stroke_width_mm, "stroke_width_mm")
+    tolerance = positive_float(tolerance_mm, "tolerance_mm", allow_zero=True)
+    digits = check_decimals(decimals)
+    paths = [np.asarray(stroke.trajectory.y[:, :2]) for stroke in hw.strokes]
+    xmin, ymin, xmax, ymax = bounding_box(paths)
+    origin_x = round(margin - xmin, digits)
+    origin_y = round(ymax + margin, digits)
+    # Round the page size up so rounding never clips a stroke.
+    scale = 10.0**digits
+    width = np.ceil((xmax - xmin + 2 * margin) * scale) / scale
+    height = np.ceil((ymax - ymin + 2 * margin) * scale) / scale
+    w_text = format_number(width, digits)
+    h_text = format_number(height, digits)
+
+    def num(value: float) -> str:
+        return format_number(value, digits)
+
+    lines = [
+        '<?xml version="1.0" encoding="UTF-8" standalone="no"?>',
+        f'<svg xmlns="{SVG_NS}" xmlns:inkscape="{INKSCAPE_NS}" version="1.1" '
+        f'width="{w_text}mm" height="{h_text}mm" viewBox="0 0 {w_text} {h_text}" '
+        f'data-origin-x="{num(origin_x)}" data-origin-y="{num(origin_y)}">',
+        f"  <title>{escape(hw.text)}</title>",
+        "  <desc>Written by dmpjoin: pen-down strokes in writing order, units mm.</desc>",
+        f'  <g id="pen-down" inkscape:groupmode="layer" inkscape:label="pen-down" '
+        f'fill="none" stroke={quoteattr(color)} stroke-width="{num(width_line)}" '
+        f'stroke-linecap="round" stroke-linejoin="round">',
+    ]
+    for index, (stroke, xy) in enumerate(zip(hw.strokes, paths, strict=True)):
+        if xy.shape[0] == 0:
+            continue
+        keep = simplify_indices(xy, tolerance)
+        if keep.shape[0] == 1:
+            keep = np.array([0, 0])  # a dot: a zero-length line drawn with round caps
+        page_x = xy[keep, 0] + origin_x
+        page_y = origin_y - xy[keep, 1]
+        coords = [f"{num(x)} {num(y)}" for x, y in zip(page_x, page_y, strict=True)]
+        d = "M " + coords[0] + " L " + " ".join(coords[1:])
+        lines.append(
+            f'    <path id="stroke-{index}" data-letters={quoteattr(stroke.letters)} '
+            f'data-start-s="{format_number(stroke.start_time, 6)}" '
+            f'data-end-s="{format_number(stroke.end_time, 6)}" d="{d}"/>'
+        )
+    lines += ["  </g>", "</svg>", ""]
+    return "\n".join(lines)
+
+
+def write_svg(
+    hw: Handwriting,
+    path: str | os.PathLike[str],
+    *,
+    margin_mm: float = 10.0,
+    stroke_width_mm: float = 0.5,
+    decimals: int = 3,
+    tolerance_mm: float = 0.0,
+    color: str = "black",
+) -> Path:
+    """Write :func:`handwriting_to_svg` to ``path`` atomically and return the path."""
+    text = handwriting_to_svg(
+        hw,
+        margin_mm=margin_mm,
+        stroke_width_mm=stroke_width_mm,
+        decimals=decimals,
+        tolerance_mm=tolerance_mm,
+        color=color,
+    )
+    atomic_write_text(path, text)
+    return Path(path)
+
+
+_TOKEN = re.compile(r"[MmLlHhVvZz]|[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[A-Za-z]")
+
+
+def _parse_d(d: str, where: str) -> list[FloatArray]:
+    """Sub-paths of an SVG path ``d`` made of straight lines (M, L, H, V, Z)."""
+    tokens = [tok for tok in _TOKEN.findall(d)]
+    subpaths: list[list[tuple[float, float]]] = []
+    current: list[tuple[float, float]] = []
+    x = y = 0.0
+    command = ""
+    i = 0
+
+    def number() -> float:
+        nonlocal i
+        if i >= len(tokens) or tokens[i].isalpha():
+            raise FileFormatError(f"{where}: path data ends or breaks inside a command")
+        value = float(tokens[i])
+        i += 1
+        return value
+
+    while i < len(tokens):
+        token = tokens[i]
+        if token.isalpha():
+            if token not in "MmLlHhVvZz":
+                raise FileFormatError(
+                    f"{where}: path command {token!r} is not supported (only straight "
+                    "lines: M, L, H, V, Z)"
+                )
+            command = token
+            i += 1
+            if command in "Zz":
+                if current:
+                    current.append(current[0])
+                    x, y = current[0]
+                continue
+        elif not command:
+            raise FileFormatError(f"{where}: path data must start with a move (M)")
+        if command in "Mm":
+            dx, dy = number(), number()
+            x, y = (x + dx, y + dy) if command == "m" else (dx, dy)
+            if current:
+                subpaths.append(current)
+            current = [(x, y)]
+            command = "l" if command == "m" else "L"  # later pairs are implicit lines
+        elif command in "Ll":
+            dx, dy = number(), number()
+            x, y = (x + dx, y + dy) if command == "l" else (dx, dy)
+            current.append((x, y))
+        elif command in "Hh":
+            dx = number()
+            x = x + dx if command == "h" else dx
+            current.append((x, y))
+        elif command in "Vv":
+            dy = number()
+            y = y + dy if command == "v" else dy
+            current.append((x, y))
+        else:  # Z followed by numbers
+            raise FileFormatError(f"{where}: numbers after a close-path command")
+    if current:
+        subpaths.append(current)
+    return [np.array(sub, dtype=float).reshape(-1, 2) for sub in subpaths]
+
+
+def read_svg_paths(source: str | os.PathLike[str]) -> list[FloatArray]:
+    """Polylines of the ``<path>`` elements of an SVG, in handwriting coordinates.
+
+    Parameters
+    ----------
+    source : str or path-like
+        A file path, or SVG text (a string starting with ``<``).
+
+    Returns
+    -------
+    list of array of shape (n_points, 2)
+        One array per (sub)path, in document order, mapped back through the root's
+        ``data-origin-x``/``data-origin-y`` (0 when absent): ``x = page_x - origin_x``,
+        ``y = origin_y - page_y``, so y is up again.
+
+    Raises
+    ------
+    FileFormatError
+        Not XML, not an SVG, a path with curves, or a ``transform`` attribute (which
+        this reader does not apply).
+    OSError
+        The file cannot be read.
+    """
+    if isinstance(source, str) and source.lstrip().startswith("<"):
+        text, where = source, "SVG text"
+    else:
+        where = str(source)
+        text = Path(source).read_text(encoding="utf-8")
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise FileFormatError(f"{where}: not well-formed XML ({exc})") from None
+    if root.tag not in (f"{{{SVG_NS}}}svg", "svg"):
+        raise FileFormatError(f"{where}: root element is {root.tag!r}, not an SVG <svg>")
+    try:
+        origin_x = float(root.get("data-origin-x", "0"))
+        origin_y = float(root.get("data-origin-y", "0"))
+    except ValueError:
+        raise FileFormatError(f"{where}: data-origin-x/-y are not numbers") from None
+    for element in root.iter():
+        if element.get("transform"):
+            raise FileFormatError(
+                f"{where}: element {element.tag!r} has a transform, which is not supported"
+            )
+    strokes: list[FloatArray] = []
+    for element in root.iter():
+        if element.tag not in (f"{{{SVG_NS}}}path", "path"):
+            continue
+        label = f"{where}: path {element.get('id', '?')!r}"
+        for sub in _parse_d(element.get("d", ""), label):
+            strokes.append(np.column_stack([sub[:, 0] - origin_x, origin_y - sub[:, 1]]))
+    return strokes
