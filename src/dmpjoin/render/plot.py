@@ -35,6 +35,8 @@ __all__ = ["plot_handwriting", "plot_signals", "plot_trajectory", "save_figure"]
 PEN_COLOR = "black"
 TRAVEL_STYLE: dict[str, Any] = {"color": "0.6", "linestyle": "--", "linewidth": 0.8, "alpha": 0.7}
 JUNCTION_COLOR = "tab:red"
+#: A stroke spanning less than this (mm) is drawn as a dot on the path.
+DOT_SIZE_MM = 0.05
 
 
 def _new_figure(**kwargs: Any) -> Figure:
@@ -104,8 +106,9 @@ def plot_handwriting(
     -------
     matplotlib.figure.Figure
         With three axes: the path (equal aspect; pen-down strokes solid, pen-up travel
-        faint and dashed, junctions as red dots), then ``ẋ(t)`` and ``ẏ(t)`` (mm/s)
-        with a dotted vertical line at every junction time.
+        faint and dashed, dots as dots, junctions as red dots), then ``ẋ(t)`` and
+        ``ẏ(t)`` (mm/s) of the pen-down strokes, with pen-up time shaded and a dotted
+        vertical line at every junction time.
     """
     xmin, ymin, xmax, ymax = _extent(hw)
     if fig is None:
@@ -124,6 +127,9 @@ def plot_handwriting(
     for index, stroke in enumerate(hw.strokes):
         traj = stroke.trajectory
         label = "pen down" if index == 0 else None
+        if np.ptp(traj.y[:, :2], axis=0).max(initial=0.0) < DOT_SIZE_MM:
+            # A dot (an i's or a full stop): a zero-length line would be invisible.
+            ax_path.plot(traj.y[:1, 0], traj.y[:1, 1], "o", color=PEN_COLOR, markersize=2.5)
         ax_path.plot(traj.y[:, 0], traj.y[:, 1], color=PEN_COLOR, linewidth=1.4, label=label)
         ax_vx.plot(traj.t, traj.yd[:, 0], color=PEN_COLOR, linewidth=1.0)
         ax_vy.plot(traj.t, traj.yd[:, 1], color=PEN_COLOR, linewidth=1.0)
@@ -133,8 +139,10 @@ def plot_handwriting(
     for index, travel in enumerate(hw.travels):
         label = "pen up" if index == 0 else None
         ax_path.plot(travel.y[:, 0], travel.y[:, 1], label=label, **TRAVEL_STYLE)
-        ax_vx.plot(travel.t, travel.yd[:, 0], **TRAVEL_STYLE)
-        ax_vy.plot(travel.t, travel.yd[:, 1], **TRAVEL_STYLE)
+        for ax in (ax_vx, ax_vy):
+            # Pen-up time is shaded rather than drawn: travel is faster than writing
+            # and would set the scale of the profiles.
+            ax.axvspan(float(travel.t[0]), float(travel.t[-1]), color="0.93", linewidth=0)
     if junction_xy:
         points = np.concatenate(junction_xy)
         ax_path.plot(
@@ -295,7 +303,7 @@ def plot_signals(
         axis.text(0.01, 0.92, letter, transform=axis.transAxes, fontweight="bold", va="top")
     _mark_junctions(axes, primitive.junction_times)
     if inset and primitive.n_dims >= 2:
-        inner = ax_y.inset_axes((0.74, 0.08, 0.24, 0.84))
+        inner = ax_y.inset_axes((0.78, 0.06, 0.21, 0.88))
         inner.plot(traj.y[:, 0], traj.y[:, 1], color=PEN_COLOR, linewidth=0.8)
         if primitive.junction_times.size:
             points = _interp_rows(primitive.junction_times, t, traj.y[:, :2])

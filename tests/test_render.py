@@ -1,0 +1,603 @@
+"""Outputs of handwriting (SVG, G-code, CSV, summary, PNG) on synthetic Handwriting."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import re
+import xml.etree.ElementTree as ET
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import dmpjoin
+from dmpjoin.errors import FileFormatError, InvalidParameterError
+from dmpjoin.handwriting.model import Handwriting, Layout, PenStroke
+from dmpjoin.render import (
+    handwriting_to_gcode,
+    handwriting_to_svg,
+    parse_gcode,
+    plot_handwriting,
+    plot_signals,
+    plot_trajectory,
+    read_path_csv,
+    read_svg_paths,
+    summary,
+    write_outputs,
+    write_path_csv,
+    write_summary,
+    write_svg,
+)
+from dmpjoin.trajectory import Trajectory
+
+SVG_NS = "{http://www.w3.org/2000/svg}"
+
+# --------------------------------------------------------------------------- fixtures
+
+Path2D = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+def make_trajectory(
+    t0: float, duration: float, n: int, path: Path2D, junctions: tuple[float, ...] = ()
+) -> Trajectory:
+    """A trajectory from an analytic path ``path(s) -> (y, yd)`` over local time s."""
+    s = np.linspace(0.0, duration, n)
+    y, yd = path(s)
+    ydd = np.gradient(yd, s, axis=0)
+    return Trajectory(s + t0, y, yd, ydd, np.asarray(junctions, dtype=float) + t0)
+
+
+def loops(offset: tuple[float, float], a: float = 10.0, b: float = 2.0, w: float = 8.0) -> Path2D:
+    """A prolate cycloid: x = a s - b sin(w s), y = b (1 - cos(w s)); loops as b w > a."""
+
+    def path(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        y = np.column_stack([a * s - b * np.sin(w * s), b * (1 - np.cos(w * s))])
+        yd = np.column_stack([a - b * w * np.cos(w * s), b * w * np.sin(w * s)])
+        return y + np.asarray(offset), yd
+
+    return path
+
+
+def line(start: tuple[float, float], velocity: tuple[float, float]) -> Path2D:
+    """Constant velocity from ``start``."""
+
+    def path(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        v = np.asarray(velocity, dtype=float)
+        return np.asarray(start) + s[:, None] * v, np.tile(v, (s.size, 1))
+
+    return path
+
+
+def wave(start: tuple[float, float], v0: float, amplitude: float, w: float, phi: float) -> Path2D:
+    """Along direction ``phi`` with speed ``v0 + amplitude cos(w s)`` (x = v0 s + A/w sin)."""
+    direction = np.array([np.cos(phi), np.sin(phi)])
+
+    def path(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        distance = v0 * s + amplitude / w * np.sin(w * s)
+        speed = v0 + amplitude * np.cos(w * s)
+        return np.asarray(start) + distance[:, None] * direction, speed[:, None] * direction
+
+    return path
+
+
+def travel_between(a: Trajectory, b: Trajectory, n: int = 20) -> Trajectory:
+    """Straight pen-up move, minimum-jerk in time, from the end of a to the start of b."""
+    t0, t1 = float(a.t[-1]), float(b.t[0])
+    u = np.linspace(0.0, 1.0, n)
+    shape = 10 * u**3 - 15 * u**4 + 6 * u**5
+    rate = (30 * u**2 - 60 * u**3 + 30 * u**4) / (t1 - t0)
+    delta = b.y[0] - a.y[-1]
+    y = a.y[-1] + shape[:, None] * delta
+    yd = rate[:, None] * delta
+    t = t0 + u * (t1 - t0)
+    return Trajectory(t, y, yd, np.gradient(yd, t, axis=0))
+
+
+def make_handwriting(strokes: list[PenStroke], text: str = "synthetic") -> Handwriting:
+    travels = tuple(
+        travel_between(a.trajectory, b.trajectory) for a, b in itertools.pairwise(strokes)
+    )
+    layout = Layout(x_height=5.0, line_width=100.0, line_spacing=12.0, lines=(text,))
+    return Handwriting(text, "overlap", tuple(strokes), travels, layout)
+
+
+@pytest.fixture
+def hw() -> Handwriting:
+    """Three strokes: a looped word, a vertical line (odd letters), a dot on line two."""
+    word = make_trajectory(0.0, 1.2, 241, loops((0.0, 0.0)), junctions=(0.4, 0.8))
+    bar = make_trajectory(1.5, 0.5, 101, line((14.0, 8.0), (0.0, -16.0)))
+    dot = make_trajectory(2.3, 0.05, 11, line((3.0, -12.0), (0.0, 0.0)))
+    strokes = [
+        PenStroke(word, "lll"),
+        PenStroke(bar, 'a&"<b>'),
+        PenStroke(dot, "."),
+    ]
+    return make_handwriting(strokes, text="lll & <b>")
+
+
+@pytest.fixture
+def empty() -> Handwriting:
+    return Handwriting("", "overlap", (), (), Layout(5.0, 100.0, 12.0))
+
+
+def distances_to_polyline(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
+    """Distance of each point (k, 2) to the nearest segment of a polyline (m, 2)."""
+    if polyline.shape[0] == 1:
+        return np.linalg.norm(points - polyline[0], axis=1)
+    a, b = polyline[:-1], polyline[1:]
+    ab = b - a
+    length2 = np.maximum((ab**2).sum(axis=1), 1e-300)
+    rel = points[:, None, :] - a[None, :, :]
+    s = np.clip((rel * ab[None]).sum(axis=2) / length2, 0.0, 1.0)
+    nearest = a[None] + s[..., None] * ab[None]
+    return np.linalg.norm(points[:, None, :] - nearest, axis=2).min(axis=1)
+
+
+def distances_to_points(points: np.ndarray, cloud: np.ndarray) -> np.ndarray:
+    """Distance of each point to the nearest point of ``cloud``."""
+    return np.linalg.norm(points[:, None, :] - cloud[None], axis=2).min(axis=1)
+
+
+# --------------------------------------------------------------------------- SVG
+
+
+@pytest.mark.parametrize("decimals", [3, 5])
+def test_svg_parses_back_to_the_strokes(hw: Handwriting, decimals: int) -> None:
+    strokes = read_svg_paths(handwriting_to_svg(hw, decimals=decimals))
+    assert len(strokes) == len(hw.strokes)
+    # Each coordinate is rounded once (origin offsets are rounded to the same grid).
+    tol = 0.5 * 10.0**-decimals + 1e-9
+    word, bar, dot = (s.trajectory.y for s in hw.strokes)
+    np.testing.assert_allclose(strokes[0], word, rtol=0, atol=tol)  # no collinear samples
+    # The straight bar keeps only its end points; the dot is a zero-length line.
+    np.testing.assert_allclose(strokes[1], bar[[0, -1]], rtol=0, atol=tol)
+    np.testing.assert_allclose(strokes[2], dot[[0, 0]], rtol=0, atol=tol)
+    for read, stroke in zip(strokes, hw.strokes, strict=True):
+        assert distances_to_polyline(stroke.trajectory.y, read).max() <= 2 * tol
+
+
+def test_svg_page_is_in_mm_with_y_flipped(hw: Handwriting) -> None:
+    margin = 7.5
+    text = handwriting_to_svg(hw, margin_mm=margin, stroke_width_mm=0.3)
+    root = ET.fromstring(text)
+    ys = np.concatenate([s.trajectory.y for s in hw.strokes])
+    width = ys[:, 0].max() - ys[:, 0].min() + 2 * margin
+    height = ys[:, 1].max() - ys[:, 1].min() + 2 * margin
+    assert root.get("width") == f"{float(root.get('viewBox', '').split()[2]):g}mm"
+    assert float(root.get("width", "")[:-2]) == pytest.approx(width, abs=1e-3)
+    assert float(root.get("height", "")[:-2]) == pytest.approx(height, abs=1e-3)
+    assert root.get("viewBox", "").split()[:2] == ["0", "0"]
+    paths = root.findall(f".//{SVG_NS}path")
+    assert [p.get("id") for p in paths] == ["stroke-0", "stroke-1", "stroke-2"]
+    assert [p.get("data-letters") for p in paths] == ["lll", 'a&"<b>', "."]
+    assert all(p.get("transform") is None for p in root.iter())
+    assert all(re.fullmatch(r"M [-\d. ]+ L [-\d. ]+", p.get("d", "")) for p in paths)
+    group = root.find(f"{SVG_NS}g")
+    assert group is not None and group.get("stroke-width") == "0.3"
+    # Raw page coordinates: inside the page, and the highest point is nearest the top.
+    page = [
+        np.array(p.get("d", "").replace("M", "").replace("L", "").split(), float) for p in paths
+    ]
+    page_xy = np.concatenate([c.reshape(-1, 2) for c in page])
+    assert page_xy.min() >= margin - 1e-3
+    assert page_xy[:, 0].max() <= width - margin + 1e-3
+    top_page_y = page_xy[:, 1].min()
+    assert top_page_y == pytest.approx(margin, abs=1e-3)
+    # The bar starts at the top (y = 8, the maximum) and its page y is the smallest.
+    assert page[1].reshape(-1, 2)[0, 1] == pytest.approx(top_page_y, abs=1e-3)
+
+
+def test_svg_tolerance_drops_samples_within_it(hw: Handwriting) -> None:
+    tolerance = 0.05
+    strokes = read_svg_paths(handwriting_to_svg(hw, tolerance_mm=tolerance, decimals=4))
+    word = hw.strokes[0].trajectory.y
+    assert 10 < strokes[0].shape[0] < word.shape[0] // 2
+    assert distances_to_polyline(word, strokes[0]).max() <= tolerance + 1e-4
+    assert distances_to_points(strokes[0], word).max() <= 1e-4  # kept points are samples
+
+
+def test_write_svg_file_and_empty_handwriting(
+    hw: Handwriting, empty: Handwriting, tmp_path: Path
+) -> None:
+    target = write_svg(hw, tmp_path / "sub" / "out.svg")
+    assert len(read_svg_paths(target)) == 3
+    assert read_svg_paths(str(target))[0].shape == hw.strokes[0].trajectory.y.shape
+    assert sorted(p.name for p in target.parent.iterdir()) == ["out.svg"]  # no temp files
+    assert read_svg_paths(handwriting_to_svg(empty)) == []
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("<svg", "not well-formed XML"),
+        ("<html></html>", "not an SVG"),
+        ('<svg xmlns="http://www.w3.org/2000/svg"><path d="M 0 0 C 1 1 2 2 3 3"/></svg>', "'C'"),
+        ('<svg><g transform="scale(2)"><path d="M 0 0 L 1 1"/></g></svg>', "transform"),
+        ('<svg><path d="M 0 0 L 1"/></svg>', "ends or breaks"),
+        ('<svg><path d="0 0 L 1 1"/></svg>', "must start with a move"),
+        ('<svg data-origin-x="left"><path d="M 0 0"/></svg>', "not numbers"),
+    ],
+)
+def test_read_svg_rejects_what_it_cannot_read(text: str, match: str) -> None:
+    with pytest.raises(FileFormatError, match=match):
+        read_svg_paths(text)
+
+
+def test_read_svg_handles_relative_and_axis_commands() -> None:
+    path = '<path d="M1 10 h2 v-3 l-1 1 z m 5 0 L 7 9"/>'
+    text = f'<svg data-origin-x="1" data-origin-y="10">{path}</svg>'
+    first, second = read_svg_paths(text)
+    np.testing.assert_allclose(first, [[0, 0], [2, 0], [2, 3], [1, 2], [0, 0]])
+    np.testing.assert_allclose(second, [[5, 0], [6, 1]])
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"margin_mm": -1.0}, "margin_mm"),
+        ({"stroke_width_mm": 0.0}, "stroke_width_mm"),
+        ({"decimals": 2.5}, "decimals must be an integer"),
+        ({"decimals": 20}, "between 0 and 12"),
+        ({"tolerance_mm": float("nan")}, "tolerance_mm"),
+    ],
+)
+def test_svg_rejects_bad_options(hw: Handwriting, options: dict, match: str) -> None:
+    with pytest.raises(InvalidParameterError, match=match):
+        handwriting_to_svg(hw, **options)
+
+
+# --------------------------------------------------------------------------- G-code
+
+ROUNDING = np.sqrt(2) * 0.5e-3  # decimals=3: a vertex moves at most this far
+
+
+@pytest.mark.parametrize(("scale", "origin"), [(1.0, (0.0, 0.0)), (2.5, (40.0, -15.0))])
+def test_gcode_parses_back_to_the_path(
+    hw: Handwriting, scale: float, origin: tuple[float, float]
+) -> None:
+    tolerance = 0.01
+    text = handwriting_to_gcode(hw, scale=scale, origin=origin, tolerance_mm=tolerance)
+    polylines = parse_gcode(text)
+    assert len(polylines) == len(hw.strokes)
+    for read, stroke in zip(polylines, hw.strokes, strict=True):
+        expected = np.asarray(origin) + scale * stroke.trajectory.y
+        # The written path stays within the tolerance of every sample ...
+        assert distances_to_polyline(expected, read).max() <= tolerance + ROUNDING
+        # ... and its vertices are samples (decimation keeps, never moves, points).
+        assert distances_to_points(read, expected).max() <= ROUNDING
+        np.testing.assert_allclose(read[0], expected[0], atol=ROUNDING)
+        np.testing.assert_allclose(read[-1], expected[-1], atol=ROUNDING)
+    # Decimation keeps the file small: the 241-sample looped stroke needs far fewer moves.
+    assert polylines[0].shape[0] < 241 // 2
+    assert polylines[1].shape[0] == 2  # a straight line is one move
+    assert polylines[2].shape[0] == 1  # a dot: pen down and up in place
+
+
+def test_gcode_program_structure(hw: Handwriting) -> None:
+    text = handwriting_to_gcode(hw, dwell_s=0.2, park=(0.0, 0.0))
+    lines = [line.split(";")[0].strip() for line in text.splitlines()]
+    lines = [line for line in lines if line]
+    assert lines[:4] == ["G21", "G90", "G94", "M3 S0"]
+    assert lines.count("M3 S1000") == 3
+    assert lines.count("M3 S0") == 4
+    assert lines.count("G4 P0.2") == 1 + 2 * 3
+    assert lines[-1] == "G0 X0 Y0"
+    for index, line in enumerate(lines):
+        if line == "M3 S1000":
+            assert lines[index - 1].startswith("G0 ")  # travel is rapid, pen up
+    allowed = ("G0 ", "G1 ", "G4 ", "M3 ", "G21", "G90", "G94")
+    assert all(line.startswith(allowed) for line in lines)
+    assert "lll & <b>" in text  # the text in a comment
+    no_dwell = handwriting_to_gcode(hw, dwell_s=0.0)
+    assert "G4" not in no_dwell
+
+
+def test_gcode_feed_follows_the_trajectory_speed() -> None:
+    speed = 20.0  # mm/s along a straight line
+    bar = make_trajectory(0.0, 1.0, 101, line((0.0, 0.0), (speed, 0.0)))
+    word = make_trajectory(1.5, 1.2, 241, loops((30.0, 0.0)))
+    hw = make_handwriting([PenStroke(bar, "l"), PenStroke(word, "lll")])
+    scale, tau = 0.5, 2.0
+    text = handwriting_to_gcode(hw, scale=scale, tau=tau, feed_min=10.0, feed_max=1e5)
+    feeds = [int(f) for f in re.findall(r"^G1 .* F(\d+)$", text, flags=re.M)]
+    assert feeds[0] == round(60 * speed * scale / tau)  # 300 mm/min
+    # The loop's speed a - b w cos(w s) runs from 6 to 26 mm/s: feeds stay inside.
+    loop_feeds = np.array(feeds[1:])
+    lo, hi = 60 * 6.0 * scale / tau, 60 * 26.0 * scale / tau
+    assert loop_feeds.min() >= lo - 1 and loop_feeds.max() <= hi + 1
+    assert loop_feeds.max() - loop_feeds.min() > 0.5 * (hi - lo)
+    clipped = handwriting_to_gcode(hw, feed_min=100.0, feed_max=500.0)
+    values = [int(f) for f in re.findall(r"F(\d+)", clipped.split("G21")[1])]
+    assert min(values) >= 100 and max(values) <= 500 and 500 in values
+
+
+def test_gcode_anchor_lower_left_and_custom_pen_commands(hw: Handwriting) -> None:
+    up, down = "G0 Z5", "G1 Z0 F800"
+    text = handwriting_to_gcode(hw, anchor="lower-left", origin=(10, 20), pen_up=up, pen_down=down)
+    polylines = parse_gcode(text, pen_up=up, pen_down=down)
+    points = np.concatenate(polylines)
+    np.testing.assert_allclose(points.min(axis=0), [10.0, 20.0], atol=ROUNDING)
+    assert len(polylines) == 3
+    assert parse_gcode(text) == []  # the default pen commands never appear
+
+
+def test_gcode_empty_handwriting(empty: Handwriting) -> None:
+    text = handwriting_to_gcode(empty)
+    assert "G21" in text and parse_gcode(text) == []
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"scale": 0.0}, "scale"),
+        ({"feed_min": 500.0, "feed_max": 100.0}, "feed_max"),
+        ({"feed_min": -1.0}, "feed_min"),
+        ({"anchor": "centre"}, "anchor"),
+        ({"origin": (1.0,)}, "origin"),
+        ({"park": (0.0, float("inf"))}, "park"),
+        ({"pen_up": "M3 S0\nM5"}, "pen_up"),
+        ({"pen_down": "  "}, "pen_down"),
+        ({"dwell_s": -0.1}, "dwell_s"),
+        ({"tau": 0}, "tau"),
+    ],
+)
+def test_gcode_rejects_bad_options(hw: Handwriting, options: dict, match: str) -> None:
+    with pytest.raises(InvalidParameterError, match=match):
+        handwriting_to_gcode(hw, **options)
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("G21\nG91\nG1 X1", "not supported"),
+        ("G20", "not supported"),
+        ("G2 X1 Y1 I1 J0", "not supported"),
+        ("G1 X1 Y?", "cannot parse"),
+    ],
+)
+def test_parse_gcode_rejects_what_it_cannot_read(text: str, match: str) -> None:
+    with pytest.raises(FileFormatError, match=match):
+        parse_gcode(text)
+
+
+def test_parse_gcode_modal_moves_and_comments() -> None:
+    text = "G0 X1 Y1\nm3 s1000 ; down\nG1 X2 (first)\nY3\nX4 Y4\nM3 S0\nG0 X9 Y9\n"
+    (polyline,) = parse_gcode(text)
+    np.testing.assert_allclose(polyline, [[1, 1], [2, 1], [2, 3], [4, 4]])
+
+
+# --------------------------------------------------------------------------- CSV
+
+
+def test_csv_round_trip(hw: Handwriting, tmp_path: Path) -> None:
+    path = write_path_csv(hw, tmp_path / "path.csv")
+    t, xy, pen = read_path_csv(path)
+    t0, xy0, pen0 = hw.timed_path()
+    np.testing.assert_allclose(t, t0, rtol=0, atol=0.5e-6 + 1e-12)
+    np.testing.assert_allclose(xy, xy0, rtol=0, atol=0.5e-6 + 1e-12)
+    np.testing.assert_array_equal(pen, pen0)
+    assert path.read_text().splitlines()[0] == "t,x,y,pen"
+    # Pen-down rows are exactly the strokes' samples.
+    assert int(pen.sum()) == sum(s.trajectory.n_steps for s in hw.strokes)
+
+
+def test_csv_empty_round_trip(empty: Handwriting, tmp_path: Path) -> None:
+    t, xy, pen = read_path_csv(write_path_csv(empty, tmp_path / "path.csv"))
+    assert t.shape == (0,) and xy.shape == (0, 2) and pen.shape == (0,)
+
+
+def test_csv_truncated_file_raises(hw: Handwriting, tmp_path: Path) -> None:
+    path = write_path_csv(hw, tmp_path / "path.csv")
+    text = path.read_text()
+    cut = len(text) // 2
+    while text[cut - 1] == "\n":
+        cut += 1
+    path.write_text(text[:cut])
+    with pytest.raises(FileFormatError, match="truncated"):
+        read_path_csv(path)
+
+
+@pytest.mark.parametrize(
+    ("content", "match"),
+    [
+        ("", "empty file"),
+        ("x,y\n1,2\n", "header must be"),
+        ("t,x,y,pen\n0,1,2,1\n1,2,3\n", "line 3 has 3 field"),
+        ("t,x,y,pen\n0,1,2,1\n\n", "line 3 has 1 field"),
+        ("t,x,y,pen\n0,1,two,1\n", "line 2 holds a value that is not a number"),
+        ("t,x,y,pen\n0,1,nan,1\n", "NaN or infinite"),
+        ("t,x,y,pen\n0,1,2,2\n", "pen must be 0 or 1"),
+        ("t,x,y,pen\n1,1,2,1\n0.5,1,2,1\n", "line 3: time decreases"),
+        ("t,x,y,pen\n0,1,2,1", "truncated"),
+    ],
+)
+def test_csv_malformed_raises(tmp_path: Path, content: str, match: str) -> None:
+    path = tmp_path / "bad.csv"
+    path.write_text(content)
+    with pytest.raises(FileFormatError, match=match):
+        read_path_csv(path)
+
+
+# --------------------------------------------------------------------------- summary
+
+
+def test_summary_junction_speeds_on_a_known_case(tmp_path: Path) -> None:
+    # Speed v0 + A cos(w s) over one period: the junction at s = pi / w (a sample, since
+    # the grid has an even number of intervals) is the slowest point, v0 - A; the median
+    # of the sampled speed is v0 up to one grid step of the cosine (A * 2 pi / N).
+    v0, amplitude, period, n = 30.0, 12.0, 1.0, 401
+    w = 2 * np.pi / period
+    first = make_trajectory(
+        0.0, period, n, wave((0.0, 0.0), v0, amplitude, w, 0.3), junctions=(period / 2,)
+    )
+    # A second stroke with a junction at s = period / 4, where the speed is exactly v0.
+    second = make_trajectory(
+        2.0, period, n, wave((0.0, -12.0), v0, 6.0, w, 0.0), junctions=(period / 4,)
+    )
+    hw = make_handwriting([PenStroke(first, "ab"), PenStroke(second, "cd")])
+    result = summary(hw)
+    assert result["n_strokes"] == 2
+    assert result["n_junctions"] == 2
+    assert result["duration_s"] == pytest.approx(2.0 + period)
+    median_tol = amplitude * 2 * np.pi / (n - 1)
+    one, two = result["strokes"]
+    assert one["letters"] == "ab" and two["letters"] == "cd"
+    assert one["start_s"] == 0.0 and one["end_s"] == pytest.approx(period)
+    assert two["start_s"] == pytest.approx(2.0) and two["duration_s"] == pytest.approx(period)
+    assert one["median_speed_mm_s"] == pytest.approx(v0, abs=median_tol)
+    (junction,) = one["junctions"]
+    assert junction["time_s"] == pytest.approx(period / 2)
+    assert junction["speed_mm_s"] == pytest.approx(v0 - amplitude, abs=1e-9)
+    assert junction["speed_ratio"] == pytest.approx((v0 - amplitude) / v0, rel=median_tol / v0)
+    assert two["junctions"][0]["speed_mm_s"] == pytest.approx(v0, abs=1e-9)
+    assert result["min_junction_speed_ratio"] == junction["speed_ratio"]
+    # Path length of the first stroke: v0 * period (the sine term integrates to zero).
+    assert one["length_mm"] == pytest.approx(v0 * period, rel=1e-4)
+    written = write_summary(hw, tmp_path / "summary.json")
+    assert json.loads(written.read_text()) == json.loads(json.dumps(result))
+
+
+def test_summary_without_junctions(empty: Handwriting) -> None:
+    result = summary(empty)
+    assert result["n_strokes"] == 0 and result["n_junctions"] == 0
+    assert result["min_junction_speed_ratio"] is None and result["duration_s"] == 0.0
+
+
+# --------------------------------------------------------------------------- write_outputs
+
+
+def test_write_outputs_writes_every_format(hw: Handwriting, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    written = write_outputs(hw, out, gcode={"scale": 2.0}, png={"dpi": 60})
+    assert set(written) == {"svg", "png", "gcode", "csv", "summary"}
+    names = {p.name for p in out.iterdir()}
+    assert names == {
+        "handwriting.svg",
+        "handwriting.png",
+        "handwriting.gcode",
+        "path.csv",
+        "summary.json",
+    }
+    assert all(p.stat().st_size > 0 for p in written.values())
+    polylines = parse_gcode(written["gcode"].read_text())
+    np.testing.assert_allclose(polylines[0][0], 2.0 * hw.strokes[0].trajectory.y[0], atol=1e-3)
+    assert json.loads(written["summary"].read_text())["n_strokes"] == 3
+
+
+def test_write_outputs_subset(hw: Handwriting, tmp_path: Path) -> None:
+    written = write_outputs(hw, tmp_path, formats=("csv",))
+    assert set(written) == {"csv", "summary"}
+    assert {p.name for p in tmp_path.iterdir()} == {"path.csv", "summary.json"}
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        (
+            {"formats": ("svg", "pdf")},
+            r"unknown output format\(s\) 'pdf'; valid formats are "
+            r"'svg', 'png', 'gcode', 'csv'",
+        ),
+        ({"formats": ("svg",), "gif": {}}, r"options for unknown format\(s\) 'gif'"),
+        ({"formats": ("svg",), "svg": 3}, "must be a dict"),
+        ({"formats": ("svg",), "svg": {"margin": 3}}, "margin"),
+    ],
+)
+def test_write_outputs_rejects_bad_arguments(
+    hw: Handwriting, tmp_path: Path, kwargs: dict, match: str
+) -> None:
+    with pytest.raises((InvalidParameterError, TypeError), match=match):
+        write_outputs(hw, tmp_path, **kwargs)
+
+
+# --------------------------------------------------------------------------- plots
+
+
+def test_plot_handwriting_writes_a_png(hw: Handwriting, tmp_path: Path) -> None:
+    path = tmp_path / "fig.png"
+    fig = plot_handwriting(hw, path, dpi=80)
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+    ax_path, ax_vx, ax_vy = fig.axes
+    assert ax_path.get_aspect() == 1.0
+    # Two junctions: two red dots on the path and a vertical line each on both profiles.
+    dots = [line for line in ax_path.lines if line.get_label() == "junction"]
+    assert len(dots) == 1 and len(dots[0].get_xdata()) == 2
+    expected, _ = loops((0.0, 0.0))(np.array([0.4, 0.8]))  # junction times are samples
+    np.testing.assert_allclose(dots[0].get_xydata(), expected, atol=1e-9)
+    # The full stop is drawn as a dot of its own.
+    (full_stop,) = [line for line in ax_path.lines if line.get_marker() == "o" and line not in dots]
+    assert (full_stop.get_xdata()[0], full_stop.get_ydata()[0]) == (3.0, -12.0)
+    assert len(ax_vx.patches) == len(hw.travels)  # pen-up time shaded
+    for ax in (ax_vx, ax_vy):
+        vertical = [line for line in ax.lines if np.ptp(line.get_xdata()) == 0]
+        assert [line.get_xdata()[0] for line in vertical] == pytest.approx([0.4, 0.8])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fig.png"]
+
+
+def test_plots_do_not_touch_pyplot(hw: Handwriting) -> None:
+    import matplotlib.pyplot as plt
+
+    before = plt.get_fignums()
+    plot_handwriting(hw)
+    assert plt.get_fignums() == before
+
+
+def test_plot_handwriting_on_a_given_figure(hw: Handwriting, empty: Handwriting) -> None:
+    from matplotlib.figure import Figure
+
+    fig = Figure()
+    assert plot_handwriting(hw, fig=fig) is fig
+    assert len(plot_handwriting(empty).axes) == 3
+
+
+@pytest.fixture(scope="module")
+def joined() -> dmpjoin.Primitive:
+    t = np.linspace(0.0, 1.0, 201)
+    first = dmpjoin.Demonstration(t, np.column_stack([np.sin(np.pi * t), t**2]))
+    second = dmpjoin.Demonstration(t, np.column_stack([1 - t, np.sin(2 * np.pi * t)]))
+    config = dmpjoin.ModifiedDMP(n_kernels=10)
+    return dmpjoin.join([dmpjoin.fit(first, config), dmpjoin.fit(second, config)])
+
+
+def test_plot_signals_draws_the_panels_of_fig2(joined: dmpjoin.Primitive) -> None:
+    axes = plot_signals(joined, dim=1)
+    assert len(axes) == 5
+    ax_v, ax_r, ax_k, ax_y, ax_yd = axes
+    t = ax_v.lines[0].get_xdata()
+    np.testing.assert_allclose(ax_r.lines[0].get_ydata(), joined.goal_function(t)[:, 1])
+    assert t[-1] == pytest.approx(1.1 * joined.duration, abs=joined.dt)
+    kernel_lines = [line for line in ax_k.lines if np.ptp(line.get_xdata()) > 0]
+    assert len(kernel_lines) == joined.n_kernels == 20
+    # The weighted kernels sum to the forcing term (alpha_w = 1).
+    total = np.sum([line.get_ydata() for line in kernel_lines], axis=0)
+    np.testing.assert_allclose(total, joined.forcing(np.asarray(t))[:, 1], atol=1e-9)
+    junction_lines = [line for line in ax_yd.lines if np.ptp(line.get_xdata()) == 0]
+    assert [line.get_xdata()[0] for line in junction_lines] == pytest.approx(
+        list(joined.junction_times)
+    )
+    assert len(ax_y.child_axes) == 1  # the inset path
+
+
+def test_plot_signals_on_given_axes_and_errors(joined: dmpjoin.Primitive) -> None:
+    from matplotlib.figure import Figure
+
+    axes = Figure().subplots(5, 1)
+    assert list(plot_signals(joined, axes, inset=False)) == list(axes)
+    with pytest.raises(InvalidParameterError, match="dim must be between 0 and 1"):
+        plot_signals(joined, dim=2)
+    with pytest.raises(InvalidParameterError, match="needs a sequence of 5 axes"):
+        plot_signals(joined, axes[:2])
+
+
+def test_plot_trajectory_with_demo_and_junctions(joined: dmpjoin.Primitive) -> None:
+    traj = joined.rollout()
+    demo = dmpjoin.Demonstration(traj.t, traj.y)
+    ax_pos, ax_speed = plot_trajectory(traj, demo)
+    assert len(ax_pos.get_lines()) >= 2 * traj.n_dims
+    dots = [line for line in ax_speed.lines if line.get_marker() == "o"]
+    np.testing.assert_allclose(dots[0].get_xdata(), traj.junction_times)
+    with pytest.raises(InvalidParameterError, match="needs a sequence of 2 axes"):
+        plot_trajectory(traj, ax=[ax_pos])
