@@ -601,3 +601,53 @@ def test_plot_trajectory_with_demo_and_junctions(joined: dmpjoin.Primitive) -> N
     np.testing.assert_allclose(dots[0].get_xdata(), traj.junction_times)
     with pytest.raises(InvalidParameterError, match="needs a sequence of 2 axes"):
         plot_trajectory(traj, ax=[ax_pos])
+
+
+# --------------------------------------------------------------------------- CLI
+
+
+def test_cli_plot_writes_a_figure(
+    joined: dmpjoin.Primitive, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from dmpjoin.cli import main
+
+    model = tmp_path / "joined.json"
+    dmpjoin.save(joined, model)
+    for kind, name in (("signals", "fig.png"), ("trajectory", "traj.svg")):
+        target = tmp_path / name
+        assert main(["plot", str(model), "-o", str(target), "--kind", kind, "--dpi", "50"]) == 0
+        assert target.stat().st_size > 1000
+    assert (tmp_path / "fig.png").read_bytes()[:4] == b"\x89PNG"
+    assert "fig.png: signals" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("extra", "match"),
+    [
+        (["--dim", "5"], "dim must be between 0 and 1"),
+        (["-o", "figure.gif"], "cannot tell the figure format"),
+    ],
+)
+def test_cli_plot_errors_are_one_line(
+    joined: dmpjoin.Primitive,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    extra: list[str],
+    match: str,
+) -> None:
+    from dmpjoin.cli import main
+
+    model = tmp_path / "joined.json"
+    dmpjoin.save(joined, model)
+    argv = ["plot", str(model), "-o", str(tmp_path / "fig.png"), *extra]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("dmpjoin: error: ") and match in err and err.count("\n") == 1
+    assert not (tmp_path / "fig.png").exists()
+
+
+def test_cli_plot_missing_model(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from dmpjoin.cli import main
+
+    assert main(["plot", str(tmp_path / "none.json"), "-o", str(tmp_path / "f.png")]) == 2
+    assert "none.json" in capsys.readouterr().err
