@@ -6,14 +6,20 @@ import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
+from scipy import linalg, sparse
 from scipy.special import expit
 
-from ._validation import as_vector, positive_float
+from . import kernels
+from ._validation import FloatArray, as_vector, positive_float
 from .errors import DimensionMismatchError, InvalidParameterError
 from .primitive import ModifiedDMP, Primitive
 from .trajectory import Trajectory
 
-__all__ = ["join", "join_simple"]
+__all__ = ["WEIGHT_MODES", "join", "join_simple"]
+
+WEIGHT_MODES = ("refit", "concatenate")
+#: Relative ridge of the refit's normal equations (guards kernels with little support).
+REFIT_RIDGE = 1e-10
 
 
 def _check_sequence(primitives: Sequence[Primitive]) -> list[Primitive]:
@@ -42,7 +48,7 @@ def join(
     primitives: Sequence[Primitive],
     *,
     keep_positions: bool = False,
-    compensate_gate: bool = True,
+    weights: str = "refit",
 ) -> Primitive:
     """Join modified primitives into one by overlapping kernels (Eqs. 15–20).
 
@@ -53,12 +59,16 @@ def join(
     keep_positions : bool, default=False
         False places each primitive to start where the previous one ends (its whole
         goal function translated); True keeps each one's own start and goal.
-    compensate_gate : bool, default=True
-        Each primitive learned its last kernels under its own sigmoid gate, which falls
-        to 0.5 at its end; inside the joined primitive the gate there is ~1. True
-        multiplies every weight by the ratio of the primitive's own gate to the joined
-        gate at the kernel's centre, so ``v w`` at each centre is kept (an extension).
-        False concatenates the weights as they are (Eq. 19, the paper).
+    weights : {"refit", "concatenate"}, default="refit"
+        ``"concatenate"``: the learned weights as they are (Eq. 19, the paper).
+        ``"refit"``: the weights are re-estimated, by banded least squares on the joined
+        kernels, so that the joined forcing term equals each primitive's own forcing
+        ``f_j = v_j psi_j w_j / sum psi_j`` on its own interval (an extension). Eq. 19
+        keeps each primitive's weights but not its forcing: near a junction the
+        primitive's own gate had dropped to 0.5 and its kernels were normalised among
+        themselves only, so concatenated weights push differently there. Refitting
+        restores the forcing each primitive learned, and with it position and velocity
+        at the junctions. Cost stays linear in the number of primitives.
 
     Returns
     -------
@@ -77,6 +87,8 @@ def join(
         :func:`join_simple`), or different gains.
     """
     items = _check_sequence(primitives)
+    if weights not in WEIGHT_MODES:
+        raise InvalidParameterError(f"unknown weights mode {weights!r}; use one of {WEIGHT_MODES}")
     for index, p in enumerate(items):
         if not isinstance(p.config, ModifiedDMP):
             raise InvalidParameterError(
@@ -103,12 +115,7 @@ def join(
     centres = (offset_k + centres_own * duration_k) / total
     widths = np.concatenate([p.widths for p in items]) * duration_k / total
     alpha_w = np.repeat([p.config.alpha_w for p in items], n_per)  # type: ignore[union-attr]
-    weights = np.concatenate([p.weights for p in items]) * alpha_w[:, None]
-    if compensate_gate:
-        steep = cfg.gate_steepness
-        own_gate = expit(-steep * (centres_own * duration_k - duration_k))
-        joined_gate = expit(-steep * (centres * total - total))
-        weights *= (own_gate / joined_gate)[:, None]
+    concatenated = np.concatenate([p.weights for p in items]) * alpha_w[:, None]
     starts = [p.segment_starts for p in items]
     goals = [p.segment_goals for p in items]
     if not keep_positions:
@@ -121,9 +128,9 @@ def join(
         goals_arr = np.concatenate(goals) + shift_seg
     else:
         starts_arr, goals_arr = np.concatenate(starts), np.concatenate(goals)
-    return Primitive(
+    joined = Primitive(
         config=dataclasses.replace(cfg, alpha_w=1.0),
-        weights=weights,
+        weights=concatenated,
         centres=centres,
         widths=widths,
         segment_durations=np.concatenate([p.segment_durations for p in items]),
@@ -133,8 +140,53 @@ def join(
         end_velocity=items[-1].end_velocity,
         dt=min(p.dt for p in items),
         names=first.names,
-        info={"method": "join", "n_joined": len(items), "compensate_gate": compensate_gate},
+        info={"method": "join", "n_joined": len(items), "weights": weights},
     )
+    if weights == "concatenate":
+        return joined
+    return dataclasses.replace(joined, weights=_refit_weights(items, joined))
+
+
+def _refit_weights(items: list[Primitive], joined: Primitive) -> FloatArray:
+    """Least-squares weights whose joined forcing matches every part's own forcing.
+
+    The target is evaluated with one banded kernel matrix in which each part's kernels
+    sit on its own copy of normalised time, ``j * gap + t_local / T_j``, with gaps wide
+    enough that kernels of different parts never meet (each part normalised alone).
+    """
+    step = joined.dt
+    total = joined.base_duration
+    n_steps = max(2, round(total / step) + 1)
+    t = np.linspace(0.0, total, n_steps)
+    durations = np.array([p.base_duration for p in items])
+    ends = np.cumsum(durations)
+    part = np.clip(np.searchsorted(ends, t, side="right"), 0, len(items) - 1)
+    local_t = np.clip(t - (ends - durations)[part], 0.0, durations[part])
+    n_per = np.array([p.n_kernels for p in items])
+    own_widths = np.concatenate([p.widths for p in items])
+    gap = 2.0 + 2.0 * kernels.BAND * float(own_widths.max())
+    x_block = part * gap + local_t / durations[part]
+    centres_block = np.repeat(np.arange(len(items)) * gap, n_per) + np.concatenate(
+        [p.centres for p in items]
+    )
+    psi_own, own_sums = kernels.time_kernels(x_block, centres_block, own_widths)
+    steepness = np.array([p.config.gate_steepness for p in items])  # type: ignore[union-attr]
+    alpha_w = np.array([p.config.alpha_w for p in items])  # type: ignore[union-attr]
+    own_gate = alpha_w[part] * expit(-steepness[part] * (local_t - durations[part])) / own_sums
+    target = own_gate[:, None] * (psi_own @ np.concatenate([p.weights for p in items]))
+    psi, row_sums = joined.time_kernels(t, 1.0)
+    basis = sparse.diags(joined.gate(t, 1.0) / row_sums) @ psi
+    normal = (basis.T @ basis).tocoo()
+    rhs = np.asarray(basis.T @ target)
+    bandwidth = int(np.abs(normal.row - normal.col).max())
+    banded = np.zeros((bandwidth + 1, normal.shape[0]))
+    upper = normal.col >= normal.row
+    # upper banded storage of a symmetric matrix: banded[u + i - j, j] = A[i, j]
+    banded[bandwidth + normal.row[upper] - normal.col[upper], normal.col[upper]] = normal.data[
+        upper
+    ]
+    banded[bandwidth] += REFIT_RIDGE * float(banded[bandwidth].mean())
+    return np.asarray(linalg.solveh_banded(banded, rhs)).reshape(joined.weights.shape)
 
 
 def join_simple(

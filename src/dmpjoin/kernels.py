@@ -22,10 +22,14 @@ __all__ = [
     "modified_centres",
     "normalised_time_kernels",
     "phase_kernels",
+    "time_kernels",
 ]
 
-#: Half-width of a kernel's band, in kernel widths: exp(-BAND**2 / 2) < 1.3e-14.
-BAND = 8.0
+#: Half-width of a kernel's band, in kernel widths: exp(-BAND**2 / 2) < 2e-10.
+BAND = 6.75
+#: Squared distance (in widths) from the nearest centre beyond which rows are shifted
+#: before exponentiation, so that narrow kernels cannot all underflow to 0.
+UNDERFLOW_GUARD = 1000.0
 #: sigma * (n - 1) of the paper's defaults (sigma = 0.05, n = 15): how much
 #: neighbouring kernels overlap. The default width keeps it for any n.
 REFERENCE_OVERLAP = 0.05 * 14
@@ -60,10 +64,13 @@ def default_sigma(n_kernels: int) -> float:
     return 0.5 if n_kernels == 1 else REFERENCE_OVERLAP / (n_kernels - 1)
 
 
-def normalised_time_kernels(
+def time_kernels(
     x: FloatArray, centres: FloatArray, sigmas: FloatArray
-) -> sparse.csc_matrix:
-    """Normalised Gaussian kernels ``psi_i / sum_j psi_j`` on normalised time ``x`` (Eq. 10).
+) -> tuple[sparse.csc_matrix, FloatArray]:
+    """Banded Gaussian kernels on normalised time and their row sums (Eq. 10).
+
+    The normalised kernels are ``psi / row_sums[:, None]``; keeping them apart lets a
+    forcing term divide the ``(n_steps, n_dims)`` product instead of every entry.
 
     Parameters
     ----------
@@ -76,44 +83,59 @@ def normalised_time_kernels(
 
     Returns
     -------
-    sparse matrix of shape (n_steps, n_kernels)
-        Rows sum to 1. Entries further than ``BAND`` widths from a kernel's centre (and
-        beyond its neighbouring centres) are left out; they are below 1.3e-14 of the
-        kernel's peak.
-
-    Notes
-    -----
-    Each row is a softmax of ``-(x - c_i)^2 / (2 sigma_i^2)`` stabilised by the row's
-    value at its neighbouring centres, so the normalisation never divides 0 by 0.
+    psi : sparse matrix of shape (n_steps, n_kernels)
+        ``exp(-(x - c_i)^2 / (2 sigma_i^2) - m(x))`` within ``BAND`` widths of each
+        centre (and at least up to the neighbouring centres); ``m(x)`` is a per-sample
+        shift, the larger log-activation of the two centres around ``x`` when that is
+        needed to avoid underflow (tiny widths), else 0. Left-out entries are below
+        ``exp(-BAND**2 / 2)`` of the kernel's peak.
+    row_sums : array of shape (n_steps,)
+        Positive, so normalising never divides 0 by 0.
     """
     n_steps, n_kernels = x.shape[0], centres.shape[0]
     gaps = np.diff(centres)
-    reach_left = np.concatenate([[0.0], gaps])
-    reach_right = np.concatenate([gaps, [0.0]])
-    half_left = np.maximum(BAND * sigmas, reach_left)
-    half_right = np.maximum(BAND * sigmas, reach_right)
+    half_left = np.maximum(BAND * sigmas, np.concatenate([[0.0], gaps]))
+    half_right = np.maximum(BAND * sigmas, np.concatenate([gaps, [0.0]]))
     lo = np.searchsorted(x, centres - half_left, side="left")
     hi = np.searchsorted(x, centres + half_right, side="right")
-    if n_kernels:
-        lo[0] = 0
-        hi[-1] = n_steps
+    lo[0], hi[-1] = 0, n_steps
     counts = hi - lo
     colptr = np.concatenate([[0], np.cumsum(counts)])
-    total = int(colptr[-1])
-    rows = np.repeat(lo - colptr[:-1], counts) + np.arange(total)
-    cols = np.repeat(np.arange(n_kernels), counts)
-    log_psi = -0.5 * ((x[rows] - centres[cols]) / sigmas[cols]) ** 2
-    # stabiliser: the larger log-activation of the two centres around each sample
+    rows = np.arange(int(colptr[-1]))
+    rows += np.repeat(lo - colptr[:-1], counts)
+    scale = np.repeat(1.0 / (np.sqrt(2.0) * sigmas), counts)
+    arg = x[rows]
+    arg -= np.repeat(centres, counts)
+    arg *= scale
+    np.square(arg, out=arg)
+    # the two centres around each sample always lie in its row: their larger
+    # log-activation bounds the row's maximum from below
     right = np.clip(np.searchsorted(centres, x, side="left"), 0, n_kernels - 1)
     left = np.clip(right - 1, 0, n_kernels - 1)
-    neighbour = np.maximum(
-        -0.5 * ((x - centres[left]) / sigmas[left]) ** 2,
-        -0.5 * ((x - centres[right]) / sigmas[right]) ** 2,
+    near = np.minimum(
+        ((x - centres[left]) / sigmas[left]) ** 2, ((x - centres[right]) / sigmas[right]) ** 2
     )
-    data = np.exp(log_psi - neighbour[rows])
+    if near.max() > UNDERFLOW_GUARD:
+        arg -= 0.5 * near[rows]
+    data = np.exp(np.negative(arg, out=arg), out=arg)
     row_sums = np.bincount(rows, weights=data, minlength=n_steps)
-    data /= row_sums[rows]
-    return sparse.csc_matrix((data, rows, colptr), shape=(n_steps, n_kernels))
+    return sparse.csc_matrix((data, rows, colptr), shape=(n_steps, n_kernels)), row_sums
+
+
+def normalised_time_kernels(
+    x: FloatArray, centres: FloatArray, sigmas: FloatArray
+) -> sparse.csc_matrix:
+    """Normalised Gaussian kernels ``psi_i / sum_j psi_j`` on normalised time (Eq. 10).
+
+    Parameters are those of :func:`time_kernels`.
+
+    Returns
+    -------
+    sparse matrix of shape (n_steps, n_kernels)
+        Every row sums to 1, however far past the end or however narrow the kernels.
+    """
+    psi, row_sums = time_kernels(x, centres, sigmas)
+    return sparse.csc_matrix(sparse.diags(1.0 / row_sums) @ psi)
 
 
 def phase_kernels(v: FloatArray, centres: FloatArray, h: FloatArray) -> FloatArray:

@@ -335,11 +335,20 @@ class Primitive:
         self, t: FloatArray, tau: float | None = None, alpha_w: float | None = None
     ) -> FloatArray:
         """Forcing term f(t), shape (n_steps, n_dims) (Eq. 5 or Eq. 9)."""
-        scale = 1.0
-        if isinstance(self.config, ModifiedDMP):
-            scale = self.config.alpha_w if alpha_w is None else alpha_w
-        psi = self.kernel_matrix(t, tau)
-        return np.asarray(scale * self.gate(t, tau)[:, None] * (psi @ self.weights))
+        tau = self.config.tau if tau is None else tau
+        gate = self.gate(t, tau)
+        if isinstance(self.config, OriginalDMP):
+            psi = kernels.phase_kernels(gate, self.centres, self.widths)
+            return np.asarray(gate[:, None] * (psi @ self.weights))
+        scale = self.config.alpha_w if alpha_w is None else alpha_w
+        psi, row_sums = self.time_kernels(t, tau)
+        return np.asarray((scale * gate / row_sums)[:, None] * (psi @ self.weights))
+
+    def time_kernels(self, t: FloatArray, tau: float | None = None) -> tuple[Any, FloatArray]:
+        """Modified DMP only: banded kernels and row sums, see :func:`kernels.time_kernels`."""
+        tau = self.config.tau if tau is None else tau
+        x = np.minimum(t / (tau * self.base_duration), 1.0)
+        return kernels.time_kernels(x, self.centres, self.widths)
 
     # ------------------------------------------------------------------ generalisation
     def moved(self, start: ArrayLike | None = None, goal: ArrayLike | None = None) -> Primitive:
