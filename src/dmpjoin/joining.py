@@ -12,6 +12,7 @@ from scipy.special import expit
 from . import kernels
 from ._validation import FloatArray, as_vector, positive_float
 from .errors import DimensionMismatchError, InvalidParameterError
+from .kernels import IntArray
 from .primitive import ModifiedDMP, Primitive
 from .trajectory import Trajectory
 
@@ -169,22 +170,32 @@ def _refit_weights(items: list[Primitive], joined: Primitive) -> FloatArray:
     centres_block = np.repeat(np.arange(len(items)) * gap, n_per) + np.concatenate(
         [p.centres for p in items]
     )
-    psi_own, own_sums = kernels.time_kernels(x_block, centres_block, own_widths)
     steepness = np.array([p.config.gate_steepness for p in items])  # type: ignore[union-attr]
     alpha_w = np.array([p.config.alpha_w for p in items])  # type: ignore[union-attr]
-    own_gate = alpha_w[part] * expit(-steepness[part] * (local_t - durations[part])) / own_sums
-    target = own_gate[:, None] * (psi_own @ np.concatenate([p.weights for p in items]))
-    psi, row_sums = joined.time_kernels(t, 1.0)
-    basis = sparse.diags(joined.gate(t, 1.0) / row_sums) @ psi
-    normal = (basis.T @ basis).tocoo()
-    rhs = np.asarray(basis.T @ target)
-    bandwidth = int(np.abs(normal.row - normal.col).max())
-    banded = np.zeros((bandwidth + 1, normal.shape[0]))
-    upper = normal.col >= normal.row
+    own_gate = alpha_w[part] * expit(-steepness[part] * (local_t - durations[part]))
+    own_weights = np.concatenate([p.weights for p in items])
+    target = np.empty((n_steps, joined.n_dims))
+    for r0, r1, k0, psi, sums in kernels.time_kernel_blocks(x_block, centres_block, own_widths):
+        w = own_weights[k0 : k0 + psi.shape[1]]
+        target[r0:r1] = (own_gate[r0:r1] / sums)[:, None] * (psi @ w)
+    # normal equations of the joined basis, accumulated block by block in banded form
+    gate = joined.gate(t, 1.0)
+    n_kernels = joined.n_kernels
+    rhs = np.zeros((n_kernels, joined.n_dims))
+    entries: list[tuple[IntArray, IntArray, FloatArray]] = []
+    for r0, r1, k0, psi, sums in joined.time_kernel_blocks(t, 1.0):
+        basis = sparse.diags(gate[r0:r1] / sums) @ psi
+        rhs[k0 : k0 + psi.shape[1]] += basis.T @ target[r0:r1]
+        block = (basis.T @ basis).tocoo()
+        upper = block.col >= block.row
+        entries.append((block.row[upper] + k0, block.col[upper] + k0, block.data[upper]))
+    rows = np.concatenate([e[0] for e in entries])
+    cols = np.concatenate([e[1] for e in entries])
+    data = np.concatenate([e[2] for e in entries])
+    bandwidth = int((cols - rows).max())
     # upper banded storage of a symmetric matrix: banded[u + i - j, j] = A[i, j]
-    banded[bandwidth + normal.row[upper] - normal.col[upper], normal.col[upper]] = normal.data[
-        upper
-    ]
+    banded = np.zeros((bandwidth + 1, n_kernels))
+    np.add.at(banded, (bandwidth + rows - cols, cols), data)
     banded[bandwidth] += REFIT_RIDGE * float(banded[bandwidth].mean())
     return np.asarray(linalg.solveh_banded(banded, rhs)).reshape(joined.weights.shape)
 

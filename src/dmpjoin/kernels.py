@@ -9,11 +9,16 @@ with the length of the sequence.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
+from numpy.typing import NDArray
 from scipy import sparse
 
 from ._validation import FloatArray
 from .errors import InvalidParameterError
+
+IntArray = NDArray[np.int64]
 
 __all__ = [
     "BAND",
@@ -22,6 +27,7 @@ __all__ = [
     "modified_centres",
     "normalised_time_kernels",
     "phase_kernels",
+    "time_kernel_blocks",
     "time_kernels",
 ]
 
@@ -30,6 +36,8 @@ BAND = 6.75
 #: Squared distance (in widths) from the nearest centre beyond which rows are shifted
 #: before exponentiation, so that narrow kernels cannot all underflow to 0.
 UNDERFLOW_GUARD = 1000.0
+#: Matrix entries per block of rows in :func:`time_kernel_blocks`.
+BLOCK_ENTRIES = 1 << 20
 #: sigma * (n - 1) of the paper's defaults (sigma = 0.05, n = 15): how much
 #: neighbouring kernels overlap. The default width keeps it for any n.
 REFERENCE_OVERLAP = 0.05 * 14
@@ -64,13 +72,24 @@ def default_sigma(n_kernels: int) -> float:
     return 0.5 if n_kernels == 1 else REFERENCE_OVERLAP / (n_kernels - 1)
 
 
-def time_kernels(
-    x: FloatArray, centres: FloatArray, sigmas: FloatArray
-) -> tuple[sparse.csc_matrix, FloatArray]:
-    """Banded Gaussian kernels on normalised time and their row sums (Eq. 10).
+def _support(x: FloatArray, centres: FloatArray, sigmas: FloatArray) -> tuple[IntArray, IntArray]:
+    """Row range ``[lo_i, hi_i)`` of each kernel's band on the grid ``x``."""
+    gaps = np.diff(centres)
+    half_left = np.maximum(BAND * sigmas, np.concatenate([[0.0], gaps]))
+    half_right = np.maximum(BAND * sigmas, np.concatenate([gaps, [0.0]]))
+    lo = np.searchsorted(x, centres - half_left, side="left")
+    hi = np.searchsorted(x, centres + half_right, side="right")
+    lo[0], hi[-1] = 0, x.shape[0]
+    return lo, hi
 
-    The normalised kernels are ``psi / row_sums[:, None]``; keeping them apart lets a
-    forcing term divide the ``(n_steps, n_dims)`` product instead of every entry.
+
+def time_kernel_blocks(
+    x: FloatArray, centres: FloatArray, sigmas: FloatArray, max_entries: int = BLOCK_ENTRIES
+) -> Iterator[tuple[int, int, int, sparse.csc_matrix, FloatArray]]:
+    """Banded Gaussian kernels on normalised time (Eq. 10), block by block of rows.
+
+    Long sequences are processed in blocks of about ``max_entries`` matrix entries, so the
+    working set stays small and the cost grows linearly with the number of samples.
 
     Parameters
     ----------
@@ -80,46 +99,70 @@ def time_kernels(
         Non-decreasing centres ``c'`` (Eqs. 15–16).
     sigmas : array of shape (n_kernels,)
         Widths ``sigma'`` (Eqs. 17–18).
+    max_entries : int, optional
 
-    Returns
-    -------
-    psi : sparse matrix of shape (n_steps, n_kernels)
+    Yields
+    ------
+    r0, r1 : int
+        Rows ``[r0, r1)`` of the block.
+    k0 : int
+        First kernel of the block; its kernels are ``k0 .. k0 + psi.shape[1] - 1``.
+    psi : sparse matrix of shape (r1 - r0, n_block_kernels)
         ``exp(-(x - c_i)^2 / (2 sigma_i^2) - m(x))`` within ``BAND`` widths of each
         centre (and at least up to the neighbouring centres); ``m(x)`` is a per-sample
         shift, the larger log-activation of the two centres around ``x`` when that is
         needed to avoid underflow (tiny widths), else 0. Left-out entries are below
         ``exp(-BAND**2 / 2)`` of the kernel's peak.
-    row_sums : array of shape (n_steps,)
-        Positive, so normalising never divides 0 by 0.
+    row_sums : array of shape (r1 - r0,)
+        Positive: normalising (``psi / row_sums[:, None]``) never divides 0 by 0.
     """
     n_steps, n_kernels = x.shape[0], centres.shape[0]
-    gaps = np.diff(centres)
-    half_left = np.maximum(BAND * sigmas, np.concatenate([[0.0], gaps]))
-    half_right = np.maximum(BAND * sigmas, np.concatenate([gaps, [0.0]]))
-    lo = np.searchsorted(x, centres - half_left, side="left")
-    hi = np.searchsorted(x, centres + half_right, side="right")
-    lo[0], hi[-1] = 0, n_steps
-    counts = hi - lo
-    colptr = np.concatenate([[0], np.cumsum(counts)])
-    rows = np.arange(int(colptr[-1]))
-    rows += np.repeat(lo - colptr[:-1], counts)
-    scale = np.repeat(1.0 / (np.sqrt(2.0) * sigmas), counts)
-    arg = x[rows]
-    arg -= np.repeat(centres, counts)
-    arg *= scale
-    np.square(arg, out=arg)
-    # the two centres around each sample always lie in its row: their larger
-    # log-activation bounds the row's maximum from below
+    lo, hi = _support(x, centres, sigmas)
+    per_row = max(1.0, float((hi - lo).sum()) / max(n_steps, 1))
+    rows_per_block = max(1, int(max_entries / per_row))
     right = np.clip(np.searchsorted(centres, x, side="left"), 0, n_kernels - 1)
     left = np.clip(right - 1, 0, n_kernels - 1)
-    near = np.minimum(
-        ((x - centres[left]) / sigmas[left]) ** 2, ((x - centres[right]) / sigmas[right]) ** 2
-    )
-    if near.max() > UNDERFLOW_GUARD:
-        arg -= 0.5 * near[rows]
-    data = np.exp(np.negative(arg, out=arg), out=arg)
-    row_sums = np.bincount(rows, weights=data, minlength=n_steps)
-    return sparse.csc_matrix((data, rows, colptr), shape=(n_steps, n_kernels)), row_sums
+    inv_scale = 1.0 / (np.sqrt(2.0) * sigmas)
+    for r0 in range(0, n_steps, rows_per_block):
+        r1 = int(min(n_steps, r0 + rows_per_block))
+        touching = np.flatnonzero((hi > r0) & (lo < r1))
+        k0, k1 = int(touching[0]), int(touching[-1]) + 1
+        start = np.clip(lo[k0:k1] - r0, 0, r1 - r0)
+        counts = np.clip(hi[k0:k1] - r0, 0, r1 - r0) - start
+        colptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        rows = np.arange(int(colptr[-1]), dtype=np.int64)
+        rows += np.repeat(start - colptr[:-1], counts)
+        arg = x[r0:r1][rows]
+        arg -= np.repeat(centres[k0:k1], counts)
+        arg *= np.repeat(inv_scale[k0:k1], counts)
+        np.square(arg, out=arg)
+        # the two centres around each sample always lie in its row: their larger
+        # log-activation bounds the row's maximum from below
+        xs, li, ri = x[r0:r1], left[r0:r1], right[r0:r1]
+        near = np.minimum(
+            ((xs - centres[li]) * inv_scale[li]) ** 2, ((xs - centres[ri]) * inv_scale[ri]) ** 2
+        )
+        if near.size and near.max() > UNDERFLOW_GUARD:
+            arg -= near[rows]
+        data = np.exp(np.negative(arg, out=arg), out=arg)
+        row_sums = np.bincount(rows, weights=data, minlength=r1 - r0).astype(np.float64)
+        psi = sparse.csc_matrix((data, rows, colptr), shape=(r1 - r0, k1 - k0))
+        yield r0, r1, k0, psi, row_sums
+
+
+def time_kernels(
+    x: FloatArray, centres: FloatArray, sigmas: FloatArray
+) -> tuple[sparse.csc_matrix, FloatArray]:
+    """All of :func:`time_kernel_blocks` in one matrix: ``(psi, row_sums)``.
+
+    Shapes (n_steps, n_kernels) and (n_steps,).
+    """
+    blocks = list(time_kernel_blocks(x, centres, sigmas, max_entries=np.iinfo(np.int64).max))
+    (_, _, k0, psi, row_sums) = blocks[0]
+    if k0 != 0 or psi.shape[1] != centres.shape[0]:
+        psi = sparse.hstack([sparse.csc_matrix((x.shape[0], k0)), psi], format="csc")
+        psi.resize((x.shape[0], centres.shape[0]))
+    return sparse.csc_matrix(psi), np.asarray(row_sums, dtype=float)
 
 
 def normalised_time_kernels(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
 
@@ -341,14 +342,19 @@ class Primitive:
             psi = kernels.phase_kernels(gate, self.centres, self.widths)
             return np.asarray(gate[:, None] * (psi @ self.weights))
         scale = self.config.alpha_w if alpha_w is None else alpha_w
-        psi, row_sums = self.time_kernels(t, tau)
-        return np.asarray((scale * gate / row_sums)[:, None] * (psi @ self.weights))
+        f = np.empty((t.shape[0], self.n_dims))
+        for r0, r1, k0, psi, row_sums in self.time_kernel_blocks(t, tau):
+            w = self.weights[k0 : k0 + psi.shape[1]]
+            f[r0:r1] = (scale * gate[r0:r1] / row_sums)[:, None] * (psi @ w)
+        return f
 
-    def time_kernels(self, t: FloatArray, tau: float | None = None) -> tuple[Any, FloatArray]:
-        """Modified DMP only: banded kernels and row sums, see :func:`kernels.time_kernels`."""
+    def time_kernel_blocks(
+        self, t: FloatArray, tau: float | None = None
+    ) -> Iterator[tuple[int, int, int, Any, FloatArray]]:
+        """Modified DMP only: banded kernels block by block (:func:`kernels.time_kernel_blocks`)."""
         tau = self.config.tau if tau is None else tau
         x = np.minimum(t / (tau * self.base_duration), 1.0)
-        return kernels.time_kernels(x, self.centres, self.widths)
+        return kernels.time_kernel_blocks(x, self.centres, self.widths)
 
     # ------------------------------------------------------------------ generalisation
     def moved(self, start: ArrayLike | None = None, goal: ArrayLike | None = None) -> Primitive:
