@@ -1,0 +1,217 @@
+"""Kernels: Eq. 10 (banded, normalised), Eqs. 15–18 widths, Eq. 6 (phase)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import sparse
+from scipy.special import softmax
+
+from dmpjoin import InvalidParameterError, ModifiedDMP, fit, join, kernels
+from dmpjoin.kernels import (
+    BAND,
+    REFERENCE_OVERLAP,
+    default_sigma,
+    modified_centres,
+    normalised_time_kernels,
+    phase_kernels,
+)
+
+
+def dense_reference(x: np.ndarray, centres: np.ndarray, sigmas: np.ndarray) -> np.ndarray:
+    """Eq. 10 normalised, evaluated densely as a softmax (log-sum-exp, so no underflow)."""
+    return softmax(-0.5 * ((x[:, None] - centres[None, :]) / sigmas[None, :]) ** 2, axis=1)
+
+
+def truncation_bound(n_kernels: int, sigma: float) -> float:
+    """Largest |banded - dense| for equal widths on evenly spaced centres, x in [0, 1].
+
+    A kernel is left out of a row only when its centre is further than
+    ``max(BAND sigma, gap)`` away, while the nearest centre is at most ``gap / 2`` away.
+    Relative to that nearest kernel (which is in the row) a left-out kernel is at most
+    ``exp(-(max(BAND^2 sigma^2, gap^2) - gap^2 / 4) / (2 sigma^2))``; renormalising the
+    kept ones moves them by at most the left-out mass, so ``2 n`` of those. Rounding: the
+    exponents reach ``(gap/2)^2 / (2 sigma^2)``, whose last bits shift the softmax by a few
+    ulps of that (the conditioning of Eq. 10 itself for narrow kernels).
+    """
+    gap = 1.0 / max(n_kernels - 1, 1)
+    exponent = (max(BAND**2 * sigma**2, gap**2) - gap**2 / 4) / (2 * sigma**2)
+    rounding = 16 * np.finfo(float).eps * max(1.0, gap**2 / (8 * sigma**2))
+    return 2 * n_kernels * float(np.exp(-exponent)) + rounding
+
+
+def row_sums(matrix: sparse.spmatrix) -> np.ndarray:
+    return np.asarray(matrix.sum(axis=1)).ravel()
+
+
+# ---------------------------------------------------------------------------- centres and widths
+def test_centres_are_evenly_spaced_on_zero_one() -> None:
+    np.testing.assert_allclose(modified_centres(15), np.arange(15) / 14, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(modified_centres(1), [0.0])
+
+
+def test_default_sigma_is_the_papers_at_fifteen_kernels() -> None:
+    assert default_sigma(15) == pytest.approx(0.05, rel=1e-12)
+    assert ModifiedDMP().sigma == pytest.approx(0.05, rel=1e-12)
+
+
+@pytest.mark.parametrize("n", [2, 3, 10, 15, 50, 200])
+def test_overlap_ratio_is_constant(n: int) -> None:
+    # sigma / gap between neighbouring centres stays the paper's 0.05 / (1/14) = 0.7
+    assert default_sigma(n) * (n - 1) == pytest.approx(REFERENCE_OVERLAP, rel=1e-12)
+    assert ModifiedDMP(n_kernels=n).sigma == pytest.approx(default_sigma(n), rel=1e-12)
+
+
+@pytest.mark.parametrize("n", [0, -3])
+def test_fewer_than_one_kernel_raises(n: int) -> None:
+    with pytest.raises(InvalidParameterError, match=f"n_kernels must be >= 1, got {n}"):
+        modified_centres(n)
+    with pytest.raises(InvalidParameterError, match=f"n_kernels must be >= 1, got {n}"):
+        default_sigma(n)
+    with pytest.raises(InvalidParameterError, match="n_kernels must be >= 1"):
+        ModifiedDMP(n_kernels=n)
+
+
+# ---------------------------------------------------------------------------- normalisation
+@pytest.mark.parametrize("n", [1, 2, 15, 50])
+@pytest.mark.parametrize("sigma", [None, 1e-4, 1e-3, 0.3])
+def test_rows_sum_to_one_everywhere(n: int, sigma: float | None) -> None:
+    width = default_sigma(n) if sigma is None else sigma
+    x = np.concatenate([np.linspace(0, 1, 2001), np.linspace(1, 50, 200)])
+    matrix = normalised_time_kernels(x, modified_centres(n), np.full(n, width))
+    assert matrix.shape == (x.shape[0], n)
+    values = matrix.toarray()
+    assert np.all(np.isfinite(values))
+    assert values.min() >= 0.0
+    np.testing.assert_allclose(row_sums(matrix), 1.0, rtol=0, atol=1e-12)
+
+
+def test_tiny_sigma_where_dense_exp_underflows() -> None:
+    n, sigma = 15, 1e-4
+    centres, widths = modified_centres(n), np.full(n, sigma)
+    x = np.linspace(0, 1, 3001)
+    naive = np.exp(-0.5 * ((x[:, None] - centres) / sigma) ** 2)
+    with np.errstate(invalid="ignore"):
+        naive_normalised = naive / naive.sum(axis=1, keepdims=True)
+    assert np.isnan(naive_normalised).any()  # the dense formula divides 0 by 0 here
+    matrix = normalised_time_kernels(x, centres, widths).toarray()
+    np.testing.assert_allclose(matrix.sum(axis=1), 1.0, rtol=0, atol=1e-12)
+    # Near a midpoint the exponents are ~(gap/2)^2 / (2 sigma^2) = 6.4e4; their rounding
+    # (a few ulps of that) is the conditioning of the softmax itself, so compare to it.
+    exponent = (0.5 / 14) ** 2 / (2 * sigma**2)
+    tolerance = 16 * np.finfo(float).eps * exponent
+    np.testing.assert_allclose(matrix, dense_reference(x, centres, widths), rtol=0, atol=tolerance)
+    # each row is (to rounding) the one-hot of the nearest centre, except at exact midpoints
+    nearest = np.argmin(np.abs(x[:, None] - centres), axis=1)
+    away = np.min(np.abs(np.abs(x[:, None] - centres) - 0.5 / 14), axis=1) > 1e-3
+    assert np.all(matrix[away, nearest[away]] > 1 - 1e-12)
+
+
+@pytest.mark.parametrize("n", [2, 15, 50, 200])
+@pytest.mark.parametrize("ratio", [0.01, 0.1, 0.25, 0.7, 1.5, 5.0])
+def test_banded_matrix_equals_the_dense_softmax(n: int, ratio: float) -> None:
+    sigma = ratio / (n - 1)  # ratio = sigma / gap
+    centres, widths = modified_centres(n), np.full(n, sigma)
+    x = np.linspace(0, 1, 4001)
+    banded = normalised_time_kernels(x, centres, widths)
+    assert sparse.issparse(banded)
+    error = np.abs(banded.toarray() - dense_reference(x, centres, widths)).max()
+    assert error <= truncation_bound(n, sigma)
+
+
+def test_default_widths_are_accurate_to_the_band() -> None:
+    # With the default overlap (sigma/gap = 0.7), the bound is exp(-BAND^2/2 + 0.26) * 2n.
+    for n in (15, 50):
+        sigma = default_sigma(n)
+        x = np.linspace(0, 1, 5001)
+        centres, widths = modified_centres(n), np.full(n, sigma)
+        error = np.abs(
+            normalised_time_kernels(x, centres, widths).toarray()
+            - dense_reference(x, centres, widths)
+        ).max()
+        assert error <= truncation_bound(n, sigma) < 1e-7
+
+
+def test_joined_widths_match_the_dense_softmax() -> None:
+    # Eqs. 15-18 for T = (0.6, 1.4, 1.0): centres (O_j + c_i T_j) / T', widths sigma T_j / T'
+    durations = np.array([0.6, 1.4, 1.0])
+    total, offsets = durations.sum(), np.cumsum(durations) - durations
+    c, sigma = modified_centres(15), default_sigma(15)
+    centres = np.concatenate([(o + c * d) / total for o, d in zip(offsets, durations, strict=True)])
+    widths = np.repeat(sigma * durations / total, 15)
+    x = np.linspace(0, 1, 6001)
+    banded = normalised_time_kernels(x, centres, widths).toarray()
+    np.testing.assert_allclose(banded.sum(axis=1), 1.0, rtol=0, atol=1e-12)
+    # the widest segment's gap is 1.4/(3*14); bound with its ratio and all 45 kernels
+    bound = 2 * 45 * np.exp(-(BAND**2 - (1 / 0.7) ** 2 / 4) / 2)
+    assert np.abs(banded - dense_reference(x, centres, widths)).max() <= bound
+
+
+def test_band_is_linear_in_the_number_of_samples() -> None:
+    # m primitives of 15 kernels each, m*1000 samples: the entries per row stay bounded
+    per_row = []
+    for m in (1, 4, 16):
+        n = 15 * m
+        centres = np.concatenate([(j + modified_centres(15)) / m for j in range(m)])
+        widths = np.full(n, default_sigma(15) / m)
+        x = np.linspace(0, 1, 1000 * m)
+        matrix = normalised_time_kernels(x, centres, widths)
+        per_row.append(matrix.nnz / x.shape[0])
+    # a kernel reaches BAND*sigma = BAND*0.7 gaps to either side
+    assert max(per_row) <= 2 * BAND * 0.7 + 3
+    assert per_row[2] <= 1.05 * per_row[1]
+
+
+def test_row_blocks_assemble_to_the_whole_matrix() -> None:
+    n = 45
+    centres = modified_centres(n)
+    widths = np.full(n, default_sigma(n))
+    x = np.linspace(0, 1, 3001)
+    whole, sums = kernels.time_kernels(x, centres, widths)
+    assembled = np.zeros((x.shape[0], n))
+    assembled_sums = np.zeros(x.shape[0])
+    for r0, r1, k0, psi, block_sums in kernels.time_kernel_blocks(x, centres, widths, 500):
+        assembled[r0:r1, k0 : k0 + psi.shape[1]] += psi.toarray()
+        assembled_sums[r0:r1] = block_sums
+    np.testing.assert_allclose(assembled, whole.toarray(), rtol=1e-14, atol=0)
+    np.testing.assert_allclose(assembled_sums, sums, rtol=1e-14, atol=0)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="BUG kernels.time_kernel_blocks: underflow shift from the two neighbouring centres "
+    "overflows exp when a wider kernel further away dominates (mixed widths)",
+)
+def test_mixed_widths_rows_still_sum_to_one() -> None:
+    # narrow kernels (a primitive learned with sigma = 5e-4) next to wide ones
+    centres = np.concatenate([np.linspace(0.0, 0.5, 15), np.linspace(0.5, 1.0, 15)])
+    widths = np.concatenate([np.full(15, 5e-4 * 0.5), np.full(15, 0.05 * 0.5)])
+    x = np.linspace(0, 1, 2001)
+    with np.errstate(all="ignore"):
+        matrix = normalised_time_kernels(x, centres, widths).toarray()
+    assert np.all(np.isfinite(matrix))
+    np.testing.assert_allclose(matrix.sum(axis=1), 1.0, rtol=0, atol=1e-12)
+
+
+@pytest.mark.xfail(
+    strict=True, reason="same bug, through the public API: join of narrow and default kernels"
+)
+def test_joining_a_narrow_kernel_primitive_gives_finite_rollout(demo) -> None:
+    first, second = demo.split(100)
+    with np.errstate(all="ignore"):
+        joined = join([fit(first, ModifiedDMP(sigma=5e-4)), fit(second, ModifiedDMP())])
+        trajectory = joined.rollout()
+    assert np.all(np.isfinite(trajectory.y))
+
+
+# ---------------------------------------------------------------------------- phase kernels
+@pytest.mark.parametrize("h", [150.0, 1e6])
+def test_phase_kernels_sum_to_one_even_for_vanishing_phase(h: float) -> None:
+    centres = np.exp(-20.0 * np.linspace(0, 1, 15))
+    v = np.exp(-20.0 * np.linspace(0, 30, 3001))  # down to e^-600
+    psi = phase_kernels(v, centres, np.full(15, h))
+    assert psi.shape == (3001, 15)
+    assert np.all(np.isfinite(psi))
+    np.testing.assert_allclose(psi.sum(axis=1), 1.0, rtol=0, atol=1e-12)
+    reference = softmax(-h * (v[:, None] - centres[None, :]) ** 2, axis=1)
+    np.testing.assert_allclose(psi, reference, rtol=0, atol=1e-12)
