@@ -19,6 +19,7 @@ Integrators
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,6 +67,7 @@ def euler_max_step(alpha_z: float, beta_z: float, tau: float = 1.0) -> float:
     return float(tau * min(2.0 / alpha_z, root))
 
 
+@functools.lru_cache(maxsize=256)
 def discretise(
     alpha_z: float, beta_z: float, tau: float, dt: float, integrator: str = "exact"
 ) -> Discretisation:
@@ -87,6 +89,11 @@ def discretise(
         ``integrator="euler"`` with a step at or above :func:`euler_max_step`.
     InvalidParameterError
         Unknown integrator.
+
+    Notes
+    -----
+    Results are cached (the arguments are plain floats), so repeated rollouts with the
+    same step do not recompute the matrix exponential.
     """
     a = np.array([[0.0, 1.0], [-alpha_z * beta_z, -alpha_z]]) / tau
     b = np.array([0.0, 1.0]) / tau
@@ -116,7 +123,12 @@ def discretise(
 
 
 def simulate(
-    disc: Discretisation, y0: FloatArray, z0: FloatArray, u: FloatArray
+    disc: Discretisation,
+    y0: FloatArray,
+    z0: FloatArray,
+    u: FloatArray,
+    *,
+    velocity: bool = True,
 ) -> tuple[FloatArray, FloatArray]:
     """Run the linear recurrence for every dimension (and every column) at once.
 
@@ -127,6 +139,9 @@ def simulate(
         Initial position and scaled velocity ``z = tau * ydot``.
     u : array of shape (n_steps, n_cols)
         Input ``alpha_z beta_z r + f`` on the grid.
+    velocity : bool, default=True
+        False skips the filter for ``z`` (learning needs positions only); ``z`` is then
+        valid at the first two samples only.
 
     Returns
     -------
@@ -139,21 +154,20 @@ def simulate(
     ``N2 = G1``, ``N1 = G0 + (Phi - tr I) G1`` and ``N0 = (Phi - tr I) G0``: a
     second-order IIR filter whose state is set from ``x[0]`` and ``x[1]``.
     """
-    n_steps = u.shape[0]
+    n_steps, n_cols = u.shape
     x0 = np.stack([y0, z0])
-    states = np.empty((n_steps, 2, u.shape[1]))
-    states[0] = x0
-    if n_steps == 1:
-        return states[:, 0], states[:, 1]
-    x1 = disc.phi @ x0 + np.outer(disc.g0, u[0]) + np.outer(disc.g1, u[1])
-    states[1] = x1
-    if n_steps > 2:
-        tr = float(np.trace(disc.phi))
-        det = float(np.linalg.det(disc.phi))
-        shifted = disc.phi - tr * np.eye(2)
-        numerators = np.stack([disc.g1, disc.g0 + shifted @ disc.g1, shifted @ disc.g0])
-        a = np.array([1.0, -tr, det])
-        for row in range(2):
+    x1 = disc.phi @ x0 + np.outer(disc.g0, u[0]) + np.outer(disc.g1, u[min(1, n_steps - 1)])
+    outputs = [np.empty((n_steps, n_cols)) for _ in range(2 if velocity else 1)]
+    tr = float(np.trace(disc.phi))
+    det = float(np.linalg.det(disc.phi))
+    shifted = disc.phi - tr * np.eye(2)
+    numerators = np.stack([disc.g1, disc.g0 + shifted @ disc.g1, shifted @ disc.g0])
+    a = np.array([1.0, -tr, det])
+    for row, out in enumerate(outputs):
+        out[0] = x0[row]
+        if n_steps > 1:
+            out[1] = x1[row]
+        if n_steps > 2:
             b = numerators[:, row]
             # transposed direct form II state continuing after samples 0 and 1
             zi = np.stack(
@@ -162,5 +176,10 @@ def simulate(
                     b[2] * u[1] - a[2] * x1[row],
                 ]
             )
-            states[2:, row], _ = signal.lfilter(b, a, u[2:], axis=0, zi=zi)
-    return states[:, 0], states[:, 1]
+            out[2:], _ = signal.lfilter(b, a, u[2:], axis=0, zi=zi)
+    if not velocity:
+        z = np.zeros((n_steps, n_cols))
+        z[0] = x0[1]
+        z[1:2] = x1[1] if n_steps > 1 else z[1:2]
+        outputs.append(z)
+    return outputs[0], outputs[1]

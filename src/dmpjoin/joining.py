@@ -113,7 +113,9 @@ def join(
     centres_own = np.concatenate([p.centres for p in items])
     duration_k = np.repeat(durations, n_per)
     offset_k = np.repeat(offsets, n_per)
-    centres = (offset_k + centres_own * duration_k) / total
+    # Eq. 15; the running maximum only removes rounding at the junctions, where the last
+    # centre of one part and the first of the next coincide
+    centres = np.maximum.accumulate((offset_k + centres_own * duration_k) / total)
     widths = np.concatenate([p.widths for p in items]) * duration_k / total
     alpha_w = np.repeat([p.config.alpha_w for p in items], n_per)  # type: ignore[union-attr]
     concatenated = np.concatenate([p.weights for p in items]) * alpha_w[:, None]

@@ -16,6 +16,7 @@ import warnings
 from typing import Any, Literal
 
 import numpy as np
+from scipy import linalg
 
 from ._validation import FloatArray, positive_float
 from .demonstration import Demonstration
@@ -37,6 +38,9 @@ DIVERGENCE_FACTOR = 1.5
 #: space the demonstration cannot resolve (kernels whose gate or phase has vanished) are
 #: left at zero instead of receiving huge, fragile weights.
 RCOND = 1e-10
+#: Estimated condition number of G^T G below which the normal equations are solved
+#: directly (they lose about cond * eps of relative accuracy: at most 1e-8 here).
+NORMAL_EQUATIONS_MAX_COND = 1e8
 
 
 def fit(
@@ -174,23 +178,45 @@ class _LinearResponse:
         gain = cfg.alpha_z * cfg.beta_z
         r = template.goal_function(t)
         z0 = cfg.tau * template.start_velocity
-        self.y_free, _ = simulate(disc, template.start.copy(), z0, gain * r)
         self.basis = template.basis(t)
-        k = self.basis.shape[1]
-        self.gain_matrix, _ = simulate(disc, np.zeros(k), np.zeros(k), self.basis)
+        n_dims, k = r.shape[1], self.basis.shape[1]
+        # one filter pass for the free response (first n_dims columns) and every kernel's
+        y0 = np.concatenate([template.start, np.zeros(k)])
+        z_init = np.concatenate([z0, np.zeros(k)])
+        u = np.concatenate([gain * r, self.basis], axis=1)
+        y, _ = simulate(disc, y0, z_init, u, velocity=False)
+        self.y_free, self.gain_matrix = y[:, :n_dims], y[:, n_dims:]
 
     def positions(self, weights: FloatArray) -> FloatArray:
         return np.asarray(self.y_free + self.gain_matrix @ weights)
 
 
 def _lstsq(system: _LinearResponse, target: FloatArray, ridge: float) -> FloatArray:
+    """Least squares ``min ||G W - (target - y_free)||^2 + ridge * mean(diag(G^T G)) ||W||^2``.
+
+    Solved by Cholesky on the normal equations when they are well conditioned (the
+    modified DMP's overlapping kernels: fast and accurate), else by a rank-revealing QR
+    with the relative cut-off ``RCOND``.
+    """
     g = system.gain_matrix
     rhs = target - system.y_free
+    normal = g.T @ g
+    normal[np.diag_indices_from(normal)] += ridge * float(np.mean(np.diag(normal)))
+    try:
+        factor = linalg.cho_factor(normal, check_finite=False)
+    except linalg.LinAlgError:
+        factor = None
+    if factor is not None:
+        diagonal = np.abs(np.diag(factor[0]))
+        # (max L_ii / min L_ii)^2 bounds cond(G^T G) from below and tracks it closely
+        if (
+            diagonal.min() > 0
+            and (diagonal.max() / diagonal.min()) ** 2 < NORMAL_EQUATIONS_MAX_COND
+        ):
+            return np.asarray(linalg.cho_solve(factor, g.T @ rhs, check_finite=False))
     if ridge > 0:
-        normal = g.T @ g
-        normal[np.diag_indices_from(normal)] += ridge * float(np.mean(np.diag(normal)))
         return np.asarray(np.linalg.solve(normal, g.T @ rhs))
-    weights, *_ = np.linalg.lstsq(g, rhs, rcond=RCOND)
+    weights, *_ = linalg.lstsq(g, rhs, cond=RCOND, lapack_driver="gelsy", check_finite=False)
     return np.asarray(weights)
 
 

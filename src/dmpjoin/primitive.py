@@ -24,6 +24,10 @@ RateUnit = Literal["second", "sample"]
 #: within 92 ms around T and is below 5e-5 at T + 0.1 s, so the end point is reached
 #: (|g - y| small) a few tenths of a second after T, set by alpha_z (see README).
 DEFAULT_GATE_STEEPNESS = 100.0
+#: Forcing terms of up to this many samples are cached per rollout grid (a few per
+#: primitive), so repeated rollouts with new start, goal or start velocity reuse them.
+FORCING_CACHE_STEPS = 200_000
+FORCING_CACHE_SIZE = 4
 
 
 def _check_gains(alpha_z: float, beta_z: float | None, tau: float, integrator: str) -> float:
@@ -247,6 +251,7 @@ class Primitive:
         if len(names) != n_dims:
             raise ShapeMismatchError(f"{len(names)} names for {n_dims} dimension(s)")
         object.__setattr__(self, "names", names)
+        object.__setattr__(self, "_forcing_cache", {})
 
     # ------------------------------------------------------------------ properties
     @property
@@ -328,9 +333,19 @@ class Primitive:
 
         The forcing term is ``alpha_w * basis @ weights`` (Eqs. 5, 9).
         """
-        psi = self.kernel_matrix(t, tau)
-        dense = psi.toarray() if hasattr(psi, "toarray") else psi
-        return np.asarray(dense * self.gate(t, tau)[:, None])
+        gate = self.gate(t, tau)
+        if isinstance(self.config, OriginalDMP):
+            return np.asarray(
+                kernels.phase_kernels(gate, self.centres, self.widths) * gate[:, None]
+            )
+        psi, row_sums = self.time_kernels(t, tau)
+        return np.asarray(psi.toarray() * (gate / row_sums)[:, None])
+
+    def time_kernels(self, t: FloatArray, tau: float | None = None) -> tuple[Any, FloatArray]:
+        """Modified DMP only: all banded kernels and row sums (:func:`kernels.time_kernels`)."""
+        tau = self.config.tau if tau is None else tau
+        x = np.minimum(t / (tau * self.base_duration), 1.0)
+        return kernels.time_kernels(x, self.centres, self.widths)
 
     def forcing(
         self, t: FloatArray, tau: float | None = None, alpha_w: float | None = None
@@ -441,12 +456,31 @@ class Primitive:
         total = tau_run * self.base_duration + extra
         n_steps = max(2, round(total / step) + 1)
         t = np.linspace(0.0, total, n_steps)
+        forcing = self._grid_forcing(t, tau_run, alpha_w)
         moved = self.moved(start, goal)
         if start_velocity is None:
             z0 = self.config.tau * self.start_velocity
         else:
             z0 = tau_run * as_vector(start_velocity, self.n_dims, "start_velocity")
-        return moved._integrate(t, tau_run, z0, integrator, alpha_w)
+        return moved._integrate(t, tau_run, z0, integrator, forcing)
+
+    def _grid_forcing(self, t: FloatArray, tau: float, alpha_w: float | None) -> FloatArray:
+        """The forcing term on a rollout grid, cached per grid.
+
+        f depends on time only, not on start, goal or initial state, so rollouts that
+        change only those (the usual case) reuse it. The cache holds a few read-only
+        arrays of at most ``FORCING_CACHE_STEPS`` samples.
+        """
+        key = (t.shape[0], float(t[-1]), float(tau), alpha_w)
+        cache: dict[tuple[Any, ...], FloatArray] = self._forcing_cache  # type: ignore[attr-defined]
+        if key in cache:
+            return cache[key]
+        forcing = frozen(self.forcing(t, tau, alpha_w))
+        if t.shape[0] <= FORCING_CACHE_STEPS:
+            if len(cache) >= FORCING_CACHE_SIZE:
+                cache.pop(next(iter(cache)))
+            cache[key] = forcing
+        return forcing
 
     def _integrate(
         self,
@@ -454,7 +488,7 @@ class Primitive:
         tau: float,
         z0: FloatArray,
         integrator: str | None,
-        alpha_w: float | None,
+        f: FloatArray,
     ) -> Trajectory:
         cfg = self.config
         assert cfg.beta_z is not None
@@ -462,7 +496,6 @@ class Primitive:
             cfg.alpha_z, cfg.beta_z, tau, float(t[1] - t[0]), integrator or cfg.integrator
         )
         r = self.goal_function(t, tau)
-        f = self.forcing(t, tau, alpha_w)
         gain = cfg.alpha_z * cfg.beta_z
         y, z = simulate(disc, self.start.copy(), z0, gain * r + f)
         ydd = (cfg.alpha_z * (cfg.beta_z * (r - y) - z) + f) / tau**2

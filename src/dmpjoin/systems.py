@@ -42,6 +42,9 @@ def piecewise_linear_goal(
     array of shape (n_steps, n_dims)
     """
     s = t / tau
+    if segment_durations.shape[0] == 1:
+        fraction = np.clip(s / segment_durations[0], 0.0, 1.0)[:, None]
+        return np.asarray(segment_starts[0] + fraction * (segment_goals[0] - segment_starts[0]))
     ends = np.cumsum(segment_durations)
     offsets = ends - segment_durations
     j = np.clip(np.searchsorted(ends, s, side="left"), 0, len(ends) - 1)
