@@ -177,11 +177,6 @@ def test_row_blocks_assemble_to_the_whole_matrix() -> None:
     np.testing.assert_allclose(assembled_sums, sums, rtol=1e-14, atol=0)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG kernels.time_kernel_blocks: underflow shift from the two neighbouring centres "
-    "overflows exp when a wider kernel further away dominates (mixed widths)",
-)
 def test_mixed_widths_rows_still_sum_to_one() -> None:
     # narrow kernels (a primitive learned with sigma = 5e-4) next to wide ones
     centres = np.concatenate([np.linspace(0.0, 0.5, 15), np.linspace(0.5, 1.0, 15)])
@@ -193,9 +188,6 @@ def test_mixed_widths_rows_still_sum_to_one() -> None:
     np.testing.assert_allclose(matrix.sum(axis=1), 1.0, rtol=0, atol=1e-12)
 
 
-@pytest.mark.xfail(
-    strict=True, reason="same bug, through the public API: join of narrow and default kernels"
-)
 def test_joining_a_narrow_kernel_primitive_gives_finite_rollout(demo) -> None:
     first, second = demo.split(100)
     with np.errstate(all="ignore"):

@@ -33,8 +33,8 @@ __all__ = [
 
 #: Half-width of a kernel's band, in kernel widths: exp(-BAND**2 / 2) < 2e-10.
 BAND = 6.75
-#: Squared distance (in widths) from the nearest centre beyond which rows are shifted
-#: before exponentiation, so that narrow kernels cannot all underflow to 0.
+#: Squared distance (in widths, times 1/2: the exponent) from the nearest centre beyond
+#: which rows are shifted before exponentiation, so narrow kernels cannot all underflow.
 UNDERFLOW_GUARD = 1000.0
 #: Matrix entries per block of rows in :func:`time_kernel_blocks`.
 BLOCK_ENTRIES = 1 << 20
@@ -110,9 +110,9 @@ def time_kernel_blocks(
     psi : sparse matrix of shape (r1 - r0, n_block_kernels)
         ``exp(-(x - c_i)^2 / (2 sigma_i^2) - m(x))`` within ``BAND`` widths of each
         centre (and at least up to the neighbouring centres); ``m(x)`` is a per-sample
-        shift, the larger log-activation of the two centres around ``x`` when that is
-        needed to avoid underflow (tiny widths), else 0. Left-out entries are below
-        ``exp(-BAND**2 / 2)`` of the kernel's peak.
+        shift, the row's largest log-activation when some sample is so far from every
+        centre that all could underflow (tiny widths, or x far outside), else 0.
+        Left-out entries are below ``exp(-BAND**2 / 2)`` of the kernel's peak.
     row_sums : array of shape (r1 - r0,)
         Positive: normalising (``psi / row_sums[:, None]``) never divides 0 by 0.
     """
@@ -120,30 +120,40 @@ def time_kernel_blocks(
     lo, hi = _support(x, centres, sigmas)
     per_row = max(1.0, float((hi - lo).sum()) / max(n_steps, 1))
     rows_per_block = max(1, int(max_entries / per_row))
-    right = np.clip(np.searchsorted(centres, x, side="left"), 0, n_kernels - 1)
-    left = np.clip(right - 1, 0, n_kernels - 1)
     inv_scale = 1.0 / (np.sqrt(2.0) * sigmas)
+    # A sample lies at most half a gap from a centre; only where that is many widths could
+    # every kernel of its row underflow, and only then is the row shifted (rare).
+    half_gaps = 0.5 * np.diff(centres) * np.minimum(inv_scale[:-1], inv_scale[1:])
+    outside = max(
+        (centres[0] - x[0]) * inv_scale[0] if n_steps else 0.0,
+        (x[-1] - centres[-1]) * inv_scale[-1] if n_steps else 0.0,
+        float(half_gaps.max()) if n_kernels > 1 else 0.0,
+    )
+    guard = outside**2 > 0.5 * UNDERFLOW_GUARD
     for r0 in range(0, n_steps, rows_per_block):
         r1 = int(min(n_steps, r0 + rows_per_block))
-        touching = np.flatnonzero((hi > r0) & (lo < r1))
-        k0, k1 = int(touching[0]), int(touching[-1]) + 1
-        start = np.clip(lo[k0:k1] - r0, 0, r1 - r0)
-        counts = np.clip(hi[k0:k1] - r0, 0, r1 - r0) - start
-        colptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        if r0 == 0 and r1 == n_steps:
+            k0, k1 = 0, n_kernels
+            start, counts = lo, hi - lo
+        else:
+            touching = np.flatnonzero((hi > r0) & (lo < r1))
+            k0, k1 = int(touching[0]), int(touching[-1]) + 1
+            start = np.clip(lo[k0:k1] - r0, 0, r1 - r0)
+            counts = np.clip(hi[k0:k1] - r0, 0, r1 - r0) - start
+        colptr = np.zeros(k1 - k0 + 1, dtype=np.int64)
+        np.cumsum(counts, out=colptr[1:])
         rows = np.arange(int(colptr[-1]), dtype=np.int64)
         rows += np.repeat(start - colptr[:-1], counts)
         arg = x[r0:r1][rows]
         arg -= np.repeat(centres[k0:k1], counts)
         arg *= np.repeat(inv_scale[k0:k1], counts)
         np.square(arg, out=arg)
-        # the two centres around each sample always lie in its row: their larger
-        # log-activation bounds the row's maximum from below
-        xs, li, ri = x[r0:r1], left[r0:r1], right[r0:r1]
-        near = np.minimum(
-            ((xs - centres[li]) * inv_scale[li]) ** 2, ((xs - centres[ri]) * inv_scale[ri]) ** 2
-        )
-        if near.size and near.max() > UNDERFLOW_GUARD:
-            arg -= near[rows]
+        if guard:
+            # subtract each row's largest log-activation (every row holds at least its
+            # neighbouring centres), an exact softmax shift
+            row_min = np.full(r1 - r0, np.inf)
+            np.minimum.at(row_min, rows, arg)
+            arg -= row_min[rows]
         data = np.exp(np.negative(arg, out=arg), out=arg)
         row_sums = np.bincount(rows, weights=data, minlength=r1 - r0).astype(np.float64)
         psi = sparse.csc_matrix((data, rows, colptr), shape=(r1 - r0, k1 - k0))
