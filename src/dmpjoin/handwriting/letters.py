@@ -1,0 +1,691 @@
+"""Letter sets: every glyph learned once as primitives, saved as versioned JSON.
+
+A :class:`LetterSet` maps characters to :class:`Letter` objects. A letter that joins its
+neighbours is learned in four *forms*, one per combination of its ends:
+
+==========  ==================  =====================================================
+form        (entry, exit)       used for
+==========  ==================  =====================================================
+isolated    (rest, rest)        a letter written alone
+initial     (rest, moving)      the first letter of a joined run
+medial      (moving, moving)    a letter inside a run
+final       (moving, rest)      the last letter of a run
+==========  ==================  =====================================================
+
+A moving end is what a letter *cut out of a word* looks like: it is already moving at
+its first sample and still moving at its last, and those boundary velocities are data
+for learning (READING-NOTES, last section); a rest end is where a stroke starts or stops.
+Glyphs that do not join (capitals, digits, punctuation) and the extra strokes (i and j
+dots, t and x crossings, second strokes of capitals) have the isolated form only.
+
+Each form is learned as a modified DMP (for joining by overlapping kernels) and as an
+original DMP (for the paper's baseline of simple joining):
+
+* **Modified DMP**: ``n = max(MIN_KERNELS, ceil(kernel_rate * T))`` kernels for a
+  demonstration of T seconds (default 20 per second, about 30 for a letter at the
+  default speed, where the paper used 15 for its shorter letters), evenly spaced in
+  normalised time with the default width ``sigma = 0.7 / (n - 1)`` (neighbours overlap
+  as with the paper's n = 15, sigma = 0.05), alpha_z = 25/s, beta_z = alpha_z / 4,
+  sigmoid steepness 100/s, exact integrator, least squares with the demonstration's
+  start velocity as the initial state.
+* **Original DMP**: the same n, exponential phase ``alpha_v^e = 3 / T`` per second (the
+  phase falls to e^-3 at the end, so the last kernels still act), width ``h = n^2`` in
+  phase and delayed goal ``alpha_g = 20``/s (the paper's 0.1 per sample at 200 Hz),
+  least squares. With the paper's own values (h = 150, 0.1 per sample, 15 kernels) it
+  misses a 1–2 s letter by several millimetres, which would make the comparison
+  meaningless.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import logging
+import os
+import warnings
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .._atomic import atomic_write_text
+from .._validation import FloatArray, frozen
+from ..demonstration import Demonstration
+from ..errors import DmpjoinError, FileFormatError, InvalidParameterError, UnsupportedVersionError
+from ..io import primitive_from_dict, primitive_to_dict
+from ..learning import fit
+from ..primitive import ModifiedDMP, OriginalDMP, Primitive
+from . import font
+from .connectors import MIN_CONNECTOR, connector_path
+from .timing import JUNCTION_DIRECTION, EndSpec, TimingModel, power_law_gain, time_path
+
+__all__ = [
+    "CACHE_ENV",
+    "FORMAT",
+    "FORMS",
+    "KINDS",
+    "VERSION",
+    "Letter",
+    "LetterCacheWarning",
+    "LetterSet",
+    "build_builtin",
+    "builtin_letters",
+    "cache_dir",
+    "form_of",
+    "learn_primitives",
+    "load_letters",
+    "save_letters",
+]
+
+logger = logging.getLogger("dmpjoin.handwriting")
+
+FORMAT = "dmpjoin-letterset"
+VERSION = 1
+#: Revision of the built-in builder; bump to invalidate every cache.
+BUILD_REVISION = 2
+#: Environment variable that redirects the cache directory.
+CACHE_ENV = "DMPJOIN_CACHE_DIR"
+FORMS = ("isolated", "initial", "medial", "final")
+#: (entry moving, exit moving) of each form.
+FORM_ENDS: dict[str, tuple[bool, bool]] = {
+    "isolated": (False, False),
+    "initial": (False, True),
+    "medial": (True, True),
+    "final": (True, False),
+}
+KINDS = ("modified", "original")
+#: Default kernels per second of demonstration.
+KERNEL_RATE = 20.0
+MIN_KERNELS = 6
+#: Phase of the original DMP at the end of the demonstration is exp(-ORIGINAL_PHASE_END).
+ORIGINAL_PHASE_END = 3.0
+ORIGINAL_ALPHA_G = 20.0
+#: An entry or exit this close (x-heights) to the connecting line point is on it.
+ON_LINE = 0.05
+
+
+class LetterCacheWarning(RuntimeWarning):
+    """The letter cache was missing, stale or corrupt and has been rebuilt."""
+
+
+def form_of(joined_left: bool, joined_right: bool) -> str:
+    """The form of a letter joined on the left and/or right."""
+    return {
+        (False, False): "isolated",
+        (False, True): "initial",
+        (True, True): "medial",
+        (True, False): "final",
+    }[(joined_left, joined_right)]
+
+
+@dataclass(frozen=True)
+class Letter:
+    """One glyph of a letter set, learned.
+
+    Parameters
+    ----------
+    char : str
+    advance : float
+        Advance width (letter-set units).
+    joins_left, joins_right : bool
+    forms : dict of str to dict of str to Primitive
+        ``forms[form][kind]``: the main stroke, in each form it has (see module doc),
+        as a ``"modified"`` and/or ``"original"`` DMP. Positions are relative to the
+        glyph's origin (left end of its advance on the baseline).
+    extras : tuple of dict of str to Primitive
+        Strokes written after the word, each ``{kind: primitive}``.
+    reference : tuple of array of shape (n_points, 2)
+        The source path of the main stroke and of each extra (the font's polyline, or
+        the recorded demonstration), relative to the origin.
+    joined_reference : array of shape (n_points, 2), optional
+        The source path of the main stroke as written when joined on the left, where it
+        differs (a retraced lead-in, a trimmed entry).
+    """
+
+    char: str
+    advance: float
+    joins_left: bool
+    joins_right: bool
+    forms: Mapping[str, Mapping[str, Primitive]]
+    extras: tuple[Mapping[str, Primitive], ...] = ()
+    reference: tuple[FloatArray, ...] = ()
+    joined_reference: FloatArray | None = None
+
+    def __post_init__(self) -> None:
+        if "isolated" not in self.forms:
+            raise InvalidParameterError(f"letter {self.char!r} has no isolated form")
+        unknown = set(self.forms) - set(FORMS)
+        if unknown:
+            raise InvalidParameterError(f"letter {self.char!r}: unknown form(s) {sorted(unknown)}")
+        object.__setattr__(
+            self, "reference", tuple(frozen(np.asarray(r, dtype=float)) for r in self.reference)
+        )
+        if self.joined_reference is not None:
+            object.__setattr__(
+                self, "joined_reference", frozen(np.asarray(self.joined_reference, float))
+            )
+
+    def main_reference(self, joined_left: bool) -> FloatArray | None:
+        """The source path of the main stroke as written (joined on the left or not)."""
+        if joined_left and self.joined_reference is not None:
+            return self.joined_reference
+        return self.reference[0] if self.reference else None
+
+    def primitive(self, form: str, kind: str) -> Primitive:
+        """The main stroke in ``form`` (falling back to isolated) as a ``kind`` DMP."""
+        forms = self.forms.get(form) or self.forms["isolated"]
+        if kind not in forms:
+            raise InvalidParameterError(f"letter {self.char!r} has no {kind!r} primitive")
+        return forms[kind]
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        """Kinds of primitive available for every form."""
+        return tuple(k for k in KINDS if all(k in f for f in self.forms.values()))
+
+
+@dataclass(frozen=True)
+class LetterSet:
+    """A learned letter set.
+
+    Parameters
+    ----------
+    name : str
+    letters : dict of str to Letter
+    x_height : float
+        Height of a lower-case x in the set's units (mm for the built-in set).
+    speed : float
+        Mean pen-down speed of the letters (units/s).
+    space : float
+        Advance of a space (units).
+    timing : TimingModel
+        Timing of connectors.
+    gain : float
+        Power-law gain (units/s) of connectors.
+    kernel_rate : float
+        Kernels per second for connectors (and the letters).
+    info : dict
+        Free-form description (source, parameters).
+    """
+
+    name: str
+    letters: Mapping[str, Letter]
+    x_height: float
+    speed: float
+    space: float
+    timing: TimingModel
+    gain: float
+    kernel_rate: float = KERNEL_RATE
+    info: dict[str, Any] = field(default_factory=dict, compare=False)
+    _connectors: dict[tuple[Any, ...], dict[str, Primitive] | None] = field(
+        default_factory=dict, compare=False, repr=False
+    )
+
+    @property
+    def characters(self) -> str:
+        """Characters with a glyph (the space is always available)."""
+        return "".join(sorted(self.letters))
+
+    def __contains__(self, char: object) -> bool:
+        return char == " " or char in self.letters
+
+    def __getitem__(self, char: str) -> Letter:
+        return self.letters[char]
+
+    def kinds(self) -> tuple[str, ...]:
+        """Kinds of primitive every letter has."""
+        return tuple(k for k in KINDS if all(k in letter.kinds for letter in self.letters.values()))
+
+    def connector(
+        self,
+        exit_point: ArrayLike,
+        exit_velocity: ArrayLike,
+        entry_point: ArrayLike,
+        entry_velocity: ArrayLike,
+    ) -> dict[str, Primitive] | None:
+        """The connector primitives from an exit to an entry, or None where they meet.
+
+        Learned on first use and remembered (keyed by the geometry, rounded to 1e-6):
+        with the built-in set every exit is the same, so there are few.
+
+        Returns
+        -------
+        dict of str to Primitive or None
+            ``{kind: primitive}`` for every kind of the set.
+        """
+        p0, v0 = np.asarray(exit_point, float), np.asarray(exit_velocity, float)
+        p1, v1 = np.asarray(entry_point, float), np.asarray(entry_velocity, float)
+        delta = p1 - p0
+        key = tuple(np.round(np.concatenate([delta, v0, v1]), 6).tolist())
+        if key in self._connectors:
+            return self._connectors[key]
+        result: dict[str, Primitive] | None = None
+        if float(np.linalg.norm(delta)) > MIN_CONNECTOR * self.x_height:
+            timed = connector_path(np.zeros(2), v0, delta, v1, self.timing, self.gain)
+            result = learn_primitives(timed.demo, self.kinds(), self.kernel_rate)
+            result = {
+                kind: dataclasses.replace(p, info={**p.info, "reference": timed.smooth.tolist()})
+                for kind, p in result.items()
+            }
+        self._connectors[key] = result
+        return result
+
+
+# --------------------------------------------------------------------------- learning
+def _kernels(duration: float, rate: float) -> int:
+    return max(MIN_KERNELS, int(np.ceil(rate * duration)))
+
+
+def learn_primitives(
+    demo: Demonstration, kinds: tuple[str, ...] = KINDS, kernel_rate: float = KERNEL_RATE
+) -> dict[str, Primitive]:
+    """Learn one demonstration as each kind of DMP (see the module doc for the choices).
+
+    Parameters
+    ----------
+    demo : Demonstration
+    kinds : tuple of {"modified", "original"}
+    kernel_rate : float, default=20.0
+        Kernels per second of demonstration.
+
+    Returns
+    -------
+    dict of str to Primitive
+    """
+    n = _kernels(demo.duration, kernel_rate)
+    out: dict[str, Primitive] = {}
+    if "modified" in kinds:
+        out["modified"] = fit(demo, ModifiedDMP(n_kernels=n))
+    if "original" in kinds:
+        config = OriginalDMP(
+            n_kernels=n,
+            h=float(n * n),
+            alpha_v=ORIGINAL_PHASE_END / demo.duration,
+            alpha_g=ORIGINAL_ALPHA_G,
+            rate_unit="second",
+        )
+        out["original"] = fit(demo, config)
+    return out
+
+
+def _end_spec(point: FloatArray, anchor: FloatArray, moving: bool, x_height: float) -> EndSpec:
+    if not moving:
+        return EndSpec(False)
+    on_line = float(np.linalg.norm(point - anchor)) <= ON_LINE * x_height
+    return EndSpec(True, JUNCTION_DIRECTION if on_line else None)
+
+
+def build_builtin(
+    timing: TimingModel | None = None,
+    kernel_rate: float = KERNEL_RATE,
+    characters: str = font.BUILTIN_CHARACTERS,
+    kinds: tuple[str, ...] = KINDS,
+) -> LetterSet:
+    """Learn the built-in letter set from the Hershey cursive font.
+
+    Parameters
+    ----------
+    timing : TimingModel, optional
+        Default ``TimingModel()`` (x-height 10 mm, 40 mm/s, 200 Hz).
+    kernel_rate : float, default=20.0
+    characters : str, default=font.BUILTIN_CHARACTERS
+    kinds : tuple of str, default=("modified", "original")
+
+    Returns
+    -------
+    LetterSet
+        In mm at ``timing.x_height``. Prefer :func:`builtin_letters`, which caches it.
+    """
+    model = TimingModel() if timing is None else timing
+    shapes = font.font_glyphs(characters)
+    h = model.x_height
+    lower = [shapes[c].paths[0] * h for c in characters if shapes[c].joins_left]
+    gain = power_law_gain(lower or [shapes[c].paths[0] * h for c in characters], model)
+    letters: dict[str, Letter] = {}
+    for char in characters:
+        shape = shapes[char]
+        entry_anchor = np.array([0.0, font.CONNECT_HEIGHT]) * h
+        exit_anchor = np.array([shape.advance, font.CONNECT_HEIGHT]) * h
+        forms: dict[str, dict[str, Primitive]] = {}
+        joins = shape.joins_left or shape.joins_right
+        for form in FORMS if joins else ("isolated",):
+            moving_in, moving_out = FORM_ENDS[form]
+            main = shape.main_path(moving_in and shape.joins_left) * h
+            start = _end_spec(main[0], entry_anchor, moving_in and shape.joins_left, h)
+            end = _end_spec(main[-1], exit_anchor, moving_out and shape.joins_right, h)
+            demo = time_path(main, model, gain, start, end).demo
+            forms[form] = learn_primitives(demo, kinds, kernel_rate)
+        extras = tuple(
+            learn_primitives(time_path(p * h, model, gain).demo, kinds, kernel_rate)
+            for p in shape.paths[1:]
+        )
+        letters[char] = Letter(
+            char,
+            shape.advance * h,
+            shape.joins_left,
+            shape.joins_right,
+            forms,
+            extras,
+            tuple(p * h for p in shape.paths),
+            None if shape.joined_path is None else shape.joined_path * h,
+        )
+    space = font.font_glyphs("")[" "].advance * h
+    return LetterSet(
+        name="hershey-cursive",
+        letters=letters,
+        x_height=h,
+        speed=model.speed,
+        space=space,
+        timing=model,
+        gain=gain,
+        kernel_rate=kernel_rate,
+        info={"source": f"Hershey '{font.FONT_NAME}' font (hershey-fonts 2.1.0)"},
+    )
+
+
+# --------------------------------------------------------------------------- JSON
+def _prim_dict(p: Primitive) -> dict[str, Any]:
+    data = primitive_to_dict(p)
+    data.pop("info", None)
+    if "reference" in p.info:
+        data["info"] = {"reference": p.info["reference"]}
+    return data
+
+
+def letters_to_dict(letters: LetterSet, key: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The JSON-ready dictionary of a letter set (format version 1)."""
+    from .. import __version__
+
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "dmpjoin_version": __version__,
+        "key": dict(key or {}),
+        "name": letters.name,
+        "x_height": letters.x_height,
+        "speed": letters.speed,
+        "space": letters.space,
+        "gain": letters.gain,
+        "kernel_rate": letters.kernel_rate,
+        "timing": letters.timing.as_dict(),
+        "info": letters.info,
+        "letters": {
+            char: {
+                "advance": letter.advance,
+                "joins": [letter.joins_left, letter.joins_right],
+                "forms": {
+                    form: {kind: _prim_dict(p) for kind, p in kinds.items()}
+                    for form, kinds in letter.forms.items()
+                },
+                "extras": [
+                    {kind: _prim_dict(p) for kind, p in extra.items()} for extra in letter.extras
+                ],
+                "reference": [np.round(r, 6).tolist() for r in letter.reference],
+                "joined_reference": None
+                if letter.joined_reference is None
+                else np.round(letter.joined_reference, 6).tolist(),
+            }
+            for char, letter in letters.letters.items()
+        },
+    }
+
+
+def _require(data: Mapping[str, Any], name: str, source: str, kind: type | tuple[type, ...]) -> Any:
+    if name not in data:
+        raise FileFormatError(f"{source}: missing field {name!r}")
+    value = data[name]
+    if not isinstance(value, kind) or (isinstance(value, bool) and kind is not bool):
+        raise FileFormatError(f"{source}: field {name!r} has the wrong type")
+    return value
+
+
+def _prims(data: Any, source: str) -> dict[str, Primitive]:
+    if not isinstance(data, dict) or not data:
+        raise FileFormatError(f"{source}: expected an object of primitives by kind")
+    out = {}
+    for kind, item in data.items():
+        if kind not in KINDS:
+            raise FileFormatError(f"{source}: unknown kind {kind!r}")
+        prim = primitive_from_dict(item, f"{source}.{kind}")
+        if prim.kind != kind or prim.n_dims != 2:
+            raise FileFormatError(f"{source}.{kind}: not a 2-D {kind} primitive")
+        out[kind] = prim
+    return out
+
+
+def letters_from_dict(data: Any, source: str = "<data>") -> LetterSet:
+    """Rebuild a letter set from :func:`letters_to_dict` output, validating everything.
+
+    Raises
+    ------
+    FileFormatError
+        Not a letter set, or any malformed field.
+    UnsupportedVersionError
+        A newer format version.
+    """
+    if not isinstance(data, dict):
+        raise FileFormatError(f"{source}: expected a JSON object")
+    if data.get("format") != FORMAT:
+        raise FileFormatError(f"{source}: not a dmpjoin letter set (format {data.get('format')!r})")
+    version = data.get("version")
+    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
+        raise FileFormatError(f"{source}: invalid format version {version!r}")
+    if version > VERSION:
+        raise UnsupportedVersionError(
+            f"{source}: letter-set format version {version} is newer than this dmpjoin reads "
+            f"({VERSION}); upgrade dmpjoin"
+        )
+    number = (int, float)
+    try:
+        timing_data = dict(_require(data, "timing", source, dict))
+        timing_data["speed_range"] = tuple(timing_data.get("speed_range", (0.35, 2.0)))
+        timing = TimingModel(**timing_data)
+        entries = _require(data, "letters", source, dict)
+        letters: dict[str, Letter] = {}
+        for char, item in entries.items():
+            where = f"{source}: letter {char!r}"
+            if not isinstance(char, str) or len(char) != 1 or char.isspace():
+                raise FileFormatError(f"{source}: invalid character key {char!r}")
+            if not isinstance(item, dict):
+                raise FileFormatError(f"{where}: expected an object")
+            joins = _require(item, "joins", where, list)
+            if len(joins) != 2 or not all(isinstance(j, bool) for j in joins):
+                raise FileFormatError(f"{where}: 'joins' must be two booleans")
+            forms_data = _require(item, "forms", where, dict)
+            forms = {form: _prims(p, f"{where}.{form}") for form, p in forms_data.items()}
+            extras = tuple(
+                _prims(p, f"{where}.extra{i}")
+                for i, p in enumerate(_require(item, "extras", where, list))
+            )
+            reference = tuple(
+                np.asarray(r, dtype=float).reshape(-1, 2)
+                for r in _require(item, "reference", where, list)
+            )
+            joined_ref = item.get("joined_reference")
+            joined_reference = (
+                None if joined_ref is None else np.asarray(joined_ref, dtype=float).reshape(-1, 2)
+            )
+            advance = float(_require(item, "advance", where, number))
+            if not np.isfinite(advance) or advance < 0:
+                raise FileFormatError(f"{where}: invalid advance {advance!r}")
+            letters[char] = Letter(
+                char, advance, joins[0], joins[1], forms, extras, reference, joined_reference
+            )
+        values = {
+            name: float(_require(data, name, source, number))
+            for name in ("x_height", "speed", "space", "gain", "kernel_rate")
+        }
+        for name, value in values.items():
+            if not np.isfinite(value) or (value <= 0 and name != "space"):
+                raise FileFormatError(f"{source}: invalid {name} {value!r}")
+        return LetterSet(
+            name=str(data.get("name", "letters")),
+            letters=letters,
+            x_height=values["x_height"],
+            speed=values["speed"],
+            space=values["space"],
+            timing=timing,
+            gain=values["gain"],
+            kernel_rate=values["kernel_rate"],
+            info=dict(data.get("info") or {}),
+        )
+    except FileFormatError:
+        raise
+    except (DmpjoinError, TypeError, ValueError, KeyError) as exc:
+        raise FileFormatError(f"{source}: invalid letter set ({exc})") from None
+
+
+def save_letters(
+    letters: LetterSet, path: str | os.PathLike[str], key: Mapping[str, Any] | None = None
+) -> Path:
+    """Write a letter set as JSON, atomically.
+
+    Returns
+    -------
+    Path
+    """
+    target = Path(path)
+    text = json.dumps(letters_to_dict(letters, key), separators=(",", ":"), allow_nan=False)
+    atomic_write_text(target, text + "\n")
+    return target
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        with path.open(encoding="utf-8") as handle:
+            return json.load(handle)
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise FileFormatError(f"{path}: not valid JSON ({exc})") from None
+
+
+def load_letters(path: str | os.PathLike[str]) -> LetterSet:
+    """Read a letter set written by :func:`save_letters` (``dmpjoin letters learn``).
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    FileFormatError
+        Malformed or truncated content.
+    UnsupportedVersionError
+        A newer format version.
+    """
+    source = Path(path)
+    if not source.is_file():
+        raise FileNotFoundError(f"no such letter set: {source}")
+    return letters_from_dict(_read_json(source), str(source))
+
+
+# --------------------------------------------------------------------------- cache
+def cache_dir(directory: str | os.PathLike[str] | None = None) -> Path:
+    """The letter cache directory: ``directory``, else ``$DMPJOIN_CACHE_DIR``, else
+    ``platformdirs.user_cache_dir("dmpjoin")``."""
+    if directory is not None:
+        return Path(directory)
+    env = os.environ.get(CACHE_ENV)
+    if env:
+        return Path(env)
+    import platformdirs
+
+    return Path(platformdirs.user_cache_dir("dmpjoin"))
+
+
+def _builtin_key(timing: TimingModel, kernel_rate: float, characters: str) -> dict[str, Any]:
+    from .. import __version__
+
+    return {
+        "dmpjoin_version": __version__,
+        "format_version": VERSION,
+        "build_revision": BUILD_REVISION,
+        "font": f"hershey-fonts 2.1.0 {font.FONT_NAME}",
+        "characters": characters,
+        "timing": timing.as_dict(),
+        "kernel_rate": kernel_rate,
+        "kinds": list(KINDS),
+    }
+
+
+_MEMORY: dict[tuple[str, str], LetterSet] = {}
+
+
+def builtin_letters(
+    timing: TimingModel | None = None,
+    kernel_rate: float = KERNEL_RATE,
+    *,
+    cache: str | os.PathLike[str] | None = None,
+    use_cache: bool = True,
+) -> LetterSet:
+    """The built-in letter set, learned once and cached on disk and in memory.
+
+    The cache file ``letters-<hash>.json`` in :func:`cache_dir` is keyed by a hash of
+    every parameter and the package version. A missing, stale (other key) or corrupt
+    file is rebuilt (with a :class:`LetterCacheWarning` and a log message for the
+    latter two); a file is only used after full validation.
+
+    Parameters
+    ----------
+    timing : TimingModel, optional
+    kernel_rate : float, default=20.0
+    cache : path-like, optional
+        Cache directory (default :func:`cache_dir`).
+    use_cache : bool, default=True
+        False learns the set afresh and touches no file.
+
+    Returns
+    -------
+    LetterSet
+    """
+    model = TimingModel() if timing is None else timing
+    if not use_cache:
+        return build_builtin(model, kernel_rate)
+    key = _builtin_key(model, kernel_rate, font.BUILTIN_CHARACTERS)
+    digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
+    path = cache_dir(cache) / f"letters-{digest}.json"
+    memo = (str(path.resolve()), digest)
+    if memo in _MEMORY and path.is_file():
+        return _MEMORY[memo]
+    letters = _load_cached(path, key)
+    if letters is None:
+        letters = build_builtin(model, kernel_rate)
+        try:
+            save_letters(letters, path, key)
+        except OSError as exc:
+            logger.warning("cannot write the letter cache %s: %s", path, exc)
+    _MEMORY[memo] = letters
+    return letters
+
+
+def _load_cached(path: Path, key: Mapping[str, Any]) -> LetterSet | None:
+    if not path.exists():
+        logger.info("no letter cache at %s: learning the built-in letters", path)
+        return None
+    problem: str
+    try:
+        data = _read_json(path)
+        if not isinstance(data, dict) or data.get("key") != json.loads(json.dumps(key)):
+            problem = "stale (built with other parameters or another version)"
+        else:
+            letters = letters_from_dict(data, str(path))
+            missing = set(font.BUILTIN_CHARACTERS) - set(letters.letters)
+            if missing:
+                raise FileFormatError(f"missing glyphs {''.join(sorted(missing))!r}")
+            return letters
+    except (OSError, DmpjoinError) as exc:
+        problem = f"corrupt ({exc})"
+    message = f"letter cache {path} is {problem}; rebuilding it"
+    logger.warning(message)
+    warnings.warn(message, LetterCacheWarning, stacklevel=3)
+    return None
+
+
+def clear_memory_cache() -> None:
+    """Forget letter sets held in memory (the next call reads or rebuilds the file)."""
+    _MEMORY.clear()
+
+
+LetterSource = LetterSet | str | os.PathLike[str] | None
+Loader = Callable[[], LetterSet]

@@ -1,0 +1,142 @@
+"""Quality of written handwriting: speed at the junctions and distance from the font.
+
+* **Junction speed ratio.** For every junction inside a pen-down stroke, the lowest pen
+  speed within ``window`` seconds of it (default 10 ms: two samples at 200 Hz either
+  side, so a velocity that jumps at a simple-joining hand-over counts with its low
+  side) divided by the median speed of that stroke. Human cursive keeps moving
+  through the letters of a word; simple joining stops there.
+* **Font distance.** The mean distance of the written path (every sample of every
+  pen-down stroke) from the stroke's reference polyline (the font's path at the same
+  placement, with the designed connector paths between letters), in x-heights.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validation import FloatArray
+from .model import Handwriting, PenStroke
+
+__all__ = [
+    "Quality",
+    "font_distance",
+    "junction_speed_ratios",
+    "polyline_distance",
+    "quality",
+]
+
+#: Half-width (s) of the window around a junction in which the lowest speed is taken.
+JUNCTION_WINDOW = 0.010
+
+
+def junction_speed_ratios(stroke: PenStroke, window: float = JUNCTION_WINDOW) -> FloatArray:
+    """Speed at each junction of a stroke over the stroke's median speed.
+
+    Parameters
+    ----------
+    stroke : PenStroke
+    window : float, default=0.010
+        The lowest speed within this many seconds of the junction is taken.
+
+    Returns
+    -------
+    array of shape (n_junctions,)
+    """
+    traj = stroke.trajectory
+    times = np.asarray(stroke.junction_times)
+    if times.size == 0:
+        return np.zeros(0)
+    speed = traj.speed
+    median = float(np.median(speed))
+    lo = np.searchsorted(traj.t, times - window - 1e-12, side="left")
+    hi = np.searchsorted(traj.t, times + window + 1e-12, side="right")
+    lowest = np.array(
+        [
+            speed[a:b].min() if b > a else np.interp(t, traj.t, speed)
+            for a, b, t in zip(lo, hi, times, strict=True)
+        ]
+    )
+    return np.asarray(lowest / median) if median > 0 else np.zeros_like(lowest)
+
+
+def polyline_distance(points: FloatArray, polyline: FloatArray, chunk: int = 2048) -> FloatArray:
+    """Distance of each point to a polyline (vectorised in chunks).
+
+    Parameters
+    ----------
+    points : array of shape (n, 2)
+    polyline : array of shape (m, 2)
+
+    Returns
+    -------
+    array of shape (n,)
+    """
+    points = np.asarray(points, dtype=float)
+    poly = np.asarray(polyline, dtype=float)
+    if len(poly) == 1:
+        return np.asarray(np.linalg.norm(points - poly[0], axis=1))
+    a, b = poly[:-1], poly[1:]
+    ab = b - a
+    length2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
+    out = np.empty(len(points))
+    for start in range(0, len(points), chunk):
+        p = points[start : start + chunk]
+        ap = p[:, None, :] - a[None]
+        u = np.clip(np.einsum("nmj,mj->nm", ap, ab) / length2, 0.0, 1.0)
+        diff = ap - u[..., None] * ab[None]
+        out[start : start + chunk] = np.sqrt(np.einsum("nmj,nmj->nm", diff, diff).min(axis=1))
+    return out
+
+
+def font_distance(stroke: PenStroke) -> FloatArray:
+    """Distance (mm) of every sample of a stroke from its reference path."""
+    if len(stroke.reference) == 0:
+        return np.zeros(0)
+    return polyline_distance(stroke.trajectory.y, stroke.reference)
+
+
+@dataclass(frozen=True)
+class Quality:
+    """Quality figures of a piece of handwriting.
+
+    Parameters
+    ----------
+    n_strokes, n_junctions : int
+    min_junction_ratio, mean_junction_ratio : float
+        Over every junction (nan without junctions).
+    font_distance : float
+        Mean distance from the reference path, in x-heights.
+    max_font_distance : float
+        Largest distance, in x-heights.
+    """
+
+    n_strokes: int
+    n_junctions: int
+    min_junction_ratio: float
+    mean_junction_ratio: float
+    font_distance: float
+    max_font_distance: float
+
+    def as_dict(self) -> dict[str, float | int]:
+        """Plain values."""
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+def quality(handwriting: Handwriting, window: float = JUNCTION_WINDOW) -> Quality:
+    """Measure junction speeds and the distance from the font (see the module doc)."""
+    ratios = [junction_speed_ratios(s, window) for s in handwriting.strokes]
+    flat = np.concatenate(ratios) if ratios else np.zeros(0)
+    distances = [font_distance(s) for s in handwriting.strokes]
+    dist = np.concatenate(distances) if distances else np.zeros(0)
+    h = handwriting.layout.x_height
+    nan = float("nan")
+    return Quality(
+        n_strokes=len(handwriting.strokes),
+        n_junctions=int(flat.size),
+        min_junction_ratio=float(flat.min()) if flat.size else nan,
+        mean_junction_ratio=float(flat.mean()) if flat.size else nan,
+        font_distance=float(dist.mean() / h) if dist.size else nan,
+        max_font_distance=float(dist.max() / h) if dist.size else nan,
+    )

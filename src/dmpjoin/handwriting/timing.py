@@ -1,0 +1,422 @@
+"""From a polyline to a timed demonstration: smoothing spline, power-law speed, stops.
+
+A glyph of the font is a polyline. :func:`time_path` turns it into a demonstration as a
+writer would produce it:
+
+1. **Path.** The polyline is cut at its *cusps* (vertices where the direction turns by
+   more than ``TimingModel.cusp_angle``, such as a retrace at the top of a stem), and
+   each piece becomes an interpolating cubic spline through its vertices with
+   centripetal parameters (no overshoot, no spurious loops). An end that joins a
+   neighbour can be clamped to a given direction.
+2. **Speed.** Along the path the pen follows the two-thirds power law, speed
+   ``v = A (kappa h)^(-1/3)`` (curvature kappa, x-height h), with the factor
+   ``(kappa h)^(-1/3)`` clipped to ``TimingModel.speed_range``. Towards an end that
+   joins a neighbour the speed blends smoothly (over ``blend`` x-heights) into the
+   junction speed, so that two letters meeting there move at the same velocity.
+3. **Stops.** At a cusp and at an end that does not join (the first and last letter of
+   a word) the pen stops: time runs through a window ``w(t)`` that falls to 0 and
+   rises back like ``3x^2 - 2x^3`` over ``stop_time`` seconds, so speed and
+   acceleration are continuous and the pen is at rest there.
+4. **Sampling.** Positions on the uniform grid of ``rate`` Hz (the duration is
+   rounded up to whole samples by a tiny uniform slow-down). Boundary velocities are
+   the exact velocities of the timed path: zero at a stop, the junction velocity at a
+   joining end (data, not zero: READING-NOTES, last section).
+
+Notes
+-----
+The two-thirds power law (Lacquaniti, Terzuolo and Viviani 1983) relates angular
+velocity and curvature as ``A = K C^(2/3)``, that is tangential speed ``v = K kappa^(-1/3)``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.interpolate import CubicSpline
+
+from .._validation import FloatArray, positive_float
+from ..demonstration import Demonstration
+from ..errors import InvalidParameterError
+
+__all__ = ["JUNCTION_DIRECTION", "EndSpec", "TimedPath", "TimingModel", "time_path"]
+
+#: Direction in which lower-case letters of the font cross the connecting line,
+#: up and to the right at atan(3/2) = 56.3 degrees (x, y up).
+JUNCTION_DIRECTION = np.array([2.0, 3.0]) / np.sqrt(13.0)
+
+
+@dataclass(frozen=True)
+class TimingModel:
+    """How a path is timed (the writer's motor model), at the letter set's own scale.
+
+    Parameters
+    ----------
+    x_height : float, default=10.0
+        Height h of a lower-case x (mm) in which the paths are given.
+    speed : float, default=40.0
+        Mean pen-down speed (mm/s) that the gain ``A`` of the power law is set to
+        give over the lower-case alphabet.
+    speed_range : tuple of float, default=(0.35, 2.0)
+        Clip of the power-law factor ``(kappa h)^(-1/3)``: a bend of radius h has
+        factor 1; 0.35 is a radius of h / 23, 2.0 a radius of 8 h.
+    junction_speed : float, default=1.0
+        Speed where letters join, as a multiple of the gain ``A`` (so the speed of a
+        bend of radius h).
+    blend : float, default=0.3
+        Length, in x-heights, over which the speed blends into the junction speed.
+    smoothing : float, default=0.12
+        Width (x-heights) of the Gaussian that smooths the power-law speed along the
+        path (the curvature of a spline through integer font points is noisy).
+    stop_time : float, default=0.08
+        Seconds to come to rest, or to leave it, at a stop.
+    cusp_angle : float, default=100.0
+        Turning angle (degrees) at a vertex above which the pen stops (a cusp).
+    rate : float, default=200.0
+        Sampling rate of the demonstrations (Hz), that of the paper's tablet.
+    """
+
+    x_height: float = 10.0
+    speed: float = 40.0
+    speed_range: tuple[float, float] = (0.35, 2.0)
+    junction_speed: float = 1.0
+    blend: float = 0.3
+    smoothing: float = 0.12
+    stop_time: float = 0.08
+    cusp_angle: float = 100.0
+    rate: float = 200.0
+
+    def __post_init__(self) -> None:
+        for name in (
+            "x_height",
+            "speed",
+            "junction_speed",
+            "blend",
+            "smoothing",
+            "stop_time",
+            "rate",
+        ):
+            positive_float(getattr(self, name), name)
+        lo, hi = (float(v) for v in self.speed_range)
+        if not 0 < lo < hi:
+            raise InvalidParameterError(f"speed_range must be 0 < lo < hi, got {self.speed_range}")
+        object.__setattr__(self, "speed_range", (lo, hi))
+        if not 0 < self.cusp_angle < 180:
+            raise InvalidParameterError(f"cusp_angle must be in (0, 180), got {self.cusp_angle}")
+
+    def as_dict(self) -> dict[str, object]:
+        """The parameters as plain JSON values."""
+        data = dataclasses.asdict(self)
+        data["speed_range"] = list(self.speed_range)
+        return data
+
+
+@dataclass(frozen=True)
+class EndSpec:
+    """How a path begins or ends.
+
+    Parameters
+    ----------
+    moving : bool
+        False: the pen is at rest there. True: it moves at the junction speed.
+    direction : array of shape (2,), optional
+        Direction of motion at a moving end (the spline is clamped to it); None keeps
+        the path's own tangent.
+    speed : float, optional
+        Speed (mm/s) at a moving end; default the model's junction speed.
+    """
+
+    moving: bool
+    direction: FloatArray | None = None
+    speed: float | None = None
+
+
+REST = EndSpec(False)
+
+
+@dataclass(frozen=True)
+class TimedPath:
+    """A timed path: the demonstration and the smooth path it was sampled from.
+
+    Parameters
+    ----------
+    demo : Demonstration
+    smooth : array of shape (n_dense, 2)
+        The smooth path densely sampled (mm).
+    """
+
+    demo: Demonstration
+    smooth: FloatArray
+
+
+def _clean(points: FloatArray) -> FloatArray:
+    keep = np.ones(len(points), dtype=bool)
+    keep[1:] = np.linalg.norm(np.diff(points, axis=0), axis=1) > 1e-9
+    return points[keep]
+
+
+def _cusps(points: FloatArray, angle: float) -> list[int]:
+    """Indices of interior vertices where the direction turns by more than ``angle``."""
+    if len(points) < 3:
+        return []
+    d = np.diff(points, axis=0)
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    cos = np.einsum("ij,ij->i", d[:-1], d[1:])
+    return [int(i) + 1 for i in np.flatnonzero(cos < np.cos(np.radians(angle)))]
+
+
+def _spline_piece(
+    points: FloatArray, start_dir: FloatArray | None, end_dir: FloatArray | None, n_per: int
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Dense samples, first and second derivatives of a centripetal cubic spline."""
+    chords = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    if len(points) == 2 and start_dir is None and end_dir is None:
+        u = np.linspace(0.0, 1.0, n_per + 1)
+        pts = points[0] + u[:, None] * (points[1] - points[0])
+        d1 = np.broadcast_to(points[1] - points[0], pts.shape).copy()
+        return pts, d1, np.zeros_like(pts)
+    knots = np.concatenate([[0.0], np.cumsum(np.sqrt(chords))])
+
+    def boundary(direction: FloatArray | None, index: int) -> tuple[int, FloatArray]:
+        if direction is None:
+            return (2, np.zeros(2))
+        seg = 0 if index == 0 else len(chords) - 1
+        magnitude = chords[seg] / (knots[seg + 1] - knots[seg])
+        return (1, np.asarray(direction, dtype=float) * magnitude)
+
+    spline = CubicSpline(knots, points, bc_type=(boundary(start_dir, 0), boundary(end_dir, -1)))
+    u = np.concatenate(
+        [np.linspace(knots[i], knots[i + 1], n_per, endpoint=False) for i in range(len(chords))]
+        + [knots[-1:]]
+    )
+    return spline(u), spline(u, 1), spline(u, 2)
+
+
+def _smooth(
+    points: FloatArray, start: EndSpec, end: EndSpec, cusp_angle: float, n_per: int = 48
+) -> tuple[FloatArray, FloatArray, FloatArray, list[int]]:
+    """The smooth path: positions, arc length, curvature (dense) and cusp sample indices."""
+    cut = [0, *_cusps(points, cusp_angle), len(points) - 1]
+    pieces: list[FloatArray] = []
+    kappas: list[FloatArray] = []
+    for k in range(len(cut) - 1):
+        piece = points[cut[k] : cut[k + 1] + 1]
+        start_dir = start.direction if (k == 0 and start.moving) else None
+        end_dir = end.direction if (k == len(cut) - 2 and end.moving) else None
+        pos, d1, d2 = _spline_piece(piece, start_dir, end_dir, n_per)
+        speed = np.linalg.norm(d1, axis=1)
+        cross = np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
+        kappa = cross / np.maximum(speed, 1e-12) ** 3
+        if pieces:
+            pos, kappa = pos[1:], kappa[1:]
+        pieces.append(pos)
+        kappas.append(kappa)
+    dense = np.concatenate(pieces)
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
+    sizes = np.cumsum([len(p) for p in pieces])
+    cusp_samples = [int(i) - 1 for i in sizes[:-1]]
+    return dense, s, np.concatenate(kappas), cusp_samples
+
+
+def _smooth_along(
+    log_factor: FloatArray, s: FloatArray, width: float, cusps: list[int]
+) -> FloatArray:
+    """``exp`` of ``log_factor`` smoothed by a Gaussian of ``width`` along arc length.
+
+    Each piece between cusps is smoothed on its own (a stop is a stop). The curvature
+    of a spline through integer font points is noisy; the smoothing gives the
+    bell-shaped speed profiles of real strokes.
+    """
+    out = np.empty_like(log_factor)
+    bounds = [0, *cusps, len(s) - 1]
+    for a, b in itertools.pairwise(bounds):
+        seg_s, seg = s[a : b + 1], log_factor[a : b + 1]
+        length = seg_s[-1] - seg_s[0]
+        n = max(8, int(np.ceil(length / (width / 8))) + 1)
+        grid = np.linspace(seg_s[0], seg_s[-1], n)
+        values = np.interp(grid, seg_s, seg)
+        step = grid[1] - grid[0]
+        half = int(np.ceil(3 * width / step))
+        kernel = np.exp(-0.5 * (np.arange(-half, half + 1) * step / width) ** 2)
+        padded = np.pad(values, half, mode="edge")
+        smooth = np.convolve(padded, kernel / kernel.sum(), mode="valid")
+        out[a : b + 1] = np.interp(seg_s, grid, smooth)
+    return np.asarray(np.exp(out))
+
+
+def _smoothstep_integral(x: FloatArray) -> FloatArray:
+    """Integral of ``3u^2 - 2u^3`` from 0 to ``x`` (clipped to [0, 1]), plus x - 1 beyond."""
+    c = np.clip(x, 0.0, 1.0)
+    return np.asarray(c**3 - 0.5 * c**4 + np.maximum(x - 1.0, 0.0))
+
+
+def _warp(
+    steady: FloatArray, stops_at: list[tuple[bool, bool]], ramp: float
+) -> tuple[FloatArray, FloatArray]:
+    """Real-time breakpoints of the intervals between stops, and their ramp lengths.
+
+    Interval ``i`` lasts ``steady[i]`` seconds at steady speed and ramps in/out as
+    ``stops_at[i]`` says. Returns the real durations and the ramp lengths used.
+    """
+    durations = np.empty(len(steady))
+    ramps = np.empty(len(steady))
+    for i, (d_tau, (ramp_in, ramp_out)) in enumerate(zip(steady, stops_at, strict=True)):
+        k = int(ramp_in) + int(ramp_out)
+        if k == 0:
+            durations[i], ramps[i] = d_tau, ramp
+        elif k * ramp / 2 <= d_tau:
+            durations[i], ramps[i] = d_tau + k * ramp / 2, ramp
+        else:
+            ramps[i] = 2 * d_tau / k
+            durations[i] = k * ramps[i]
+    return durations, ramps
+
+
+def _steady_time(
+    t: FloatArray,
+    durations: FloatArray,
+    ramps: FloatArray,
+    stops_at: list[tuple[bool, bool]],
+    steady: FloatArray,
+) -> FloatArray:
+    """Steady time reached at real times ``t`` (the integral of the window w)."""
+    begins = np.concatenate([[0.0], np.cumsum(durations)[:-1]])
+    offsets = np.concatenate([[0.0], np.cumsum(steady)[:-1]])
+    index = np.clip(np.searchsorted(begins, t, side="right") - 1, 0, len(durations) - 1)
+    local = np.clip(t - begins[index], 0.0, durations[index])
+    r = ramps[index]
+    ramp_in = np.array([a for a, _ in stops_at])[index]
+    ramp_out = np.array([b for _, b in stops_at])[index]
+    # integral of w over [0, local]: w = ramp-in * flat * ramp-out
+    value = np.where(ramp_in, _smoothstep_integral(local / r) * r, local)
+    # subtract the deficit of the falling ramp near the end
+    from_end = durations[index] - local
+    deficit_out = np.where(
+        ramp_out, np.clip(r - from_end, 0.0, r) - _fall_integral(from_end / r) * r, 0.0
+    )
+    return np.asarray(offsets[index] + np.minimum(value - deficit_out, steady[index]))
+
+
+def _fall_integral(x: FloatArray) -> FloatArray:
+    """Integral of the window over the last part of a falling ramp, from x to 1 (x in units)."""
+    c = np.clip(x, 0.0, 1.0)
+    return np.asarray(0.5 - (c**3 - 0.5 * c**4))
+
+
+def time_path(
+    points: ArrayLike,
+    model: TimingModel,
+    gain: float,
+    start: EndSpec = REST,
+    end: EndSpec = REST,
+) -> TimedPath:
+    """Time a polyline (mm) as a writer would and sample it as a demonstration.
+
+    Parameters
+    ----------
+    points : array of shape (n_points, 2)
+        The polyline in mm.
+    model : TimingModel
+    gain : float
+        ``A`` of the power law (mm/s), see :func:`power_law_gain`.
+    start, end : EndSpec
+        Rest, or moving (at the junction speed ``junction_speed * gain`` unless given,
+        along a given direction or the path's own tangent).
+
+    Returns
+    -------
+    TimedPath
+        The demonstration (``t`` from 0, 2-D, boundary velocities exact) and the
+        dense smooth path.
+
+    Raises
+    ------
+    InvalidParameterError
+        Fewer than two distinct points.
+    """
+    pts = _clean(np.asarray(points, dtype=float))
+    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2:
+        raise InvalidParameterError("a path needs at least two distinct (x, y) points")
+    dense, s, kappa, cusps = _smooth(pts, start, end, model.cusp_angle)
+    h = model.x_height
+    lo, hi = model.speed_range
+    factor = np.clip(np.cbrt(1.0 / np.maximum(kappa * h, 1e-12)), lo, hi)
+    v = gain * _smooth_along(np.log(factor), s, model.smoothing * h, cusps)
+    length = float(s[-1])
+    blend = model.blend * h
+    for spec, distance in ((start, s), (end, length - s)):
+        if spec.moving:
+            target = model.junction_speed * gain if spec.speed is None else spec.speed
+            x = np.clip(distance / blend, 0.0, 1.0)
+            weight = 1.0 - (3 * x**2 - 2 * x**3)
+            v = v + weight * (target - v)
+    # steady time along the path, split at the stops
+    ds = np.diff(s)
+    tau = np.concatenate([[0.0], np.cumsum(ds * 0.5 * (1.0 / v[1:] + 1.0 / v[:-1]))])
+    bounds = [0, *cusps, len(s) - 1]
+    steady = np.diff(tau[bounds])
+    stops_at = [
+        (k > 0 or not start.moving, k < len(bounds) - 2 or not end.moving)
+        for k in range(len(bounds) - 1)
+    ]
+    durations, ramps = _warp(steady, stops_at, model.stop_time)
+    total = float(durations.sum())
+    n = max(4, int(np.ceil(total * model.rate - 1e-9)) + 1)
+    stretch = (n - 1) / model.rate / total
+    t = np.linspace(0.0, total, n)
+    steady_t = _steady_time(t, durations, ramps, stops_at, steady)
+    steady_t[-1] = tau[-1]
+    arc = np.interp(steady_t, tau, s)
+    xy = np.column_stack([np.interp(arc, s, dense[:, 0]), np.interp(arc, s, dense[:, 1])])
+
+    def velocity(spec: EndSpec, index: int) -> FloatArray:
+        if not spec.moving:
+            return np.zeros(2)
+        j = 1 if index == 0 else len(dense) - 2
+        tangent = dense[j] - dense[0] if index == 0 else dense[-1] - dense[j]
+        tangent = tangent / np.linalg.norm(tangent)
+        return np.asarray(tangent * v[index] / stretch)
+
+    demo = Demonstration(
+        t * stretch, xy, start_velocity=velocity(start, 0), end_velocity=velocity(end, -1)
+    )
+    return TimedPath(demo, dense)
+
+
+def power_law_gain(
+    paths: list[FloatArray], model: TimingModel, ends: Literal["moving", "rest"] = "moving"
+) -> float:
+    """The gain ``A`` that gives the model's mean speed over ``paths`` (mm).
+
+    Parameters
+    ----------
+    paths : list of array of shape (n_points, 2)
+        Typically the main paths of the lower-case letters.
+    model : TimingModel
+    ends : {"moving", "rest"}, default="moving"
+        Whether the paths are timed as joined letters (moving ends, along their own
+        tangents) or alone.
+
+    Returns
+    -------
+    float
+        mm/s.
+    """
+    spec = EndSpec(ends == "moving")
+    gain = model.speed
+    for _ in range(6):
+        length = duration = 0.0
+        for path in paths:
+            timed = time_path(path, model, gain, spec, spec)
+            y = timed.demo.y
+            length += float(np.linalg.norm(np.diff(y, axis=0), axis=1).sum())
+            duration += timed.demo.duration
+        mean = length / duration
+        gain *= model.speed / mean
+        if abs(mean / model.speed - 1.0) < 1e-4:
+            break
+    return gain

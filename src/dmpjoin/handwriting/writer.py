@@ -1,0 +1,334 @@
+"""Writing text: layout, joining the letters of each word, extra strokes and pen-up travel.
+
+:func:`write` lays the text out in lines (greedy word wrap at ``width``), then writes
+each word as follows:
+
+* The letters of a word that join (lower-case letters) form *runs*; capitals, digits
+  and punctuation stand alone and start a new stroke. Each letter of a run is taken in
+  the form its place needs (initial, medial, final; isolated for a run of one), so the
+  pen starts at rest, moves through every junction and stops at the end.
+* Where a letter's entry is not where the previous one left off (the oval letters a, c,
+  d, g, o, q and e, w start away from the connecting line), a connector primitive is
+  inserted (:mod:`~dmpjoin.handwriting.connectors`).
+* ``method="overlap"``: the run's primitives (letters and connectors) are joined by
+  overlapping kernels (:func:`dmpjoin.join`) into one primitive and rolled out: one
+  pen-down stroke. ``method="simple"``: the same primitives are joined by
+  :func:`dmpjoin.join_simple` (each runs to its end, the next starts there at rest),
+  the paper's baseline, with ``kind="original"`` for original DMPs.
+* After the word, its extra strokes (i and j dots, t and x crossings, second strokes of
+  capitals) are written, each its own pen-down stroke.
+* Between strokes the pen travels up along a minimum-jerk move.
+
+Letters are learned at the letter set's own size and speed (built-in: 10 mm x-height,
+40 mm/s). Writing at another x-height scales positions, and at another speed scales time
+through tau; both are exact for DMPs (linear system; tau is exact time scaling).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import warnings
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from .._validation import FloatArray, positive_float
+from ..errors import InvalidParameterError, UnknownCharacterError
+from ..joining import join, join_simple
+from ..primitive import Primitive
+from ..trajectory import Trajectory
+from .connectors import TRAVEL_BASE, TRAVEL_SPEED_FACTOR, travel
+from .letters import KINDS, LetterSet, builtin_letters, form_of, load_letters
+from .model import Handwriting, Layout, PenStroke
+
+__all__ = ["DEFAULT_LINE_SPACING", "METHODS", "resolve_letters", "write"]
+
+METHODS = ("overlap", "simple")
+#: Baseline-to-baseline distance in x-heights (the font spans 3.7 x-heights).
+DEFAULT_LINE_SPACING = 4.0
+
+
+def resolve_letters(
+    letters: LetterSet | str | os.PathLike[str] | None,
+    cache_dir: str | os.PathLike[str] | None = None,
+) -> LetterSet:
+    """A letter set from None (the cached built-in set), a LetterSet or a JSON path."""
+    if letters is None:
+        return builtin_letters(cache=cache_dir)
+    if isinstance(letters, LetterSet):
+        return letters
+    if isinstance(letters, str | os.PathLike):
+        return load_letters(letters)
+    raise TypeError(f"letters must be a LetterSet, a path or None, got {type(letters).__name__}")
+
+
+@dataclass(frozen=True)
+class _Placed:
+    """A character at its place: origin (letter-set units) on its line."""
+
+    char: str
+    origin: FloatArray
+
+
+def _check_text(text: str, letters: LetterSet, skip_unknown: bool) -> str:
+    if not isinstance(text, str):
+        raise TypeError(f"text must be a str, got {type(text).__name__}")
+    if not text.strip():
+        raise InvalidParameterError("nothing to write: the text is empty")
+    unknown = "".join(dict.fromkeys(c for c in text if not c.isspace() and c not in letters))
+    if unknown:
+        if not skip_unknown:
+            raise UnknownCharacterError(
+                unknown,
+                f"no glyph for character(s) {', '.join(map(repr, unknown))} in letter set "
+                f"{letters.name!r}; pass skip_unknown=True (--skip-unknown) to leave them out",
+            )
+        warnings.warn(
+            f"skipping character(s) without a glyph: {', '.join(map(repr, unknown))}",
+            UserWarning,
+            stacklevel=3,
+        )
+        text = "".join(c for c in text if c.isspace() or c in letters)
+        if not text.strip():
+            raise InvalidParameterError("nothing to write: no character of the text has a glyph")
+    return text
+
+
+def _layout(
+    text: str, letters: LetterSet, width: float, spacing: float
+) -> tuple[list[list[list[_Placed]]], list[str], list[float]]:
+    """Greedy word wrap. Returns words per line (placed characters), line texts, advances."""
+    lines: list[list[list[_Placed]]] = []
+    texts: list[str] = []
+    advances: list[float] = []
+    for paragraph in text.split("\n"):
+        words = paragraph.split()
+        current: list[list[_Placed]] = []
+        line_words: list[str] = []
+        x = 0.0
+        for word in words:
+            word_width = sum(letters[c].advance for c in word)
+            if current and x + word_width > width:
+                lines.append(current)
+                texts.append(" ".join(line_words))
+                current, line_words, x = [], [], 0.0
+            elif current:
+                advances.append(letters.space)
+            y = -spacing * len(lines)
+            placed = []
+            for char in word:
+                placed.append(_Placed(char, np.array([x, y])))
+                advances.append(letters[char].advance)
+                x += letters[char].advance
+            current.append(placed)
+            line_words.append(word)
+            x += letters.space
+        if current or not words:
+            lines.append(current)
+            texts.append(" ".join(line_words))
+    # drop empty lines at the end (trailing newlines) but keep inner blank lines
+    while lines and not lines[-1]:
+        lines.pop()
+        texts.pop()
+    return lines, texts, advances
+
+
+def _runs(word: list[_Placed], letters: LetterSet) -> list[list[_Placed]]:
+    runs: list[list[_Placed]] = []
+    for placed in word:
+        letter = letters[placed.char]
+        if runs and letters[runs[-1][-1].char].joins_right and letter.joins_left:
+            runs[-1].append(placed)
+        else:
+            runs.append([placed])
+    return runs
+
+
+def _retimed(p: Primitive, tau: float) -> Primitive:
+    """The primitive run ``tau`` times slower (velocities per second at the new tau)."""
+    if tau == 1.0:
+        return p
+    return dataclasses.replace(
+        p,
+        config=dataclasses.replace(p.config, tau=tau),
+        start_velocity=p.start_velocity / tau,
+        end_velocity=p.end_velocity / tau,
+    )
+
+
+def _translated(p: Primitive, offset: FloatArray) -> Primitive:
+    return p.moved(p.start + offset, p.goal + offset)
+
+
+def _scaled(traj: Trajectory, k: float, t0: float) -> Trajectory:
+    return Trajectory(traj.t + t0, traj.y * k, traj.yd * k, traj.ydd * k, traj.junction_times + t0)
+
+
+def _run_primitives(
+    run: list[_Placed], letters: LetterSet, kind: str
+) -> tuple[list[Primitive], list[FloatArray]]:
+    """Letters (in their forms) and connectors of a run, first one placed; references."""
+    prims: list[Primitive] = []
+    refs: list[FloatArray] = []
+    previous: tuple[FloatArray, FloatArray] | None = None  # exit point, exit velocity
+    last = len(run) - 1
+    for index, placed in enumerate(run):
+        letter = letters[placed.char]
+        form = form_of(index > 0, index < last) if len(run) > 1 else "isolated"
+        p = letter.primitive(form, kind)
+        entry = placed.origin + p.start
+        if previous is not None:
+            link = letters.connector(previous[0], previous[1], entry, p.start_velocity)
+            if link is not None:
+                prims.append(link[kind])
+                refs.append(np.asarray(link[kind].info["reference"]) + previous[0])
+        prims.append(_translated(p, placed.origin) if not prims else p)
+        reference = letter.main_reference(index > 0)
+        if reference is not None:
+            refs.append(reference + placed.origin)
+        previous = (placed.origin + p.goal, p.end_velocity)
+    return prims, refs
+
+
+def write(
+    text: str,
+    letters: LetterSet | str | os.PathLike[str] | None = None,
+    method: Literal["overlap", "simple"] = "overlap",
+    *,
+    kind: Literal["modified", "original"] = "modified",
+    x_height: float = 10.0,
+    speed: float | None = None,
+    width: float = 180.0,
+    line_spacing: float | None = None,
+    skip_unknown: bool = False,
+    rate: float = 200.0,
+    cache_dir: str | os.PathLike[str] | None = None,
+) -> Handwriting:
+    """Write ``text`` as timed pen movements.
+
+    Parameters
+    ----------
+    text : str
+        Words separated by spaces; ``\\n`` starts a new line.
+    letters : LetterSet or path-like, optional
+        Default the built-in Hershey cursive set (learned once, cached). A path is a
+        letter-set JSON (``dmpjoin letters learn``).
+    method : {"overlap", "simple"}, default="overlap"
+        Joining by overlapping kernels, or the simple baseline.
+    kind : {"modified", "original"}, default="modified"
+        Kind of DMP; ``"original"`` needs ``method="simple"``.
+    x_height : float, default=10.0
+        Height of a lower-case x in mm.
+    speed : float, optional
+        Mean pen-down writing speed in mm/s; default the letter set's (built-in:
+        40 mm/s), kept at any x-height.
+    width : float, default=180.0
+        Line width in mm; words wrap beyond it (a longer word gets a line of its own).
+    line_spacing : float, optional
+        Baseline-to-baseline distance in mm; default 4 x-heights.
+    skip_unknown : bool, default=False
+        Leave out characters without a glyph (with a warning) instead of raising.
+    rate : float, default=200.0
+        Samples per second of the trajectories.
+    cache_dir : path-like, optional
+        Cache directory of the built-in letter set.
+
+    Returns
+    -------
+    Handwriting
+        Strokes in writing order, pen-up travel between them, layout; coordinates in
+        mm (origin at the left of the first baseline, y up), time in s. Each stroke's
+        ``junction_times`` are the absolute times where its letters and connectors meet.
+
+    Raises
+    ------
+    InvalidParameterError
+        Empty text, an unknown method or kind, ``kind="original"`` with overlap
+        joining, or a non-positive size, speed, width or rate.
+    UnknownCharacterError
+        Characters without a glyph (listed), unless ``skip_unknown``.
+    FileFormatError, FileNotFoundError
+        A letter-set file that cannot be read.
+    """
+    if method not in METHODS:
+        raise InvalidParameterError(f"unknown method {method!r}; use one of {METHODS}")
+    if kind not in KINDS:
+        raise InvalidParameterError(f"unknown kind {kind!r}; use one of {KINDS}")
+    if method == "overlap" and kind != "modified":
+        raise InvalidParameterError(
+            "overlap joining needs modified DMPs; use method='simple' with kind='original'"
+        )
+    x_height = positive_float(x_height, "x_height")
+    width = positive_float(width, "width")
+    rate = positive_float(rate, "rate")
+    spacing_mm = DEFAULT_LINE_SPACING * x_height if line_spacing is None else line_spacing
+    spacing_mm = positive_float(spacing_mm, "line_spacing")
+    if not isinstance(text, str):
+        raise TypeError(f"text must be a str, got {type(text).__name__}")
+    if not text.strip():
+        raise InvalidParameterError("nothing to write: the text is empty")
+    chosen = resolve_letters(letters, cache_dir)
+    if kind not in chosen.kinds():
+        raise InvalidParameterError(f"letter set {chosen.name!r} has no {kind!r} primitives")
+    speed_mm = chosen.speed * 1.0 if speed is None else positive_float(speed, "speed")
+    text = _check_text(text, chosen, skip_unknown)
+    k = x_height / chosen.x_height
+    # seconds per second of the letter set: (x_height / speed) / (set x-height / set speed)
+    tau = (x_height / speed_mm) / (chosen.x_height / chosen.speed)
+    dt = 1.0 / rate
+    lines, line_texts, advances = _layout(text, chosen, width / k, spacing_mm / k)
+
+    strokes: list[PenStroke] = []
+    travels: list[Trajectory] = []
+    clock = 0.0
+
+    def add(traj: Trajectory, written: str, refs: list[FloatArray]) -> None:
+        nonlocal clock
+        if strokes:
+            start = strokes[-1].trajectory.y[-1]
+            distance = float(np.linalg.norm(traj.y[0] * k - start)) / k
+            duration = tau * (TRAVEL_BASE + distance / (TRAVEL_SPEED_FACTOR * chosen.speed))
+            move = travel(start, traj.y[0] * k, clock, duration, rate)
+            travels.append(move)
+            clock = float(move.t[-1])
+        placed = _scaled(traj, k, clock)
+        reference = np.concatenate(refs) * k if refs else np.zeros((0, 2))
+        strokes.append(PenStroke(placed, written, reference))
+        clock = float(placed.t[-1])
+
+    for line in lines:
+        for word in line:
+            extras: list[tuple[Primitive, FloatArray, str, list[FloatArray]]] = []
+            for run in _runs(word, chosen):
+                prims, refs = _run_primitives(run, chosen, kind)
+                timed = [_retimed(p, tau) for p in prims]
+                if method == "overlap":
+                    traj = join(timed).rollout(dt=dt)
+                else:
+                    traj = join_simple(timed, dt=dt)
+                add(traj, "".join(p.char for p in run), refs)
+                for placed in run:
+                    letter = chosen[placed.char]
+                    for j, extra in enumerate(letter.extras):
+                        ref = letter.reference[1 + j :][:1]
+                        extras.append(
+                            (
+                                extra[kind],
+                                placed.origin,
+                                placed.char,
+                                [r + placed.origin for r in ref],
+                            )
+                        )
+            for p, origin, char, refs in extras:
+                add(_retimed(_translated(p, origin), tau).rollout(dt=dt), char, refs)
+
+    layout = Layout(
+        x_height=x_height,
+        line_width=width,
+        line_spacing=spacing_mm,
+        lines=tuple(line_texts),
+        advances=tuple(a * k for a in advances),
+    )
+    return Handwriting(text, method, tuple(strokes), tuple(travels), layout)
