@@ -259,7 +259,11 @@ def join_simple(
         if result is None:
             result = piece
         else:
-            junctions.append(float(result.t[-1]))
-            result = result.concatenate(piece.shifted(float(result.t[-1])))
+            # at the hand-over the state becomes the next primitive's initial state (at rest
+            # unless the velocity is handed over): the junction sample is the next one's first
+            end = float(result.t[-1])
+            junctions.append(end)
+            head = Trajectory(result.t[:-1], result.y[:-1], result.yd[:-1], result.ydd[:-1])
+            result = head.concatenate(piece.shifted(end))
     assert result is not None
     return dataclasses.replace(result, junction_times=np.array(junctions))
