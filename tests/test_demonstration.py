@@ -88,10 +88,6 @@ def test_arrays_are_read_only_and_the_object_frozen(demo: Demonstration) -> None
         demo.t = np.zeros(3)  # type: ignore[misc]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG _validation.frozen: sets writeable=False on the caller's own float64 arrays",
-)
 def test_the_callers_arrays_stay_writable() -> None:
     t = np.linspace(0, 1, 11)
     y = np.column_stack([t, t**2])
@@ -355,10 +351,6 @@ def test_csv_with_invalid_data_raises_the_demonstration_error(tmp_path) -> None:
         read_demonstration(path)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="demonstration._read_csv numbers rows after dropping blank lines, not file lines",
-)
 def test_csv_error_names_the_file_line(tmp_path) -> None:
     path = tmp_path / "bad.csv"
     path.write_text("t,x\n\n0,1\n0.1,2,3\n0.2,3\n0.3,4\n", encoding="utf-8")

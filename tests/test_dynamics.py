@@ -114,11 +114,6 @@ def test_simulate_handles_very_short_inputs(n_steps: int) -> None:
     np.testing.assert_allclose(y[:, 0], step_response(t, 1.0, 2.0)[0], atol=1e-13)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG dynamics.discretise is lru_cached and returns writable arrays: a caller's "
-    "write changes every later rollout with the same step",
-)
 def test_discretisation_cannot_be_altered_through_the_cache() -> None:
     first = discretise(ALPHA_Z, BETA_Z, 1.0, 0.0123)
     pristine = first.phi.copy()
@@ -196,11 +191,6 @@ def test_rollout_with_euler_above_the_limit_raises(modified: Primitive) -> None:
     assert np.all(np.isfinite(trajectory.y))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="primitive.rollout rounds the step count to nearest, so the grid step can exceed "
-    "the requested dt and Euler refuses a dt below euler_max_step",
-)
 def test_rollout_never_uses_a_larger_step_than_asked(modified: Primitive) -> None:
     limit = euler_max_step(modified.config.alpha_z, modified.config.beta_z)
     trajectory = modified.rollout(dt=0.99 * limit, integrator="euler")

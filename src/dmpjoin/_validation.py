@@ -17,7 +17,8 @@ __all__ = ["FloatArray", "as_float_array", "as_vector", "frozen", "positive_floa
 def as_float_array(value: ArrayLike, name: str) -> FloatArray:
     """Convert ``value`` to a float64 array and reject NaN, inf and non-numeric data."""
     try:
-        array = np.asarray(value, dtype=np.float64)
+        # a copy: the caller keeps its own (writable) array, the owner freezes this one
+        array = np.array(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise TypeError(f"{name} must be numeric array data: {exc}") from None
     if not np.all(np.isfinite(array)):

@@ -262,12 +262,16 @@ def read_demonstration(path: str | os.PathLike[str], *, dt: float | None = None)
 
 def _read_csv(source: Path, dt: float | None) -> Demonstration:
     with source.open(newline="", encoding="utf-8") as handle:
-        rows = [row for row in csv.reader(handle) if row and any(cell.strip() for cell in row)]
+        reader = csv.reader(handle)
+        numbered = [
+            (reader.line_num, row) for row in reader if row and any(cell.strip() for cell in row)
+        ]
+    rows = [row for _, row in numbered]
     if len(rows) < 2:
         raise FileFormatError(f"{source}: a CSV demonstration needs a header and data rows")
     header = [cell.strip() for cell in rows[0]]
     width = len(header)
-    for number, row in enumerate(rows[1:], start=2):
+    for number, row in numbered[1:]:
         if len(row) != width:
             raise FileFormatError(
                 f"{source}: line {number} has {len(row)} fields, the header has {width}"

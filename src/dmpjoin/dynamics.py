@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg, signal
 
-from ._validation import FloatArray
+from ._validation import FloatArray, frozen
 from .errors import InvalidParameterError, UnstableStepError
 
 __all__ = ["INTEGRATORS", "Discretisation", "discretise", "euler_max_step", "simulate"]
@@ -104,7 +104,9 @@ def discretise(
         m[2, 3] = 1.0 / dt
         e = linalg.expm(m * dt)
         phi, gamma_a, gamma_b = e[:2, :2], e[:2, 2], e[:2, 3]
-        return Discretisation(phi, gamma_a - gamma_b, gamma_b, dt, integrator)
+        return Discretisation(
+            frozen(phi), frozen(gamma_a - gamma_b), frozen(gamma_b), dt, integrator
+        )
     if integrator == "euler":
         limit = euler_max_step(alpha_z, beta_z, tau)
         if dt >= limit:
@@ -118,7 +120,7 @@ def discretise(
         step_y = np.array([[1.0, h], [0.0, 1.0]])
         phi = step_y @ step_z
         g0 = step_y @ np.array([0.0, h])
-        return Discretisation(phi, g0, np.zeros(2), dt, integrator)
+        return Discretisation(frozen(phi), frozen(g0), frozen(np.zeros(2)), dt, integrator)
     raise InvalidParameterError(f"unknown integrator {integrator!r}; use one of {INTEGRATORS}")
 
 

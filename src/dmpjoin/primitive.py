@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
@@ -454,7 +455,8 @@ class Primitive:
         step = self.dt if dt is None else positive_float(dt, "dt")
         extra = positive_float(extra_time, "extra_time", allow_zero=True)
         total = tau_run * self.base_duration + extra
-        n_steps = max(2, round(total / step) + 1)
+        # the whole number of steps that keeps every step <= dt (1e-9: rounding slack)
+        n_steps = max(2, math.ceil(total / step - 1e-9) + 1)
         t = np.linspace(0.0, total, n_steps)
         forcing = self._grid_forcing(t, tau_run, alpha_w)
         moved = self.moved(start, goal)

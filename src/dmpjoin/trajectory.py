@@ -12,6 +12,13 @@ from .errors import ShapeMismatchError
 __all__ = ["Trajectory"]
 
 
+def _owned(value: object) -> FloatArray:
+    """A float64 array the trajectory may freeze: a copy unless it is already read-only."""
+    if isinstance(value, np.ndarray) and value.dtype == np.float64 and not value.flags.writeable:
+        return value
+    return np.array(value, dtype=np.float64)
+
+
 @dataclass(frozen=True)
 class Trajectory:
     """Positions, velocities and accelerations on a time grid (time first).
@@ -37,10 +44,10 @@ class Trajectory:
     junction_times: FloatArray = field(default_factory=lambda: np.zeros(0))
 
     def __post_init__(self) -> None:
-        t = np.asarray(self.t, dtype=float).reshape(-1)
+        t = _owned(self.t).reshape(-1)
         arrays = {}
         for name in ("y", "yd", "ydd"):
-            value = np.asarray(getattr(self, name), dtype=float)
+            value = _owned(getattr(self, name))
             if value.ndim == 1:
                 value = value[:, None]
             if value.ndim != 2 or value.shape[0] != t.shape[0]:
