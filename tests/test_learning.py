@@ -161,15 +161,7 @@ def test_converges_for_random_demonstrations(seed: int, demo_factory) -> None:
     "duration",
     [
         2.0,
-        pytest.param(
-            0.5,
-            marks=pytest.mark.xfail(
-                strict=True,
-                raises=AssertionError,
-                reason="learning._delta: for movements of <= 1 s the error grows again after "
-                "~55-95 iterations (kernel spacing ~ the system's lag; non-normal iteration)",
-            ),
-        ),
+        0.5,
     ],
 )
 def test_delta_rule_with_the_papers_values_converges(duration: float, demo_factory) -> None:
@@ -183,6 +175,21 @@ def test_delta_rule_with_the_papers_values_converges(duration: float, demo_facto
     assert errors[0] == pytest.approx(rmse(demo, forcing_free(p).rollout()), rel=1e-9)
     assert np.all(np.diff(errors) < 0)
     assert errors[-1] < errors[0] / 10
+
+
+def test_literal_eq_11_stalls_on_short_movements_where_the_lagged_rule_converges(
+    demo_factory,
+) -> None:
+    # reading the error at the kernel centre itself (error_lag=0, Eq. 11 as written) gets
+    # little done on a 0.5 s movement with gains per second; reading it where a push of
+    # the forcing term shows up in y (the default) converges
+    demo = demo_factory(0.5, 2, seed=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DivergenceWarning)
+        literal = fit(demo, ModifiedDMP(n_kernels=15), method="delta", error_lag=0.0)
+    lagged = fit(demo, ModifiedDMP(n_kernels=15), method="delta")
+    assert lagged.info["error_lag"] == pytest.approx(0.08)
+    assert lagged.info["rmse"] < literal.info["rmse"] / 5
 
 
 def test_delta_rule_is_worse_than_least_squares(demo: Demonstration) -> None:

@@ -28,7 +28,14 @@ from scipy import linalg, signal
 from ._validation import FloatArray, frozen
 from .errors import InvalidParameterError, UnstableStepError
 
-__all__ = ["INTEGRATORS", "Discretisation", "discretise", "euler_max_step", "simulate"]
+__all__ = [
+    "INTEGRATORS",
+    "Discretisation",
+    "discretise",
+    "euler_max_step",
+    "response_peak_time",
+    "simulate",
+]
 
 INTEGRATORS = ("exact", "euler")
 
@@ -65,6 +72,23 @@ def euler_max_step(alpha_z: float, beta_z: float, tau: float = 1.0) -> float:
     k = alpha_z * beta_z
     root = (-alpha_z + np.sqrt(alpha_z**2 + 4.0 * k)) / k if k > 0 else np.inf
     return float(tau * min(2.0 / alpha_z, root))
+
+
+def response_peak_time(alpha_z: float, beta_z: float, tau: float = 1.0) -> float:
+    """Time (s) at which the position response to a short push of the forcing term peaks.
+
+    The impulse response of Eqs. 1–2 from f to y; for the critically damped default it is
+    ``tau / omega`` with ``omega = alpha_z / 2`` (0.08 s for alpha_z = 25).
+    """
+    roots = np.roots([tau**2, alpha_z * tau, alpha_z * beta_z])
+    p1, p2 = roots[0], roots[1]
+    if abs(p1.imag) > 1e-12:
+        sigma, omega_d = -p1.real, abs(p1.imag)
+        return float(np.arctan2(omega_d, sigma) / omega_d)
+    a, b = sorted((float(p1.real), float(p2.real)))
+    if np.isclose(a, b, rtol=1e-9):
+        return float(-1.0 / a)
+    return float(np.log(b / a) / (a - b))
 
 
 @functools.lru_cache(maxsize=256)

@@ -20,7 +20,7 @@ from scipy import linalg
 
 from ._validation import FloatArray, positive_float
 from .demonstration import Demonstration
-from .dynamics import discretise, simulate
+from .dynamics import discretise, response_peak_time, simulate
 from .errors import DivergenceWarning, InvalidParameterError
 from .kernels import modified_centres
 from .primitive import Config, ModifiedDMP, OriginalDMP, Primitive
@@ -51,6 +51,7 @@ def fit(
     ridge: float = 0.0,
     learning_rate: float = 0.1,
     n_iter: int | None = None,
+    error_lag: float | None = None,
     start_velocity: Literal["data", "zero"] = "data",
 ) -> Primitive:
     """Learn a primitive from a demonstration.
@@ -75,6 +76,13 @@ def fit(
         error in one iteration, so the paper's mu = 0.1 converges with any gains.
     n_iter : int, optional
         Delta rule iterations L; default 100 (modified) or 500 (original), the paper's.
+    error_lag : float, optional
+        Delta rule: seconds after kernel i's centre at which its error is read. Default:
+        the time at which the position response to a push of the forcing term peaks
+        (:func:`dynamics.response_peak_time`, 0.08 s for alpha_z = 25). Eq. 11 reads the
+        error at the centre itself, which works for the paper's fast gains (about one
+        sample of lag); with gains per second a push shows up in y that much later, and
+        for short movements the literal rule (``error_lag=0``) stalls or diverges.
     start_velocity : {"data", "zero"}, default="data"
         ``"data"`` starts learning at the demonstration's start velocity (a letter cut out
         of a word is already moving); ``"zero"`` assumes rest (the classic assumption).
@@ -121,6 +129,7 @@ def fit(
             template,
             positive_float(learning_rate, "learning_rate"),
             _check_iterations(default_iter if n_iter is None else n_iter),
+            None if error_lag is None else positive_float(error_lag, "error_lag", allow_zero=True),
         )
     else:
         weights = _lwr(template, demo, t)
@@ -220,14 +229,15 @@ def _lstsq(system: _LinearResponse, target: FloatArray, ridge: float) -> FloatAr
     return np.asarray(weights)
 
 
-def _centre_samples(template: Primitive, n_samples: int) -> np.ndarray:
-    """Sample index k_i at each kernel's centre (Eq. 11)."""
+def _centre_samples(template: Primitive, n_samples: int, lag: float) -> np.ndarray:
+    """Sample index k_i at each kernel's centre (Eq. 11), ``lag`` seconds later."""
     if isinstance(template.config, ModifiedDMP):
         fraction = template.centres
     else:
         # phase centres were placed at evenly spaced times
         fraction = np.linspace(0.0, 1.0, template.n_kernels)
-    return np.clip(np.rint(fraction * (n_samples - 1)).astype(int), 0, n_samples - 1)
+    index = fraction * (n_samples - 1) + lag / template.dt
+    return np.clip(np.rint(index).astype(int), 0, n_samples - 1)
 
 
 def _delta(
@@ -236,11 +246,14 @@ def _delta(
     template: Primitive,
     learning_rate: float,
     n_iter: int,
+    error_lag: float | None,
 ) -> tuple[FloatArray, dict[str, Any]]:
     cfg = template.config
     assert cfg.beta_z is not None
     rate = learning_rate * cfg.alpha_z * cfg.beta_z
-    samples = _centre_samples(template, target.shape[0])
+    if error_lag is None:
+        error_lag = response_peak_time(cfg.alpha_z, cfg.beta_z, cfg.tau)
+    samples = _centre_samples(template, target.shape[0], error_lag)
     weights = np.zeros((template.n_kernels, target.shape[1]))
     best, best_error, growing, previous = weights.copy(), np.inf, 0, np.inf
     errors: list[float] = []
@@ -272,7 +285,8 @@ def _delta(
             DivergenceWarning,
             stacklevel=3,
         )
-    return best, {"n_iter": len(errors), "diverged": diverged, "errors": errors}
+    info = {"n_iter": len(errors), "diverged": diverged, "errors": errors, "error_lag": error_lag}
+    return best, info
 
 
 def _lwr(template: Primitive, demo: Demonstration, t: FloatArray) -> FloatArray:
