@@ -1,0 +1,202 @@
+"""Online Stepper: agreement with rollout, perturbations, goal changes, status."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dmpjoin import (
+    InvalidParameterError,
+    Primitive,
+    ShapeMismatchError,
+    Stepper,
+    UnstableStepError,
+)
+
+
+def run_alongside(p: Primitive, integrator: str, **kwargs):
+    """Rollout and a Stepper on the rollout's own grid: arrays of y, yd, t."""
+    trajectory = p.rollout(integrator=integrator, extra_time=0.3, **kwargs)
+    step = float(trajectory.t[1] - trajectory.t[0])
+    stepper = Stepper(p, dt=step, integrator=integrator, **kwargs)
+    ys, yds, ts = [stepper.y], [stepper.yd], [stepper.t]
+    for _ in range(trajectory.n_steps - 1):
+        stepper.step()
+        ys.append(stepper.y)
+        yds.append(stepper.yd)
+        ts.append(stepper.t)
+    return trajectory, np.array(ys), np.array(yds), np.array(ts)
+
+
+@pytest.mark.parametrize("kind", ["modified", "original", "joined"])
+@pytest.mark.parametrize("integrator", ["exact", "euler"])
+def test_stepper_agrees_with_rollout(
+    kind: str, integrator: str, modified: Primitive, original: Primitive, joined: Primitive
+) -> None:
+    p = {"modified": modified, "original": original, "joined": joined}[kind]
+    trajectory, y, yd, t = run_alongside(p, integrator)
+    np.testing.assert_allclose(t, trajectory.t, rtol=0, atol=1e-12 * trajectory.t[-1])
+    # Both evaluate the same discretisation; they differ by rounding only. The forcing
+    # sum v sum_i psi_i w_i / sum psi cancels when weights are large (the original DMP's
+    # late kernels need w ~ f / v(c_i), v(T) = e^-20), so its rounding is a few ulps of
+    # v sum psi |w| / sum psi; y passes it through a filter of DC gain 1 / (alpha_z beta_z).
+    cfg = p.config
+    magnitude = float((p.basis(trajectory.t) @ np.abs(p.weights)).max())
+    rounding = 16 * np.finfo(float).eps * magnitude / (cfg.alpha_z * cfg.beta_z)
+    size = np.abs(trajectory.y).max()
+    np.testing.assert_allclose(y, trajectory.y, rtol=0, atol=1e-10 * size + rounding)
+    speed = np.abs(trajectory.yd).max()
+    np.testing.assert_allclose(
+        yd, trajectory.yd, rtol=0, atol=1e-10 * speed + cfg.alpha_z * rounding
+    )
+
+
+def test_stepper_agrees_with_a_moved_and_rescaled_rollout(modified: Primitive) -> None:
+    kwargs = {"start": [1.0, -2.0], "goal": [4.0, 3.0], "duration": 1.7, "start_velocity": 0.0}
+    trajectory, y, _, _ = run_alongside(modified, "exact", **kwargs)
+    np.testing.assert_allclose(y, trajectory.y, rtol=0, atol=1e-10 * np.abs(trajectory.y).max())
+
+
+def test_acceleration_matches_the_rollout(modified: Primitive) -> None:
+    trajectory = modified.rollout()
+    stepper = Stepper(modified, dt=float(trajectory.t[1]))
+    for k in range(0, 150):
+        if k in (0, 37, 149):
+            np.testing.assert_allclose(
+                stepper.ydd, trajectory.ydd[k], rtol=0, atol=1e-9 * np.abs(trajectory.ydd).max()
+            )
+        stepper.step()
+
+
+def test_status_becomes_finished_at_the_end(modified: Primitive) -> None:
+    n = round(modified.duration / modified.dt)
+    stepper = Stepper(modified)
+    assert stepper.status == "running"
+    for _ in range(n - 1):
+        stepper.step()
+    assert stepper.status == "running"
+    stepper.step()
+    assert stepper.t == pytest.approx(modified.duration, rel=1e-12)
+    assert stepper.status == "finished"
+    stepper.step()  # stepping on is allowed: the system settles at the goal
+    assert stepper.status == "finished"
+
+
+def test_a_perturbation_decays_as_the_homogeneous_system(modified: Primitive) -> None:
+    # Eqs. 1-2 are linear with an input that depends on time only, so the difference
+    # between a perturbed and an unperturbed run obeys the free, critically damped system:
+    # a position offset d with no velocity offset becomes d (1 + w s) e^{-w s}.
+    reference, perturbed = Stepper(modified), Stepper(modified)
+    half = round(modified.duration / (2 * modified.dt))
+    for _ in range(half):
+        reference.step()
+        perturbed.step()
+    offset = np.array([0.8, -0.5])
+    perturbed.y = perturbed.y + offset
+    w = modified.config.alpha_z / 2
+    steps = round((modified.duration / 2 + 32 / w) / modified.dt)
+    for k in range(1, steps + 1):
+        reference.step()
+        perturbed.step()
+        if k % 40 == 0:
+            s = k * modified.dt
+            expected = offset * (1 + w * s) * np.exp(-w * s)
+            np.testing.assert_allclose(perturbed.y - reference.y, expected, rtol=0, atol=1e-11)
+    # and it reaches the goal: (1 + 32) e^{-32} of the offset is left
+    np.testing.assert_allclose(perturbed.y, modified.goal, atol=1e-9 * np.abs(modified.goal).max())
+
+
+def test_velocity_perturbation_also_converges(original: Primitive) -> None:
+    stepper = Stepper(original)
+    for _ in range(50):
+        stepper.step()
+    stepper.yd = stepper.yd + np.array([30.0, -30.0])
+    while stepper.t < original.duration + 5.0:
+        stepper.step()
+    np.testing.assert_allclose(stepper.y, original.goal, atol=1e-6 * np.abs(original.goal).max())
+
+
+def test_set_goal_bends_the_movement_without_a_jump(modified: Primitive) -> None:
+    unchanged, changed = Stepper(modified), Stepper(modified)
+    half = round(modified.duration / (2 * modified.dt))
+    for _ in range(half):
+        unchanged.step()
+        changed.step()
+    delta = np.array([5.0, -3.0])
+    before = changed.y
+    changed.set_goal(modified.goal + delta)
+    np.testing.assert_array_equal(changed.y, before)  # the state does not move
+    np.testing.assert_allclose(changed.goal, modified.goal + delta)
+    unchanged.step()
+    changed.step()
+    # The goal function gains a ramp from 0 now to delta at the end (R seconds away), so
+    # the input changes by alpha_z beta_z delta s / R. Through the impulse response
+    # s e^{-w s} that moves y by about alpha_z beta_z |delta| h^3 / (6 R) after one step
+    # h; a jump of the goal would move it by alpha_z beta_z |delta| h^2 / 2, h / (3 R)
+    # times more. Allow twice the ramp's value.
+    cfg = modified.config
+    gain = cfg.alpha_z * cfg.beta_z
+    h = modified.dt
+    remaining = modified.duration - half * h
+    moved = np.abs(changed.y - unchanged.y)
+    assert np.all(moved <= 2 * gain * np.abs(delta) * h**3 / (6 * remaining))
+    assert np.all(moved > 0)
+
+
+@pytest.mark.parametrize("kind", ["modified", "original", "joined"])
+def test_set_goal_converges_to_the_new_goal(
+    kind: str, modified: Primitive, original: Primitive, joined: Primitive
+) -> None:
+    p = {"modified": modified, "original": original, "joined": joined}[kind]
+    stepper = Stepper(p)
+    while stepper.t < 0.4 * p.duration:
+        stepper.step()
+    new_goal = p.goal + np.array([-7.0, 2.5])
+    stepper.set_goal(new_goal)
+    while stepper.t < 0.7 * p.duration:
+        stepper.step()
+    newer_goal = new_goal + np.array([1.0, 1.0])
+    stepper.set_goal(newer_goal)  # changes accumulate
+    np.testing.assert_allclose(stepper.goal, newer_goal)
+    # the original DMP's delayed goal (alpha_g = 20/s) and its phase need a few seconds
+    while stepper.t < p.duration + 5.0:
+        stepper.step()
+    assert stepper.status == "finished"
+    np.testing.assert_allclose(stepper.y, newer_goal, atol=1e-6 * np.abs(newer_goal).max())
+    np.testing.assert_allclose(stepper.yd, 0.0, atol=1e-5)
+
+
+def test_set_goal_after_the_end_still_converges(modified: Primitive) -> None:
+    stepper = Stepper(modified)
+    while stepper.status != "finished":
+        stepper.step()
+    target = modified.goal + 2.0
+    stepper.set_goal(target)
+    for _ in range(round(3.0 / modified.dt)):
+        stepper.step()
+    np.testing.assert_allclose(stepper.y, target, atol=1e-9 * np.abs(target).max())
+
+
+def test_stepper_errors(modified: Primitive) -> None:
+    with pytest.raises(TypeError, match="Stepper expects a Primitive, got str"):
+        Stepper("model.json")  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameterError, match="dt must be finite and > 0"):
+        Stepper(modified, dt=0.0)
+    with pytest.raises(InvalidParameterError, match="give duration or tau, not both"):
+        Stepper(modified, duration=1.0, tau=1.0)
+    with pytest.raises(UnstableStepError, match="use dt <"):
+        Stepper(modified, dt=0.1, integrator="euler")
+    stepper = Stepper(modified)
+    with pytest.raises(ShapeMismatchError, match=r"y must have 2 element\(s\)"):
+        stepper.y = [1.0, 2.0, 3.0]
+    with pytest.raises(ShapeMismatchError, match=r"goal must have 2 element\(s\)"):
+        stepper.set_goal([1.0])
+    with pytest.raises(ShapeMismatchError, match=r"start_velocity must have 2 element\(s\)"):
+        Stepper(modified, start_velocity=[1.0, 2.0, 3.0])
+
+
+def test_stepper_state_is_a_copy(modified: Primitive) -> None:
+    stepper = Stepper(modified)
+    y = stepper.y
+    y += 100.0
+    np.testing.assert_array_equal(stepper.y, modified.start)
