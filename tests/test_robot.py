@@ -207,6 +207,11 @@ def test_placement_shrinks_a_path_too_large_to_fit() -> None:
     check_reachable(placement.to_world_mm(xy) / 1000.0)
 
 
+def test_unreachable_origin_raises() -> None:
+    with pytest.raises(UnreachableError, match="origin cannot be reached"):
+        place_path(np.array([[0.0, 0.0], [1000.0, 0.0]]), origin=(0.0, -300.0))
+
+
 def test_explicit_size_that_does_not_fit_raises_before_simulating() -> None:
     t = np.linspace(0.0, 1.0, 50)
     xy = np.column_stack([t * 10.0, np.zeros(50)])
@@ -262,6 +267,17 @@ def test_short_simulation_ink_matches_commanded_path(short_run: RobotRun) -> Non
     gap_middle = 0.5 * (run.pen_up_times[0] + run.pen_down_times[1])
     k = int(np.searchsorted(run.t, gap_middle))
     assert run.tip_mm[k, 2] > 0.5 * run.settings.lift_mm
+
+
+@pytest.mark.parametrize("gap_samples", [1, 4, 30])
+def test_every_pen_up_gap_breaks_the_ink(gap_samples: int) -> None:
+    t = np.linspace(0.0, 1.0, 201)
+    xy = np.column_stack([20.0 * t, 5.0 * np.sin(6.0 * t)])
+    pen = np.ones(201)
+    pen[100 : 100 + gap_samples] = 0.0
+    run = simulate_writing(t, xy, pen, progress=False)
+    assert len(run.ink_strokes_mm()) == len(run.pen_down_times) == 2
+    assert run.mean_error_mm <= TARGET_MEAN_ERROR_MM
 
 
 def test_run_arrays_are_time_first_and_read_only(short_run: RobotRun) -> None:

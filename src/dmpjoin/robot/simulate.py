@@ -418,6 +418,8 @@ def place_path(
         If ``size_mm`` is not positive, or the path has no extent to scale.
     """
     points = np.asarray(xy_mm, dtype=float)
+    if points.ndim != 2 or points.shape[1] != 2 or len(points) == 0:
+        raise ShapeMismatchError(f"xy_mm must have shape (n, 2), got {points.shape}")
     lo, hi = points.min(axis=0), points.max(axis=0)
     centre = (lo + hi) / 2.0
     extent = float(np.max(hi - lo))
@@ -450,7 +452,12 @@ def place_path(
         except UnreachableError as error:
             raise UnreachableError(f"{error}{hint}") from None
     if not workspace.contains(target[None, :] / 1000.0).all():
-        check_reachable(target[None, :] / 1000.0, workspace)
+        try:
+            check_reachable(target[None, :] / 1000.0, workspace)
+        except UnreachableError as error:
+            raise UnreachableError(
+                f"the origin cannot be reached, so nothing fits: {error}"
+            ) from None
     low, high = 0.0, scale
     for _ in range(60):
         mid = 0.5 * (low + high)
@@ -477,9 +484,19 @@ def _smoothstep(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _pen_reference(
-    tc: np.ndarray, down: np.ndarray, z_down: float, z_up: float, lift_time: float
+    tc: np.ndarray,
+    down: np.ndarray,
+    z_down: float,
+    z_up: float,
+    lift_time: float,
+    min_hop: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Pen-lift reference (position, velocity) on the control grid from the pen-down mask."""
+    """Pen-lift reference (position, velocity) on the control grid from the pen-down mask.
+
+    A gap shorter than two full ramps gets ramps of half its length, and a lower hop
+    (height scaled by the squared ramp-time ratio, so the peak acceleration stays that of
+    a full lift, but at least ``min_hop`` above the pressed position).
+    """
     z = np.full(tc.shape, z_down)
     zd = np.zeros(tc.shape)
     up = (~down).astype(np.int8)
@@ -491,6 +508,7 @@ def _pen_reference(
         t_land = tc[b + 1] if b + 1 < len(tc) else math.inf
         span = t_land - t_lift
         h = min(lift_time, span / 2.0) if math.isfinite(span) else lift_time
+        hop = min(amplitude, max(amplitude * (h / lift_time) ** 2, min_hop))
         seg = tc[a : b + 1]
         rise, rise_slope = (
             _smoothstep((seg - t_lift) / h)
@@ -503,8 +521,8 @@ def _pen_reference(
             else (np.ones_like(seg), np.zeros_like(seg))
         )
         rising = rise <= fall
-        z[a : b + 1] = z_down + amplitude * np.where(rising, rise, fall)
-        zd[a : b + 1] = amplitude * np.where(rising, rise_slope, -fall_slope) / h
+        z[a : b + 1] = z_down + hop * np.where(rising, rise, fall)
+        zd[a : b + 1] = hop * np.where(rising, rise_slope, -fall_slope) / h
     return z, zd
 
 
@@ -597,7 +615,8 @@ def simulate_writing(
     press_mm : float, default=0.2
         Depth of the pen-down reference below the table top (below 4 mm).
     lift_time_s : float, default=0.06
-        Duration of a lift or lowering ramp (shortened to fit short pen-up gaps).
+        Duration of a lift or lowering ramp.  A pen-up gap shorter than two ramps gets
+        shorter ramps and a lower hop (at least 1 mm above the ink threshold).
     ink_threshold_mm : float, default=0.2
         Tip height at or below which the pen leaves ink.
     lead_in_s, lead_out_s : float, default=0.3
@@ -665,7 +684,9 @@ def simulate_writing(
     dt = float(tc[1] - tc[0])
     xy_ref = PchipInterpolator(times, world_m, axis=0)(np.clip(tc, times[0], times[-1]))
     down = _pen_down_mask(times, pen_down, tc)
-    z_ref, zd_ref = _pen_reference(tc, down, -press / 1000.0, lift / 1000.0, lift_time)
+    z_ref, zd_ref = _pen_reference(
+        tc, down, -press / 1000.0, lift / 1000.0, lift_time, (press + threshold + 1.0) / 1000.0
+    )
 
     mujoco = import_mujoco()
     xml = arm_xml()
