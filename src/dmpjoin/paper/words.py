@@ -1,0 +1,216 @@
+"""Fig. 5: handwriting generation, the words "dmp" and "demo" written by joined letters.
+
+Two letter sets write the words with overlap joining (:func:`dmpjoin.handwriting.write`):
+
+``paper``
+    The letters used (d, e, m, o, p), each form learned with the paper's settings (delta
+    rule, mu = 0.1, L = 100, n = 15, sigma = 0.05, from rest) from the same timed font
+    demonstrations as the built-in set. Connectors, which the paper does not have (its
+    letters were written with lead-in loops), are learned the same way.
+``improved``
+    The built-in letter set (least squares, 20 kernels per second, boundary velocities).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .._validation import FloatArray
+from ..demonstration import Demonstration
+from ..primitive import Primitive
+from .methods import JoinMethod, paper_methods
+
+if TYPE_CHECKING:
+    from ..handwriting.letters import LetterSet
+    from ..handwriting.model import Handwriting
+
+__all__ = ["WordResults", "paper_letter_set", "write_words"]
+
+
+@dataclass(frozen=True)
+class WordResults:
+    """The words written with each letter set, and the letters used.
+
+    Attributes
+    ----------
+    letters : dict of str to array of shape (n, 2)
+        The font path of each letter used (mm), for panel A.
+    writings : dict of str to dict of str to Handwriting
+        ``writings[settings][word]``.
+    numbers : dict
+        JSON-ready per settings and word: duration, junctions, junction speed ratios,
+        distance from the font (:func:`dmpjoin.handwriting.quality`), end-point error.
+    """
+
+    letters: dict[str, FloatArray]
+    writings: dict[str, dict[str, Handwriting]]
+    numbers: dict[str, Any]
+
+
+def _fit_paper(demo: Demonstration, method: JoinMethod) -> Primitive:
+    primitive, _ = method.fit(demo)
+    return primitive
+
+
+def paper_letter_set(characters: str, base: LetterSet) -> LetterSet:
+    """``characters`` of ``base`` relearned with the paper's settings (modified DMPs only).
+
+    The demonstrations are made as the built-in set makes them (the same font paths,
+    timing model and ends), then every form and every connector is learned with the
+    paper's overlap method (:func:`~dmpjoin.paper.methods.paper_methods`).
+
+    Parameters
+    ----------
+    characters : str
+        Lower-case letters.
+    base : LetterSet
+        The built-in set (its timing model and power-law gain are reused).
+    """
+    from ..handwriting import font
+    from ..handwriting.letters import FORM_ENDS, FORMS, ON_LINE, Letter
+    from ..handwriting.timing import JUNCTION_DIRECTION, EndSpec, time_path
+
+    method = paper_methods()[2]
+    model, gain = base.timing, base.gain
+    h = model.x_height
+    shapes = font.font_glyphs(characters)
+
+    def spec(point: FloatArray, anchor: FloatArray, moving: bool) -> EndSpec:
+        if not moving:
+            return EndSpec(False)
+        on_line = float(np.linalg.norm(point - anchor)) <= ON_LINE * h
+        return EndSpec(True, JUNCTION_DIRECTION if on_line else None)
+
+    letters: dict[str, Letter] = {}
+    for char in dict.fromkeys(characters):
+        shape = shapes[char]
+        main = shape.paths[0] * h
+        entry_anchor = np.array([0.0, font.CONNECT_HEIGHT]) * h
+        exit_anchor = np.array([shape.advance, font.CONNECT_HEIGHT]) * h
+        forms: dict[str, dict[str, Primitive]] = {}
+        for form in FORMS:
+            moving_in, moving_out = FORM_ENDS[form]
+            start = spec(main[0], entry_anchor, moving_in and shape.joins_left)
+            end = spec(main[-1], exit_anchor, moving_out and shape.joins_right)
+            demo = time_path(main, model, gain, start, end).demo
+            forms[form] = {"modified": _fit_paper(demo, method)}
+        extras = tuple(
+            {"modified": _fit_paper(time_path(p * h, model, gain).demo, method)}
+            for p in shape.paths[1:]
+        )
+        letters[char] = Letter(
+            char,
+            shape.advance * h,
+            shape.joins_left,
+            shape.joins_right,
+            forms,
+            extras,
+            tuple(p * h for p in shape.paths),
+        )
+    fields = {f.name for f in dataclasses.fields(base)}
+    kwargs = {
+        "name": "paper-settings",
+        "letters": letters,
+        "x_height": base.x_height,
+        "speed": base.speed,
+        "space": base.space,
+        "timing": model,
+        "gain": gain,
+        "info": {"source": "built-in demonstrations learned with the paper's settings"},
+    }
+    if "kernel_rate" in fields:
+        kwargs["kernel_rate"] = base.kernel_rate
+    letter_set: LetterSet = _paper_letter_set_class()(**kwargs)
+    return letter_set
+
+
+@functools.lru_cache(maxsize=1)
+def _paper_letter_set_class() -> type:
+    from ..handwriting.connectors import MIN_CONNECTOR, connector_path
+    from ..handwriting.letters import LetterSet
+
+    @dataclasses.dataclass(frozen=True)
+    class PaperLetterSet(LetterSet):
+        """A letter set whose connectors are learned with the paper's settings too."""
+
+        def connector(
+            self,
+            exit_point: ArrayLike,
+            exit_velocity: ArrayLike,
+            entry_point: ArrayLike,
+            entry_velocity: ArrayLike,
+        ) -> dict[str, Primitive] | None:
+            p0, v0 = np.asarray(exit_point, float), np.asarray(exit_velocity, float)
+            p1, v1 = np.asarray(entry_point, float), np.asarray(entry_velocity, float)
+            delta = p1 - p0
+            if float(np.linalg.norm(delta)) <= MIN_CONNECTOR * self.x_height:
+                return None
+            timed = connector_path(np.zeros(2), v0, delta, v1, self.timing, self.gain)
+            primitive = _fit_paper(timed.demo, paper_methods()[2])
+            info = {**primitive.info, "reference": timed.smooth.tolist()}
+            return {"modified": dataclasses.replace(primitive, info=info)}
+
+    return PaperLetterSet
+
+
+def write_words(
+    words: Sequence[str],
+    letters_used: str,
+    *,
+    cache_dir: str | os.PathLike[str] | None = None,
+    base: LetterSet | None = None,
+) -> WordResults:
+    """Write ``words`` with the paper-settings and the built-in letter sets (overlap joining).
+
+    Parameters
+    ----------
+    words : sequence of str
+    letters_used : str
+        The letters of panel A (and of the paper-settings set).
+    cache_dir : path-like, optional
+        Cache directory of the built-in letter set.
+    base : LetterSet, optional
+        The improved letter set; default the built-in set (:func:`builtin_letters`).
+    """
+    from ..handwriting import builtin_letters, quality, write
+
+    if base is None:
+        base = builtin_letters(cache=cache_dir)
+    sets: Mapping[str, LetterSet] = {
+        "paper": paper_letter_set(letters_used + "".join(words), base),
+        "improved": base,
+    }
+    writings: dict[str, dict[str, Handwriting]] = {}
+    numbers: dict[str, Any] = {}
+    for settings, letter_set in sets.items():
+        writings[settings] = {}
+        numbers[settings] = {}
+        for word in words:
+            writing = write(word, letter_set, method="overlap")
+            writings[settings][word] = writing
+            measured = quality(writing)
+            end_errors = [
+                _end_error(stroke.trajectory.y, stroke.reference) for stroke in writing.strokes
+            ]
+            numbers[settings][word] = {
+                **measured.as_dict(),
+                "duration": writing.duration,
+                "end_error_mm": end_errors,
+            }
+    letters = {char: np.asarray(base[char].reference[0]) for char in letters_used}
+    return WordResults(letters, writings, numbers)
+
+
+def _end_error(y: FloatArray, reference: FloatArray) -> float:
+    """Distance from the stroke's last sample to the end of its reference path (mm)."""
+    if reference.size == 0:
+        return float("nan")
+    return float(np.linalg.norm(y[-1] - reference[-1]))
