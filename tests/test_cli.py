@@ -235,6 +235,26 @@ def test_negative_vector_as_a_separate_argument(model: Path) -> None:
     assert main(["rollout", str(model), "-o", str(out), "--goal", "-1,2"]) == 0
 
 
+@pytest.mark.xfail(
+    strict=True,
+    raises=ImportError,
+    reason="cli.build_parser imports every plug-in unguarded: one plug-in whose import fails "
+    "(e.g. a missing optional dependency) breaks the core commands too",
+)
+def test_a_broken_plugin_does_not_break_the_core_commands(
+    model: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    plugin_dir = model.parent / "plugins"
+    plugin_dir.mkdir()
+    (plugin_dir / "dmpjoin_broken_plugin.py").write_text(
+        "raise ImportError('No module named mujoco')\n"
+    )
+    monkeypatch.syspath_prepend(str(plugin_dir))
+    monkeypatch.setattr("dmpjoin.cli.PLUGINS", ("dmpjoin_broken_plugin",))
+    assert main(["info", str(model)]) == 0
+    assert "kind        modified DMP" in capsys.readouterr().out
+
+
 # ---------------------------------------------------------------------------- entry point
 def entry_point() -> Path:
     return Path(sys.executable).parent / "dmpjoin"

@@ -349,3 +349,17 @@ def test_modified_gate_and_goal_function(modified: Primitive) -> None:
     np.testing.assert_allclose(r[0], s)
     np.testing.assert_allclose(r[1], (s + g) / 2, rtol=1e-12)
     np.testing.assert_allclose(r[2:], np.tile(g, (3, 1)), rtol=1e-12)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="Primitive.forcing/basis/kernel_matrix: banded kernels use searchsorted on t, so "
+    "times not in increasing order get wrong kernel values silently",
+)
+def test_forcing_at_unsorted_times(modified: Primitive) -> None:
+    t = np.array([0.5, 0.1, 0.9, 0.3])
+    order = np.argsort(t)
+    expected = np.empty((4, modified.n_dims))
+    expected[order] = modified.forcing(t[order])
+    np.testing.assert_allclose(modified.forcing(t), expected, rtol=1e-12)

@@ -320,6 +320,7 @@ def test_trajectory_concatenate_drops_only_a_repeated_sample() -> None:
 
 @pytest.mark.xfail(
     strict=True,
+    raises=AssertionError,
     reason="trajectory.concatenate uses np.isclose (rtol 1e-5): after ~500 s a genuine "
     "sample 5 ms later counts as a repeat and is dropped",
 )

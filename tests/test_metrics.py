@@ -178,6 +178,7 @@ def test_summarize_errors() -> None:
 
 @pytest.mark.xfail(
     strict=True,
+    raises=AssertionError,
     reason="metrics.summarize: one value gives ci95 = [mean, mean], a zero-width interval "
     "that claims certainty; a t interval is undefined for n = 1",
 )
