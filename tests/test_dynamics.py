@@ -193,8 +193,12 @@ def test_rollout_with_euler_above_the_limit_raises(modified: Primitive) -> None:
 
 def test_rollout_never_uses_a_larger_step_than_asked(modified: Primitive) -> None:
     limit = euler_max_step(modified.config.alpha_z, modified.config.beta_z)
-    trajectory = modified.rollout(dt=0.99 * limit, integrator="euler")
+    trajectory = modified.rollout(dt=0.99 * limit, integrator="euler", extra_time=5.0)
     assert np.diff(trajectory.t).max() <= 0.99 * limit * (1 + 1e-12)
+    # just below the bound Euler is stable (|eigenvalues| < 1 but close to it, so it rings
+    # for many steps): finite and bounded
+    assert np.all(np.isfinite(trajectory.y))
+    assert np.abs(trajectory.y).max() < 10 * np.abs(modified.rollout().y).max()
 
 
 # ---------------------------------------------------------------------------- tau
