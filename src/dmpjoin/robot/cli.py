@@ -1,0 +1,115 @@
+"""``dmpjoin robot "TEXT" -o DIR``: the simulated arm writes handwritten text (CLI plug-in)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["register", "write_with_robot"]
+
+
+def _pair(text: str) -> tuple[float, float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y in mm, got {text!r}") from None
+    if len(values) != 2:
+        raise argparse.ArgumentTypeError(f"expected X,Y in mm, got {text!r}")
+    return values[0], values[1]
+
+
+def write_with_robot(
+    text: str,
+    outdir: str | Path,
+    *,
+    method: str = "overlap",
+    letters: str | None = None,
+    x_height: float = 10.0,
+    speed: float | None = None,
+    width: float = 180.0,
+    size_mm: float | None = None,
+    origin: tuple[float, float] | None = None,
+    frames: bool = True,
+    gif: bool = True,
+    progress: bool | None = None,
+) -> dict[str, Path]:
+    """Write ``text`` as handwriting, then have the simulated arm draw it.
+
+    Returns the paths written (joint CSV, tracking JSON, frames, GIF, and the joint
+    velocity plot with the junctions of the commanded handwriting marked).
+    """
+    from ..handwriting import write
+    from . import simulate_writing, write_robot_outputs
+
+    if method not in ("overlap", "simple"):
+        from ..errors import InvalidParameterError
+
+        raise InvalidParameterError(f"method must be 'overlap' or 'simple', got {method!r}")
+    handwriting = write(
+        text,
+        letters,
+        "simple" if method == "simple" else "overlap",
+        x_height=x_height,
+        speed=speed,
+        width=width,
+    )
+    t, xy, pen = handwriting.timed_path()
+    junctions = np.concatenate([s.junction_times for s in handwriting.strokes] or [np.zeros(0)])
+    run = simulate_writing(t, xy, pen, size_mm=size_mm, origin=origin, progress=progress)
+    # the run keeps the path's clock (it starts lead_in_s before the first sample)
+    paths = write_robot_outputs(
+        run, outdir, frames=frames, gif=gif, junction_times=junctions, progress=progress
+    )
+    summary = run.tracking_summary()
+    print(
+        f"{text!r} ({method}) by the arm: tracking error mean {summary['mean_error_mm']:.3f} mm, "
+        f"max {summary['max_error_mm']:.3f} mm while the pen is down"
+    )
+    for name, path in paths.items():
+        print(f"{path}  ({name})")
+    return paths
+
+
+def _robot(args: argparse.Namespace) -> int:
+    if not args.text.strip():
+        from ..errors import InvalidParameterError
+
+        raise InvalidParameterError("nothing to write: the text is empty")
+    write_with_robot(
+        args.text,
+        args.output,
+        method=args.method,
+        letters=args.letters,
+        x_height=args.x_height,
+        speed=args.speed,
+        width=args.width,
+        size_mm=args.size,
+        origin=args.origin,
+        frames=not args.no_frames,
+        gif=not args.no_gif,
+    )
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add ``dmpjoin robot``."""
+    p = subparsers.add_parser(
+        "robot",
+        help="write text with the simulated arm (needs the robot extra)",
+        description="Write TEXT as handwriting and simulate a SCARA arm drawing it in MuJoCo: "
+        "joints.csv, tracking.json, frames/, writing.gif, joint_velocities.png.",
+    )
+    p.add_argument("text", help="the text to write")
+    p.add_argument("-o", "--output", required=True, help="output directory")
+    p.add_argument("--method", choices=("overlap", "simple"), default="overlap")
+    p.add_argument("--letters", default=None, help="letter set JSON (default: built in)")
+    p.add_argument("--x-height", type=float, default=10.0, help="x-height in mm (default 10)")
+    p.add_argument("--speed", type=float, default=None, help="writing speed in mm/s")
+    p.add_argument("--width", type=float, default=180.0, help="line width in mm (default 180)")
+    p.add_argument("--size", type=float, default=None, help="scale the text to this width (mm)")
+    p.add_argument("--origin", type=_pair, default=None, help="centre on the table X,Y (mm)")
+    p.add_argument("--no-frames", action="store_true", help="skip the PNG frames")
+    p.add_argument("--no-gif", action="store_true", help="skip the animated GIF")
+    p.set_defaults(handler=_robot)
