@@ -22,8 +22,10 @@ Each form is learned as a modified DMP (for joining by overlapping kernels) and 
 original DMP (for the paper's baseline of simple joining):
 
 * **Modified DMP**: ``n = max(MIN_KERNELS, ceil(kernel_rate * T))`` kernels for a
-  demonstration of T seconds (default 20 per second, about 30 for a letter at the
-  default speed, where the paper used 15 for its shorter letters), evenly spaced in
+  demonstration of T seconds (default 30 per second, 25–65 for a letter at the
+  default speed, where the paper used 15 for its shorter letters; fewer, 20 per
+  second, already follow the font to 1 % of the x-height but let the pen ring at a
+  stop by up to half its median speed), evenly spaced in
   normalised time with the default width ``sigma = 0.7 / (n - 1)`` (neighbours overlap
   as with the paper's n = 15, sigma = 0.05), alpha_z = 25/s, beta_z = alpha_z / 4,
   sigmoid steepness 100/s, exact integrator, least squares with the demonstration's
@@ -86,7 +88,7 @@ logger = logging.getLogger("dmpjoin.handwriting")
 FORMAT = "dmpjoin-letterset"
 VERSION = 1
 #: Revision of the built-in builder; bump to invalidate every cache.
-BUILD_REVISION = 2
+BUILD_REVISION = 3
 #: Environment variable that redirects the cache directory.
 CACHE_ENV = "DMPJOIN_CACHE_DIR"
 FORMS = ("isolated", "initial", "medial", "final")
@@ -99,7 +101,7 @@ FORM_ENDS: dict[str, tuple[bool, bool]] = {
 }
 KINDS = ("modified", "original")
 #: Default kernels per second of demonstration.
-KERNEL_RATE = 20.0
+KERNEL_RATE = 30.0
 MIN_KERNELS = 6
 #: Phase of the original DMP at the end of the demonstration is exp(-ORIGINAL_PHASE_END).
 ORIGINAL_PHASE_END = 3.0
@@ -289,7 +291,7 @@ def learn_primitives(
     ----------
     demo : Demonstration
     kinds : tuple of {"modified", "original"}
-    kernel_rate : float, default=20.0
+    kernel_rate : float, default=30.0
         Kernels per second of demonstration.
 
     Returns
@@ -331,7 +333,7 @@ def build_builtin(
     ----------
     timing : TimingModel, optional
         Default ``TimingModel()`` (x-height 10 mm, 40 mm/s, 200 Hz).
-    kernel_rate : float, default=20.0
+    kernel_rate : float, default=30.0
     characters : str, default=font.BUILTIN_CHARACTERS
     kinds : tuple of str, default=("modified", "original")
 
@@ -629,7 +631,7 @@ def builtin_letters(
     Parameters
     ----------
     timing : TimingModel, optional
-    kernel_rate : float, default=20.0
+    kernel_rate : float, default=30.0
     cache : path-like, optional
         Cache directory (default :func:`cache_dir`).
     use_cache : bool, default=True

@@ -18,7 +18,8 @@ writer would produce it:
    rises back like ``3x^2 - 2x^3`` over ``stop_time`` seconds, so speed and
    acceleration are continuous and the pen is at rest there.
 4. **Sampling.** Positions on the uniform grid of ``rate`` Hz (the duration is
-   rounded up to whole samples by a tiny uniform slow-down). Boundary velocities are
+   rounded up to whole samples by a tiny uniform slow-down); a stroke that stops rests
+   ``hold`` seconds before the pen lifts. Boundary velocities are
    the exact velocities of the timed path: zero at a stop, the junction velocity at a
    joining end (data, not zero: READING-NOTES, last section).
 
@@ -76,6 +77,8 @@ class TimingModel:
         Seconds to come to rest, or to leave it, at a stop.
     cusp_angle : float, default=100.0
         Turning angle (degrees) at a vertex above which the pen stops (a cusp).
+    hold : float, default=0.04
+        Seconds the pen rests at the end of a stroke that stops, before it lifts.
     rate : float, default=200.0
         Sampling rate of the demonstrations (Hz), that of the paper's tablet.
     """
@@ -88,6 +91,7 @@ class TimingModel:
     smoothing: float = 0.12
     stop_time: float = 0.08
     cusp_angle: float = 100.0
+    hold: float = 0.04
     rate: float = 200.0
 
     def __post_init__(self) -> None:
@@ -101,6 +105,7 @@ class TimingModel:
             "rate",
         ):
             positive_float(getattr(self, name), name)
+        positive_float(self.hold, "hold", allow_zero=True)
         lo, hi = (float(v) for v in self.speed_range)
         if not 0 < lo < hi:
             raise InvalidParameterError(f"speed_range must be 0 < lo < hi, got {self.speed_range}")
@@ -381,9 +386,14 @@ def time_path(
         tangent = tangent / np.linalg.norm(tangent)
         return np.asarray(tangent * v[index] / stretch)
 
-    demo = Demonstration(
-        t * stretch, xy, start_velocity=velocity(start, 0), end_velocity=velocity(end, -1)
-    )
+    t = t * stretch
+    if not end.moving and model.hold > 0:
+        # the pen rests a moment before it lifts: the learned primitive then ends at rest
+        # too (least squares on positions alone leaves the end velocity free)
+        extra = max(1, round(model.hold * model.rate))
+        t = np.concatenate([t, t[-1] + np.arange(1, extra + 1) / model.rate])
+        xy = np.concatenate([xy, np.repeat(xy[-1:], extra, axis=0)])
+    demo = Demonstration(t, xy, start_velocity=velocity(start, 0), end_velocity=velocity(end, -1))
     return TimedPath(demo, dense)
 
 

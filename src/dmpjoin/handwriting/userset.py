@@ -305,7 +305,7 @@ def learn_letters(
         True adds the glyphs to the built-in set (replacing built-in glyphs of the same
         characters; the user's strokes are scaled to its x-height); False makes a set
         of the user's glyphs only. Default: ``"extends": "builtin"`` in letters.json.
-    kernel_rate : float, default=20.0
+    kernel_rate : float, default=30.0
         Kernels per second of demonstration.
     cache_dir : path-like, optional
         Cache of the built-in set (when extending).
