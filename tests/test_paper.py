@@ -42,7 +42,9 @@ def output(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, An
 
     letters = build_builtin(characters="dmpeo", kinds=("modified",))
     out = tmp_path_factory.mktemp("reproduce")
-    options = Options(couplets=COUPLETS, lasa=N_LASA, words=("dmp",), letters=letters)
+    options = Options(
+        couplets=COUPLETS, lasa=N_LASA, words=("dmp",), letters=letters, speeds=(160.0,)
+    )
     results = reproduce(out, options)
     return out, results
 
@@ -166,6 +168,23 @@ def test_report_shows_figures_captions_and_verdicts(output: tuple[Path, dict[str
     failed = [c for c in results["claims"] if not c["passed"]]
     assert report.count("*Why:*") == sum(not k["passed"] for c in failed for k in c["criteria"])
     assert f"{results['runtime_s']:.1f} s" in report
+
+
+def test_speed_sensitivity_rows(results: dict[str, Any]) -> None:
+    rows = results["experiments"]["sensitivity/writing_speed"]
+    assert [(r["speed_mm_s"], r["settings"]) for r in rows] == [
+        (None, "paper"),
+        (None, "improved"),
+        (160.0, "paper"),
+        (160.0, "improved"),
+    ]
+    # faster writing: fewer samples per letter at the same 200 Hz
+    assert rows[2]["median_first_letter_samples"] < 0.6 * rows[0]["median_first_letter_samples"]
+    for row in rows:
+        assert set(row["methods"]) == set(METHOD_KEYS)
+        assert set(row["claims"]) == {str(k) for k in CLAIMS}
+        for method in row["methods"].values():
+            _check_summary(method["d_pos"], len(COUPLETS))
 
 
 def test_fig5_numbers(results: dict[str, Any]) -> None:

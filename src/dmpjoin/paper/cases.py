@@ -51,24 +51,26 @@ LETTERS_FIG5 = "dmpeo"
 ARC_WINDOW = 0.1
 
 
-def _timing() -> tuple[TimingModel, float]:
+def _timing(speed: float | None = None) -> tuple[TimingModel, float]:
     """The built-in letter set's timing model and power-law gain (over the lower case)."""
     from ..handwriting.font import font_glyphs
     from ..handwriting.timing import TimingModel, power_law_gain
 
-    model = TimingModel()
+    model = TimingModel() if speed is None else TimingModel(speed=speed)
     glyphs = font_glyphs("abcdefghijklmnopqrstuvwxyz")
     paths = [g.paths[0] * model.x_height for c, g in glyphs.items() if c.isalpha()]
     return model, power_law_gain(paths, model)
 
 
-def couplet_cases(couplets: Sequence[str] = COUPLETS) -> list[Case]:
+def couplet_cases(couplets: Sequence[str] = COUPLETS, speed: float | None = None) -> list[Case]:
     """Each couplet as one continuous timed movement, to be cut at its junction.
 
     Parameters
     ----------
     couplets : sequence of str
         Two lower-case letters each.
+    speed : float, optional
+        Mean writing speed (mm/s) of the timing model; default the letter set's (40).
 
     Returns
     -------
@@ -92,7 +94,7 @@ def couplet_cases(couplets: Sequence[str] = COUPLETS) -> list[Case]:
     unknown = sorted({c for c in letters if not c.isascii() or not c.islower()})
     if unknown:
         raise UnknownCharacterError("".join(unknown))
-    model, gain = _timing()
+    model, gain = _timing(speed)
     glyphs = font_glyphs("".join(sorted(set(letters))))
     h = model.x_height
     cases = []

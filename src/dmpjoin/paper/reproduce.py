@@ -62,6 +62,10 @@ class Options:
         The words of Fig. 5 (empty: skip Fig. 5).
     ablation : bool, default=True
         Run the overlap ablation (paper settings to improved, one change at a time).
+    speeds : tuple of float, default=(80.0, 160.0)
+        Writing speeds (mm/s) at which the couplet study is repeated, to show how the
+        per-sample decay rates depend on the number of samples per letter (the main
+        study writes at the letter set's 40 mm/s). Empty: skip.
     figures : bool, default=True
         Draw the PNG figures.
     progress : bool, default=False
@@ -77,6 +81,7 @@ class Options:
     lasa: int | None = None
     words: tuple[str, ...] = WORDS
     ablation: bool = True
+    speeds: tuple[float, ...] = (80.0, 160.0)
     figures: bool = True
     progress: bool = False
     cache_dir: str | os.PathLike[str] | None = None
@@ -102,6 +107,7 @@ class Reproduction:
     lasa_cases: list[Case] = field(default_factory=list)
     words: Any = None
     ablation: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
+    sensitivity: list[dict[str, Any]] = field(default_factory=list)
     claims: list[claims_module.Claim] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
@@ -184,6 +190,18 @@ def run(options: Options | None = None) -> Reproduction:
             )
         reproduction.timings["ablation"] = time.perf_counter() - clock
 
+    if options.speeds:
+        clock = time.perf_counter()
+        for speed in options.speeds:
+            cases = couplet_cases(options.couplets, speed=speed)
+            for settings in SETTINGS:
+                label = f"couplets at {speed:g} mm/s/{settings}"
+                study = run_study(
+                    "couplets", settings, cases, methods_for(settings), _labelled(progress, label)
+                )
+                reproduction.sensitivity.append(sensitivity_row(study, speed))
+        reproduction.timings["speed_sensitivity"] = time.perf_counter() - clock
+
     if options.words:
         clock = time.perf_counter()
         from .words import write_words
@@ -193,6 +211,27 @@ def run(options: Options | None = None) -> Reproduction:
         )
         reproduction.timings["words"] = time.perf_counter() - clock
     return reproduction
+
+
+def sensitivity_row(study: Study, speed: float | None) -> dict[str, Any]:
+    """Means per method and the claim verdicts of a couplet study at one writing speed."""
+    summary = summarize_study(study)
+    summary["tests"].extend(claims_module.speed_tests(study))
+    verdicts = claims_module.check_claims(study, summary)
+    samples = [case.cut for case in study.cases]
+    return {
+        "speed_mm_s": speed,
+        "settings": study.settings,
+        "median_first_letter_samples": float(np.median(samples)),
+        "methods": {
+            key: {
+                metric: summary["methods"][key][metric]
+                for metric in ("d_pos", "d_vel", "speed_ratio", "rmse")
+            }
+            for key in summary["methods"]
+        },
+        "claims": {str(c.number): c.passed for c in verdicts},
+    }
 
 
 def _clean(value: Any) -> Any:
@@ -247,6 +286,9 @@ def results_dict(reproduction: Reproduction, runtime: float) -> dict[str, Any]:
     experiments.update(reproduction.summaries)
     for name, rows in reproduction.ablation.items():
         experiments[f"ablation/{name}"] = rows
+    if reproduction.sensitivity:
+        default = [sensitivity_row(reproduction.studies[f"couplets/{s}"], None) for s in SETTINGS]
+        experiments["sensitivity/writing_speed"] = default + reproduction.sensitivity
     if reproduction.words is not None:
         experiments["fig5"] = reproduction.words.numbers
     return _clean(
