@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-$(shell cat pyproject.toml | cksum | cut -d' ' -f1)
 
-.PHONY: demo test lint bench reproduce clean
+.PHONY: demo test lint bench reproduce clean sysdeps
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -13,16 +13,25 @@ $(STAMP): pyproject.toml
 	rm -f $(VENV)/.installed-*
 	touch $@
 
-demo: $(STAMP)
+# MuJoCo renders offscreen through EGL; install Debian's EGL libraries if they are missing
+sysdeps:
+	@if ! ldconfig -p 2>/dev/null | grep -q libEGL.so.1; then \
+	  if command -v apt-get >/dev/null && [ "$$(id -u)" = 0 ]; then \
+	    apt-get update -qq && apt-get install -y -qq libegl1 libopengl0 libgl1-mesa-dri; \
+	  else echo "note: no libEGL; robot rendering will be skipped (apt-get install libegl1 libopengl0 libgl1-mesa-dri)"; fi; \
+	fi
+
+demo: $(STAMP) sysdeps
 	MPLBACKEND=Agg $(BIN)/dmpjoin demo -o out
+	MPLBACKEND=Agg MUJOCO_GL=egl $(BIN)/dmpjoin robot "dmp" -o out/robot
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests bench examples
 	$(BIN)/ruff format --check src tests bench examples
 	$(BIN)/mypy
 
-test: lint
-	MPLBACKEND=Agg $(BIN)/python -m pytest -q
+test: lint sysdeps
+	MPLBACKEND=Agg MUJOCO_GL=egl $(BIN)/python -m pytest -q
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e ".[bench]"

@@ -225,22 +225,11 @@ def test_unparseable_vector_is_a_usage_error(
     assert "Traceback" not in err
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=SystemExit,
-    reason="cli: argparse takes '-1,2' after --goal/--start for an option; only --goal=-1,2 works",
-)
 def test_negative_vector_as_a_separate_argument(model: Path) -> None:
     out = model.parent / "t.csv"
     assert main(["rollout", str(model), "-o", str(out), "--goal", "-1,2"]) == 0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=ImportError,
-    reason="cli.build_parser imports every plug-in unguarded: one plug-in whose import fails "
-    "(e.g. a missing optional dependency) breaks the core commands too",
-)
 def test_a_broken_plugin_does_not_break_the_core_commands(
     model: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:

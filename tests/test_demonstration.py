@@ -472,12 +472,6 @@ def test_a_directory_is_a_format_error(tmp_path) -> None:
         read_demonstration(path)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=pytest.fail.Exception,
-    reason="demonstration._from_mapping: JSON/.npz with a 't' ignore a given dt (or a 'dt' "
-    "key) silently, where CSV raises FileFormatError",
-)
 def test_json_with_t_and_dt_is_an_error_like_csv(tmp_path, samples) -> None:
     t, y = samples
     path = tmp_path / "demo.json"

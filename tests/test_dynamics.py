@@ -355,12 +355,6 @@ def test_modified_gate_and_goal_function(modified: Primitive) -> None:
     np.testing.assert_allclose(r[2:], np.tile(g, (3, 1)), rtol=1e-12)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="Primitive.forcing/basis/kernel_matrix: banded kernels use searchsorted on t, so "
-    "times not in increasing order get wrong kernel values silently",
-)
 def test_forcing_at_unsorted_times(modified: Primitive) -> None:
     t = np.array([0.5, 0.1, 0.9, 0.3])
     order = np.argsort(t)

@@ -118,12 +118,6 @@ def test_dict_round_trip(modified: Primitive) -> None:
         primitive_to_dict({})  # type: ignore[arg-type]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=ValueError,
-    reason="Primitive is a dataclass with eq=True over numpy arrays: == raises "
-    "'truth value of an array ... is ambiguous' (and hash() raises TypeError)",
-)
 def test_loaded_primitive_compares_equal(tmp_path: Path, modified: Primitive) -> None:
     assert load(save(modified, tmp_path / "m.json")) == modified
 

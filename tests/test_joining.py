@@ -318,12 +318,6 @@ def test_trajectory_concatenate_drops_only_a_repeated_sample() -> None:
     assert a.concatenate(c).n_steps == 22
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="trajectory.concatenate uses np.isclose (rtol 1e-5): after ~500 s a genuine "
-    "sample 5 ms later counts as a repeat and is dropped",
-)
 def test_trajectory_concatenate_late_in_a_long_sequence() -> None:
     t = 1000.0 + 0.005 * np.arange(5)
     a = Trajectory(t, t, t, t)

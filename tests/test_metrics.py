@@ -176,12 +176,6 @@ def test_summarize_errors() -> None:
         summarize([1.0, np.nan])
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="metrics.summarize: one value gives ci95 = [mean, mean], a zero-width interval "
-    "that claims certainty; a t interval is undefined for n = 1",
-)
 def test_summarize_one_value_has_no_finite_interval() -> None:
     low, high = summarize([1.5])["ci95"]
     assert not (np.isfinite(low) and np.isfinite(high) and low == high)

@@ -11,7 +11,14 @@ from .errors import InvalidParameterError, NonFiniteError, ShapeMismatchError
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["FloatArray", "as_float_array", "as_vector", "frozen", "positive_float"]
+__all__ = [
+    "FloatArray",
+    "as_float_array",
+    "as_vector",
+    "fields_equal",
+    "frozen",
+    "positive_float",
+]
 
 
 def as_float_array(value: ArrayLike, name: str) -> FloatArray:
@@ -55,3 +62,25 @@ def frozen(array: FloatArray) -> FloatArray:
     array = np.ascontiguousarray(array)
     array.flags.writeable = False
     return array
+
+
+def fields_equal(first: Any, second: Any) -> bool:
+    """Value equality of two dataclass instances whose fields may hold numpy arrays.
+
+    Fields declared with ``compare=False`` are skipped; arrays are compared with
+    :func:`numpy.array_equal` (same shape and values).
+    """
+    import dataclasses
+
+    if type(first) is not type(second):
+        return False
+    for item in dataclasses.fields(first):
+        if not item.compare:
+            continue
+        a, b = getattr(first, item.name), getattr(second, item.name)
+        if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+            if not np.array_equal(a, b):
+                return False
+        elif a != b:
+            return False
+    return True

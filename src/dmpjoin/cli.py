@@ -185,15 +185,47 @@ def build_parser() -> argparse.ArgumentParser:
             found = importlib.util.find_spec(name) is not None
         except ModuleNotFoundError:  # its parent package is not there
             found = False
-        if found:
-            importlib.import_module(name).register(sub)
+        if not found:
+            continue
+        try:
+            module = importlib.import_module(name)
+        except ImportError as exc:  # a broken optional part must not break the core commands
+            print(f"dmpjoin: note: {name} unavailable ({exc})", file=sys.stderr)
+            continue
+        module.register(sub)
     return parser
+
+
+#: Options taking comma-separated vectors, whose values may start with a minus sign.
+VECTOR_OPTIONS = ("--start", "--goal", "--origin")
+
+
+def _attach_negative_vectors(argv: Sequence[str]) -> list[str]:
+    """``--goal -1,2`` becomes ``--goal=-1,2`` (argparse would read -1,2 as an option)."""
+    out: list[str] = []
+    items = list(argv)
+    index = 0
+    while index < len(items):
+        item = items[index]
+        following = items[index + 1] if index + 1 < len(items) else None
+        if item in VECTOR_OPTIONS and following is not None and following.startswith("-"):
+            try:
+                [float(v) for v in following.split(",") if v.strip()]
+            except ValueError:
+                out.append(item)
+            else:
+                out.append(f"{item}={following}")
+                index += 1
+        else:
+            out.append(item)
+        index += 1
+    return out
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit status (0 success, 2 error)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_attach_negative_vectors(sys.argv[1:] if argv is None else argv))
     handler: Any = getattr(args, "handler", None)
     if handler is None:
         parser.print_help()

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import FloatArray, as_float_array, as_vector, frozen, positive_float
+from ._validation import FloatArray, as_float_array, as_vector, fields_equal, frozen, positive_float
 from .errors import (
     DmpjoinError,
     FileFormatError,
@@ -30,7 +30,7 @@ MIN_SAMPLES = 4
 UNIFORM_TOLERANCE = 1e-6
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Demonstration:
     """A demonstrated movement: strictly increasing time stamps and positions.
 
@@ -70,6 +70,12 @@ class Demonstration:
     start_velocity: FloatArray | None = None
     end_velocity: FloatArray | None = None
     names: tuple[str, ...] = field(default=())
+
+    def __eq__(self, other: object) -> bool:
+        """Equal when every compared field is equal (arrays by value)."""
+        return fields_equal(self, other)
+
+    __hash__ = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         t = as_float_array(self.t, "t")
@@ -314,6 +320,8 @@ def _from_mapping(data: Any, dt: float | None, source: Path) -> Demonstration:
     if "names" in data:
         kwargs["names"] = tuple(str(n) for n in np.atleast_1d(data["names"]))
     if "t" in data:
+        if dt is not None or "dt" in data:
+            raise FileFormatError(f"{source}: has 't'; do not also give dt")
         return Demonstration(np.asarray(data["t"], dtype=float), y, **kwargs)
     step = data.get("dt", dt)
     if step is None:

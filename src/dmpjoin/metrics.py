@@ -134,7 +134,8 @@ def summarize(values: ArrayLike, confidence: float = 0.95) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``{"mean", "ci95": [lo, hi], "values": [...], "n"}``.
+        ``{"mean", "ci95": [lo, hi], "values": [...], "n"}``; the interval is NaN for a
+        single value.
     """
     from scipy import stats
 
@@ -143,7 +144,7 @@ def summarize(values: ArrayLike, confidence: float = 0.95) -> dict[str, Any]:
         raise InvalidParameterError("summarize needs at least one value")
     mean = float(data.mean())
     if data.size < 2:
-        low, high = mean, mean
+        low, high = float("nan"), float("nan")  # one value says nothing about the spread
     else:
         half = float(stats.sem(data) * stats.t.ppf(0.5 + confidence / 2, data.size - 1))
         low, high = mean - half, mean + half

@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import kernels, systems
-from ._validation import FloatArray, as_float_array, as_vector, frozen, positive_float
+from ._validation import FloatArray, as_float_array, as_vector, fields_equal, frozen, positive_float
 from .dynamics import INTEGRATORS, discretise, simulate
 from .errors import InvalidParameterError, ShapeMismatchError
 from .trajectory import Trajectory
@@ -171,7 +171,7 @@ class OriginalDMP:
 Config = ModifiedDMP | OriginalDMP
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Primitive:
     """A learned movement primitive: configuration, kernels, weights and boundary values.
 
@@ -211,6 +211,12 @@ class Primitive:
     dt: float
     names: tuple[str, ...] = ()
     info: dict[str, Any] = field(default_factory=dict, compare=False)
+
+    def __eq__(self, other: object) -> bool:
+        """Equal when every compared field is equal (arrays by value)."""
+        return fields_equal(self, other)
+
+    __hash__ = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         if not isinstance(self.config, ModifiedDMP | OriginalDMP):
@@ -317,6 +323,13 @@ class Primitive:
             return systems.exponential_decay(t, self.config.alpha_v, tau)
         return systems.sigmoid_gate(t, self.base_duration, self.config.gate_steepness, tau)
 
+    def _unsorted(self, t: FloatArray) -> np.ndarray | None:
+        """The sorting permutation of ``t`` when it is not non-decreasing, else None."""
+        times = np.asarray(t, dtype=float).reshape(-1)
+        if times.size > 1 and np.any(np.diff(times) < 0):
+            return np.argsort(times, kind="stable")
+        return None
+
     def kernel_matrix(self, t: FloatArray, tau: float | None = None) -> Any:
         """Normalised kernels on ``t``: sparse (modified, banded) or dense (original).
 
@@ -324,6 +337,9 @@ class Primitive:
         the end (kernels keep their values at T; the gate then removes the forcing).
         """
         tau = self.config.tau if tau is None else tau
+        order = self._unsorted(t)
+        if order is not None:  # banded evaluation walks time forwards: sort, then restore
+            return self.kernel_matrix(np.asarray(t)[order], tau)[np.argsort(order)]
         if isinstance(self.config, OriginalDMP):
             return kernels.phase_kernels(self.gate(t, tau), self.centres, self.widths)
         x = np.minimum(t / (tau * self.base_duration), 1.0)
@@ -353,6 +369,9 @@ class Primitive:
     ) -> FloatArray:
         """Forcing term f(t), shape (n_steps, n_dims) (Eq. 5 or Eq. 9)."""
         tau = self.config.tau if tau is None else tau
+        order = self._unsorted(t)
+        if order is not None:
+            return self.forcing(np.asarray(t)[order], tau, alpha_w)[np.argsort(order)]
         gate = self.gate(t, tau)
         if isinstance(self.config, OriginalDMP):
             psi = kernels.phase_kernels(gate, self.centres, self.widths)

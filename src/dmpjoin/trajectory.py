@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import FloatArray, frozen
+from ._validation import FloatArray, fields_equal, frozen
 from .errors import ShapeMismatchError
 
 __all__ = ["Trajectory"]
@@ -19,7 +19,7 @@ def _owned(value: object) -> FloatArray:
     return np.array(value, dtype=np.float64)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Trajectory:
     """Positions, velocities and accelerations on a time grid (time first).
 
@@ -42,6 +42,12 @@ class Trajectory:
     yd: FloatArray
     ydd: FloatArray
     junction_times: FloatArray = field(default_factory=lambda: np.zeros(0))
+
+    def __eq__(self, other: object) -> bool:
+        """Equal when every compared field is equal (arrays by value)."""
+        return fields_equal(self, other)
+
+    __hash__ = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         t = _owned(self.t).reshape(-1)
@@ -83,12 +89,12 @@ class Trajectory:
         return Trajectory(self.t + dt, self.y, self.yd, self.ydd, self.junction_times + dt)
 
     def concatenate(self, other: Trajectory) -> Trajectory:
-        """Append ``other``; a first sample of ``other`` equal in time to our last is dropped."""
+        """Append ``other``; a first sample of ``other`` at exactly our last time is dropped."""
         if other.n_dims != self.n_dims:
             raise ShapeMismatchError(
                 f"cannot concatenate trajectories of {self.n_dims} and {other.n_dims} dimensions"
             )
-        start = 1 if other.n_steps and np.isclose(other.t[0], self.t[-1]) else 0
+        start = 1 if other.n_steps and other.t[0] == self.t[-1] else 0
         return Trajectory(
             np.concatenate([self.t, other.t[start:]]),
             np.concatenate([self.y, other.y[start:]]),
