@@ -13,7 +13,7 @@ import importlib.util
 import io
 import sys
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -137,9 +137,16 @@ def _info(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line on stderr (exit status 2)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"dmpjoin: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with the core subcommands and every installed plug-in."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="dmpjoin",
         description="Learn movements as modified DMPs and join them into smooth sequences.",
     )
