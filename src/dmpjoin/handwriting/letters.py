@@ -88,7 +88,7 @@ logger = logging.getLogger("dmpjoin.handwriting")
 FORMAT = "dmpjoin-letterset"
 VERSION = 1
 #: Revision of the built-in builder; bump to invalidate every cache.
-BUILD_REVISION = 3
+BUILD_REVISION = 4
 #: Environment variable that redirects the cache directory.
 CACHE_ENV = "DMPJOIN_CACHE_DIR"
 FORMS = ("isolated", "initial", "medial", "final")
@@ -251,8 +251,9 @@ class LetterSet:
     ) -> dict[str, Primitive] | None:
         """The connector primitives from an exit to an entry, or None where they meet.
 
-        Learned on first use and remembered (keyed by the geometry, rounded to 1e-6):
-        with the built-in set every exit is the same, so there are few.
+        Learned on first use and remembered (keyed by the geometry, positions rounded
+        to 1e-6 and velocities to 0.1 units/s): with the built-in set every exit is the
+        same, so there are few.
 
         Returns
         -------
@@ -262,7 +263,9 @@ class LetterSet:
         p0, v0 = np.asarray(exit_point, float), np.asarray(exit_velocity, float)
         p1, v1 = np.asarray(entry_point, float), np.asarray(entry_velocity, float)
         delta = p1 - p0
-        key = tuple(np.round(np.concatenate([delta, v0, v1]), 6).tolist())
+        # positions to 1 micro-unit, velocities to 0.1 unit/s: the exits of different
+        # letters differ by less than a sample's rounding of their durations
+        key = tuple(np.round(delta, 6).tolist() + np.round(np.concatenate([v0, v1]), 1).tolist())
         if key in self._connectors:
             return self._connectors[key]
         result: dict[str, Primitive] | None = None

@@ -203,11 +203,13 @@ def _spline_piece(
 
 def _smooth(
     points: FloatArray, start: EndSpec, end: EndSpec, cusp_angle: float, n_per: int = 48
-) -> tuple[FloatArray, FloatArray, FloatArray, list[int]]:
-    """The smooth path: positions, arc length, curvature (dense) and cusp sample indices."""
+) -> tuple[FloatArray, FloatArray, FloatArray, list[int], tuple[FloatArray, FloatArray]]:
+    """The smooth path: positions, arc length, curvature (dense), cusp sample indices and
+    the tangents at both ends."""
     cut = [0, *_cusps(points, cusp_angle), len(points) - 1]
     pieces: list[FloatArray] = []
     kappas: list[FloatArray] = []
+    ends: list[FloatArray] = []
     for k in range(len(cut) - 1):
         piece = points[cut[k] : cut[k + 1] + 1]
         start_dir = start.direction if (k == 0 and start.moving) else None
@@ -216,6 +218,7 @@ def _smooth(
         speed = np.linalg.norm(d1, axis=1)
         cross = np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
         kappa = cross / np.maximum(speed, 1e-12) ** 3
+        ends.extend([d1[0], d1[-1]])
         if pieces:
             pos, kappa = pos[1:], kappa[1:]
         pieces.append(pos)
@@ -224,7 +227,7 @@ def _smooth(
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
     sizes = np.cumsum([len(p) for p in pieces])
     cusp_samples = [int(i) - 1 for i in sizes[:-1]]
-    return dense, s, np.concatenate(kappas), cusp_samples
+    return dense, s, np.concatenate(kappas), cusp_samples, (ends[0], ends[-1])
 
 
 def _smooth_along(
@@ -346,7 +349,7 @@ def time_path(
     pts = _clean(np.asarray(points, dtype=float))
     if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2:
         raise InvalidParameterError("a path needs at least two distinct (x, y) points")
-    dense, s, kappa, cusps = _smooth(pts, start, end, model.cusp_angle)
+    dense, s, kappa, cusps, tangents = _smooth(pts, start, end, model.cusp_angle)
     h = model.x_height
     lo, hi = model.speed_range
     factor = np.clip(np.cbrt(1.0 / np.maximum(kappa * h, 1e-12)), lo, hi)
@@ -381,8 +384,9 @@ def time_path(
     def velocity(spec: EndSpec, index: int) -> FloatArray:
         if not spec.moving:
             return np.zeros(2)
-        j = 1 if index == 0 else len(dense) - 2
-        tangent = dense[j] - dense[0] if index == 0 else dense[-1] - dense[j]
+        tangent = tangents[0 if index == 0 else 1]
+        if spec.direction is not None:
+            tangent = np.asarray(spec.direction, dtype=float)
         tangent = tangent / np.linalg.norm(tangent)
         return np.asarray(tangent * v[index] / stretch)
 
