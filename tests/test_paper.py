@@ -58,7 +58,10 @@ def _check_summary(summary: dict[str, Any], n: int) -> None:
     assert set(summary) >= {"mean", "ci95", "values"}
     assert len(summary["values"]) == n
     lo, hi = summary["ci95"]
-    assert lo <= summary["mean"] <= hi
+    if n == 1:  # one value has no interval (NaN, written as null)
+        assert lo is None and hi is None
+    else:
+        assert lo <= summary["mean"] <= hi
     assert summary["mean"] == pytest.approx(float(np.mean(summary["values"])))
 
 

@@ -57,10 +57,7 @@ SETTINGS_TITLES = {
     "paper": "paper settings (delta rule, n = 15)",
     "improved": "improved (lstsq, n = 50, boundary velocities)",
 }
-WORD_TITLES = {
-    "paper": "paper settings (delta rule, n = 15)",
-    "improved": "built-in letters (lstsq, 20 kernels/s, boundary velocities)",
-}
+WORD_TITLES = {"paper": "paper settings (delta rule, n = 15)", "improved": "built-in letters"}
 
 
 def _figure(**kwargs: Any) -> Figure:
@@ -298,6 +295,7 @@ def figure_5(
     letters: Mapping[str, FloatArray],
     words: Mapping[str, Mapping[str, Handwriting]],
     path: str | os.PathLike[str],
+    titles: Mapping[str, str] | None = None,
 ) -> Path:
     """Fig. 5: the letters used (A), the words' paths (B, D) and velocity profiles (C, E).
 
@@ -307,7 +305,10 @@ def figure_5(
         The demonstrations of the letters used (mm).
     words : mapping of settings name to mapping of word to Handwriting
         The written words per settings.
+    titles : mapping of settings name to str, optional
+        Column descriptions.
     """
+    titles = WORD_TITLES if titles is None else titles
     settings_names = list(words)
     word_names = list(next(iter(words.values())))
     n_cols = len(settings_names)
@@ -343,7 +344,7 @@ def figure_5(
                     ax_vel.axvline(time, color="0.5", linestyle=":", linewidth=0.8)
             ax_pos.set_aspect("equal", adjustable="datalim")
             ax_pos.set_title(
-                f"{pos_label}  “{word}”, {WORD_TITLES.get(settings, settings)}",
+                f"{pos_label}  “{word}”, {titles.get(settings, settings)}",
                 loc="left",
                 fontsize=8,
             )

@@ -76,6 +76,8 @@ def _verdict(passed: bool) -> str:
 
 def _ci(summary: Mapping[str, Any], digits: int = 3) -> str:
     lo, hi = summary["ci95"]
+    if lo is None or hi is None:
+        return f"{summary['mean']:.{digits}g}"
     return f"{summary['mean']:.{digits}g} [{lo:.{digits}g}, {hi:.{digits}g}]"
 
 

@@ -344,7 +344,10 @@ def draw(reproduction: Reproduction, out_dir: Path) -> dict[str, Path]:
         )
     if reproduction.words is not None:
         files["fig5"] = figures.figure_5(
-            reproduction.words.letters, reproduction.words.writings, out_dir / "fig5.png"
+            reproduction.words.letters,
+            reproduction.words.writings,
+            out_dir / "fig5.png",
+            reproduction.words.titles,
         )
     return files
 

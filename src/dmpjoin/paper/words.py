@@ -8,7 +8,7 @@ Two letter sets write the words with overlap joining (:func:`dmpjoin.handwriting
     demonstrations as the built-in set. Connectors, which the paper does not have (its
     letters were written with lead-in loops), are learned the same way.
 ``improved``
-    The built-in letter set (least squares, 20 kernels per second, boundary velocities).
+    The built-in letter set (least squares, its kernels per second, boundary velocities).
 """
 
 from __future__ import annotations
@@ -48,11 +48,14 @@ class WordResults:
     numbers : dict
         JSON-ready per settings and word: duration, junctions, junction speed ratios,
         distance from the font (:func:`dmpjoin.handwriting.quality`), end-point error.
+    titles : dict of str to str
+        A description of each letter set, for the figure.
     """
 
     letters: dict[str, FloatArray]
     writings: dict[str, dict[str, Handwriting]]
     numbers: dict[str, Any]
+    titles: dict[str, str]
 
 
 def _fit_paper(demo: Demonstration, method: JoinMethod) -> Primitive:
@@ -115,8 +118,7 @@ def paper_letter_set(characters: str, base: LetterSet) -> LetterSet:
             extras,
             tuple(p * h for p in shape.paths),
         )
-    fields = {f.name for f in dataclasses.fields(base)}
-    kwargs = {
+    kwargs: dict[str, Any] = {
         "name": "paper-settings",
         "letters": letters,
         "x_height": base.x_height,
@@ -124,10 +126,9 @@ def paper_letter_set(characters: str, base: LetterSet) -> LetterSet:
         "space": base.space,
         "timing": model,
         "gain": gain,
+        "kernel_rate": base.kernel_rate,
         "info": {"source": "built-in demonstrations learned with the paper's settings"},
     }
-    if "kernel_rate" in fields:
-        kwargs["kernel_rate"] = base.kernel_rate
     letter_set: LetterSet = _paper_letter_set_class()(**kwargs)
     return letter_set
 
@@ -206,7 +207,11 @@ def write_words(
                 "end_error_mm": end_errors,
             }
     letters = {char: np.asarray(base[char].reference[0]) for char in letters_used}
-    return WordResults(letters, writings, numbers)
+    titles = {
+        "paper": "paper settings (delta rule, n = 15)",
+        "improved": f"{base.name} (lstsq, {base.kernel_rate:g} kernels/s, boundary velocities)",
+    }
+    return WordResults(letters, writings, numbers, titles)
 
 
 def _end_error(y: FloatArray, reference: FloatArray) -> float:
