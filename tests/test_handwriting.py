@@ -25,7 +25,8 @@ MAX_FONT_DISTANCE = 0.03
 
 @pytest.fixture(scope="session")
 def cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return tmp_path_factory.mktemp("letter-cache")
+    # one cache for every handwriting test module: the set is learned once per session
+    return tmp_path_factory.getbasetemp() / "dmpjoin-letter-cache"
 
 
 @pytest.fixture(scope="session")

@@ -33,6 +33,8 @@ __all__ = [
 
 #: Exit and entry closer than this (x-heights) meet: no connector.
 MIN_CONNECTOR = 0.03
+#: A letter end slower than this fraction of the power-law gain is at rest (a stop).
+REST_SPEED = 0.05
 #: Fixed part of a pen-up move (s, at the writing speed of the letter set).
 TRAVEL_BASE = 0.1
 #: Pen-up moves cover distance at this multiple of the writing speed.
@@ -86,7 +88,7 @@ def connector_path(
         In the letter set's units.
     exit_velocity, entry_velocity : array of shape (2,)
         Velocities there (units/s); they become the connector's boundary velocities.
-        A zero velocity is a stop.
+        A velocity below ``REST_SPEED * gain`` is a stop.
     model : TimingModel
     gain : float
         Power-law gain of the letter set.
@@ -106,7 +108,7 @@ def connector_path(
 
     def spec(velocity: FloatArray, direction: FloatArray) -> EndSpec:
         speed = float(np.linalg.norm(velocity))
-        if speed == 0:
+        if speed < REST_SPEED * gain:
             return EndSpec(False)
         return EndSpec(True, direction / np.linalg.norm(direction), speed)
 

@@ -33,7 +33,7 @@ original DMP (for the paper's baseline of simple joining):
 * **Original DMP**: the same n, exponential phase ``alpha_v^e = 3 / T`` per second (the
   phase falls to e^-3 at the end, so the last kernels still act), width ``h = n^2`` in
   phase and delayed goal ``alpha_g = 20``/s (the paper's 0.1 per sample at 200 Hz),
-  least squares. With the paper's own values (h = 150, 0.1 per sample, 15 kernels) it
+  least squares with a relative ridge of 1e-6 (``ORIGINAL_RIDGE``). With the paper's own values (h = 150, 0.1 per sample, 15 kernels) it
   misses a 1–2 s letter by several millimetres, which would make the comparison
   meaningless.
 """
@@ -88,7 +88,7 @@ logger = logging.getLogger("dmpjoin.handwriting")
 FORMAT = "dmpjoin-letterset"
 VERSION = 1
 #: Revision of the built-in builder; bump to invalidate every cache.
-BUILD_REVISION = 4
+BUILD_REVISION = 5
 #: Environment variable that redirects the cache directory.
 CACHE_ENV = "DMPJOIN_CACHE_DIR"
 FORMS = ("isolated", "initial", "medial", "final")
@@ -106,6 +106,10 @@ MIN_KERNELS = 6
 #: Phase of the original DMP at the end of the demonstration is exp(-ORIGINAL_PHASE_END).
 ORIGINAL_PHASE_END = 3.0
 ORIGINAL_ALPHA_G = 20.0
+#: Relative ridge of the original DMP's least squares: its phase kernels crowd near
+#: zero phase, the normal equations are singular to working precision, and the ridge
+#: keeps the fit on the fast Cholesky path (0.3 % of the x-height instead of 0.1 %).
+ORIGINAL_RIDGE = 1e-6
 #: An entry or exit this close (x-heights) to the connecting line point is on it.
 ON_LINE = 0.05
 
@@ -313,7 +317,7 @@ def learn_primitives(
             alpha_g=ORIGINAL_ALPHA_G,
             rate_unit="second",
         )
-        out["original"] = fit(demo, config)
+        out["original"] = fit(demo, config, ridge=ORIGINAL_RIDGE)
     return out
 
 

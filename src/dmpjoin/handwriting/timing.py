@@ -362,6 +362,7 @@ def time_path(
             x = np.clip(distance / blend, 0.0, 1.0)
             weight = 1.0 - (3 * x**2 - 2 * x**3)
             v = v + weight * (target - v)
+    v = np.maximum(v, 1e-3 * gain)
     # steady time along the path, split at the stops
     ds = np.diff(s)
     tau = np.concatenate([[0.0], np.cumsum(ds * 0.5 * (1.0 / v[1:] + 1.0 / v[:-1]))])
