@@ -45,7 +45,7 @@ def _record(char: str, index: int = 0) -> np.ndarray:
     model = TimingModel(x_height=X_HEIGHT, speed=20.0)
     path = font_glyphs(char)[char].paths[index] * X_HEIGHT
     demo = time_path(path, model, 20.0, EndSpec(False), EndSpec(False)).demo
-    y = demo.y + [1.0, BASELINE]
+    y = demo.y + np.array([1.0, BASELINE])
     return np.column_stack([demo.t + 3.0, y])
 
 

@@ -33,9 +33,9 @@ original DMP (for the paper's baseline of simple joining):
 * **Original DMP**: the same n, exponential phase ``alpha_v^e = 3 / T`` per second (the
   phase falls to e^-3 at the end, so the last kernels still act), width ``h = n^2`` in
   phase and delayed goal ``alpha_g = 20``/s (the paper's 0.1 per sample at 200 Hz),
-  least squares with a relative ridge of 1e-6 (``ORIGINAL_RIDGE``). With the paper's own values (h = 150, 0.1 per sample, 15 kernels) it
-  misses a 1–2 s letter by several millimetres, which would make the comparison
-  meaningless.
+  least squares with a relative ridge of 1e-6 (``ORIGINAL_RIDGE``). With the paper's
+  own values (h = 150, 0.1 per sample, 15 kernels) it misses a 1–2 s letter by several
+  millimetres, which would make the comparison meaningless.
 """
 
 from __future__ import annotations
