@@ -342,3 +342,20 @@ def test_configs_fill_in_their_defaults() -> None:
     assert converted.rate_unit == "second"
     assert converted.alpha_v == pytest.approx(10.0, rel=1e-12)
     assert converted.alpha_g == pytest.approx(20.0, rel=1e-12)
+
+
+def test_classic_original_dmp_spans_the_movement(demo: Demonstration) -> None:
+    # phase 0.01 at T whatever the duration, kernel widths from their spacing in phase
+    p = fit(demo, OriginalDMP.classic(15))
+    assert p.gate(np.array([demo.duration]))[0] == pytest.approx(0.01, rel=1e-9)
+    spacing = np.abs(np.diff(p.centres))
+    np.testing.assert_allclose(p.widths[:-1], 1.0 / (2 * (0.7 * spacing) ** 2), rtol=1e-12)
+    # with the phase spanning the movement it reproduces a smooth demo closely
+    assert p.info["rmse"] < 0.02 * float(np.ptp(demo.y, axis=0).max())
+
+
+def test_rates_per_duration_need_the_duration() -> None:
+    with pytest.raises(InvalidParameterError, match="need the movement's duration"):
+        OriginalDMP(rate_unit="duration").per_second(0.01)
+    converted = OriginalDMP(alpha_v=4.0, alpha_g=2.0, rate_unit="duration").per_second(0.01, 2.0)
+    assert (converted.alpha_v, converted.alpha_g) == (2.0, 1.0)

@@ -28,6 +28,9 @@ from .primitive import Config, ModifiedDMP, OriginalDMP, Primitive
 __all__ = ["METHODS", "fit"]
 
 METHODS = ("lstsq", "delta", "lwr")
+#: Width of an original-DMP kernel in phase, in units of the distance to its neighbour,
+#: when ``h=None`` (the modified DMP's default overlap).
+PHASE_OVERLAP = 0.7
 Method = Literal["lstsq", "delta", "lwr"]
 
 #: The delta rule stops when its error has grown for this many iterations in a row
@@ -114,7 +117,7 @@ def fit(
         raise InvalidParameterError(f"unknown method {method!r}; use one of {METHODS}")
     if start_velocity not in ("data", "zero"):
         raise InvalidParameterError("start_velocity must be 'data' or 'zero'")
-    cfg = config.per_second(demo.dt)
+    cfg = config.per_second(demo.dt, demo.duration / config.tau)
     template = _template(demo, cfg, start_velocity)
     t = demo.t - demo.t[0]
     system = _LinearResponse(template, t)
@@ -159,7 +162,12 @@ def _template(demo: Demonstration, cfg: Config, start_velocity: str) -> Primitiv
         widths = np.full(n, cfg.sigma)
     else:
         centres = np.exp(-cfg.alpha_v * np.linspace(0.0, base_duration, n))
-        widths = np.full(n, cfg.h)
+        if cfg.h is not None:
+            widths = np.full(n, cfg.h)
+        else:
+            gaps = np.abs(np.diff(centres))
+            spacing = np.concatenate([gaps, gaps[-1:]]) if n > 1 else np.ones(1)
+            widths = 1.0 / (2.0 * (PHASE_OVERLAP * spacing) ** 2)
     assert demo.start_velocity is not None and demo.end_velocity is not None
     velocity = demo.start_velocity if start_velocity == "data" else np.zeros(demo.n_dims)
     return Primitive(

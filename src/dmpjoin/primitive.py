@@ -19,7 +19,7 @@ from .trajectory import Trajectory
 
 __all__ = ["Config", "ModifiedDMP", "OriginalDMP", "Primitive"]
 
-RateUnit = Literal["second", "sample"]
+RateUnit = Literal["second", "sample", "duration"]
 
 #: Default sigmoid steepness alpha_v^s, per second. The gate falls from 0.99 to 0.01
 #: within 92 ms around T and is below 5e-5 at T + 0.1 s, so the end point is reached
@@ -46,9 +46,23 @@ def _check_n_kernels(n_kernels: Any) -> None:
         raise InvalidParameterError(f"n_kernels must be >= 1, got {n_kernels}")
 
 
+RATE_UNITS = ("second", "sample", "duration")
+
+
 def _check_unit(rate_unit: str) -> None:
-    if rate_unit not in ("second", "sample"):
-        raise InvalidParameterError(f"rate_unit must be 'second' or 'sample', got {rate_unit!r}")
+    if rate_unit not in RATE_UNITS:
+        raise InvalidParameterError(f"rate_unit must be one of {RATE_UNITS}, got {rate_unit!r}")
+
+
+def _per_second(rate: float, unit: str, dt: float, duration: float | None) -> float:
+    """A rate in ``unit`` (per second, per sample of ``dt`` s, per movement of ``duration`` s)."""
+    if unit == "sample":
+        return rate / dt
+    if unit == "duration":
+        if duration is None:
+            raise InvalidParameterError("rates per duration need the movement's duration")
+        return rate / duration
+    return rate
 
 
 @dataclass(frozen=True)
@@ -73,9 +87,10 @@ class ModifiedDMP:
         or goal change; other values scale it.
     gate_steepness : float, default=100.0
         ``alpha_v^s`` of the sigmoid gate (Eq. 8), in ``rate_unit``.
-    rate_unit : {"second", "sample"}, default="second"
+    rate_unit : {"second", "sample", "duration"}, default="second"
         Unit of ``gate_steepness``. ``"sample"`` takes the paper's per-sample values
-        and converts them with the demonstration's sample interval when fitting.
+        and converts them with the demonstration's sample interval when fitting;
+        ``"duration"`` is per movement (the rate divided by the demonstration's T).
     integrator : {"exact", "euler"}, default="exact"
     """
 
@@ -104,13 +119,20 @@ class ModifiedDMP:
         if not np.isfinite(self.alpha_w):
             raise InvalidParameterError(f"alpha_w must be finite, got {self.alpha_w!r}")
 
-    def per_second(self, dt: float) -> ModifiedDMP:
-        """The same configuration with rates per second (``dt``: sample interval)."""
+    def per_second(self, dt: float, duration: float | None = None) -> ModifiedDMP:
+        """The same configuration with rates per second.
+
+        Parameters
+        ----------
+        dt : float
+            Sample interval of the demonstration (s).
+        duration : float, optional
+            Its duration T (s), needed for ``rate_unit="duration"``.
+        """
         if self.rate_unit == "second":
             return self
-        return dataclasses.replace(
-            self, gate_steepness=self.gate_steepness / dt, rate_unit="second"
-        )
+        steepness = _per_second(self.gate_steepness, self.rate_unit, dt, duration)
+        return dataclasses.replace(self, gate_steepness=steepness, rate_unit="second")
 
 
 @dataclass(frozen=True)
@@ -121,8 +143,11 @@ class OriginalDMP:
     ----------
     n_kernels : int, default=15
         n, Gaussian kernels in phase, centred at the phase of evenly spaced times.
-    h : float, default=150.0
-        Kernel width in phase (Eq. 6), the paper's value.
+    h : float or None, default=150.0
+        Kernel width in phase (Eq. 6), the paper's value. None sets each kernel's width
+        from the distance to its neighbour in phase, ``h_i = 1 / (2 (0.7 dc_i)^2)``, so
+        neighbours overlap as the modified DMP's do (kernels at evenly spaced times crowd
+        together in phase, where one fixed h leaves the early ones apart).
     alpha_z : float, default=25.0
         Per second.
     beta_z : float, optional
@@ -133,12 +158,14 @@ class OriginalDMP:
         0.1 (steep) and 0.02 (shallow) per sample at 200 Hz.
     alpha_g : float, default=0.1
         Rate of the delayed goal (Eq. 3), in ``rate_unit`` (Fig. 1: 0.1 per sample).
-    rate_unit : {"second", "sample"}, default="sample"
+    rate_unit : {"second", "sample", "duration"}, default="sample"
+        ``"duration"``: per movement, e.g. ``alpha_v=4.6`` makes the phase 0.01 at T (the
+        classic choice, whatever the movement's length).
     integrator : {"exact", "euler"}, default="exact"
     """
 
     n_kernels: int = 15
-    h: float = 150.0
+    h: float | None = 150.0
     alpha_z: float = 25.0
     beta_z: float | None = None
     tau: float = 1.0
@@ -154,18 +181,42 @@ class OriginalDMP:
         object.__setattr__(
             self, "beta_z", _check_gains(self.alpha_z, self.beta_z, self.tau, self.integrator)
         )
-        positive_float(self.h, "h")
+        if self.h is not None:
+            positive_float(self.h, "h")
         positive_float(self.alpha_v, "alpha_v")
         positive_float(self.alpha_g, "alpha_g")
         _check_unit(self.rate_unit)
 
-    def per_second(self, dt: float) -> OriginalDMP:
-        """The same configuration with rates per second (``dt``: sample interval)."""
+    def per_second(self, dt: float, duration: float | None = None) -> OriginalDMP:
+        """The same configuration with rates per second.
+
+        Parameters
+        ----------
+        dt : float
+            Sample interval of the demonstration (s).
+        duration : float, optional
+            Its duration T (s), needed for ``rate_unit="duration"``.
+        """
         if self.rate_unit == "second":
             return self
         return dataclasses.replace(
-            self, alpha_v=self.alpha_v / dt, alpha_g=self.alpha_g / dt, rate_unit="second"
+            self,
+            alpha_v=_per_second(self.alpha_v, self.rate_unit, dt, duration),
+            alpha_g=_per_second(self.alpha_g, self.rate_unit, dt, duration),
+            rate_unit="second",
         )
+
+    @classmethod
+    def classic(cls, n_kernels: int = 15, **kwargs: Any) -> OriginalDMP:
+        """The usual textbook setting: phase 0.01 at T, goal as fast, widths from spacing.
+
+        ``alpha_v = alpha_g = -ln(0.01)`` per movement duration and ``h=None``; other
+        keywords as for the constructor.
+        """
+        rate = float(-np.log(0.01))
+        settings: dict[str, Any] = {"alpha_v": rate, "alpha_g": rate, "rate_unit": "duration"}
+        settings.update(h=None, **kwargs)
+        return cls(n_kernels=n_kernels, **settings)
 
 
 Config = ModifiedDMP | OriginalDMP
