@@ -284,6 +284,9 @@ def main() -> int:
     if args.quick:
         shapes = shapes[:5]
     repeats = 2 if args.quick else 5
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1, user_api="blas")  # for every library alike: small solves
     started = time.perf_counter()
     results: dict[str, Any] = {
         "machine": f"{platform.machine()}, {platform.processor() or 'cpu'}, "

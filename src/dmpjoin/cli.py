@@ -203,6 +203,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _single_threaded_blas() -> Any:
+    """Many small solves: threaded BLAS only spins on them (and fights other processes)."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - a declared dependency
+        import contextlib
+
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 #: Options taking comma-separated vectors, whose values may start with a minus sign.
 VECTOR_OPTIONS = ("--start", "--goal", "--origin")
 
@@ -238,7 +249,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(handler(args))
+        with _single_threaded_blas():
+            return int(handler(args))
     except KeyboardInterrupt:
         print("dmpjoin: interrupted", file=sys.stderr)
         return 130
