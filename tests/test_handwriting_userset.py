@@ -261,7 +261,7 @@ def test_cli_write_simple_original(run, tmp_path: Path, capsys) -> None:
         )
         == 0
     )
-    assert "(simple)" in capsys.readouterr().out
+    assert "(simple, original DMPs)" in capsys.readouterr().out
 
 
 def test_cli_demo(run, tmp_path: Path, capsys) -> None:

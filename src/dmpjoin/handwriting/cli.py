@@ -63,7 +63,7 @@ def _write_one(
     paths = write_outputs(hw, outdir, formats)
     for name, path in paths.items():
         print(f"{path}  ({name})")
-    print(f"{text!r} ({hw.method}): {_figures(hw)}")
+    print(f"{text!r} ({hw.method}, {hw.kind} DMPs): {_figures(hw)}")
     return hw
 
 

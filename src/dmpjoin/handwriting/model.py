@@ -93,6 +93,8 @@ class Handwriting:
         Pen-up moves; ``travels[i]`` goes from the end of ``strokes[i]`` to the start of
         ``strokes[i + 1]`` (``len(strokes) - 1`` of them).
     layout : Layout
+    kind : {"modified", "original"}, default="modified"
+        Kind of DMP the letters were written with.
     """
 
     text: str
@@ -100,6 +102,7 @@ class Handwriting:
     strokes: tuple[PenStroke, ...]
     travels: tuple[Trajectory, ...]
     layout: Layout
+    kind: str = "modified"
 
     @property
     def duration(self) -> float:

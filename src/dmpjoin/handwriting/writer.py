@@ -331,4 +331,4 @@ def write(
         lines=tuple(line_texts),
         advances=tuple(a * k for a in advances),
     )
-    return Handwriting(text, method, tuple(strokes), tuple(travels), layout)
+    return Handwriting(text, method, tuple(strokes), tuple(travels), layout, kind)
