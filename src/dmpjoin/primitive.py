@@ -6,7 +6,7 @@ import dataclasses
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar, Literal, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -54,15 +54,34 @@ def _check_unit(rate_unit: str) -> None:
         raise InvalidParameterError(f"rate_unit must be one of {RATE_UNITS}, got {rate_unit!r}")
 
 
-def _per_second(rate: float, unit: str, dt: float, duration: float | None) -> float:
-    """A rate in ``unit`` (per second, per sample of ``dt`` s, per movement of ``duration`` s)."""
-    if unit == "sample":
-        return rate / dt
-    if unit == "duration":
-        if duration is None:
-            raise InvalidParameterError("rates per duration need the movement's duration")
-        return rate / duration
-    return rate
+_ConfigT = TypeVar("_ConfigT", "ModifiedDMP", "OriginalDMP")
+
+
+def _rates_per_second(
+    config: _ConfigT, fields: tuple[str, ...], dt: float, duration: float | None
+) -> _ConfigT:
+    """``config`` with its rate ``fields`` converted from ``config.rate_unit`` to per second.
+
+    Parameters
+    ----------
+    config : ModifiedDMP or OriginalDMP
+    fields : tuple of str
+        Names of the rates (1/s, 1/sample or 1/movement).
+    dt : float
+        Sample interval of the demonstration (s), for ``"sample"``.
+    duration : float, optional
+        Its duration T (s), for ``"duration"``.
+    """
+    if config.rate_unit == "second":
+        return config
+    if config.rate_unit == "sample":
+        scale = 1.0 / dt
+    elif duration is None:
+        raise InvalidParameterError("rates per duration need the movement's duration")
+    else:
+        scale = 1.0 / duration
+    rates = {name: getattr(config, name) * scale for name in fields}
+    return dataclasses.replace(config, rate_unit="second", **rates)
 
 
 @dataclass(frozen=True)
@@ -120,19 +139,8 @@ class ModifiedDMP:
             raise InvalidParameterError(f"alpha_w must be finite, got {self.alpha_w!r}")
 
     def per_second(self, dt: float, duration: float | None = None) -> ModifiedDMP:
-        """The same configuration with rates per second.
-
-        Parameters
-        ----------
-        dt : float
-            Sample interval of the demonstration (s).
-        duration : float, optional
-            Its duration T (s), needed for ``rate_unit="duration"``.
-        """
-        if self.rate_unit == "second":
-            return self
-        steepness = _per_second(self.gate_steepness, self.rate_unit, dt, duration)
-        return dataclasses.replace(self, gate_steepness=steepness, rate_unit="second")
+        """The same configuration with rates per second (see :func:`_rates_per_second`)."""
+        return _rates_per_second(self, ("gate_steepness",), dt, duration)
 
 
 @dataclass(frozen=True)
@@ -188,23 +196,8 @@ class OriginalDMP:
         _check_unit(self.rate_unit)
 
     def per_second(self, dt: float, duration: float | None = None) -> OriginalDMP:
-        """The same configuration with rates per second.
-
-        Parameters
-        ----------
-        dt : float
-            Sample interval of the demonstration (s).
-        duration : float, optional
-            Its duration T (s), needed for ``rate_unit="duration"``.
-        """
-        if self.rate_unit == "second":
-            return self
-        return dataclasses.replace(
-            self,
-            alpha_v=_per_second(self.alpha_v, self.rate_unit, dt, duration),
-            alpha_g=_per_second(self.alpha_g, self.rate_unit, dt, duration),
-            rate_unit="second",
-        )
+        """The same configuration with rates per second (see :func:`_rates_per_second`)."""
+        return _rates_per_second(self, ("alpha_v", "alpha_g"), dt, duration)
 
     @classmethod
     def classic(cls, n_kernels: int = 15, **kwargs: Any) -> OriginalDMP:
