@@ -6,6 +6,9 @@ travel) on a 1000-character paragraph, in a fresh letter cache that is built fir
 then read back (the in-memory copy is dropped before each timed run). The target is
 under 2 s. Also prints the quality figures of overlap and simple joining.
 
+BLAS runs single-threaded (as in the CLI): the work is many small solves, on which
+threads only contend. ``--threads`` lets BLAS use its default.
+
 Run: ``.venv/bin/python bench/bench_handwriting.py [--repeat N] [--cache-dir DIR]``
 """
 
@@ -15,6 +18,8 @@ import argparse
 import statistics
 import tempfile
 import time
+
+from threadpoolctl import threadpool_limits
 
 from dmpjoin.handwriting import builtin_letters, quality, write
 from dmpjoin.handwriting.letters import clear_memory_cache
@@ -43,7 +48,16 @@ def main() -> int:
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--chars", type=int, default=1000)
     parser.add_argument("--cache-dir", default=None, help="default: a fresh temporary dir")
+    parser.add_argument("--threads", action="store_true", help="BLAS with its default threads")
     args = parser.parse_args()
+    if args.threads:
+        return run(args)
+    with threadpool_limits(limits=1, user_api="blas"):
+        return run(args)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Measure and print."""
     text = paragraph(args.chars)
     with tempfile.TemporaryDirectory() as tmp:
         cache = args.cache_dir or tmp

@@ -31,11 +31,12 @@ original DMP (for the paper's baseline of simple joining):
   sigmoid steepness 100/s, exact integrator, least squares with the demonstration's
   start velocity as the initial state.
 * **Original DMP**: the same n, exponential phase ``alpha_v^e = 3 / T`` per second (the
-  phase falls to e^-3 at the end, so the last kernels still act), width ``h = n^2`` in
-  phase and delayed goal ``alpha_g = 20``/s (the paper's 0.1 per sample at 200 Hz),
-  least squares with a relative ridge of 1e-6 (``ORIGINAL_RIDGE``). With the paper's
-  own values (h = 150, 0.1 per sample, 15 kernels) it misses a 1–2 s letter by several
-  millimetres, which would make the comparison meaningless.
+  phase falls to e^-3 at the end, so the last kernels still act), kernel widths from
+  their spacing in phase (``h=None``) and delayed goal ``alpha_g = 20``/s (the paper's
+  0.1 per sample at 200 Hz), least squares; it follows a letter to 0.05 % of the
+  x-height. With the paper's own values (h = 150, 0.1 per sample, 15 kernels) it
+  misses a 1–2 s letter by several millimetres, which would make the comparison
+  meaningless.
 """
 
 from __future__ import annotations
@@ -88,7 +89,7 @@ logger = logging.getLogger("dmpjoin.handwriting")
 FORMAT = "dmpjoin-letterset"
 VERSION = 1
 #: Revision of the built-in builder; bump to invalidate every cache.
-BUILD_REVISION = 5
+BUILD_REVISION = 6
 #: Environment variable that redirects the cache directory.
 CACHE_ENV = "DMPJOIN_CACHE_DIR"
 FORMS = ("isolated", "initial", "medial", "final")
@@ -106,10 +107,6 @@ MIN_KERNELS = 6
 #: Phase of the original DMP at the end of the demonstration is exp(-ORIGINAL_PHASE_END).
 ORIGINAL_PHASE_END = 3.0
 ORIGINAL_ALPHA_G = 20.0
-#: Relative ridge of the original DMP's least squares: its phase kernels crowd near
-#: zero phase, the normal equations are singular to working precision, and the ridge
-#: keeps the fit on the fast Cholesky path (0.3 % of the x-height instead of 0.1 %).
-ORIGINAL_RIDGE = 1e-6
 #: An entry or exit this close (x-heights) to the connecting line point is on it.
 ON_LINE = 0.05
 
@@ -312,12 +309,12 @@ def learn_primitives(
     if "original" in kinds:
         config = OriginalDMP(
             n_kernels=n,
-            h=float(n * n),
+            h=None,
             alpha_v=ORIGINAL_PHASE_END / demo.duration,
             alpha_g=ORIGINAL_ALPHA_G,
             rate_unit="second",
         )
-        out["original"] = fit(demo, config, ridge=ORIGINAL_RIDGE)
+        out["original"] = fit(demo, config)
     return out
 
 
@@ -650,7 +647,8 @@ def builtin_letters(
     """
     model = TimingModel() if timing is None else timing
     if not use_cache:
-        return build_builtin(model, kernel_rate)
+        with _single_threaded_blas():
+            return build_builtin(model, kernel_rate)
     key = _builtin_key(model, kernel_rate, font.BUILTIN_CHARACTERS)
     digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
     path = cache_dir(cache) / f"letters-{digest}.json"
@@ -659,13 +657,25 @@ def builtin_letters(
         return _MEMORY[memo]
     letters = _load_cached(path, key)
     if letters is None:
-        letters = build_builtin(model, kernel_rate)
+        with _single_threaded_blas():
+            letters = build_builtin(model, kernel_rate)
         try:
             save_letters(letters, path, key)
         except OSError as exc:
             logger.warning("cannot write the letter cache %s: %s", path, exc)
     _MEMORY[memo] = letters
     return letters
+
+
+def _single_threaded_blas() -> Any:
+    """Learning is hundreds of small solves: threaded BLAS only contends on them."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - a declared dependency
+        import contextlib
+
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 def _load_cached(path: Path, key: Mapping[str, Any]) -> LetterSet | None:

@@ -70,6 +70,7 @@ from .letters import (
     KINDS,
     Letter,
     LetterSet,
+    _single_threaded_blas,
     builtin_letters,
     learn_primitives,
 )
@@ -351,16 +352,17 @@ def learn_letters(
             f"{folder / METADATA}: metadata for glyph(s) without stroke files: {', '.join(orphans)}"
         )
     letters: dict[str, Letter] = {}
-    for name, paths in files.items():
-        letters[chars[name]] = _learn_glyph(
-            chars[name],
-            paths,
-            glyph_meta.get(name, {}),
-            x_height,
-            (0.0, baseline),
-            scale,
-            kernel_rate,
-        )
+    with _single_threaded_blas():
+        for name, paths in files.items():
+            letters[chars[name]] = _learn_glyph(
+                chars[name],
+                paths,
+                glyph_meta.get(name, {}),
+                x_height,
+                (0.0, baseline),
+                scale,
+                kernel_rate,
+            )
     mains = [letter.forms["isolated"]["modified"] for letter in letters.values()]
     lengths = []
     durations = []
