@@ -359,3 +359,28 @@ def test_rates_per_duration_need_the_duration() -> None:
         OriginalDMP(rate_unit="duration").per_second(0.01)
     converted = OriginalDMP(alpha_v=4.0, alpha_g=2.0, rate_unit="duration").per_second(0.01, 2.0)
     assert (converted.alpha_v, converted.alpha_g) == (2.0, 1.0)
+
+
+def test_velocity_weight_trades_a_little_position_for_velocity() -> None:
+    # a movement that ends at rest, learned with few kernels: positions alone leave the
+    # end velocity free; weighting velocities pins it (and the velocity error overall)
+    t = np.linspace(0.0, 1.0, 201)
+    s = t / t[-1]
+    y = np.c_[20 * (10 * s**3 - 15 * s**4 + 6 * s**5) + 3 * np.sin(6 * np.pi * s) * (1 - s) ** 2]
+    demo = Demonstration(t, y)
+    plain = fit(demo, ModifiedDMP(n_kernels=12)).rollout()
+    weighted_p = fit(demo, ModifiedDMP(n_kernels=12), velocity_weight=1.0)
+    weighted = weighted_p.rollout()
+    assert weighted_p.info["velocity_weight"] == 1.0
+
+    def velocity_rms(yd: np.ndarray) -> float:
+        return float(np.sqrt(np.mean((yd[:, 0] - demo.velocity[:, 0]) ** 2)))
+
+    assert velocity_rms(weighted.yd) < velocity_rms(plain.yd)
+    assert abs(weighted.yd[-1, 0]) < abs(plain.yd[-1, 0])
+    assert rmse(demo, weighted) >= rmse(demo, plain)  # least squares of positions is optimal
+
+
+def test_velocity_weight_must_be_non_negative(demo: Demonstration) -> None:
+    with pytest.raises(InvalidParameterError, match="velocity_weight"):
+        fit(demo, velocity_weight=-1.0)

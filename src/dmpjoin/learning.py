@@ -55,6 +55,7 @@ def fit(
     learning_rate: float = 0.1,
     n_iter: int | None = None,
     error_lag: float | None = None,
+    velocity_weight: float = 0.0,
     start_velocity: Literal["data", "zero"] = "data",
 ) -> Primitive:
     """Learn a primitive from a demonstration.
@@ -72,6 +73,12 @@ def fit(
         Schaal/Ijspeert fit; any kind, the baseline users of the original DMP know).
     ridge : float, default=0.0
         lstsq only: ``ridge * mean(diag(G^T G))`` is added to the normal equations.
+    velocity_weight : float, default=0.0
+        lstsq only: also fit the demonstration's velocities, their errors weighted by
+        ``velocity_weight`` times the system's response time (0.08 s at the default gains,
+        :func:`dynamics.response_peak_time`) so that they count in position units. 0 fits
+        positions only; about 1 also pins the velocity at the ends (a letter that ends at
+        rest then stops there too), at a small cost in position accuracy.
     learning_rate : float, default=0.1
         Delta rule mu in its scale-free form
         ``Delta w_i = mu * alpha_z * beta_z * [gamma(k_i) - y(k_i)]``, ``k_i`` the sample
@@ -120,10 +127,19 @@ def fit(
     cfg = config.per_second(demo.dt, demo.duration / config.tau)
     template = _template(demo, cfg, start_velocity)
     t = demo.t - demo.t[0]
-    system = _LinearResponse(template, t)
+    weight = positive_float(velocity_weight, "velocity_weight", allow_zero=True)
+    system = _LinearResponse(template, t, velocity=method == "lstsq" and weight > 0)
     if method == "lstsq":
-        weights = _lstsq(system, demo.y, positive_float(ridge, "ridge", allow_zero=True))
-        info: dict[str, Any] = {}
+        assert cfg.beta_z is not None
+        scale = weight * response_peak_time(cfg.alpha_z, cfg.beta_z, cfg.tau)
+        weights = _lstsq(
+            system,
+            demo.y,
+            positive_float(ridge, "ridge", allow_zero=True),
+            demo.velocity,
+            scale,
+        )
+        info: dict[str, Any] = {"velocity_weight": weight} if weight > 0 else {}
     elif method == "delta":
         default_iter = 100 if isinstance(cfg, ModifiedDMP) else 500
         weights, info = _delta(
@@ -188,7 +204,7 @@ def _template(demo: Demonstration, cfg: Config, start_velocity: str) -> Primitiv
 class _LinearResponse:
     """``y(W) = y_free + G W`` on the demonstration's grid (exactly the rollout)."""
 
-    def __init__(self, template: Primitive, t: FloatArray) -> None:
+    def __init__(self, template: Primitive, t: FloatArray, velocity: bool = False) -> None:
         cfg = template.config
         assert cfg.beta_z is not None
         disc = discretise(cfg.alpha_z, cfg.beta_z, cfg.tau, float(t[1] - t[0]), cfg.integrator)
@@ -201,22 +217,36 @@ class _LinearResponse:
         y0 = np.concatenate([template.start, np.zeros(k)])
         z_init = np.concatenate([z0, np.zeros(k)])
         u = np.concatenate([gain * r, self.basis], axis=1)
-        y, _ = simulate(disc, y0, z_init, u, velocity=False)
+        y, z = simulate(disc, y0, z_init, u, velocity=velocity)
         self.y_free, self.gain_matrix = y[:, :n_dims], y[:, n_dims:]
+        # velocities (units/s), only when asked for: ydot = z / tau
+        self.yd_free, self.velocity_matrix = z[:, :n_dims] / cfg.tau, z[:, n_dims:] / cfg.tau
 
     def positions(self, weights: FloatArray) -> FloatArray:
         return np.asarray(self.y_free + self.gain_matrix @ weights)
 
 
-def _lstsq(system: _LinearResponse, target: FloatArray, ridge: float) -> FloatArray:
-    """Least squares ``min ||G W - (target - y_free)||^2 + ridge * mean(diag(G^T G)) ||W||^2``.
+def _lstsq(
+    system: _LinearResponse,
+    target: FloatArray,
+    ridge: float,
+    target_velocity: FloatArray | None = None,
+    velocity_scale: float = 0.0,
+) -> FloatArray:
+    """Least squares of the positions, and optionally the velocities, through the response.
 
-    Solved by Cholesky on the normal equations when they are well conditioned (the
-    modified DMP's overlapping kernels: fast and accurate), else by a rank-revealing QR
-    with the relative cut-off ``RCOND``.
+    Minimises ``||G W - (target - y_free)||^2 + s^2 ||G_v W - (target_velocity - yd_free)||^2
+    + ridge * mean(diag(N)) ||W||^2`` (``s = velocity_scale`` seconds turns velocity errors
+    into position units; ``N`` the normal matrix). Solved by Cholesky on the normal
+    equations when they are well conditioned (the modified DMP's overlapping kernels: fast
+    and accurate), else by a rank-revealing QR with the relative cut-off ``RCOND``.
     """
     g = system.gain_matrix
     rhs = target - system.y_free
+    if target_velocity is not None and velocity_scale > 0:
+        g = np.concatenate([g, velocity_scale * system.velocity_matrix])
+        velocity_rhs = velocity_scale * (target_velocity - system.yd_free)
+        rhs = np.concatenate([rhs, velocity_rhs])
     normal = g.T @ g
     normal[np.diag_indices_from(normal)] += ridge * float(np.mean(np.diag(normal)))
     try:
