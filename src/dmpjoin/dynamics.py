@@ -74,6 +74,7 @@ def euler_max_step(alpha_z: float, beta_z: float, tau: float = 1.0) -> float:
     return float(tau * min(2.0 / alpha_z, root))
 
 
+@functools.lru_cache(maxsize=64)
 def response_peak_time(alpha_z: float, beta_z: float, tau: float = 1.0) -> float:
     """Time (s) at which the position response to a short push of the forcing term peaks.
 
@@ -155,7 +156,7 @@ def simulate(
     u: FloatArray,
     *,
     velocity: bool = True,
-) -> tuple[FloatArray, FloatArray]:
+) -> tuple[FloatArray, FloatArray | None]:
     """Run the linear recurrence for every dimension (and every column) at once.
 
     Parameters
@@ -166,8 +167,8 @@ def simulate(
     u : array of shape (n_steps, n_cols)
         Input ``alpha_z beta_z r + f`` on the grid.
     velocity : bool, default=True
-        False skips the filter for ``z`` (learning needs positions only); ``z`` is then
-        valid at the first two samples only.
+        False skips the filter for ``z`` (learning needs positions only) and returns
+        ``None`` for it.
 
     Returns
     -------
@@ -182,30 +183,35 @@ def simulate(
     """
     n_steps, n_cols = u.shape
     x0 = np.stack([y0, z0])
-    x1 = disc.phi @ x0 + np.outer(disc.g0, u[0]) + np.outer(disc.g1, u[min(1, n_steps - 1)])
-    outputs = [np.empty((n_steps, n_cols)) for _ in range(2 if velocity else 1)]
+    rows = (0, 1) if velocity else (0,)
+    if n_steps == 1:
+        return x0[0][None].copy(), (x0[1][None].copy() if velocity else None)
+    x1 = disc.phi @ x0 + np.outer(disc.g0, u[0]) + np.outer(disc.g1, u[1])
     tr = float(np.trace(disc.phi))
     det = float(np.linalg.det(disc.phi))
     shifted = disc.phi - tr * np.eye(2)
     numerators = np.stack([disc.g1, disc.g0 + shifted @ disc.g1, shifted @ disc.g0])
     a = np.array([1.0, -tr, det])
-    for row, out in enumerate(outputs):
-        out[0] = x0[row]
-        if n_steps > 1:
-            out[1] = x1[row]
-        if n_steps > 2:
-            b = numerators[:, row]
-            # transposed direct form II state continuing after samples 0 and 1
-            zi = np.stack(
-                [
-                    b[1] * u[1] + b[2] * u[0] - a[1] * x1[row] - a[2] * x0[row],
-                    b[2] * u[1] - a[2] * x1[row],
-                ]
-            )
-            out[2:], _ = signal.lfilter(b, a, u[2:], axis=0, zi=zi)
-    if not velocity:
-        z = np.zeros((n_steps, n_cols))
-        z[0] = x0[1]
-        z[1:2] = x1[1] if n_steps > 1 else z[1:2]
-        outputs.append(z)
-    return outputs[0], outputs[1]
+    outputs: list[FloatArray] = []
+    for row in rows:
+        b = numerators[:, row]
+        if abs(det) > 1e-12:
+            # run the recurrence from k = 0: inputs before 0 are 0 and the outputs y[-1],
+            # y[-2] are those that make it give x[0] and x[1] (transposed direct form II)
+            y_m1 = (tr * x0[row] + b[0] * u[1] + b[1] * u[0] - x1[row]) / det
+            y_m2 = (tr * y_m1 + b[0] * u[0] - x0[row]) / det
+            zi = np.stack([-a[1] * y_m1 - a[2] * y_m2, -a[2] * y_m1])
+            out, _ = signal.lfilter(b, a, u, axis=0, zi=zi)
+        else:  # a singular step matrix (Euler at h alpha_z = 1): start the filter at k = 2
+            out = np.empty((n_steps, n_cols))
+            if n_steps > 2:
+                zi = np.stack(
+                    [
+                        b[1] * u[1] + b[2] * u[0] - a[1] * x1[row] - a[2] * x0[row],
+                        b[2] * u[1] - a[2] * x1[row],
+                    ]
+                )
+                out[2:], _ = signal.lfilter(b, a, u[2:], axis=0, zi=zi)
+        out[0], out[1] = x0[row], x1[row]
+        outputs.append(out)
+    return outputs[0], (outputs[1] if velocity else None)

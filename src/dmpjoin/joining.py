@@ -196,8 +196,9 @@ def _refit_weights(items: list[Primitive], joined: Primitive) -> FloatArray:
     data = np.concatenate([e[2] for e in entries])
     bandwidth = int((cols - rows).max())
     # upper banded storage of a symmetric matrix: banded[u + i - j, j] = A[i, j]
-    banded = np.zeros((bandwidth + 1, n_kernels))
-    np.add.at(banded, (bandwidth + rows - cols, cols), data)
+    flat = (bandwidth + rows - cols) * n_kernels + cols  # blocks overlap: entries add up
+    banded = np.bincount(flat, weights=data, minlength=(bandwidth + 1) * n_kernels)
+    banded = banded.reshape(bandwidth + 1, n_kernels)
     banded[bandwidth] += REFIT_RIDGE * float(banded[bandwidth].mean())
     return np.asarray(linalg.solveh_banded(banded, rhs)).reshape(joined.weights.shape)
 

@@ -130,14 +130,18 @@ def time_kernel_blocks(
         float(half_gaps.max()) if n_kernels > 1 else 0.0,
     )
     guard = outside**2 > 0.5 * UNDERFLOW_GUARD
+    hi_running_max = np.maximum.accumulate(hi)
+    # min(lo[k:]): non-decreasing, so the last kernel starting before r1 is a binary search
+    lo_suffix_min = np.minimum.accumulate(lo[::-1])[::-1]
     for r0 in range(0, n_steps, rows_per_block):
         r1 = int(min(n_steps, r0 + rows_per_block))
         if r0 == 0 and r1 == n_steps:
             k0, k1 = 0, n_kernels
             start, counts = lo, hi - lo
         else:
-            touching = np.flatnonzero((hi > r0) & (lo < r1))
-            k0, k1 = int(touching[0]), int(touching[-1]) + 1
+            # first kernel whose band ends after r0, last whose band starts before r1
+            k0 = int(np.searchsorted(hi_running_max, r0, side="right"))
+            k1 = int(np.searchsorted(lo_suffix_min, r1, side="left"))
             start = np.clip(lo[k0:k1] - r0, 0, r1 - r0)
             counts = np.clip(hi[k0:k1] - r0, 0, r1 - r0) - start
         colptr = np.zeros(k1 - k0 + 1, dtype=np.int64)

@@ -11,7 +11,6 @@ The demonstration's start velocity is the initial state (READING-NOTES, last sec
 
 from __future__ import annotations
 
-import dataclasses
 import warnings
 from typing import Any, Literal
 
@@ -131,14 +130,12 @@ def fit(
     system = _LinearResponse(template, t, velocity=method == "lstsq" and weight > 0)
     if method == "lstsq":
         assert cfg.beta_z is not None
-        scale = weight * response_peak_time(cfg.alpha_z, cfg.beta_z, cfg.tau)
-        weights = _lstsq(
-            system,
-            demo.y,
-            positive_float(ridge, "ridge", allow_zero=True),
-            demo.velocity,
-            scale,
-        )
+        ridge = positive_float(ridge, "ridge", allow_zero=True)
+        if weight > 0:
+            scale = weight * response_peak_time(cfg.alpha_z, cfg.beta_z, cfg.tau)
+            weights = _lstsq(system, demo.y, ridge, demo.velocity, scale)
+        else:
+            weights = _lstsq(system, demo.y, ridge)
         info: dict[str, Any] = {"velocity_weight": weight} if weight > 0 else {}
     elif method == "delta":
         default_iter = 100 if isinstance(cfg, ModifiedDMP) else 500
@@ -159,7 +156,9 @@ def fit(
         rmse=float(np.sqrt(np.mean(np.sum(residual**2, axis=1)))),
         start_velocity=start_velocity,
     )
-    return dataclasses.replace(template, weights=weights, info=info)
+    if not np.all(np.isfinite(weights)):
+        raise InvalidParameterError(f"{method} produced non-finite weights")
+    return template._replace_trusted(weights=weights, info=info)
 
 
 def _check_iterations(n_iter: Any) -> int:
@@ -220,7 +219,10 @@ class _LinearResponse:
         y, z = simulate(disc, y0, z_init, u, velocity=velocity)
         self.y_free, self.gain_matrix = y[:, :n_dims], y[:, n_dims:]
         # velocities (units/s), only when asked for: ydot = z / tau
-        self.yd_free, self.velocity_matrix = z[:, :n_dims] / cfg.tau, z[:, n_dims:] / cfg.tau
+        self.yd_free: FloatArray | None = None
+        self.velocity_matrix: FloatArray | None = None
+        if z is not None:
+            self.yd_free, self.velocity_matrix = z[:, :n_dims] / cfg.tau, z[:, n_dims:] / cfg.tau
 
     def positions(self, weights: FloatArray) -> FloatArray:
         return np.asarray(self.y_free + self.gain_matrix @ weights)
@@ -244,6 +246,7 @@ def _lstsq(
     g = system.gain_matrix
     rhs = target - system.y_free
     if target_velocity is not None and velocity_scale > 0:
+        assert system.velocity_matrix is not None and system.yd_free is not None
         g = np.concatenate([g, velocity_scale * system.velocity_matrix])
         velocity_rhs = velocity_scale * (target_velocity - system.yd_free)
         rhs = np.concatenate([rhs, velocity_rhs])

@@ -28,6 +28,8 @@ DEFAULT_GATE_STEEPNESS = 100.0
 #: Forcing terms of up to this many samples are cached per rollout grid (a few per
 #: primitive), so repeated rollouts with new start, goal or start velocity reuse them.
 FORCING_CACHE_STEPS = 200_000
+#: Rows per block of the element-wise work in a rollout (keeps it in cache).
+ROW_BLOCK = 1 << 15
 FORCING_CACHE_SIZE = 4
 
 
@@ -304,6 +306,21 @@ class Primitive:
         object.__setattr__(self, "names", names)
         object.__setattr__(self, "_forcing_cache", {})
 
+    def _replace_trusted(self, **changes: Any) -> Primitive:
+        """:func:`dataclasses.replace` without re-validation, for values derived here.
+
+        Only for changes this module computes from already valid fields (same shapes,
+        finite values); arrays are frozen. Users go through the validating constructor.
+        """
+        new = object.__new__(Primitive)
+        for item in dataclasses.fields(self):
+            value = changes.get(item.name, getattr(self, item.name))
+            if isinstance(value, np.ndarray):
+                value = frozen(np.asarray(value, dtype=np.float64))
+            object.__setattr__(new, item.name, value)
+        object.__setattr__(new, "_forcing_cache", {})
+        return new
+
     # ------------------------------------------------------------------ properties
     @property
     def kind(self) -> str:
@@ -394,13 +411,20 @@ class Primitive:
 
         The forcing term is ``alpha_w * basis @ weights`` (Eqs. 5, 9).
         """
+        order = self._unsorted(t)
+        if order is not None:
+            return self.basis(np.asarray(t)[order], tau)[np.argsort(order)]
         gate = self.gate(t, tau)
         if isinstance(self.config, OriginalDMP):
             return np.asarray(
                 kernels.phase_kernels(gate, self.centres, self.widths) * gate[:, None]
             )
         psi, row_sums = self.time_kernels(t, tau)
-        return np.asarray(psi.toarray() * (gate / row_sums)[:, None])
+        dense = np.zeros(psi.shape)
+        columns = np.repeat(np.arange(psi.shape[1]), np.diff(psi.indptr))
+        dense[psi.indices, columns] = psi.data
+        dense *= (gate / row_sums)[:, None]
+        return dense
 
     def time_kernels(self, t: FloatArray, tau: float | None = None) -> tuple[Any, FloatArray]:
         """Modified DMP only: all banded kernels and row sums (:func:`kernels.time_kernels`)."""
@@ -454,7 +478,7 @@ class Primitive:
         begins = ends - self.segment_durations / self.base_duration
         starts = self.segment_starts + shift_start + np.outer(begins, shift_goal - shift_start)
         goals = self.segment_goals + shift_start + np.outer(ends, shift_goal - shift_start)
-        return dataclasses.replace(self, segment_starts=starts, segment_goals=goals)
+        return self._replace_trusted(segment_starts=starts, segment_goals=goals)
 
     # ------------------------------------------------------------------ rollout
     def resolve_tau(self, duration: float | None, tau: float | None) -> float:
@@ -560,9 +584,29 @@ class Primitive:
         disc = discretise(
             cfg.alpha_z, cfg.beta_z, tau, float(t[1] - t[0]), integrator or cfg.integrator
         )
-        r = self.goal_function(t, tau)
         gain = cfg.alpha_z * cfg.beta_z
-        y, z = simulate(disc, self.start.copy(), z0, gain * r + f)
-        ydd = (cfg.alpha_z * (cfg.beta_z * (r - y) - z) + f) / tau**2
+        n_steps = t.shape[0]
+        # element-wise work in blocks of rows, so long sequences stay in cache
+        u = np.empty((n_steps, self.n_dims))
+        for a in range(0, n_steps, ROW_BLOCK):
+            b = min(n_steps, a + ROW_BLOCK)
+            u[a:b] = self.goal_function(t[a:b], tau)
+            u[a:b] *= gain
+            u[a:b] += f[a:b]
+        y, z = simulate(disc, self.start.copy(), z0, u)
+        assert z is not None
+        # Eq. 1 solved for the acceleration: (alpha_z (beta_z (r - y) - z) + f) / tau^2
+        ydd = u  # reuse the buffer
+        for a in range(0, n_steps, ROW_BLOCK):
+            b = min(n_steps, a + ROW_BLOCK)
+            block = self.goal_function(t[a:b], tau)
+            block -= y[a:b]
+            block *= gain
+            block -= cfg.alpha_z * z[a:b]
+            block += f[a:b]
+            block /= tau**2
+            ydd[a:b] = block
+            z[a:b] /= tau
         junctions = tau * np.cumsum(self.segment_durations)[:-1]
-        return Trajectory(t, y, z / tau, ydd, junctions)
+        # arrays made here are handed over read-only, so the trajectory need not copy them
+        return Trajectory(frozen(t), frozen(y), frozen(z), frozen(ydd), junctions)

@@ -46,12 +46,14 @@ def piecewise_linear_goal(
         fraction = np.clip(s / segment_durations[0], 0.0, 1.0)[:, None]
         return np.asarray(segment_starts[0] + fraction * (segment_goals[0] - segment_starts[0]))
     ends = np.cumsum(segment_durations)
-    offsets = ends - segment_durations
-    j = np.clip(np.searchsorted(ends, s, side="left"), 0, len(ends) - 1)
-    fraction = np.clip((s - offsets[j]) / segment_durations[j], 0.0, 1.0)
-    return np.asarray(
-        segment_starts[j] + fraction[:, None] * (segment_goals[j] - segment_starts[j])
-    )
+    j = np.searchsorted(ends, s, side="left")
+    np.minimum(j, len(ends) - 1, out=j)
+    fraction = s - np.take(ends - segment_durations, j)
+    fraction /= np.take(segment_durations, j)
+    np.clip(fraction, 0.0, 1.0, out=fraction)
+    r = np.take(segment_starts, j, axis=0)
+    r += fraction[:, None] * np.take(segment_goals - segment_starts, j, axis=0)
+    return np.asarray(r)
 
 
 def sigmoid_gate(t: FloatArray, duration: float, steepness: float, tau: float = 1.0) -> FloatArray:
