@@ -40,7 +40,7 @@ __all__ = [
 INTEGRATORS = ("exact", "euler")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Discretisation:
     """One step of the transformation system: ``x' = Phi x + G0 u + G1 u_next``.
 
@@ -58,6 +58,15 @@ class Discretisation:
     g1: FloatArray
     dt: float
     integrator: str
+
+    @functools.cached_property
+    def filter_coefficients(self) -> tuple[FloatArray, FloatArray, float, float]:
+        """``(numerators (3, 2), denominator (3,), trace, determinant)`` of the recurrence."""
+        tr = float(np.trace(self.phi))
+        det = float(np.linalg.det(self.phi))
+        shifted = self.phi - tr * np.eye(2)
+        numerators = np.stack([self.g1, self.g0 + shifted @ self.g1, shifted @ self.g0])
+        return numerators, np.array([1.0, -tr, det]), tr, det
 
 
 def euler_max_step(alpha_z: float, beta_z: float, tau: float = 1.0) -> float:
@@ -186,14 +195,13 @@ def simulate(
     rows = (0, 1) if velocity else (0,)
     if n_steps == 1:
         return x0[0][None].copy(), (x0[1][None].copy() if velocity else None)
-    x1 = disc.phi @ x0 + np.outer(disc.g0, u[0]) + np.outer(disc.g1, u[1])
-    tr = float(np.trace(disc.phi))
-    det = float(np.linalg.det(disc.phi))
-    shifted = disc.phi - tr * np.eye(2)
-    numerators = np.stack([disc.g1, disc.g0 + shifted @ disc.g1, shifted @ disc.g0])
-    a = np.array([1.0, -tr, det])
+    x1 = disc.phi @ x0 + disc.g0[:, None] * u[0] + disc.g1[:, None] * u[1]
+    numerators, a, tr, det = disc.filter_coefficients
+    phi, g0, g1 = disc.phi, disc.g0, disc.g1
+    # z follows from consecutive positions: y[k+1] = phi00 y[k] + phi01 z[k] + g0 u[k] + g1 u[k+1]
+    derive_z = velocity and abs(phi[0, 1]) > 1e-12 * max(abs(phi[0, 0]), 1.0)
     outputs: list[FloatArray] = []
-    for row in rows:
+    for row in (0,) if derive_z else rows:
         b = numerators[:, row]
         if abs(det) > 1e-12:
             # run the recurrence from k = 0: inputs before 0 are 0 and the outputs y[-1],
@@ -214,4 +222,15 @@ def simulate(
                 out[2:], _ = signal.lfilter(b, a, u[2:], axis=0, zi=zi)
         out[0], out[1] = x0[row], x1[row]
         outputs.append(out)
+    if derive_z:
+        y = outputs[0]
+        z = np.empty_like(y)
+        z[:-1] = y[1:]
+        z[:-1] -= phi[0, 0] * y[:-1]
+        z[:-1] -= g0[0] * u[:-1]
+        z[:-1] -= g1[0] * u[1:]
+        z[:-1] /= phi[0, 1]
+        z[0] = x0[1]
+        z[-1] = phi[1, 0] * y[-2] + phi[1, 1] * z[-2] + g0[1] * u[-2] + g1[1] * u[-1]
+        outputs.append(z)
     return outputs[0], (outputs[1] if velocity else None)

@@ -313,12 +313,12 @@ class Primitive:
         finite values); arrays are frozen. Users go through the validating constructor.
         """
         new = object.__new__(Primitive)
-        for item in dataclasses.fields(self):
-            value = changes.get(item.name, getattr(self, item.name))
+        new.__dict__.update(self.__dict__)
+        for name, value in changes.items():
             if isinstance(value, np.ndarray):
                 value = frozen(np.asarray(value, dtype=np.float64))
-            object.__setattr__(new, item.name, value)
-        object.__setattr__(new, "_forcing_cache", {})
+            new.__dict__[name] = value
+        new.__dict__["_forcing_cache"] = {}
         return new
 
     # ------------------------------------------------------------------ properties
@@ -586,20 +586,24 @@ class Primitive:
         )
         gain = cfg.alpha_z * cfg.beta_z
         n_steps = t.shape[0]
-        # element-wise work in blocks of rows, so long sequences stay in cache
+        blocks = [(a, min(n_steps, a + ROW_BLOCK)) for a in range(0, n_steps, ROW_BLOCK)]
+        # element-wise work in blocks of rows, so long sequences stay in cache; the goal
+        # function is kept when there is a single block, recomputed otherwise
+        kept: FloatArray | None = None
         u = np.empty((n_steps, self.n_dims))
-        for a in range(0, n_steps, ROW_BLOCK):
-            b = min(n_steps, a + ROW_BLOCK)
-            u[a:b] = self.goal_function(t[a:b], tau)
-            u[a:b] *= gain
-            u[a:b] += f[a:b]
+        for a, b in blocks:
+            r = self.goal_function(t[a:b], tau)
+            if len(blocks) == 1:
+                kept = r.copy()
+            r *= gain
+            r += f[a:b]
+            u[a:b] = r
         y, z = simulate(disc, self.start.copy(), z0, u)
         assert z is not None
         # Eq. 1 solved for the acceleration: (alpha_z (beta_z (r - y) - z) + f) / tau^2
         ydd = u  # reuse the buffer
-        for a in range(0, n_steps, ROW_BLOCK):
-            b = min(n_steps, a + ROW_BLOCK)
-            block = self.goal_function(t[a:b], tau)
+        for a, b in blocks:
+            block = kept if kept is not None else self.goal_function(t[a:b], tau)
             block -= y[a:b]
             block *= gain
             block -= cfg.alpha_z * z[a:b]
@@ -609,4 +613,4 @@ class Primitive:
             z[a:b] /= tau
         junctions = tau * np.cumsum(self.segment_durations)[:-1]
         # arrays made here are handed over read-only, so the trajectory need not copy them
-        return Trajectory(frozen(t), frozen(y), frozen(z), frozen(ydd), junctions)
+        return Trajectory._trusted(t, y, z, ydd, junctions)

@@ -69,6 +69,23 @@ class Trajectory:
         for name, value in arrays.items():
             object.__setattr__(self, name, frozen(value))
 
+    @classmethod
+    def _trusted(
+        cls,
+        t: FloatArray,
+        y: FloatArray,
+        yd: FloatArray,
+        ydd: FloatArray,
+        junction_times: FloatArray,
+    ) -> Trajectory:
+        """A trajectory from arrays this package made and checked (no copies, frozen)."""
+        new = object.__new__(cls)
+        for name, value in zip(
+            ("t", "y", "yd", "ydd", "junction_times"), (t, y, yd, ydd, junction_times), strict=True
+        ):
+            new.__dict__[name] = frozen(value)
+        return new
+
     @property
     def n_steps(self) -> int:
         """Number of samples."""
