@@ -79,6 +79,7 @@ __all__ = [
     "builtin_letters",
     "cache_dir",
     "form_of",
+    "learn_letter",
     "learn_primitives",
     "load_letters",
     "save_letters",
@@ -325,6 +326,62 @@ def _end_spec(point: FloatArray, anchor: FloatArray, moving: bool, x_height: flo
     return EndSpec(True, JUNCTION_DIRECTION if on_line else None)
 
 
+def learn_letter(
+    shape: font.GlyphShape,
+    model: TimingModel,
+    gain: float,
+    learn: Callable[[Demonstration], dict[str, Primitive]],
+    *,
+    joined_path: bool = True,
+) -> Letter:
+    """Learn one glyph as a letter: its forms and extras, timed as the built-in set times them.
+
+    Parameters
+    ----------
+    shape : font.GlyphShape
+        In x-height units; the letter is in mm at ``model.x_height``.
+    model : TimingModel
+    gain : float
+        Power-law gain of the timing (:func:`~dmpjoin.handwriting.timing.power_law_gain`).
+    learn : callable
+        ``learn(demo)`` returns ``{kind: primitive}`` (:func:`learn_primitives`, say),
+        called for every form (in ``FORMS`` order), then for every extra stroke.
+    joined_path : bool, default=True
+        Write the forms joined on the left along ``shape.joined_path`` (where the glyph
+        has one, kept as the letter's ``joined_reference``) and learn a glyph that does
+        not join in the isolated form only. False: ``shape.paths[0]`` in every form, all
+        four forms for every glyph, and no joined reference.
+
+    Returns
+    -------
+    Letter
+    """
+    h = model.x_height
+    entry_anchor = np.array([0.0, font.CONNECT_HEIGHT]) * h
+    exit_anchor = np.array([shape.advance, font.CONNECT_HEIGHT]) * h
+    forms: dict[str, dict[str, Primitive]] = {}
+    joins = shape.joins_left or shape.joins_right
+    for form in FORMS if joins or not joined_path else ("isolated",):
+        moving_in, moving_out = FORM_ENDS[form]
+        joined_left = moving_in and shape.joins_left
+        main = (shape.main_path(joined_left) if joined_path else shape.paths[0]) * h
+        start = _end_spec(main[0], entry_anchor, joined_left, h)
+        end = _end_spec(main[-1], exit_anchor, moving_out and shape.joins_right, h)
+        forms[form] = learn(time_path(main, model, gain, start, end).demo)
+    extras = tuple(learn(time_path(p * h, model, gain).demo) for p in shape.paths[1:])
+    joined_reference = shape.joined_path if joined_path else None
+    return Letter(
+        shape.char,
+        shape.advance * h,
+        shape.joins_left,
+        shape.joins_right,
+        forms,
+        extras,
+        tuple(p * h for p in shape.paths),
+        None if joined_reference is None else joined_reference * h,
+    )
+
+
 def build_builtin(
     timing: TimingModel | None = None,
     kernel_rate: float = KERNEL_RATE,
@@ -351,34 +408,11 @@ def build_builtin(
     h = model.x_height
     lower = [shapes[c].paths[0] * h for c in characters if shapes[c].joins_left]
     gain = power_law_gain(lower or [shapes[c].paths[0] * h for c in characters], model)
-    letters: dict[str, Letter] = {}
-    for char in characters:
-        shape = shapes[char]
-        entry_anchor = np.array([0.0, font.CONNECT_HEIGHT]) * h
-        exit_anchor = np.array([shape.advance, font.CONNECT_HEIGHT]) * h
-        forms: dict[str, dict[str, Primitive]] = {}
-        joins = shape.joins_left or shape.joins_right
-        for form in FORMS if joins else ("isolated",):
-            moving_in, moving_out = FORM_ENDS[form]
-            main = shape.main_path(moving_in and shape.joins_left) * h
-            start = _end_spec(main[0], entry_anchor, moving_in and shape.joins_left, h)
-            end = _end_spec(main[-1], exit_anchor, moving_out and shape.joins_right, h)
-            demo = time_path(main, model, gain, start, end).demo
-            forms[form] = learn_primitives(demo, kinds, kernel_rate)
-        extras = tuple(
-            learn_primitives(time_path(p * h, model, gain).demo, kinds, kernel_rate)
-            for p in shape.paths[1:]
-        )
-        letters[char] = Letter(
-            char,
-            shape.advance * h,
-            shape.joins_left,
-            shape.joins_right,
-            forms,
-            extras,
-            tuple(p * h for p in shape.paths),
-            None if shape.joined_path is None else shape.joined_path * h,
-        )
+
+    def learn(demo: Demonstration) -> dict[str, Primitive]:
+        return learn_primitives(demo, kinds, kernel_rate)
+
+    letters = {char: learn_letter(shapes[char], model, gain, learn) for char in characters}
     space = font.font_glyphs("")[" "].advance * h
     return LetterSet(
         name="hershey-cursive",

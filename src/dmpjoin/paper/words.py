@@ -66,9 +66,11 @@ def _fit_paper(demo: Demonstration, method: JoinMethod) -> Primitive:
 def paper_letter_set(characters: str, base: LetterSet) -> LetterSet:
     """``characters`` of ``base`` relearned with the paper's settings (modified DMPs only).
 
-    The demonstrations are made as the built-in set makes them (the same font paths,
-    timing model and ends), then every form and every connector is learned with the
-    paper's overlap method (:func:`~dmpjoin.paper.methods.paper_methods`).
+    The demonstrations are made as the built-in set makes them
+    (:func:`~dmpjoin.handwriting.letters.learn_letter`: the same font paths, timing model
+    and ends, but the main path ``paths[0]`` in every form, without the retraced or
+    trimmed entries), then every form and every connector is learned with the paper's
+    overlap method (:func:`~dmpjoin.paper.methods.paper_methods`).
 
     Parameters
     ----------
@@ -78,46 +80,19 @@ def paper_letter_set(characters: str, base: LetterSet) -> LetterSet:
         The built-in set (its timing model and power-law gain are reused).
     """
     from ..handwriting import font
-    from ..handwriting.letters import FORM_ENDS, FORMS, ON_LINE, Letter
-    from ..handwriting.timing import JUNCTION_DIRECTION, EndSpec, time_path
+    from ..handwriting.letters import learn_letter
 
     method = paper_methods()[2]
     model, gain = base.timing, base.gain
-    h = model.x_height
     shapes = font.font_glyphs(characters)
 
-    def spec(point: FloatArray, anchor: FloatArray, moving: bool) -> EndSpec:
-        if not moving:
-            return EndSpec(False)
-        on_line = float(np.linalg.norm(point - anchor)) <= ON_LINE * h
-        return EndSpec(True, JUNCTION_DIRECTION if on_line else None)
+    def learn(demo: Demonstration) -> dict[str, Primitive]:
+        return {"modified": _fit_paper(demo, method)}
 
-    letters: dict[str, Letter] = {}
-    for char in dict.fromkeys(characters):
-        shape = shapes[char]
-        main = shape.paths[0] * h
-        entry_anchor = np.array([0.0, font.CONNECT_HEIGHT]) * h
-        exit_anchor = np.array([shape.advance, font.CONNECT_HEIGHT]) * h
-        forms: dict[str, dict[str, Primitive]] = {}
-        for form in FORMS:
-            moving_in, moving_out = FORM_ENDS[form]
-            start = spec(main[0], entry_anchor, moving_in and shape.joins_left)
-            end = spec(main[-1], exit_anchor, moving_out and shape.joins_right)
-            demo = time_path(main, model, gain, start, end).demo
-            forms[form] = {"modified": _fit_paper(demo, method)}
-        extras = tuple(
-            {"modified": _fit_paper(time_path(p * h, model, gain).demo, method)}
-            for p in shape.paths[1:]
-        )
-        letters[char] = Letter(
-            char,
-            shape.advance * h,
-            shape.joins_left,
-            shape.joins_right,
-            forms,
-            extras,
-            tuple(p * h for p in shape.paths),
-        )
+    letters = {
+        char: learn_letter(shapes[char], model, gain, learn, joined_path=False)
+        for char in dict.fromkeys(characters)
+    }
     kwargs: dict[str, Any] = {
         "name": "paper-settings",
         "letters": letters,
