@@ -26,7 +26,7 @@ from dmpjoin._atomic import atomic_write_bytes
 from dmpjoin.errors import InvalidParameterError, MissingDependencyError
 from dmpjoin.robot._mujoco import import_mujoco, missing_gl_error
 from dmpjoin.robot.model import load_model
-from dmpjoin.robot.simulate import RobotRun, _use_progress
+from dmpjoin.robot.simulate import RobotRun, _mask_runs, _use_progress
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -65,9 +65,7 @@ def _ink_segments(run: RobotRun, spacing_mm: float, height_mm: float) -> _InkSeg
     ends: list[np.ndarray] = []
     samples: list[np.ndarray] = []
     stray: list[np.ndarray] = []
-    ink = run.ink.astype(np.int8)
-    first = np.flatnonzero(np.diff(ink, prepend=0) == 1)
-    last = np.flatnonzero(np.diff(ink, append=0) == -1)
+    first, last = _mask_runs(run.ink)
     for a, b in zip(first, last, strict=True):
         idx = np.arange(a, b + 1)
         xy = run.tip_mm[idx, :2]

@@ -69,6 +69,25 @@ def _readonly(array: np.ndarray) -> np.ndarray:
     return array
 
 
+def _mask_runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """First and last index of every run of nonzero samples.
+
+    Parameters
+    ----------
+    mask : array of shape (n,)
+        Flags (bool, or numbers truncated to ``int8``).
+
+    Returns
+    -------
+    starts, ends : array of int, shape (n_runs,)
+        Run ``i`` is ``mask[starts[i] : ends[i] + 1]``.
+    """
+    flag = mask.astype(np.int8)
+    starts = np.flatnonzero(np.diff(flag, prepend=0) == 1)
+    ends = np.flatnonzero(np.diff(flag, append=0) == -1)
+    return starts, ends
+
+
 def _use_progress(progress: bool | None) -> bool:
     if progress is None:
         return bool(getattr(sys.stderr, "isatty", lambda: False)())
@@ -288,15 +307,13 @@ class RobotRun:
     @property
     def pen_down_times(self) -> np.ndarray:
         """Times at which commanded strokes start, array of shape (n_strokes,)."""
-        pen = self.pen_ref.astype(np.int8)
-        starts = np.flatnonzero(np.diff(pen, prepend=0) == 1)
+        starts, _ = _mask_runs(self.pen_ref)
         return np.asarray(self.t[starts])
 
     @property
     def pen_up_times(self) -> np.ndarray:
         """Times at which commanded strokes end, array of shape (n_strokes,)."""
-        pen = self.pen_ref.astype(np.int8)
-        ends = np.flatnonzero(np.diff(pen, append=0) == -1)
+        _, ends = _mask_runs(self.pen_ref)
         return np.asarray(self.t[ends])
 
     def ink_strokes_mm(self) -> list[np.ndarray]:
@@ -307,9 +324,7 @@ class RobotRun:
         list of array of shape (n_points, 2)
             One polyline per contiguous run of ink samples, world frame, mm.
         """
-        ink = self.ink.astype(np.int8)
-        starts = np.flatnonzero(np.diff(ink, prepend=0) == 1)
-        ends = np.flatnonzero(np.diff(ink, append=0) == -1)
+        starts, ends = _mask_runs(self.ink)
         return [self.tip_mm[a : b + 1, :2].copy() for a, b in zip(starts, ends, strict=True)]
 
     def tracking_summary(self) -> dict[str, Any]:
@@ -499,9 +514,7 @@ def _pen_reference(
     """
     z = np.full(tc.shape, z_down)
     zd = np.zeros(tc.shape)
-    up = (~down).astype(np.int8)
-    starts = np.flatnonzero(np.diff(up, prepend=0) == 1)
-    ends = np.flatnonzero(np.diff(up, append=0) == -1)
+    starts, ends = _mask_runs(~down)
     amplitude = z_up - z_down
     for a, b in zip(starts, ends, strict=True):
         t_lift = tc[a - 1] if a > 0 else -math.inf
@@ -529,9 +542,7 @@ def _pen_reference(
 def _pen_down_mask(t: np.ndarray, pen: np.ndarray, tc: np.ndarray) -> np.ndarray:
     """Control samples inside a pen-down run of input samples (a one-sample dot gets one)."""
     down = np.zeros(tc.shape, dtype=bool)
-    flag = pen.astype(np.int8)
-    starts = np.flatnonzero(np.diff(flag, prepend=0) == 1)
-    ends = np.flatnonzero(np.diff(flag, append=0) == -1)
+    starts, ends = _mask_runs(pen)
     eps = 1e-9 * max(1.0, float(np.abs(t).max()))
     first = np.searchsorted(tc, t[starts] - eps, side="left")
     last = np.searchsorted(tc, t[ends] + eps, side="right") - 1
