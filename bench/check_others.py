@@ -34,37 +34,28 @@ from others import (
 
 Demo = tuple[str, np.ndarray, np.ndarray]
 
+
+def _mp(kind: str, integrator: str) -> Callable[..., dict[str, Any]]:
+    """``mp_reproduce`` with its DMP class and integrator fixed: ``call(t, y, n, repeats)``."""
+    return lambda t, y, n, r: mp_reproduce(t, y, n, kind, integrator, r)
+
+
 # (label, kernels, call, ANCHORS: rmse median, rmse max, end error, fit ms, rollout ms)
 REPRODUCTION: list[tuple[str, int, Callable[..., dict[str, Any]], tuple[float, ...]]] = [
-    (
-        "mp DMP, euler-cython",
-        15,
-        lambda t, y, n, r: mp_reproduce(t, y, n, "DMP", "euler-cython", r),
-        (0.182, 0.891, 0.194, 11, 142),
-    ),
-    (
-        "mp DMP, rk4-cython",
-        15,
-        lambda t, y, n, r: mp_reproduce(t, y, n, "DMP", "rk4-cython", r),
-        (0.208, 0.867, 0.185, 11, 75),
-    ),
+    ("mp DMP, euler-cython", 15, _mp("DMP", "euler-cython"), (0.182, 0.891, 0.194, 11, 142)),
+    ("mp DMP, rk4-cython", 15, _mp("DMP", "rk4-cython"), (0.208, 0.867, 0.185, 11, 75)),
     (
         "mp DMPWithFinalVelocity",
         15,
-        lambda t, y, n, r: mp_reproduce(t, y, n, "DMPWithFinalVelocity", "euler", r),
+        _mp("DMPWithFinalVelocity", "euler"),
         (0.148, 1.293, 0.215, 26, 417),
     ),
     ("pydmps", 15, pydmps_reproduce, (4.374, 8.474, 4.185, 44, 35)),
-    (
-        "mp DMP, euler-cython",
-        50,
-        lambda t, y, n, r: mp_reproduce(t, y, n, "DMP", "euler-cython", r),
-        (0.040, 0.885, 0.016, 13, 147),
-    ),
+    ("mp DMP, euler-cython", 50, _mp("DMP", "euler-cython"), (0.040, 0.885, 0.016, 13, 147)),
     (
         "mp DMPWithFinalVelocity",
         50,
-        lambda t, y, n, r: mp_reproduce(t, y, n, "DMPWithFinalVelocity", "euler", r),
+        _mp("DMPWithFinalVelocity", "euler"),
         (0.043, 0.182, 0.039, 28, 423),
     ),
     ("pydmps", 50, pydmps_reproduce, (1.337, 2.873, 1.035, 46, 35)),

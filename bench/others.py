@@ -83,13 +83,26 @@ def _as_demo(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return t - t[0], y
 
 
-def _on_grid(t_src: np.ndarray, y_src: np.ndarray, t_dst: np.ndarray) -> np.ndarray:
+def _on_grid(t_src: Any, y_src: Any, t_dst: np.ndarray) -> np.ndarray:
     """Linearly interpolate ``y_src`` (n_src, n_dims) from ``t_src`` onto ``t_dst``."""
+    t_src, y_src = np.asarray(t_src), np.asarray(y_src)
     return np.column_stack([np.interp(t_dst, t_src, y_src[:, d]) for d in range(y_src.shape[1])])
 
 
 def _rmse(y: np.ndarray, y_demo: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.sum((y - y_demo) ** 2, axis=1))))
+
+
+def _reproduction_stats(
+    y_rollout: np.ndarray, y: np.ndarray, fit_s: float, rollout_s: float
+) -> dict[str, Any]:
+    """RMSE, end error (on the demonstration's grid) and times (ms) of one reproduction."""
+    return {
+        "rmse_mm": _rmse(y_rollout, y),
+        "end_error_mm": float(np.linalg.norm(y_rollout[-1] - y[-1])),
+        "fit_ms": 1e3 * fit_s,
+        "rollout_ms": 1e3 * rollout_s,
+    }
 
 
 def _speed(t: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -127,11 +140,22 @@ def _mp_open_loop(dmp: Any, kind: str, integrator: str) -> tuple[np.ndarray, np.
     return dmp.open_loop()  # type: ignore[no-any-return]
 
 
-def _mp_fit(t0: np.ndarray, y: np.ndarray, n_kernels: int, kind: str) -> Any:
+def _mp_for(t0: np.ndarray, y: np.ndarray, n_kernels: int, kind: str) -> Any:
+    """An unfitted movement_primitives DMP lasting the demonstration, at its mean step."""
     duration = float(t0[-1])
-    dmp = _mp_new(kind, y.shape[1], duration, duration / (t0.shape[0] - 1), n_kernels)
+    return _mp_new(kind, y.shape[1], duration, duration / (t0.shape[0] - 1), n_kernels)
+
+
+def _mp_fit(t0: np.ndarray, y: np.ndarray, n_kernels: int, kind: str) -> Any:
+    dmp = _mp_for(t0, y, n_kernels, kind)
     dmp.imitate(t0, y)
     return dmp
+
+
+def _mp_rollout_on(dmp: Any, kind: str, integrator: str, grid: np.ndarray) -> np.ndarray:
+    """Open-loop rollout of ``dmp`` brought onto ``grid`` (n_grid, n_dims)."""
+    t_roll, y_roll = _mp_open_loop(dmp, kind, integrator)
+    return _on_grid(t_roll, y_roll, grid)
 
 
 def _pydmps_fit(y: np.ndarray, n_kernels: int) -> Any:
@@ -229,12 +253,9 @@ def mp_reproduce(
     t0, y = _as_demo(t, y)
     fit_s, dmp = _best_of(lambda: _mp_fit(t0, y, n_kernels, kind), repeats)
     roll_s, (t_roll, y_roll) = _best_of(lambda: _mp_open_loop(dmp, kind, integrator), repeats)
-    y_grid = _on_grid(np.asarray(t_roll), np.asarray(y_roll), t0)
+    y_grid = _on_grid(t_roll, y_roll, t0)
     return {
-        "rmse_mm": _rmse(y_grid, y),
-        "end_error_mm": float(np.linalg.norm(y_grid[-1] - y[-1])),
-        "fit_ms": 1e3 * fit_s,
-        "rollout_ms": 1e3 * roll_s,
+        **_reproduction_stats(y_grid, y, fit_s, roll_s),
         "n_rollout_samples": len(t_roll),
         "y_rollout": y_grid,
     }
@@ -270,13 +291,7 @@ def pydmps_reproduce(
     n = y.shape[0]
     fit_s, dmp = _best_of(lambda: _pydmps_fit(y, n_kernels), repeats)
     roll_s, y_roll = _best_of(lambda: _pydmps_rollout(dmp, n), repeats)
-    return {
-        "rmse_mm": _rmse(y_roll, y),
-        "end_error_mm": float(np.linalg.norm(y_roll[-1] - y[-1])),
-        "fit_ms": 1e3 * fit_s,
-        "rollout_ms": 1e3 * roll_s,
-        "y_rollout": y_roll,
-    }
+    return {**_reproduction_stats(y_roll, y, fit_s, roll_s), "y_rollout": y_roll}
 
 
 def mp_fit_ms(
@@ -299,10 +314,9 @@ def mp_fit_ms(
     """
     _check_kind(kind, "euler")
     t0, y = _as_demo(t, y)
-    duration = float(t0[-1])
     best = np.inf
     for _ in range(repeats):
-        dmp = _mp_new(kind, y.shape[1], duration, duration / (len(t0) - 1), n_kernels)
+        dmp = _mp_for(t0, y, n_kernels, kind)
         start = time.perf_counter()
         dmp.imitate(t0, y)
         best = min(best, time.perf_counter() - start)
@@ -495,15 +509,13 @@ def mp_simple_join(
     tb, yb = t0[k:] - t0[k], y[k:]
 
     first = _mp_fit(ta, ya, n_kernels, kind)
-    t_roll, y_roll = _mp_open_loop(first, kind, integrator)
-    y_first = _on_grid(np.asarray(t_roll), np.asarray(y_roll), ta)
+    y_first = _mp_rollout_on(first, kind, integrator, ta)
 
     second = _mp_fit(tb, yb, n_kernels, kind)
     second.configure(start_y=y_first[-1].copy())
     if hand_over_velocity:
         second.configure(start_yd=np.gradient(y_first, ta, axis=0)[-1].copy())
-    t_roll, y_roll = _mp_open_loop(second, kind, integrator)
-    y_second = _on_grid(np.asarray(t_roll), np.asarray(y_roll), tb)
+    y_second = _mp_rollout_on(second, kind, integrator, tb)
     return _join_stats(t0, y, y_first, y_second, k, window)
 
 
