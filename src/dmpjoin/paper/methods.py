@@ -56,6 +56,13 @@ SETTINGS = ("paper", "improved")
 #: the text writes alpha_v^s, READING-NOTES: it means alpha_v^e).
 STEEP_DECAY = 0.1
 SHALLOW_DECAY = 0.02
+#: Name, title and exponential decay rate (α_v^e) of each simple-joining method.
+_SIMPLE_METHODS = (
+    ("simple_steep", "simple, steep decay (α_v^e = 0.1)", STEEP_DECAY),
+    ("simple_shallow", "simple, shallow decay (α_v^e = 0.02)", SHALLOW_DECAY),
+)
+#: Name and title of the overlap-joining method.
+_OVERLAP_METHOD = ("overlap", "overlapping kernels (modified DMP)")
 #: alpha_g of the delayed goal, per sample (Fig. 1).
 ALPHA_G = 0.1
 #: Kernels per primitive in the improved settings.
@@ -228,29 +235,18 @@ def paper_methods() -> tuple[JoinMethod, ...]:
     apart. alpha_z = 25, beta_z = alpha_z / 4 (not given
     either, READING-NOTES). The delta rule (Eq. 11) is run in its scale-free form.
     """
-    return (
+    simple = (
         JoinMethod(
-            "simple_steep",
-            "simple, steep decay (α_v^e = 0.1)",
-            OriginalDMP(n_kernels=15, h=150.0, alpha_v=STEEP_DECAY, alpha_g=ALPHA_G),
+            name,
+            title,
+            OriginalDMP(n_kernels=15, h=150.0, alpha_v=decay, alpha_g=ALPHA_G),
             "delta",
             500,
-        ),
-        JoinMethod(
-            "simple_shallow",
-            "simple, shallow decay (α_v^e = 0.02)",
-            OriginalDMP(n_kernels=15, h=150.0, alpha_v=SHALLOW_DECAY, alpha_g=ALPHA_G),
-            "delta",
-            500,
-        ),
-        JoinMethod(
-            "overlap",
-            "overlapping kernels (modified DMP)",
-            ModifiedDMP(n_kernels=15, sigma=0.05),
-            "delta",
-            100,
-        ),
+        )
+        for name, title, decay in _SIMPLE_METHODS
     )
+    overlap = JoinMethod(*_OVERLAP_METHOD, ModifiedDMP(n_kernels=15, sigma=0.05), "delta", 100)
+    return (*simple, overlap)
 
 
 def improved_methods(n_kernels: int = IMPROVED_KERNELS) -> tuple[JoinMethod, ...]:
@@ -264,37 +260,26 @@ def improved_methods(n_kernels: int = IMPROVED_KERNELS) -> tuple[JoinMethod, ...
     turns the gaps into oscillations. The decay rates stay the paper's: they define the
     methods.
     """
-    return (
+    simple = (
         JoinMethod(
-            "simple_steep",
-            "simple, steep decay (α_v^e = 0.1)",
-            OriginalDMP(
-                n_kernels=n_kernels, h=float(n_kernels**2), alpha_v=STEEP_DECAY, alpha_g=ALPHA_G
-            ),
+            name,
+            title,
+            OriginalDMP(n_kernels=n_kernels, h=float(n_kernels**2), alpha_v=decay, alpha_g=ALPHA_G),
             "lstsq",
             None,
             start_velocity="data",
-        ),
-        JoinMethod(
-            "simple_shallow",
-            "simple, shallow decay (α_v^e = 0.02)",
-            OriginalDMP(
-                n_kernels=n_kernels, h=float(n_kernels**2), alpha_v=SHALLOW_DECAY, alpha_g=ALPHA_G
-            ),
-            "lstsq",
-            None,
-            start_velocity="data",
-        ),
-        JoinMethod(
-            "overlap",
-            "overlapping kernels (modified DMP)",
-            ModifiedDMP(n_kernels=n_kernels),
-            "lstsq",
-            None,
-            start_velocity="data",
-            join_weights="refit",
-        ),
+        )
+        for name, title, decay in _SIMPLE_METHODS
     )
+    overlap = JoinMethod(
+        *_OVERLAP_METHOD,
+        ModifiedDMP(n_kernels=n_kernels),
+        "lstsq",
+        None,
+        start_velocity="data",
+        join_weights="refit",
+    )
+    return (*simple, overlap)
 
 
 def ablation_methods() -> tuple[JoinMethod, ...]:
