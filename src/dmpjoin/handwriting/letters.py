@@ -262,24 +262,63 @@ class LetterSet:
         dict of str to Primitive or None
             ``{kind: primitive}`` for every kind of the set.
         """
-        p0, v0 = np.asarray(exit_point, float), np.asarray(exit_velocity, float)
-        p1, v1 = np.asarray(entry_point, float), np.asarray(entry_velocity, float)
-        delta = p1 - p0
+        delta, v0, v1 = connector_ends(exit_point, exit_velocity, entry_point, entry_velocity)
         # positions to 1 micro-unit, velocities to 0.1 unit/s: the exits of different
         # letters differ by less than a sample's rounding of their durations
         key = tuple(np.round(delta, 6).tolist() + np.round(np.concatenate([v0, v1]), 1).tolist())
         if key in self._connectors:
             return self._connectors[key]
-        result: dict[str, Primitive] | None = None
-        if float(np.linalg.norm(delta)) > MIN_CONNECTOR * self.x_height:
-            timed = connector_path(np.zeros(2), v0, delta, v1, self.timing, self.gain)
-            result = learn_primitives(timed.demo, self.kinds(), self.kernel_rate)
-            result = {
-                kind: dataclasses.replace(p, info={**p.info, "reference": timed.smooth.tolist()})
-                for kind, p in result.items()
-            }
+        result = self._learn_connector(delta, v0, v1)
         self._connectors[key] = result
         return result
+
+    def _learn_connector(
+        self, delta: FloatArray, exit_velocity: FloatArray, entry_velocity: FloatArray
+    ) -> dict[str, Primitive] | None:
+        """Learn the connector to an entry ``delta`` away from the exit (None if too short).
+
+        Parameters
+        ----------
+        delta : array of shape (2,)
+            Entry point minus exit point.
+        exit_velocity, entry_velocity : array of shape (2,)
+
+        Returns
+        -------
+        dict of str to Primitive or None
+            :meth:`_learn` of the timed connector path, each primitive's ``info`` holding
+            the path as ``"reference"``.
+        """
+        if float(np.linalg.norm(delta)) <= MIN_CONNECTOR * self.x_height:
+            return None
+        timed = connector_path(
+            np.zeros(2), exit_velocity, delta, entry_velocity, self.timing, self.gain
+        )
+        return {
+            kind: dataclasses.replace(p, info={**p.info, "reference": timed.smooth.tolist()})
+            for kind, p in self._learn(timed.demo).items()
+        }
+
+    def _learn(self, demo: Demonstration) -> dict[str, Primitive]:
+        """Learn a connector's demonstration as every kind of the set."""
+        return learn_primitives(demo, self.kinds(), self.kernel_rate)
+
+
+def connector_ends(
+    exit_point: ArrayLike,
+    exit_velocity: ArrayLike,
+    entry_point: ArrayLike,
+    entry_velocity: ArrayLike,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The geometry a connector depends on: entry minus exit, and the two velocities.
+
+    Returns
+    -------
+    delta, exit_velocity, entry_velocity : array of shape (2,)
+    """
+    p0, v0 = np.asarray(exit_point, float), np.asarray(exit_velocity, float)
+    p1, v1 = np.asarray(entry_point, float), np.asarray(entry_velocity, float)
+    return p1 - p0, v0, v1
 
 
 # --------------------------------------------------------------------------- learning

@@ -110,12 +110,14 @@ def paper_letter_set(characters: str, base: LetterSet) -> LetterSet:
 
 @functools.lru_cache(maxsize=1)
 def _paper_letter_set_class() -> type:
-    from ..handwriting.connectors import MIN_CONNECTOR, connector_path
-    from ..handwriting.letters import LetterSet
+    from ..handwriting.letters import LetterSet, connector_ends
 
     @dataclasses.dataclass(frozen=True)
     class PaperLetterSet(LetterSet):
-        """A letter set whose connectors are learned with the paper's settings too."""
+        """A letter set whose connectors are learned with the paper's settings too.
+
+        They are learned anew at every call (the built-in set remembers them).
+        """
 
         def connector(
             self,
@@ -124,15 +126,11 @@ def _paper_letter_set_class() -> type:
             entry_point: ArrayLike,
             entry_velocity: ArrayLike,
         ) -> dict[str, Primitive] | None:
-            p0, v0 = np.asarray(exit_point, float), np.asarray(exit_velocity, float)
-            p1, v1 = np.asarray(entry_point, float), np.asarray(entry_velocity, float)
-            delta = p1 - p0
-            if float(np.linalg.norm(delta)) <= MIN_CONNECTOR * self.x_height:
-                return None
-            timed = connector_path(np.zeros(2), v0, delta, v1, self.timing, self.gain)
-            primitive = _fit_paper(timed.demo, paper_methods()[2])
-            info = {**primitive.info, "reference": timed.smooth.tolist()}
-            return {"modified": dataclasses.replace(primitive, info=info)}
+            ends = connector_ends(exit_point, exit_velocity, entry_point, entry_velocity)
+            return self._learn_connector(*ends)
+
+        def _learn(self, demo: Demonstration) -> dict[str, Primitive]:
+            return {"modified": _fit_paper(demo, paper_methods()[2])}
 
     return PaperLetterSet
 
