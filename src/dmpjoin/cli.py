@@ -19,6 +19,7 @@ import numpy as np
 
 from . import __version__
 from ._atomic import atomic_write_text
+from ._threads import single_threaded_blas
 from .errors import DmpjoinError
 
 __all__ = ["build_parser", "main"]
@@ -203,17 +204,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _single_threaded_blas() -> Any:
-    """Many small solves: threaded BLAS only spins on them (and fights other processes)."""
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # pragma: no cover - a declared dependency
-        import contextlib
-
-        return contextlib.nullcontext()
-    return threadpool_limits(limits=1, user_api="blas")
-
-
 #: Options taking comma-separated vectors, whose values may start with a minus sign.
 VECTOR_OPTIONS = ("--start", "--goal", "--origin")
 
@@ -249,7 +239,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        with _single_threaded_blas():
+        with single_threaded_blas():
             return int(handler(args))
     except KeyboardInterrupt:
         print("dmpjoin: interrupted", file=sys.stderr)

@@ -56,6 +56,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._atomic import atomic_write_text
+from .._threads import single_threaded_blas
 from .._validation import FloatArray, frozen
 from ..demonstration import Demonstration
 from ..errors import DmpjoinError, FileFormatError, InvalidParameterError, UnsupportedVersionError
@@ -720,7 +721,7 @@ def builtin_letters(
     """
     model = TimingModel() if timing is None else timing
     if not use_cache:
-        with _single_threaded_blas():
+        with single_threaded_blas():
             return build_builtin(model, kernel_rate)
     key = _builtin_key(model, kernel_rate, font.BUILTIN_CHARACTERS)
     digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
@@ -730,7 +731,7 @@ def builtin_letters(
         return _MEMORY[memo]
     letters = _load_cached(path, key)
     if letters is None:
-        with _single_threaded_blas():
+        with single_threaded_blas():
             letters = build_builtin(model, kernel_rate)
         try:
             save_letters(letters, path, key)
@@ -738,17 +739,6 @@ def builtin_letters(
             logger.warning("cannot write the letter cache %s: %s", path, exc)
     _MEMORY[memo] = letters
     return letters
-
-
-def _single_threaded_blas() -> Any:
-    """Learning is hundreds of small solves: threaded BLAS only contends on them."""
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # pragma: no cover - a declared dependency
-        import contextlib
-
-        return contextlib.nullcontext()
-    return threadpool_limits(limits=1, user_api="blas")
 
 
 def _load_cached(path: Path, key: Mapping[str, Any]) -> LetterSet | None:

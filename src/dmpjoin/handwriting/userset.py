@@ -60,6 +60,7 @@ from typing import Any
 
 import numpy as np
 
+from .._threads import single_threaded_blas
 from ..demonstration import Demonstration, read_demonstration
 from ..errors import DmpjoinError, FileFormatError
 from ..primitive import Primitive
@@ -70,7 +71,6 @@ from .letters import (
     KINDS,
     Letter,
     LetterSet,
-    _single_threaded_blas,
     builtin_letters,
     learn_primitives,
 )
@@ -352,7 +352,7 @@ def learn_letters(
             f"{folder / METADATA}: metadata for glyph(s) without stroke files: {', '.join(orphans)}"
         )
     letters: dict[str, Letter] = {}
-    with _single_threaded_blas():
+    with single_threaded_blas():
         for name, paths in files.items():
             letters[chars[name]] = _learn_glyph(
                 chars[name],
