@@ -7,11 +7,13 @@ nothing downloads. Primitives are frozen, so session-scoped fixtures are safe to
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from dmpjoin import Demonstration, ModifiedDMP, OriginalDMP, Primitive, fit, join
+from dmpjoin.handwriting import LetterSet, builtin_letters
 
 #: Sample interval of the paper's tablet (200 Hz).
 DT = 0.005
@@ -90,3 +92,16 @@ def halves(long_demo: Demonstration) -> tuple[Primitive, Primitive]:
 def joined(halves: tuple[Primitive, Primitive]) -> Primitive:
     """The two halves joined by overlapping kernels."""
     return join(list(halves))
+
+
+# ---------------------------------------------------------------------------- handwriting
+@pytest.fixture(scope="session")
+def letter_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One letter cache for every handwriting test module: the set is learned once."""
+    return tmp_path_factory.getbasetemp() / "dmpjoin-letter-cache"
+
+
+@pytest.fixture(scope="session")
+def letters(letter_cache: Path) -> LetterSet:
+    """The built-in letter set, learned once per session in the temporary cache."""
+    return builtin_letters(cache=letter_cache)

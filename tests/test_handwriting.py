@@ -7,13 +7,12 @@ The built-in letter set is learned once per session into a temporary cache
 from __future__ import annotations
 
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from dmpjoin.errors import InvalidParameterError, UnknownCharacterError
-from dmpjoin.handwriting import Handwriting, LetterSet, builtin_letters, quality, write
+from dmpjoin.handwriting import Handwriting, LetterSet, quality, write
 from dmpjoin.handwriting.quality import junction_speed_ratios, polyline_distance
 
 WORDS = ("dmp", "demo", "the quick brown fox jumps over the lazy dog", "cage", "wool", "Hello")
@@ -21,17 +20,6 @@ WORDS = ("dmp", "demo", "the quick brown fox jumps over the lazy dog", "cage", "
 #: mean distance from the font <= 3 % of the x-height.
 MIN_RATIO = 0.30
 MAX_FONT_DISTANCE = 0.03
-
-
-@pytest.fixture(scope="session")
-def cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    # one cache for every handwriting test module: the set is learned once per session
-    return tmp_path_factory.getbasetemp() / "dmpjoin-letter-cache"
-
-
-@pytest.fixture(scope="session")
-def letters(cache: Path) -> LetterSet:
-    return builtin_letters(cache=cache)
 
 
 @pytest.fixture(scope="session")

@@ -32,12 +32,6 @@ from dmpjoin.handwriting.timing import (
 )
 
 
-@pytest.fixture(scope="session")
-def letters(tmp_path_factory: pytest.TempPathFactory) -> LetterSet:
-    """The built-in set, learned once per session in a temporary cache (shared path)."""
-    return builtin_letters(cache=tmp_path_factory.getbasetemp() / "dmpjoin-letter-cache")
-
-
 # --------------------------------------------------------------------------- font
 def test_every_builtin_character_has_a_glyph() -> None:
     shapes = font_glyphs()
