@@ -251,7 +251,8 @@ def _lstsq(
         velocity_rhs = velocity_scale * (target_velocity - system.yd_free)
         rhs = np.concatenate([rhs, velocity_rhs])
     normal = g.T @ g
-    normal[np.diag_indices_from(normal)] += ridge * float(np.mean(np.diag(normal)))
+    if ridge > 0:
+        normal[np.diag_indices_from(normal)] += ridge * float(np.mean(np.diag(normal)))
     try:
         factor = linalg.cho_factor(normal, check_finite=False)
     except linalg.LinAlgError:
