@@ -266,3 +266,25 @@ def test_installed_entry_point_reports_one_line(tmp_path: Path) -> None:
     assert "Traceback" not in completed.stderr
     assert completed.stdout == ""
     assert not out.exists()
+
+
+def test_fit_classic_original_dmp(tmp_path: Path) -> None:
+    t = np.linspace(0.0, 2.0, 401)
+    y = np.c_[30 * np.sin(np.pi * t) + 10 * t, 20 * np.cos(np.pi * t)]
+    demo = tmp_path / "demo.csv"
+    rows = np.column_stack([t, y])
+    demo.write_text("t,x,y\n" + "".join(",".join(repr(float(v)) for v in r) + "\n" for r in rows))
+    assert main(["fit", str(demo), "-o", str(tmp_path / "c.json"), "--kind", "classic"]) == 0
+    model = load(tmp_path / "c.json")
+    assert model.kind == "original" and model.info["rmse"] < 0.5
+
+
+def test_validation_errors_name_the_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bad = tmp_path / "nan.csv"
+    bad.write_text("t,x\n0,1\n0.1,nan\n0.2,3\n0.3,4\n")
+    assert main(["fit", str(bad), "-o", str(tmp_path / "n.json")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("dmpjoin: error:") and str(bad) in err and "NaN" in err
+    assert not (tmp_path / "n.json").exists()

@@ -12,6 +12,7 @@ import importlib
 import importlib.util
 import io
 import sys
+import warnings
 from collections.abc import Sequence
 from typing import Any, NoReturn
 
@@ -54,6 +55,8 @@ def _fit(args: argparse.Namespace) -> int:
     demo = read_demonstration(args.demo, dt=args.dt)
     if args.kind == "modified":
         config: ModifiedDMP | OriginalDMP = ModifiedDMP(n_kernels=args.kernels)
+    elif args.kind == "classic":
+        config = OriginalDMP.classic(args.kernels)
     else:
         config = OriginalDMP(n_kernels=args.kernels)
     primitive = fit(demo, config, method=args.method, ridge=args.ridge)
@@ -157,7 +160,13 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("fit", help="learn a primitive from a demonstration file")
     p.add_argument("demo", help="demonstration: CSV (header t,x,...), .npy, .npz or JSON")
     p.add_argument("-o", "--output", required=True, help="model JSON to write")
-    p.add_argument("--kind", choices=("modified", "original"), default="modified")
+    p.add_argument(
+        "--kind",
+        choices=("modified", "original", "classic"),
+        default="modified",
+        help="modified DMP (default); original DMP with the paper's per-sample rates; or the "
+        "textbook original DMP (phase 0.01 at T, widths from spacing)",
+    )
     p.add_argument("--method", choices=("lstsq", "delta", "lwr"), default="lstsq")
     p.add_argument("--kernels", type=int, default=15, help="number of kernels (default 15)")
     p.add_argument("--ridge", type=float, default=0.0, help="lstsq ridge term (default 0)")
@@ -204,6 +213,10 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line_warning(message: Warning | str, category: type[Warning], *_: Any, **__: Any) -> str:
+    return f"dmpjoin: warning: {message}\n"
+
+
 #: Options taking comma-separated vectors, whose values may start with a minus sign.
 VECTOR_OPTIONS = ("--start", "--goal", "--origin")
 
@@ -238,6 +251,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if handler is None:
         parser.print_help()
         return 2
+    warnings.formatwarning = _one_line_warning
     try:
         with single_threaded_blas():
             return int(handler(args))

@@ -100,8 +100,8 @@ class Demonstration:
         if np.any(steps <= 0):
             first = int(np.argmax(steps <= 0))
             raise NonIncreasingTimeError(
-                f"time stamps must strictly increase; t[{first + 1}] = {t[first + 1]!r} "
-                f"follows t[{first}] = {t[first]!r}"
+                f"time stamps must strictly increase; t[{first + 1}] = {float(t[first + 1])!r} "
+                f"follows t[{first}] = {float(t[first])!r}"
             )
         if float(np.ptp(y, axis=0).max()) == 0.0:
             raise ZeroLengthMovementError(
@@ -257,8 +257,11 @@ def read_demonstration(path: str | os.PathLike[str], *, dt: float | None = None)
             if not isinstance(data, dict):
                 raise FileFormatError(f"{source}: expected a JSON object with 't' and 'y'")
             return _from_mapping(data, dt, source)
-    except DmpjoinError:
-        raise
+    except DmpjoinError as exc:
+        message = str(exc)
+        if message.startswith(str(source)):
+            raise
+        raise type(exc)(f"{source}: {message}") from None
     except (OSError, EOFError, ValueError, KeyError, TypeError) as exc:
         raise FileFormatError(f"{source}: cannot read demonstration ({exc})") from None
     raise FileFormatError(
@@ -323,6 +326,8 @@ def _from_mapping(data: Any, dt: float | None, source: Path) -> Demonstration:
         if dt is not None or "dt" in data:
             raise FileFormatError(f"{source}: has 't'; do not also give dt")
         return Demonstration(np.asarray(data["t"], dtype=float), y, **kwargs)
+    if dt is not None and "dt" in data and float(np.asarray(data["dt"])) != float(dt):
+        raise FileFormatError(f"{source}: stores dt = {data['dt']}; do not also give dt = {dt}")
     step = data.get("dt", dt)
     if step is None:
         raise FileFormatError(f"{source}: needs 't' or 'dt'")

@@ -51,8 +51,8 @@ class NonIncreasingTimeError(InvalidDemonstrationError):
     """Time stamps are not strictly increasing."""
 
 
-class ShapeMismatchError(InvalidDemonstrationError):
-    """Arrays that must agree in shape do not."""
+class ShapeMismatchError(DmpjoinError, ValueError):
+    """Arrays that must agree in shape do not (a demonstration, a start or goal, ...)."""
 
 
 class ZeroLengthMovementError(InvalidDemonstrationError):

@@ -75,7 +75,7 @@ def join(
     -------
     Primitive
         Duration ``T' = sum T_j``; centres ``(O_j + c_i T_j) / T'`` (Eqs. 15–16);
-        widths ``sigma_i T_j / T'`` (Eqs. 17–18); weights concatenated (Eq. 19); the
+        widths ``sigma_i T_j / T'`` (Eqs. 17–18); weights refitted or concatenated (Eq. 19); the
         goal function's segments concatenated (Eq. 20); one gate at T'. ``join([p])``
         is ``p``. Cost is linear in the number of primitives.
 

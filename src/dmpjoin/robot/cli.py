@@ -108,7 +108,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--x-height", type=float, default=10.0, help="x-height in mm (default 10)")
     p.add_argument("--speed", type=float, default=None, help="writing speed in mm/s")
     p.add_argument("--width", type=float, default=180.0, help="line width in mm (default 180)")
-    p.add_argument("--size", type=float, default=None, help="scale the text to this width (mm)")
+    p.add_argument(
+        "--size",
+        type=float,
+        default=None,
+        help="scale the text so its larger side is this long (mm)",
+    )
     p.add_argument("--origin", type=_pair, default=None, help="centre on the table X,Y (mm)")
     p.add_argument("--no-frames", action="store_true", help="skip the PNG frames")
     p.add_argument("--no-gif", action="store_true", help="skip the animated GIF")
