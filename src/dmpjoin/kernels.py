@@ -74,9 +74,11 @@ def default_sigma(n_kernels: int) -> float:
 
 def _support(x: FloatArray, centres: FloatArray, sigmas: FloatArray) -> tuple[IntArray, IntArray]:
     """Row range ``[lo_i, hi_i)`` of each kernel's band on the grid ``x``."""
+    reach = BAND * sigmas
     gaps = np.diff(centres)
-    half_left = np.maximum(BAND * sigmas, np.concatenate([[0.0], gaps]))
-    half_right = np.maximum(BAND * sigmas, np.concatenate([gaps, [0.0]]))
+    half_left, half_right = reach.copy(), reach.copy()
+    np.maximum(half_left[1:], gaps, out=half_left[1:])
+    np.maximum(half_right[:-1], gaps, out=half_right[:-1])
     lo = np.searchsorted(x, centres - half_left, side="left")
     hi = np.searchsorted(x, centres + half_right, side="right")
     lo[0], hi[-1] = 0, x.shape[0]
@@ -130,9 +132,10 @@ def time_kernel_blocks(
         float(half_gaps.max()) if n_kernels > 1 else 0.0,
     )
     guard = outside**2 > 0.5 * UNDERFLOW_GUARD
-    hi_running_max = np.maximum.accumulate(hi)
-    # min(lo[k:]): non-decreasing, so the last kernel starting before r1 is a binary search
-    lo_suffix_min = np.minimum.accumulate(lo[::-1])[::-1]
+    if rows_per_block < n_steps:
+        hi_running_max = np.maximum.accumulate(hi)
+        # min(lo[k:]): non-decreasing, so the last kernel starting before r1 is a binary search
+        lo_suffix_min = np.minimum.accumulate(lo[::-1])[::-1]
     for r0 in range(0, n_steps, rows_per_block):
         r1 = int(min(n_steps, r0 + rows_per_block))
         if r0 == 0 and r1 == n_steps:

@@ -473,11 +473,15 @@ class Primitive:
         new_start = self.start if start is None else as_vector(start, self.n_dims, "start")
         new_goal = self.goal if goal is None else as_vector(goal, self.n_dims, "goal")
         shift_start = new_start - self.start
-        shift_goal = new_goal - self.goal
-        ends = np.cumsum(self.segment_durations) / self.base_duration
-        begins = ends - self.segment_durations / self.base_duration
-        starts = self.segment_starts + shift_start + np.outer(begins, shift_goal - shift_start)
-        goals = self.segment_goals + shift_start + np.outer(ends, shift_goal - shift_start)
+        ramp = new_goal - self.goal - shift_start
+        if self.n_segments == 1:  # Eq. 7: the ramp runs from the new start to the new goal
+            starts = (self.segment_starts + shift_start)[None, 0]
+            goals = (self.segment_goals + shift_start + ramp)[None, 0]
+        else:
+            ends = np.cumsum(self.segment_durations) / self.base_duration
+            begins = ends - self.segment_durations / self.base_duration
+            starts = self.segment_starts + shift_start + begins[:, None] * ramp
+            goals = self.segment_goals + shift_start + ends[:, None] * ramp
         return self._replace_trusted(segment_starts=starts, segment_goals=goals)
 
     # ------------------------------------------------------------------ rollout
