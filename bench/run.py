@@ -198,21 +198,21 @@ def table(results: dict[str, Any]) -> str:
             "<= 0.10",
         ),
         (
-            "  paper: delta rule, 15 k., Eq. 19 weights: d_pos / d_vel",
+            "  same, paper's way: delta rule, 15 k., Eq. 19 weights: d_pos / d_vel",
             j["overlap-paper"]["d_pos_median_mm"],
             j["overlap-paper"]["d_vel_median_rel"],
             "",
             "",
         ),
         (
-            "  simple joining, steep (0.1/sample): d_pos / d_vel",
+            "  simple joining, original DMPs, steep (0.1/sample): d_pos / d_vel",
             j["simple-steep"]["d_pos_median_mm"],
             j["simple-steep"]["d_vel_median_rel"],
             "",
             "",
         ),
         (
-            "  simple joining, shallow (0.02/sample): d_pos / d_vel",
+            "  simple joining, original DMPs, shallow (0.02/sample): d_pos / d_vel",
             j["simple-shallow"]["d_pos_median_mm"],
             j["simple-shallow"]["d_vel_median_rel"],
             "",
@@ -268,8 +268,14 @@ def table(results: dict[str, Any]) -> str:
             ">= 1x",
         ),
     ]
-    lines = ["| figure | dmpjoin | other | ratio | target |", "|---|---|---|---|---|"]
+    lines = [
+        "| figure | dmpjoin | movement_primitives | ratio | target |",
+        "|---|---|---|---|---|",
+    ]
     for name, ours, theirs, ratio, target in rows:
+        if "d_pos / d_vel" in name:  # a baseline of ours: d_pos (mm) and d_vel / speed
+            lines.append(f"| {name} | {ours:.3g} mm / {theirs:.3g} |  |  |  |")
+            continue
         other = "" if np.isnan(theirs) else f"{theirs:.4g}"
         lines.append(f"| {name} | {ours:.4g} | {other} | {ratio} | {target} |")
     return "\n".join(lines)
