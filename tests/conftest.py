@@ -6,11 +6,16 @@ nothing downloads. Primitives are frozen, so session-scoped fixtures are safe to
 
 from __future__ import annotations
 
+import os
+import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
+
+# tests never touch the user's letter cache: one temporary cache for the session
+os.environ.setdefault("DMPJOIN_CACHE_DIR", tempfile.mkdtemp(prefix="dmpjoin-test-cache-"))
 
 from dmpjoin import Demonstration, ModifiedDMP, OriginalDMP, Primitive, fit, join
 from dmpjoin.handwriting import LetterSet, builtin_letters

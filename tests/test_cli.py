@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -288,3 +289,21 @@ def test_validation_errors_name_the_file(
     err = capsys.readouterr().err.strip()
     assert err.startswith("dmpjoin: error:") and str(bad) in err and "NaN" in err
     assert not (tmp_path / "n.json").exists()
+
+
+def test_warnings_are_one_line(tmp_path: Path) -> None:
+    # pytest records warnings itself, so run the installed command as a user would
+    out = tmp_path / "w"
+    command = [str(entry_point()), "write", "d\u20acm", "-o", str(out), "--skip-unknown"]
+    env = {**os.environ, "DMPJOIN_CACHE_DIR": str(tmp_path / "cache")}
+    done = subprocess.run(
+        [*command, "--format", "svg"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+        env=env,
+    )
+    assert done.returncode == 0, done.stderr
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert lines == ["dmpjoin: warning: skipping character(s) without a glyph: '\u20ac'"]

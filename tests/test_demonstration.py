@@ -478,3 +478,11 @@ def test_json_with_t_and_dt_is_an_error_like_csv(tmp_path, samples) -> None:
     path.write_text(json.dumps({"t": t.tolist(), "y": y.tolist()}))
     with pytest.raises(FileFormatError, match="do not also give dt"):
         read_demonstration(path, dt=0.5)
+
+
+def test_json_with_its_own_dt_and_another_given_is_an_error(tmp_path) -> None:
+    path = tmp_path / "d.json"
+    path.write_text('{"dt": 0.01, "y": [[0, 0], [1, 1], [2, 4], [3, 9]]}', encoding="utf-8")
+    with pytest.raises(FileFormatError, match=r"stores dt = 0\.01; do not also give dt = 0\.02"):
+        read_demonstration(path, dt=0.02)
+    assert read_demonstration(path, dt=0.01).dt == pytest.approx(0.01)
