@@ -67,6 +67,10 @@ _OVERLAP_METHOD = ("overlap", "overlapping kernels (modified DMP)")
 ALPHA_G = 0.1
 #: Kernels per primitive in the improved settings.
 IMPROVED_KERNELS = 50
+#: Relative ridge of least squares for the original DMP in the improved settings: once
+#: the phase has vanished its late kernels can barely move the system, and unregularised
+#: least squares gives them huge weights that oscillate between samples.
+ORIGINAL_RIDGE = 1e-4
 
 
 @dataclass(frozen=True)
@@ -121,6 +125,8 @@ class JoinMethod:
         Simple joining only: start each part with the previous one's final velocity (the
         state of the system carries on, so the velocity at the junction is the one the
         first part arrives with; see :func:`paper_methods`).
+    ridge : float, default=0.0
+        Least squares only: relative ridge term (:func:`dmpjoin.fit`).
     """
 
     key: str
@@ -133,6 +139,7 @@ class JoinMethod:
     start_velocity: Literal["zero", "data"] = "zero"
     join_weights: Literal["concatenate", "refit"] = "concatenate"
     hand_over_velocity: bool = True
+    ridge: float = 0.0
 
     def __post_init__(self) -> None:
         if self.key not in METHOD_KEYS:
@@ -185,6 +192,8 @@ class JoinMethod:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DivergenceWarning)
             kwargs: dict[str, Any] = {}
+            if self.fit_method == "lstsq" and self.ridge > 0:
+                kwargs["ridge"] = self.ridge
             if self.fit_method == "delta":
                 kwargs.update(
                     learning_rate=self.learning_rate, n_iter=self.n_iter, error_lag=self.error_lag
@@ -257,8 +266,9 @@ def improved_methods(n_kernels: int = IMPROVED_KERNELS) -> tuple[JoinMethod, ...
     refitted (``join(weights="refit")``). The original DMP's kernel width in phase is
     ``h = n^2`` (as in the built-in letter set): with the paper's h = 150, 50 kernels
     placed at evenly spaced times barely overlap in phase early on and least squares
-    turns the gaps into oscillations. The decay rates stay the paper's: they define the
-    methods.
+    turns the gaps into oscillations; a small ridge (``ORIGINAL_RIDGE``) keeps the
+    kernels whose phase has vanished from taking huge weights. The decay rates stay the
+    paper's: they define the methods.
     """
     simple = (
         JoinMethod(
@@ -268,6 +278,7 @@ def improved_methods(n_kernels: int = IMPROVED_KERNELS) -> tuple[JoinMethod, ...
             "lstsq",
             None,
             start_velocity="data",
+            ridge=ORIGINAL_RIDGE,
         )
         for name, title, decay in _SIMPLE_METHODS
     )
