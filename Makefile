@@ -17,7 +17,8 @@ $(STAMP): pyproject.toml
 sysdeps:
 	@if ! ldconfig -p 2>/dev/null | grep -q libEGL.so.1; then \
 	  if command -v apt-get >/dev/null && [ "$$(id -u)" = 0 ]; then \
-	    apt-get update -qq && apt-get install -y -qq libegl1 libopengl0 libgl1-mesa-dri; \
+	    (apt-get update -qq && apt-get install -y -qq libegl1 libopengl0 libgl1-mesa-dri) \
+	      || echo "note: could not install libEGL; robot rendering will be skipped"; \
 	  else echo "note: no libEGL; robot rendering will be skipped (apt-get install libegl1 libopengl0 libgl1-mesa-dri)"; fi; \
 	fi
 
