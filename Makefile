@@ -24,7 +24,8 @@ sysdeps:
 
 demo: $(STAMP) sysdeps
 	MPLBACKEND=Agg $(BIN)/dmpjoin demo -o out
-	MPLBACKEND=Agg MUJOCO_GL=egl $(BIN)/dmpjoin robot "dmp" -o out/robot
+	MPLBACKEND=Agg MUJOCO_GL=egl $(BIN)/dmpjoin robot "dmp" -o out/robot \
+	  || MPLBACKEND=Agg $(BIN)/dmpjoin robot "dmp" -o out/robot --no-frames --no-gif
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests bench examples
