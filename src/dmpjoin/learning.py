@@ -185,7 +185,8 @@ def _template(demo: Demonstration, cfg: Config, start_velocity: str) -> Primitiv
             widths = 1.0 / (2.0 * (PHASE_OVERLAP * spacing) ** 2)
     assert demo.start_velocity is not None and demo.end_velocity is not None
     velocity = demo.start_velocity if start_velocity == "data" else np.zeros(demo.n_dims)
-    return Primitive(
+    # everything here comes from a validated demonstration and configuration
+    return Primitive._trusted(
         config=cfg,
         weights=np.zeros((n, demo.n_dims)),
         centres=centres,

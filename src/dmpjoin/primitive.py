@@ -306,6 +306,26 @@ class Primitive:
         object.__setattr__(self, "names", names)
         object.__setattr__(self, "_forcing_cache", {})
 
+    @classmethod
+    def _trusted(cls, **values: Any) -> Primitive:
+        """A primitive from values this package derived from validated inputs (no checks).
+
+        Missing optional fields take their defaults; arrays are frozen, not copied.
+        """
+        new = object.__new__(cls)
+        for item in dataclasses.fields(cls):
+            if item.name in values:
+                value = values[item.name]
+            elif item.default_factory is not dataclasses.MISSING:
+                value = item.default_factory()
+            else:
+                value = item.default
+            if isinstance(value, np.ndarray):
+                value = frozen(np.asarray(value, dtype=np.float64))
+            new.__dict__[item.name] = value
+        new.__dict__["_forcing_cache"] = {}
+        return new
+
     def _replace_trusted(self, **changes: Any) -> Primitive:
         """:func:`dataclasses.replace` without re-validation, for values derived here.
 
