@@ -105,8 +105,10 @@ def speed(
         others.mp_rollout_cost(50, 1000, integrator=name, repeats=repeats) * 1000e-6
         for name in others.MP_INTEGRATORS
     )
-    ours_fit = best_of(lambda: fit(demo, ModifiedDMP(n_kernels=50)), repeats * 3)
-    mp_fit = others.mp_fit_ms(t, y, 50, repeats=repeats * 3) * 1e-3
+    # the same number of repeats for both, enough for stable minima of millisecond calls
+    fit_repeats = 10 * repeats
+    ours_fit = best_of(lambda: fit(demo, ModifiedDMP(n_kernels=50)), fit_repeats)
+    mp_fit = others.mp_fit_ms(t, y, 50, repeats=fit_repeats) * 1e-3
 
     library = []
     for _, ts, ys in shapes:
