@@ -32,8 +32,8 @@ def _figures(hw: Handwriting) -> str:
     ratio = "n/a" if q.n_junctions == 0 else f"{q.min_junction_ratio:.2f}"
     return (
         f"{hw.duration:.1f} s, {q.n_strokes} strokes, {q.n_junctions} junctions, "
-        f"min junction-speed ratio {ratio}, font distance {100 * q.font_distance:.1f} % of "
-        "the x-height"
+        f"min junction-speed ratio {ratio} (lowest within ±10 ms), "
+        f"font distance {100 * q.font_distance:.1f} % of the x-height"
     )
 
 
