@@ -147,7 +147,7 @@ def join(
     )
     if weights == "concatenate":
         return joined
-    return dataclasses.replace(joined, weights=_refit_weights(items, joined))
+    return joined._replace_trusted(weights=_refit_weights(items, joined))
 
 
 def _refit_weights(items: list[Primitive], joined: Primitive) -> FloatArray:
