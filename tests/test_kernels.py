@@ -162,19 +162,29 @@ def test_band_is_linear_in_the_number_of_samples() -> None:
     assert per_row[2] <= 1.05 * per_row[1]
 
 
-def test_row_blocks_assemble_to_the_whole_matrix() -> None:
+def test_tiles_hold_every_kernel_of_their_rows_exactly() -> None:
     n = 45
     centres = modified_centres(n)
     widths = np.full(n, default_sigma(n))
     x = np.linspace(0, 1, 3001)
-    whole, sums = kernels.time_kernels(x, centres, widths)
-    assembled = np.zeros((x.shape[0], n))
-    assembled_sums = np.zeros(x.shape[0])
-    for r0, r1, k0, psi, block_sums in kernels.time_kernel_blocks(x, centres, widths, 500):
-        assembled[r0:r1, k0 : k0 + psi.shape[1]] += psi.toarray()
-        assembled_sums[r0:r1] = block_sums
-    np.testing.assert_allclose(assembled, whole.toarray(), rtol=1e-14, atol=0)
-    np.testing.assert_allclose(assembled_sums, sums, rtol=1e-14, atol=0)
+    lo, hi = kernels.band_rows(x, centres, widths)
+    batches = list(kernels.kernel_tiles(x, centres, widths, max_entries=500))
+    assert len(batches) > 1
+    seen = np.zeros(x.shape[0], dtype=int)
+    covered = np.zeros((x.shape[0], n), dtype=bool)
+    for batch in batches:
+        row, col, real = batch.coordinates()
+        exact = np.exp(-0.5 * ((x[row[real]] - centres[col[real]]) / widths[col[real]]) ** 2)
+        np.testing.assert_allclose(
+            batch.psi[real], np.maximum(exact, np.exp(kernels.EXP_FLOOR)), rtol=1e-13, atol=0
+        )
+        covered[row[real], col[real]] = True
+        seen[batch.r0 : batch.r0 + batch.n_rows] += 1
+    np.testing.assert_array_equal(seen, 1)  # the tiles partition the rows
+    samples = np.arange(x.shape[0])[:, None]
+    assert np.all(covered[(samples >= lo) & (samples < hi)])  # every kernel in its band
+    # a tile is a few kernels wider than a row's band, never the whole set
+    assert covered.sum(axis=1).max() <= 2 * BAND * 0.7 + 4
 
 
 def test_mixed_widths_rows_still_sum_to_one() -> None:

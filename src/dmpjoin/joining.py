@@ -6,7 +6,7 @@ import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
-from scipy import linalg, sparse
+from scipy import linalg
 from scipy.special import expit
 
 from . import kernels
@@ -177,24 +177,40 @@ def _refit_weights(items: list[Primitive], joined: Primitive) -> FloatArray:
     own_gate = alpha_w[part] * expit(-steepness[part] * (local_t - durations[part]))
     own_weights = np.concatenate([p.weights for p in items])
     target = np.empty((n_steps, joined.n_dims))
-    for r0, r1, k0, psi, sums in kernels.time_kernel_blocks(x_block, centres_block, own_widths):
-        w = own_weights[k0 : k0 + psi.shape[1]]
-        target[r0:r1] = (own_gate[r0:r1] / sums)[:, None] * (psi @ w)
-    # normal equations of the joined basis, accumulated block by block in banded form
+    for batch in kernels.kernel_tiles(x_block, centres_block, own_widths):
+        span = slice(batch.r0, batch.r0 + batch.n_rows)
+        sums = batch.rows_first(batch.psi.sum(axis=2))
+        own = batch.rows_first(np.matmul(batch.psi, own_weights[batch.kernel_index]))
+        target[span] = own * (own_gate[span] / sums)[:, None]
+    # normal equations of the joined basis, accumulated tile by tile in banded form; two
+    # kernels share rows only within the bandwidth of their bands
     gate = joined.gate(t, 1.0)
     n_kernels = joined.n_kernels
+    lo, hi = kernels.band_rows(t / total, joined.centres, joined.widths)
+    partner = np.searchsorted(np.maximum.accumulate(hi), lo, side="right")
+    bandwidth = int(max(1, (np.arange(n_kernels) - partner).max()))
     rhs = np.zeros((n_kernels, joined.n_dims))
     entries: list[tuple[IntArray, IntArray, FloatArray]] = []
-    for r0, r1, k0, psi, sums in joined.time_kernel_blocks(t, 1.0):
-        basis = sparse.diags(gate[r0:r1] / sums) @ psi
-        rhs[k0 : k0 + psi.shape[1]] += basis.T @ target[r0:r1]
-        block = (basis.T @ basis).tocoo()
-        upper = block.col >= block.row
-        entries.append((block.row[upper] + k0, block.col[upper] + k0, block.data[upper]))
+    for batch in joined.kernel_tiles(t, 1.0):
+        span = slice(batch.r0, batch.r0 + batch.n_rows)
+        psi = batch.psi
+        psi *= batch.tiled(gate[span])[:, :, None] / psi.sum(axis=2, keepdims=True)
+        index = batch.kernel_index
+        # padding rows have zero gate weight, so they add nothing
+        products = np.matmul(psi.transpose(0, 2, 1), batch.tiled(target[span]))
+        for d in range(joined.n_dims):
+            rhs[:, d] += np.bincount(
+                index.ravel(), weights=products[:, :, d].ravel(), minlength=n_kernels
+            )
+        gram = np.matmul(psi.transpose(0, 2, 1), psi)
+        width = psi.shape[2]
+        a, b = np.triu_indices(width)
+        near = b - a <= bandwidth
+        a, b = a[near], b[near]
+        entries.append((index[:, a].ravel(), index[:, b].ravel(), gram[:, a, b].ravel()))
     rows = np.concatenate([e[0] for e in entries])
     cols = np.concatenate([e[1] for e in entries])
     data = np.concatenate([e[2] for e in entries])
-    bandwidth = int((cols - rows).max())
     # upper banded storage of a symmetric matrix: banded[u + i - j, j] = A[i, j]
     flat = (bandwidth + rows - cols) * n_kernels + cols  # blocks overlap: entries add up
     banded = np.bincount(flat, weights=data, minlength=(bandwidth + 1) * n_kernels)

@@ -1,15 +1,17 @@
 """Gaussian kernels: time-indexed (Eq. 10, joined by Eqs. 15–18) and phase-indexed (Eq. 6).
 
 The modified DMP's kernels live in normalised time ``x = t / (tau T)``. A joined
-primitive has ``m * n`` of them, so they are evaluated *banded*: each kernel only on
-the samples within ``BAND`` widths of its centre (and at least up to its neighbouring
-centres), giving a sparse ``(n_steps, n_kernels)`` matrix whose size grows linearly
-with the length of the sequence.
+primitive has ``m * n`` of them, so they are evaluated in *tiles*: dense blocks of rows
+holding only the kernels whose band (``BAND`` widths about the centre, and at least up
+to the neighbouring centres) reaches those rows. The work grows linearly with the
+length of the sequence, and each tile is a few matrix products and one ``exp``.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,11 +25,13 @@ IntArray = NDArray[np.int64]
 __all__ = [
     "BAND",
     "REFERENCE_OVERLAP",
+    "KernelTiles",
+    "band_rows",
     "default_sigma",
+    "kernel_tiles",
     "modified_centres",
     "normalised_time_kernels",
     "phase_kernels",
-    "time_kernel_blocks",
     "time_kernels",
 ]
 
@@ -36,8 +40,11 @@ BAND = 6.75
 #: Squared distance (in widths, times 1/2: the exponent) from the nearest centre beyond
 #: which rows are shifted before exponentiation, so narrow kernels cannot all underflow.
 UNDERFLOW_GUARD = 1000.0
-#: Matrix entries per block of rows in :func:`time_kernel_blocks`.
-BLOCK_ENTRIES = 1 << 20
+#: Upper bound on the entries of one batch of tiles of :func:`kernel_tiles`.
+TILE_ENTRIES = 1 << 19
+#: Exponents are raised to this before exponentiation: exp(-700) ~ 1e-304 is still a
+#: normal number, and exp is many times slower on inputs that underflow.
+EXP_FLOOR = -700.0
 #: sigma * (n - 1) of the paper's defaults (sigma = 0.05, n = 15): how much
 #: neighbouring kernels overlap. The default width keeps it for any n.
 REFERENCE_OVERLAP = 0.05 * 14
@@ -72,26 +79,98 @@ def default_sigma(n_kernels: int) -> float:
     return 0.5 if n_kernels == 1 else REFERENCE_OVERLAP / (n_kernels - 1)
 
 
-def _support(x: FloatArray, centres: FloatArray, sigmas: FloatArray) -> tuple[IntArray, IntArray]:
-    """Row range ``[lo_i, hi_i)`` of each kernel's band on the grid ``x``."""
+class KernelTiles(NamedTuple):
+    """Equal tiles of kernels on consecutive rows of a grid: a batch of dense blocks.
+
+    Tile ``j`` covers the rows ``r0 + j * rows .. r0 + (j + 1) * rows - 1`` and the kernels
+    ``k0[j] .. k0[j] + psi.shape[2] - 1``:
+    ``psi[j, r, i] = exp(-(x - c)^2 / (2 sigma^2) - m(x))`` at that row and kernel. Every
+    kernel whose band reaches a row of a tile is in the tile. ``m(x)`` is a per-sample
+    shift (see :func:`kernel_tiles`), so only ratios within a row mean anything: normalise
+    with the row sums ``psi.sum(axis=2)``, which are positive. The last tile may run past
+    the grid; rows from ``r0 + n_rows`` on are padding.
+
+    Attributes
+    ----------
+    r0 : int
+        First row.
+    n_rows : int
+        Rows of the grid covered (``<= psi.shape[0] * psi.shape[1]``).
+    k0 : array of shape (n_tiles,)
+        First kernel of each tile.
+    psi : array of shape (n_tiles, rows, kernels_per_tile)
+    """
+
+    r0: int
+    n_rows: int
+    k0: IntArray
+    psi: FloatArray
+
+    @property
+    def kernel_index(self) -> IntArray:
+        """Kernel of every column of every tile, shape (n_tiles, kernels_per_tile)."""
+        return np.asarray(self.k0[:, None] + np.arange(self.psi.shape[2]))
+
+    def coordinates(self) -> tuple[IntArray, IntArray, np.ndarray]:
+        """Grid row and kernel of every entry of ``psi`` (its shape), and which rows are real."""
+        n_tiles, rows, _ = self.psi.shape
+        row = self.r0 + np.arange(n_tiles * rows).reshape(n_tiles, rows, 1)
+        shape = self.psi.shape
+        real = np.broadcast_to(row < self.r0 + self.n_rows, shape)
+        return (
+            np.broadcast_to(row, shape),
+            np.broadcast_to(self.kernel_index[:, None, :], shape),
+            real,
+        )
+
+    def rows_first(self, values: FloatArray) -> FloatArray:
+        """``(n_tiles, rows, ...)`` values back on the grid's rows, shape (n_rows, ...)."""
+        flat = values.reshape(values.shape[0] * values.shape[1], *values.shape[2:])
+        return flat[: self.n_rows]
+
+    def tiled(self, values: FloatArray) -> FloatArray:
+        """Per-row values of these rows, shape (n_rows, ...), as (n_tiles, rows, ...)."""
+        n_tiles, rows = self.psi.shape[:2]
+        padded = np.zeros((n_tiles * rows, *values.shape[1:]))
+        padded[: self.n_rows] = values
+        return padded.reshape(n_tiles, rows, *values.shape[1:])
+
+
+def band_rows(x: FloatArray, centres: FloatArray, sigmas: FloatArray) -> tuple[IntArray, IntArray]:
+    """Row range ``[lo_i, hi_i)`` of each kernel's band on the grid ``x``.
+
+    The band is ``BAND`` widths about the centre, and at least up to the neighbouring
+    centres; the first kernel's reaches every row before it, the last one's every row after.
+    """
+    left, right = _band_edges(centres, sigmas)
+    lo = np.searchsorted(x, left, side="left")
+    hi = np.searchsorted(x, right, side="right")
+    return lo, hi
+
+
+def _band_edges(centres: FloatArray, sigmas: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Normalised times where each kernel's band begins and ends (see :func:`band_rows`)."""
     reach = BAND * sigmas
     gaps = np.diff(centres)
     half_left, half_right = reach.copy(), reach.copy()
     np.maximum(half_left[1:], gaps, out=half_left[1:])
     np.maximum(half_right[:-1], gaps, out=half_right[:-1])
-    lo = np.searchsorted(x, centres - half_left, side="left")
-    hi = np.searchsorted(x, centres + half_right, side="right")
-    lo[0], hi[-1] = 0, x.shape[0]
-    return lo, hi
+    left, right = centres - half_left, centres + half_right
+    left[0], right[-1] = -np.inf, np.inf
+    return left, right
 
 
-def time_kernel_blocks(
-    x: FloatArray, centres: FloatArray, sigmas: FloatArray, max_entries: int = BLOCK_ENTRIES
-) -> Iterator[tuple[int, int, int, sparse.csc_matrix, FloatArray]]:
-    """Banded Gaussian kernels on normalised time (Eq. 10), block by block of rows.
+def kernel_tiles(
+    x: FloatArray, centres: FloatArray, sigmas: FloatArray, max_entries: int = TILE_ENTRIES
+) -> Iterator[KernelTiles]:
+    """Gaussian kernels on normalised time (Eq. 10), as batches of dense tiles.
 
-    Long sequences are processed in blocks of about ``max_entries`` matrix entries, so the
-    working set stays small and the cost grows linearly with the number of samples.
+    The rows are cut into tiles of about as many rows as lie between neighbouring centres;
+    a tile holds every kernel whose band reaches one of its rows (about ``2 BAND sigma``
+    per gap of kernels, plus one or two), so the work grows linearly with the number of
+    samples. Kernels left out of a tile are below ``exp(-BAND**2 / 2)`` of their peak on
+    its rows. Tiles come in batches of at most about ``max_entries`` entries, each
+    evaluated by a handful of array operations.
 
     Parameters
     ----------
@@ -105,81 +184,75 @@ def time_kernel_blocks(
 
     Yields
     ------
-    r0, r1 : int
-        Rows ``[r0, r1)`` of the block.
-    k0 : int
-        First kernel of the block; its kernels are ``k0 .. k0 + psi.shape[1] - 1``.
-    psi : sparse matrix of shape (r1 - r0, n_block_kernels)
-        ``exp(-(x - c_i)^2 / (2 sigma_i^2) - m(x))`` within ``BAND`` widths of each
-        centre (and at least up to the neighbouring centres); ``m(x)`` is a per-sample
-        shift, the row's largest log-activation when some sample is so far from every
-        centre that all could underflow (tiny widths, or x far outside), else 0.
-        Left-out entries are below ``exp(-BAND**2 / 2)`` of the kernel's peak.
-    row_sums : array of shape (r1 - r0,)
-        Positive: normalising (``psi / row_sums[:, None]``) never divides 0 by 0.
+    KernelTiles
+        ``psi`` holds ``exp(-(x - c_i)^2 / (2 sigma_i^2) - m(x))``; ``m(x)`` is a
+        per-sample shift, the row's largest log-activation when some sample is so far from
+        every centre that all could underflow (tiny widths, or x far outside), else 0.
+        Exponents below ``EXP_FLOOR`` are raised to it (no subnormal arithmetic).
     """
     n_steps, n_kernels = x.shape[0], centres.shape[0]
-    lo, hi = _support(x, centres, sigmas)
-    per_row = max(1.0, float((hi - lo).sum()) / max(n_steps, 1))
-    rows_per_block = max(1, int(max_entries / per_row))
-    inv_scale = 1.0 / (np.sqrt(2.0) * sigmas)
+    if n_steps == 0:
+        return
+    curvature = -0.5 / (sigmas * sigmas)
+    inv_scale = np.sqrt(-curvature)
     # A sample lies at most half a gap from a centre; only where that is many widths could
     # every kernel of its row underflow, and only then is the row shifted (rare).
-    half_gaps = 0.5 * np.diff(centres) * np.minimum(inv_scale[:-1], inv_scale[1:])
     outside = max(
-        (centres[0] - x[0]) * inv_scale[0] if n_steps else 0.0,
-        (x[-1] - centres[-1]) * inv_scale[-1] if n_steps else 0.0,
-        float(half_gaps.max()) if n_kernels > 1 else 0.0,
+        (centres[0] - x[0]) * inv_scale[0],
+        (x[-1] - centres[-1]) * inv_scale[-1],
+        float((0.5 * np.diff(centres) * np.minimum(inv_scale[:-1], inv_scale[1:])).max())
+        if n_kernels > 1
+        else 0.0,
     )
     guard = outside**2 > 0.5 * UNDERFLOW_GUARD
-    if rows_per_block < n_steps:
-        hi_running_max = np.maximum.accumulate(hi)
-        # min(lo[k:]): non-decreasing, so the last kernel starting before r1 is a binary search
-        lo_suffix_min = np.minimum.accumulate(lo[::-1])[::-1]
-    for r0 in range(0, n_steps, rows_per_block):
-        r1 = int(min(n_steps, r0 + rows_per_block))
-        if r0 == 0 and r1 == n_steps:
-            k0, k1 = 0, n_kernels
-            start, counts = lo, hi - lo
-        else:
-            # first kernel whose band ends after r0, last whose band starts before r1
-            k0 = int(np.searchsorted(hi_running_max, r0, side="right"))
-            k1 = int(np.searchsorted(lo_suffix_min, r1, side="left"))
-            start = np.clip(lo[k0:k1] - r0, 0, r1 - r0)
-            counts = np.clip(hi[k0:k1] - r0, 0, r1 - r0) - start
-        colptr = np.zeros(k1 - k0 + 1, dtype=np.int64)
-        np.cumsum(counts, out=colptr[1:])
-        rows = np.arange(int(colptr[-1]), dtype=np.int64)
-        rows += np.repeat(start - colptr[:-1], counts)
-        arg = x[r0:r1][rows]
-        arg -= np.repeat(centres[k0:k1], counts)
-        arg *= np.repeat(inv_scale[k0:k1], counts)
-        np.square(arg, out=arg)
+    rows = max(1, math.ceil(n_steps / n_kernels))
+    n_tiles = -(-n_steps // rows)
+    padded = np.empty(n_tiles * rows)
+    padded[:n_steps] = x
+    padded[n_steps:] = x[-1]
+    tiles_x = padded.reshape(n_tiles, rows)
+    left, right = _band_edges(centres, sigmas)
+    # first kernel whose band ends at or after a tile's first row, last that begins by its last
+    first = np.searchsorted(np.maximum.accumulate(right), tiles_x[:, 0], side="left")
+    last = np.searchsorted(np.minimum.accumulate(left[::-1])[::-1], tiles_x[:, -1], side="right")
+    spans = last - first
+    per_batch = max(1, max_entries // (rows * int(spans.max())))
+    for t0 in range(0, n_tiles, per_batch):
+        t1 = min(n_tiles, t0 + per_batch)
+        width = int(spans[t0:t1].max())
+        k0 = np.minimum(first[t0:t1], n_kernels - width)
+        index = k0[:, None] + np.arange(width)
+        exponents = tiles_x[t0:t1, :, None] - centres[index][:, None, :]
+        np.square(exponents, out=exponents)
+        exponents *= curvature[index][:, None, :]
         if guard:
-            # subtract each row's largest log-activation (every row holds at least its
-            # neighbouring centres), an exact softmax shift
-            row_min = np.full(r1 - r0, np.inf)
-            np.minimum.at(row_min, rows, arg)
-            arg -= row_min[rows]
-        data = np.exp(np.negative(arg, out=arg), out=arg)
-        row_sums = np.bincount(rows, weights=data, minlength=r1 - r0).astype(np.float64)
-        psi = sparse.csc_matrix((data, rows, colptr), shape=(r1 - r0, k1 - k0))
-        yield r0, r1, k0, psi, row_sums
+            exponents -= exponents.max(axis=2, keepdims=True)
+        np.maximum(exponents, EXP_FLOOR, out=exponents)
+        r0 = t0 * rows
+        yield KernelTiles(r0, min(n_steps, t1 * rows) - r0, k0, np.exp(exponents, out=exponents))
 
 
 def time_kernels(
     x: FloatArray, centres: FloatArray, sigmas: FloatArray
 ) -> tuple[sparse.csc_matrix, FloatArray]:
-    """All of :func:`time_kernel_blocks` in one matrix: ``(psi, row_sums)``.
+    """The kernels within their bands (:func:`band_rows`) as one sparse matrix, and its row sums.
 
-    Shapes (n_steps, n_kernels) and (n_steps,).
+    Shapes (n_steps, n_kernels) and (n_steps,): a bounded number of entries per row. The
+    rows are shifted as in :func:`kernel_tiles`.
     """
-    blocks = list(time_kernel_blocks(x, centres, sigmas, max_entries=np.iinfo(np.int64).max))
-    (_, _, k0, psi, row_sums) = blocks[0]
-    if k0 != 0 or psi.shape[1] != centres.shape[0]:
-        psi = sparse.hstack([sparse.csc_matrix((x.shape[0], k0)), psi], format="csc")
-        psi.resize((x.shape[0], centres.shape[0]))
-    return sparse.csc_matrix(psi), np.asarray(row_sums, dtype=float)
+    n_steps, n_kernels = x.shape[0], centres.shape[0]
+    lo, hi = band_rows(x, centres, sigmas)
+    parts: list[tuple[IntArray, IntArray, FloatArray]] = []
+    for batch in kernel_tiles(x, centres, sigmas):
+        row, col, real = batch.coordinates()
+        keep = real & (row >= lo[col]) & (row < hi[col])
+        parts.append((row[keep], col[keep], batch.psi[keep]))
+    rows_all = np.concatenate([p[0] for p in parts]) if parts else np.zeros(0, np.int64)
+    cols_all = np.concatenate([p[1] for p in parts]) if parts else np.zeros(0, np.int64)
+    values = np.concatenate([p[2] for p in parts]) if parts else np.zeros(0)
+    psi = sparse.csc_matrix((values, (rows_all, cols_all)), shape=(n_steps, n_kernels))
+    row_sums = np.bincount(rows_all, weights=values, minlength=n_steps).astype(np.float64)
+    return psi, row_sums
 
 
 def normalised_time_kernels(

@@ -339,6 +339,7 @@ class Primitive:
                 value = frozen(np.asarray(value, dtype=np.float64))
             new.__dict__[name] = value
         new.__dict__["_forcing_cache"] = {}
+        new.__dict__.pop("_weights_and_ones", None)  # derived from the old weights
         return new
 
     # ------------------------------------------------------------------ properties
@@ -439,15 +440,18 @@ class Primitive:
             return np.asarray(
                 kernels.phase_kernels(gate, self.centres, self.widths) * gate[:, None]
             )
-        psi, row_sums = self.time_kernels(t, tau)
-        dense = np.zeros(psi.shape)
-        columns = np.repeat(np.arange(psi.shape[1]), np.diff(psi.indptr))
-        dense[psi.indices, columns] = psi.data
-        dense *= (gate / row_sums)[:, None]
+        dense = np.zeros((t.shape[0], self.n_kernels))
+        for batch in self.kernel_tiles(t, tau):
+            psi = batch.psi
+            psi *= (batch.tiled(gate[batch.r0 : batch.r0 + batch.n_rows]) / psi.sum(axis=2))[
+                :, :, None
+            ]
+            row, col, real = batch.coordinates()
+            dense[row[real], col[real]] = psi[real]
         return dense
 
     def time_kernels(self, t: FloatArray, tau: float | None = None) -> tuple[Any, FloatArray]:
-        """Modified DMP only: all banded kernels and row sums (:func:`kernels.time_kernels`)."""
+        """Modified DMP only: banded kernels and row sums (:func:`kernels.time_kernels`)."""
         tau = self.config.tau if tau is None else tau
         x = np.minimum(t / (tau * self.base_duration), 1.0)
         return kernels.time_kernels(x, self.centres, self.widths)
@@ -465,19 +469,29 @@ class Primitive:
             psi = kernels.phase_kernels(gate, self.centres, self.widths)
             return np.asarray(gate[:, None] * (psi @ self.weights))
         scale = self.config.alpha_w if alpha_w is None else alpha_w
-        f = np.empty((t.shape[0], self.n_dims))
-        for r0, r1, k0, psi, row_sums in self.time_kernel_blocks(t, tau):
-            w = self.weights[k0 : k0 + psi.shape[1]]
-            f[r0:r1] = (scale * gate[r0:r1] / row_sums)[:, None] * (psi @ w)
+        n_dims = self.n_dims
+        # one product per tile gives sum_i psi_i w_i and, from a column of ones, sum_i psi_i
+        weights = self.__dict__.get("_weights_and_ones")
+        if weights is None:
+            weights = np.concatenate([self.weights, np.ones((self.n_kernels, 1))], axis=1)
+            self.__dict__["_weights_and_ones"] = weights
+        f = np.empty((t.shape[0], n_dims))
+        gate *= scale
+        for batch in self.kernel_tiles(t, tau):
+            sums = batch.rows_first(np.matmul(batch.psi, weights[batch.kernel_index]))
+            rows = slice(batch.r0, batch.r0 + batch.n_rows)
+            gate[rows] /= sums[:, n_dims]
+            np.multiply(sums[:, :n_dims], gate[rows, None], out=f[rows])
         return f
 
-    def time_kernel_blocks(
+    def kernel_tiles(
         self, t: FloatArray, tau: float | None = None
-    ) -> Iterator[tuple[int, int, int, Any, FloatArray]]:
-        """Modified DMP only: banded kernels block by block (:func:`kernels.time_kernel_blocks`)."""
+    ) -> Iterator[kernels.KernelTiles]:
+        """Modified DMP only: the kernels on ``t`` tile by tile (:func:`kernels.kernel_tiles`)."""
         tau = self.config.tau if tau is None else tau
-        x = np.minimum(t / (tau * self.base_duration), 1.0)
-        return kernels.time_kernel_blocks(x, self.centres, self.widths)
+        x = t * (1.0 / (tau * self.base_duration))
+        np.minimum(x, 1.0, out=x)
+        return kernels.kernel_tiles(x, self.centres, self.widths)
 
     # ------------------------------------------------------------------ generalisation
     def moved(self, start: ArrayLike | None = None, goal: ArrayLike | None = None) -> Primitive:
