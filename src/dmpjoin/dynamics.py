@@ -35,6 +35,7 @@ __all__ = [
     "euler_max_step",
     "response_peak_time",
     "simulate",
+    "simulate_rows",
 ]
 
 INTEGRATORS = ("exact", "euler")
@@ -67,6 +68,27 @@ class Discretisation:
         shifted = self.phi - tr * np.eye(2)
         numerators = np.stack([self.g1, self.g0 + shifted @ self.g1, shifted @ self.g0])
         return numerators, np.array([1.0, -tr, det]), tr, det
+
+    @functools.cached_property
+    def first_step(self) -> FloatArray:
+        """``[Phi | G0 | G1]``, shape (2, 4): ``x[1]`` from ``s = (y0, z0, u[0], u[1])``."""
+        return np.column_stack([self.phi, self.g0, self.g1])
+
+    @functools.cached_property
+    def position_filter_state(self) -> FloatArray:
+        """Map from ``s = (y0, z0, u[0], u[1])`` to the position filter's initial state.
+
+        Shape (2, 4). The filter runs from k = 0 with zero inputs before it; its state is
+        that of the outputs ``y[-1]``, ``y[-2]`` for which the recurrence gives ``x[0]``
+        and ``x[1]`` (transposed direct form II). Every term is linear in ``s``. Needs a
+        non-singular ``Phi`` (``det != 0``).
+        """
+        numerators, a, tr, det = self.filter_coefficients
+        b = numerators[:, 0]
+        e_y0, e_u0, e_u1 = np.eye(4)[0], np.eye(4)[2], np.eye(4)[3]
+        y_m1 = (tr * e_y0 + b[0] * e_u1 + b[1] * e_u0 - self.first_step[0]) / det
+        y_m2 = (tr * y_m1 + b[0] * e_u0 - e_y0) / det
+        return np.stack([-a[1] * y_m1 - a[2] * y_m2, -a[2] * y_m1])
 
 
 def euler_max_step(alpha_z: float, beta_z: float, tau: float = 1.0) -> float:
@@ -168,6 +190,9 @@ def simulate(
 ) -> tuple[FloatArray, FloatArray | None]:
     """Run the linear recurrence for every dimension (and every column) at once.
 
+    Time-first wrapper of :func:`simulate_rows`: ``u`` of shape (n_steps, n_cols); ``y``
+    and ``z`` come back with that shape (transposed views of the rows).
+
     Parameters
     ----------
     disc : Discretisation
@@ -176,61 +201,106 @@ def simulate(
     u : array of shape (n_steps, n_cols)
         Input ``alpha_z beta_z r + f`` on the grid.
     velocity : bool, default=True
-        False skips the filter for ``z`` (learning needs positions only) and returns
-        ``None`` for it.
+        False skips ``z`` (learning needs positions only) and returns ``None`` for it.
 
     Returns
     -------
     y, z : arrays of shape (n_steps, n_cols)
+    """
+    y, z = simulate_rows(disc, y0, z0, np.ascontiguousarray(u.T), velocity=velocity)
+    return y.T, (None if z is None else z.T)
+
+
+def simulate_rows(
+    disc: Discretisation,
+    y0: FloatArray,
+    z0: FloatArray,
+    u: FloatArray,
+    *,
+    velocity: bool = True,
+) -> tuple[FloatArray, FloatArray | None]:
+    """The linear recurrence on rows: one time series per row, every row at once.
+
+    Parameters
+    ----------
+    disc : Discretisation
+    y0, z0 : array of shape (n_cols,)
+        Initial position and scaled velocity ``z = tau * ydot``.
+    u : array of shape (n_cols, n_steps), C-contiguous
+        Input ``alpha_z beta_z r + f`` on the grid, a row per dimension or column.
+    velocity : bool, default=True
+        False skips ``z`` and returns ``None`` for it.
+
+    Returns
+    -------
+    y, z : arrays of shape (n_cols, n_steps)
 
     Notes
     -----
     By Cayley–Hamilton, for k >= 2 each state component obeys
     ``x[k] = tr x[k-1] - det x[k-2] + N2 u[k] + N1 u[k-1] + N0 u[k-2]`` with
     ``N2 = G1``, ``N1 = G0 + (Phi - tr I) G1`` and ``N0 = (Phi - tr I) G0``: a
-    second-order IIR filter whose state is set from ``x[0]`` and ``x[1]``.
+    second-order IIR filter (compiled, along each row) whose state is set from ``x[0]``
+    and ``x[1]``. The velocity follows from consecutive positions,
+    ``z[k] = (y[k+1] - Phi00 y[k] - G0_0 u[k] - G1_0 u[k+1]) / Phi01``.
     """
-    n_steps, n_cols = u.shape
-    x0 = np.stack([y0, z0])
-    rows = (0, 1) if velocity else (0,)
+    n_cols, n_steps = u.shape
     if n_steps == 1:
-        return x0[0][None].copy(), (x0[1][None].copy() if velocity else None)
-    x1 = disc.phi @ x0 + disc.g0[:, None] * u[0] + disc.g1[:, None] * u[1]
-    numerators, a, tr, det = disc.filter_coefficients
+        y1 = np.asarray(y0, dtype=float).reshape(n_cols, 1)
+        return y1.copy(), (
+            np.asarray(z0, dtype=float).reshape(n_cols, 1).copy() if velocity else None
+        )
+    # s = (y0, z0, u[0], u[1]): the first step and the filter's initial state are linear in it
+    s = np.empty((4, n_cols))
+    s[0], s[1] = y0, z0
+    s[2], s[3] = u[:, 0], u[:, 1]
+    x1 = disc.first_step @ s
+    numerators, a, _, det = disc.filter_coefficients
     phi, g0, g1 = disc.phi, disc.g0, disc.g1
-    # z follows from consecutive positions: y[k+1] = phi00 y[k] + phi01 z[k] + g0 u[k] + g1 u[k+1]
-    derive_z = velocity and abs(phi[0, 1]) > 1e-12 * max(abs(phi[0, 0]), 1.0)
-    outputs: list[FloatArray] = []
-    for row in (0,) if derive_z else rows:
-        b = numerators[:, row]
-        if abs(det) > 1e-12:
-            # run the recurrence from k = 0: inputs before 0 are 0 and the outputs y[-1],
-            # y[-2] are those that make it give x[0] and x[1] (transposed direct form II)
-            y_m1 = (tr * x0[row] + b[0] * u[1] + b[1] * u[0] - x1[row]) / det
-            y_m2 = (tr * y_m1 + b[0] * u[0] - x0[row]) / det
-            zi = np.stack([-a[1] * y_m1 - a[2] * y_m2, -a[2] * y_m1])
-            out, _ = signal.lfilter(b, a, u, axis=0, zi=zi)
-        else:  # a singular step matrix (Euler at h alpha_z = 1): start the filter at k = 2
-            out = np.empty((n_steps, n_cols))
-            if n_steps > 2:
-                zi = np.stack(
-                    [
-                        b[1] * u[1] + b[2] * u[0] - a[1] * x1[row] - a[2] * x0[row],
-                        b[2] * u[1] - a[2] * x1[row],
-                    ]
-                )
-                out[2:], _ = signal.lfilter(b, a, u[2:], axis=0, zi=zi)
-        out[0], out[1] = x0[row], x1[row]
-        outputs.append(out)
-    if derive_z:
-        y = outputs[0]
-        z = np.empty_like(y)
-        z[:-1] = y[1:]
-        z[:-1] -= phi[0, 0] * y[:-1]
-        z[:-1] -= g0[0] * u[:-1]
-        z[:-1] -= g1[0] * u[1:]
-        z[:-1] /= phi[0, 1]
-        z[0] = x0[1]
-        z[-1] = phi[1, 0] * y[-2] + phi[1, 1] * z[-2] + g0[1] * u[-2] + g1[1] * u[-1]
-        outputs.append(z)
-    return outputs[0], (outputs[1] if velocity else None)
+    b = numerators[:, 0]
+    if abs(det) > 1e-12:
+        zi = np.ascontiguousarray((disc.position_filter_state @ s).T)
+        y = _filter(b, a, u, zi)
+    else:  # a singular step matrix (Euler at h alpha_z = 1): start the filter at k = 2
+        y = _filter_from_two(b, a, u, y0, x1[0])
+    y[:, 0], y[:, 1] = y0, x1[0]
+    if not velocity:
+        return y, None
+    if abs(phi[0, 1]) <= 1e-12 * max(abs(phi[0, 0]), 1.0):  # z does not show in y: filter it
+        z = _filter_from_two(numerators[:, 1], a, u, z0, x1[1])
+        z[:, 0], z[:, 1] = z0, x1[1]
+        return y, z
+    z = np.empty_like(y)
+    head = z[:, :-1]
+    np.multiply(y[:, 1:], 1.0 / phi[0, 1], out=head)
+    for coefficient, values in ((phi[0, 0], y[:, :-1]), (g0[0], u[:, :-1]), (g1[0], u[:, 1:])):
+        head -= (coefficient / phi[0, 1]) * values
+    z[:, 0] = z0
+    z[:, -1] = phi[1, 0] * y[:, -2] + phi[1, 1] * z[:, -2] + g0[1] * u[:, -2] + g1[1] * u[:, -1]
+    return y, z
+
+
+def _filter_from_two(
+    b: FloatArray, a: FloatArray, u: FloatArray, x0: FloatArray, x1: FloatArray
+) -> FloatArray:
+    """The filter along rows started at k = 2 from the known outputs ``x[0]``, ``x[1]``."""
+    out = np.empty(u.shape)
+    if u.shape[1] > 2:
+        zi = np.empty((u.shape[0], 2))
+        zi[:, 0] = b[1] * u[:, 1] + b[2] * u[:, 0] - a[1] * x1 - a[2] * x0
+        zi[:, 1] = b[2] * u[:, 1] - a[2] * x1
+        out[:, 2:] = _filter(b, a, np.ascontiguousarray(u[:, 2:]), zi)
+    return out
+
+
+def _filter(b: FloatArray, a: FloatArray, u: FloatArray, zi: FloatArray) -> FloatArray:
+    """``scipy.signal.lfilter`` along the last axis with initial state ``zi``, outputs only."""
+    if _LINEAR_FILTER is not None:  # the compiled routine itself: lfilter's checks cost more
+        return np.asarray(_LINEAR_FILTER(b, a, u, -1, zi)[0])
+    return np.asarray(signal.lfilter(b, a, u, axis=-1, zi=zi)[0])
+
+
+try:  # scipy's own compiled filter, which lfilter calls after checking its arguments
+    from scipy.signal._sigtools import _linear_filter as _LINEAR_FILTER
+except ImportError:  # pragma: no cover - a scipy without it: the public function
+    _LINEAR_FILTER = None

@@ -25,7 +25,9 @@ IntArray = NDArray[np.int64]
 __all__ = [
     "BAND",
     "REFERENCE_OVERLAP",
+    "KernelLayout",
     "KernelTiles",
+    "UniformTiles",
     "band_rows",
     "default_sigma",
     "kernel_tiles",
@@ -40,6 +42,9 @@ BAND = 6.75
 #: Squared distance (in widths, times 1/2: the exponent) from the nearest centre beyond
 #: which rows are shifted before exponentiation, so narrow kernels cannot all underflow.
 UNDERFLOW_GUARD = 1000.0
+#: Largest tile drift (in kernel widths) for which :class:`UniformTiles` expands the
+#: squared distance into one matrix product (terms up to its square: rounding ~1e-13).
+EXPANSION_LIMIT = 30.0
 #: Upper bound on the entries of one batch of tiles of :func:`kernel_tiles`.
 TILE_ENTRIES = 1 << 19
 #: Exponents are raised to this before exponentiation: exp(-700) ~ 1e-304 is still a
@@ -123,6 +128,23 @@ class KernelTiles(NamedTuple):
             real,
         )
 
+    def weighted_sums(self, values: FloatArray) -> FloatArray:
+        """``sum_i psi_i(x_r) values[i]`` for every row, shape (n_rows, n_values)."""
+        return self.rows_first(np.matmul(self.psi, values[self.kernel_index]))
+
+    def row_sums(self) -> FloatArray:
+        """``sum_i psi_i(x_r)`` for every row, shape (n_rows,)."""
+        return self.rows_first(self.psi.sum(axis=2))
+
+    def scatter(self, dense: FloatArray, row_scale: FloatArray) -> None:
+        """Write ``psi * row_scale[:, None]`` into ``dense``: these rows, every kernel.
+
+        ``dense`` has shape (n_rows, n_kernels); ``row_scale`` shape (n_rows,).
+        """
+        psi = self.psi * self.tiled(row_scale)[:, :, None]
+        row, col, real = self.coordinates()
+        dense[row[real] - self.r0, col[real]] = psi[real]
+
     def rows_first(self, values: FloatArray) -> FloatArray:
         """``(n_tiles, rows, ...)`` values back on the grid's rows, shape (n_rows, ...)."""
         flat = values.reshape(values.shape[0] * values.shape[1], *values.shape[2:])
@@ -134,6 +156,72 @@ class KernelTiles(NamedTuple):
         padded = np.zeros((n_tiles * rows, *values.shape[1:]))
         padded[: self.n_rows] = values
         return padded.reshape(n_tiles, rows, *values.shape[1:])
+
+
+class UniformTiles:
+    """Kernels on an evenly spaced grid, evenly spaced centres and one width: the fast case.
+
+    The grid ``x_r = x_0 + r h`` is cut into tiles of ``rows`` samples, about one centre
+    spacing ``delta``; tile ``t`` holds the kernels ``t + offset .. t + offset + width - 1``,
+    so every tile's window of kernels is the previous one moved by one and
+    ``x_r - c_k = t (rows h - delta) + (x_0 + j h - c_0 - (offset + i) delta)`` for row ``j``
+    and column ``i`` of tile ``t``: one broadcast sum, no gathers. Columns that fall outside
+    ``0 .. n_kernels - 1`` are virtual kernels that every method leaves out. Made by
+    :meth:`KernelLayout.uniform_tiles`; it has the methods of :class:`KernelTiles` that
+    consumers use (``r0``, ``n_rows``, ``psi``, ``weighted_sums``, ``row_sums``, ``scatter``).
+    """
+
+    def __init__(self, psi: FloatArray, n_rows: int, offset: int, n_kernels: int) -> None:
+        self.r0 = 0
+        self.n_rows = n_rows
+        self.psi = psi
+        self.offset = offset
+        self.n_kernels = n_kernels
+        n_tiles, _, width = psi.shape
+        self._low = min(offset, 0)  # first (possibly virtual) kernel in a window
+        self._n_padded = max(n_tiles + offset + width - 1, n_kernels) - self._low
+
+    def _padded(self, values: FloatArray) -> FloatArray:
+        padded = np.zeros((self._n_padded, *values.shape[1:]))
+        padded[-self._low : -self._low + self.n_kernels] = values
+        return padded
+
+    def weighted_sums(self, values: FloatArray) -> FloatArray:
+        """``sum_i psi_i(x_r) values[i]`` for every row, shape (n_rows, n_values).
+
+        Columns outside the real kernels meet zero rows of the padded ``values``.
+        """
+        n_tiles, rows, width = self.psi.shape
+        n_values = values.shape[1]
+        padded = self._padded(values)
+        # window t is rows t + offset .. of the padded values: each window one row on
+        windows = np.ndarray(
+            (n_tiles, width, n_values),
+            buffer=padded,
+            offset=(self.offset - self._low) * padded.strides[0],
+            strides=(padded.strides[0], padded.strides[0], padded.strides[1]),
+        )
+        sums = np.matmul(self.psi, windows)
+        return sums.reshape(n_tiles * rows, n_values)[: self.n_rows]
+
+    def row_sums(self) -> FloatArray:
+        """``sum_i psi_i(x_r)`` over the real kernels, shape (n_rows,)."""
+        return self.weighted_sums(np.ones((self.n_kernels, 1)))[:, 0]
+
+    def scatter(self, dense: FloatArray, row_scale: FloatArray) -> None:
+        """Write ``psi * row_scale[:, None]`` into ``dense`` (n_rows, n_kernels)."""
+        n_tiles, rows, width = self.psi.shape
+        padded = np.zeros((n_tiles * rows, self._n_padded))
+        step_row, step_col = padded.strides
+        view = np.ndarray(
+            (n_tiles, rows, width),
+            buffer=padded,
+            offset=(self.offset - self._low) * step_col,
+            strides=(rows * step_row + step_col, step_row, step_col),
+        )
+        view[...] = self.psi
+        padded[: self.n_rows] *= row_scale[:, None]
+        dense[: self.n_rows] = padded[: self.n_rows, -self._low : -self._low + self.n_kernels]
 
 
 def band_rows(x: FloatArray, centres: FloatArray, sigmas: FloatArray) -> tuple[IntArray, IntArray]:
@@ -158,6 +246,153 @@ def _band_edges(centres: FloatArray, sigmas: FloatArray) -> tuple[FloatArray, Fl
     left, right = centres - half_left, centres + half_right
     left[0], right[-1] = -np.inf, np.inf
     return left, right
+
+
+class KernelLayout:
+    """Centres and widths of time kernels, with what every evaluation needs computed once.
+
+    A primitive keeps one, so repeated evaluations (rollouts on new grids, the Stepper's
+    neighbours) skip this set-up.
+
+    Parameters
+    ----------
+    centres : array of shape (n_kernels,)
+        Non-decreasing centres ``c'`` in normalised time (Eqs. 15–16).
+    sigmas : array of shape (n_kernels,)
+        Widths ``sigma'`` (Eqs. 17–18).
+    """
+
+    def __init__(self, centres: FloatArray, sigmas: FloatArray) -> None:
+        self.centres = centres
+        self.sigmas = sigmas
+        self.n_kernels = int(centres.shape[0])
+        #: ``-1 / (2 sigma^2)``: the exponent is ``curvature * (x - c)^2``.
+        self.curvature = -0.5 / (sigmas * sigmas)
+        inv_scale = np.sqrt(-self.curvature)
+        self._inv_scale_ends = (float(inv_scale[0]), float(inv_scale[-1]))
+        # A sample lies at most half a gap from a centre; only where that is many widths
+        # could every kernel of its row underflow, and only then is the row shifted.
+        self._half_gap = (
+            float((0.5 * np.diff(centres) * np.minimum(inv_scale[:-1], inv_scale[1:])).max())
+            if self.n_kernels > 1
+            else 0.0
+        )
+        self.left, self.right = _band_edges(centres, sigmas)
+        # first kernel whose band ends at or after x / last that begins by x: binary searches
+        self._ends_by = np.maximum.accumulate(self.right)
+        self._begins_from = np.minimum.accumulate(self.left[::-1])[::-1]
+        gaps = np.diff(centres)
+        #: The spacing of evenly spaced centres of one width (a single primitive), else None.
+        self.spacing: float | None = None
+        if (
+            self.n_kernels > 1
+            and np.all(sigmas == sigmas[0])
+            and float(np.ptp(gaps)) <= 1e-12 * float(gaps.mean())
+            and gaps[0] > 0
+        ):
+            self.spacing = float(centres[-1] - centres[0]) / (self.n_kernels - 1)
+
+    def needs_shift(self, x: FloatArray) -> bool:
+        """Whether some row of ``x`` could have all its kernels underflow (:func:`kernel_tiles`)."""
+        outside = max(
+            (float(self.centres[0]) - float(x[0])) * self._inv_scale_ends[0],
+            (float(x[-1]) - float(self.centres[-1])) * self._inv_scale_ends[1],
+            self._half_gap,
+        )
+        return outside * outside > 0.5 * UNDERFLOW_GUARD
+
+    def uniform_tiles(self, x0: float, step: float, n_steps: int) -> UniformTiles | None:
+        """The kernels on ``x0 + step * arange(n_steps)`` by :class:`UniformTiles`, or None.
+
+        None unless the centres are evenly spaced with one width, there are at least as
+        many samples as kernels per spacing (``step <= spacing``), the grid ends by the last
+        centre's band, no row needs the underflow shift, and the tiles fit in
+        ``TILE_ENTRIES``; the general :meth:`tiles` covers those cases.
+        """
+        delta = self.spacing
+        if delta is None or n_steps < 2 or not 0 < step <= delta:
+            return None
+        x_end = x0 + step * (n_steps - 1)
+        if x0 < float(self.centres[0]) - 1e-12 or x_end > float(self.centres[-1]) + 1e-12:
+            return None
+        if self._half_gap**2 > 0.5 * UNDERFLOW_GUARD:
+            return None
+        rows = max(1, round(delta / step))
+        n_tiles = -(-n_steps // rows)
+        reach = max(BAND * float(self.sigmas[0]), delta)
+        c0 = float(self.centres[0])
+        # Kernels whose band (Eq. 10 bands) reaches tile t's first and last rows are
+        # ceil(a + t d) + t .. floor(b + t d) + t: the extremes are at the first or last tile.
+        a = (x0 - reach - c0) / delta
+        b = (x0 + (rows - 1) * step + reach - c0) / delta
+        d = rows * step / delta - 1.0
+        ends = (0, n_tiles - 1)
+        offset = min(math.ceil(a + t * d) for t in ends)
+        width = max(math.floor(b + t * d) for t in ends) - offset + 1
+        if n_tiles * rows * width > TILE_ENTRIES:
+            return None
+        scale = math.sqrt(-float(self.curvature[0]))
+        # exponent -(a_t + b_rj)^2 in widths: a_t the tile's drift, b_rj within the window
+        drift = np.arange(n_tiles) * ((rows * step - delta) * scale)
+        within = np.arange(rows)[:, None] * step - (offset + np.arange(width)) * delta
+        within += x0 - c0
+        within *= scale
+        if abs(float(drift[-1])) <= EXPANSION_LIMIT:
+            # -a^2 - 2 a b - b^2 as one product [1, a, a^2] @ [-b^2, -2 b, -1]; its terms
+            # stay below EXPANSION_LIMIT^2, so rounding stays below ~1e-13
+            powers = np.empty((n_tiles, 3))
+            powers[:, 0] = 1.0
+            powers[:, 1] = drift
+            np.multiply(drift, drift, out=powers[:, 2])
+            terms = np.empty((3, rows * width))
+            flat = within.reshape(-1)
+            np.multiply(flat, -flat, out=terms[0])
+            np.multiply(flat, -2.0, out=terms[1])
+            terms[2] = -1.0
+            exponents = (powers @ terms).reshape(n_tiles, rows, width)
+        else:
+            exponents = np.add.outer(drift, within)
+            np.square(exponents, out=exponents)
+            np.negative(exponents, out=exponents)
+        # |x - c| within a window is at most about reach + a tile + a spacing
+        if ((reach + rows * step + 2 * delta) * scale) ** 2 > -EXP_FLOOR:
+            np.maximum(exponents, EXP_FLOOR, out=exponents)
+        psi = np.exp(exponents, out=exponents)
+        return UniformTiles(psi, n_steps, offset, self.n_kernels)
+
+    def tiles(self, x: FloatArray, max_entries: int = TILE_ENTRIES) -> Iterator[KernelTiles]:
+        """The kernels on ``x`` as batches of tiles (:func:`kernel_tiles`)."""
+        n_steps, n_kernels = x.shape[0], self.n_kernels
+        if n_steps == 0:
+            return
+        shift = self.needs_shift(x)
+        rows = max(1, -(-n_steps // n_kernels))
+        n_tiles = -(-n_steps // rows)
+        if n_tiles * rows == n_steps:
+            tiles_x = x.reshape(n_tiles, rows)
+        else:
+            padded = np.empty(n_tiles * rows)
+            padded[:n_steps] = x
+            padded[n_steps:] = x[-1]
+            tiles_x = padded.reshape(n_tiles, rows)
+        first = np.searchsorted(self._ends_by, tiles_x[:, 0], side="left")
+        spans = np.searchsorted(self._begins_from, tiles_x[:, -1], side="right")
+        spans -= first
+        per_batch = max(1, max_entries // (rows * int(spans.max())))
+        for t0 in range(0, n_tiles, per_batch):
+            t1 = min(n_tiles, t0 + per_batch)
+            width = int(spans[t0:t1].max())
+            k0 = np.minimum(first[t0:t1], n_kernels - width)
+            index = k0[:, None] + np.arange(width)
+            exponents = tiles_x[t0:t1, :, None] - self.centres[index][:, None, :]
+            np.square(exponents, out=exponents)
+            exponents *= self.curvature[index][:, None, :]
+            if shift:
+                exponents -= exponents.max(axis=2, keepdims=True)
+            np.maximum(exponents, EXP_FLOOR, out=exponents)
+            r0 = t0 * rows
+            psi = np.exp(exponents, out=exponents)
+            yield KernelTiles(r0, min(n_steps, t1 * rows) - r0, k0, psi)
 
 
 def kernel_tiles(
@@ -190,46 +425,7 @@ def kernel_tiles(
         every centre that all could underflow (tiny widths, or x far outside), else 0.
         Exponents below ``EXP_FLOOR`` are raised to it (no subnormal arithmetic).
     """
-    n_steps, n_kernels = x.shape[0], centres.shape[0]
-    if n_steps == 0:
-        return
-    curvature = -0.5 / (sigmas * sigmas)
-    inv_scale = np.sqrt(-curvature)
-    # A sample lies at most half a gap from a centre; only where that is many widths could
-    # every kernel of its row underflow, and only then is the row shifted (rare).
-    outside = max(
-        (centres[0] - x[0]) * inv_scale[0],
-        (x[-1] - centres[-1]) * inv_scale[-1],
-        float((0.5 * np.diff(centres) * np.minimum(inv_scale[:-1], inv_scale[1:])).max())
-        if n_kernels > 1
-        else 0.0,
-    )
-    guard = outside**2 > 0.5 * UNDERFLOW_GUARD
-    rows = max(1, math.ceil(n_steps / n_kernels))
-    n_tiles = -(-n_steps // rows)
-    padded = np.empty(n_tiles * rows)
-    padded[:n_steps] = x
-    padded[n_steps:] = x[-1]
-    tiles_x = padded.reshape(n_tiles, rows)
-    left, right = _band_edges(centres, sigmas)
-    # first kernel whose band ends at or after a tile's first row, last that begins by its last
-    first = np.searchsorted(np.maximum.accumulate(right), tiles_x[:, 0], side="left")
-    last = np.searchsorted(np.minimum.accumulate(left[::-1])[::-1], tiles_x[:, -1], side="right")
-    spans = last - first
-    per_batch = max(1, max_entries // (rows * int(spans.max())))
-    for t0 in range(0, n_tiles, per_batch):
-        t1 = min(n_tiles, t0 + per_batch)
-        width = int(spans[t0:t1].max())
-        k0 = np.minimum(first[t0:t1], n_kernels - width)
-        index = k0[:, None] + np.arange(width)
-        exponents = tiles_x[t0:t1, :, None] - centres[index][:, None, :]
-        np.square(exponents, out=exponents)
-        exponents *= curvature[index][:, None, :]
-        if guard:
-            exponents -= exponents.max(axis=2, keepdims=True)
-        np.maximum(exponents, EXP_FLOOR, out=exponents)
-        r0 = t0 * rows
-        yield KernelTiles(r0, min(n_steps, t1 * rows) - r0, k0, np.exp(exponents, out=exponents))
+    return KernelLayout(centres, sigmas).tiles(x, max_entries)
 
 
 def time_kernels(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -13,7 +14,7 @@ from numpy.typing import ArrayLike
 
 from . import kernels, systems
 from ._validation import FloatArray, as_float_array, as_vector, fields_equal, frozen, positive_float
-from .dynamics import INTEGRATORS, discretise, simulate
+from .dynamics import INTEGRATORS, discretise, simulate_rows
 from .errors import InvalidParameterError, ShapeMismatchError
 from .trajectory import Trajectory
 
@@ -31,6 +32,19 @@ FORCING_CACHE_STEPS = 200_000
 #: Rows per block of the element-wise work in a rollout (keeps it in cache).
 ROW_BLOCK = 1 << 15
 FORCING_CACHE_SIZE = 4
+#: Values a primitive derives from its fields on first use (dropped by ``_replace_trusted``).
+DERIVED = ("_weights_and_ones", "_kernel_layout", "base_duration")
+NO_JUNCTIONS = frozen(np.zeros(0))
+
+
+def _even_step(t: FloatArray) -> float | None:
+    """The step of an evenly spaced grid (to 1e-9 of a step), else None."""
+    if t.shape[0] < 2:
+        return None
+    step = float(t[-1] - t[0]) / (t.shape[0] - 1)
+    if step <= 0 or float(np.abs(np.diff(t) - step).max()) > 1e-9 * step:
+        return None
+    return step
 
 
 def _check_gains(alpha_z: float, beta_z: float | None, tau: float, integrator: str) -> float:
@@ -339,7 +353,8 @@ class Primitive:
                 value = frozen(np.asarray(value, dtype=np.float64))
             new.__dict__[name] = value
         new.__dict__["_forcing_cache"] = {}
-        new.__dict__.pop("_weights_and_ones", None)  # derived from the old weights
+        for name in DERIVED:  # computed from the old fields
+            new.__dict__.pop(name, None)
         return new
 
     # ------------------------------------------------------------------ properties
@@ -373,7 +388,7 @@ class Primitive:
         """Goal (end point) g, shape (n_dims,)."""
         return self.segment_goals[-1]
 
-    @property
+    @functools.cached_property
     def base_duration(self) -> float:
         """T' (sum of the segment durations) in seconds at tau = 1."""
         return float(self.segment_durations.sum())
@@ -441,13 +456,10 @@ class Primitive:
                 kernels.phase_kernels(gate, self.centres, self.widths) * gate[:, None]
             )
         dense = np.zeros((t.shape[0], self.n_kernels))
-        for batch in self.kernel_tiles(t, tau):
-            psi = batch.psi
-            psi *= (batch.tiled(gate[batch.r0 : batch.r0 + batch.n_rows]) / psi.sum(axis=2))[
-                :, :, None
-            ]
-            row, col, real = batch.coordinates()
-            dense[row[real], col[real]] = psi[real]
+        tau = self.config.tau if tau is None else tau
+        for batch in self._kernel_batches(t, tau, _even_step(t)):
+            rows = slice(batch.r0, batch.r0 + batch.n_rows)
+            batch.scatter(dense[rows], gate[rows] / batch.row_sums())
         return dense
 
     def time_kernels(self, t: FloatArray, tau: float | None = None) -> tuple[Any, FloatArray]:
@@ -464,10 +476,20 @@ class Primitive:
         order = self._unsorted(t)
         if order is not None:
             return self.forcing(np.asarray(t)[order], tau, alpha_w)[np.argsort(order)]
+        times = np.asarray(t, dtype=float)
+        return self._forcing_rows(times, tau, alpha_w, _even_step(times)).T
+
+    def _forcing_rows(
+        self, t: FloatArray, tau: float, alpha_w: float | None, step: float | None = None
+    ) -> FloatArray:
+        """:meth:`forcing` on non-decreasing times, a row per dimension: (n_dims, n_steps).
+
+        ``step``: the times are evenly spaced by it (the fast kernel evaluation).
+        """
         gate = self.gate(t, tau)
         if isinstance(self.config, OriginalDMP):
             psi = kernels.phase_kernels(gate, self.centres, self.widths)
-            return np.asarray(gate[:, None] * (psi @ self.weights))
+            return np.ascontiguousarray((gate[:, None] * (psi @ self.weights)).T)
         scale = self.config.alpha_w if alpha_w is None else alpha_w
         n_dims = self.n_dims
         # one product per tile gives sum_i psi_i w_i and, from a column of ones, sum_i psi_i
@@ -475,13 +497,13 @@ class Primitive:
         if weights is None:
             weights = np.concatenate([self.weights, np.ones((self.n_kernels, 1))], axis=1)
             self.__dict__["_weights_and_ones"] = weights
-        f = np.empty((t.shape[0], n_dims))
+        f = np.empty((n_dims, t.shape[0]))
         gate *= scale
-        for batch in self.kernel_tiles(t, tau):
-            sums = batch.rows_first(np.matmul(batch.psi, weights[batch.kernel_index]))
+        for batch in self._kernel_batches(t, tau, step):
+            sums = batch.weighted_sums(weights).T
             rows = slice(batch.r0, batch.r0 + batch.n_rows)
-            gate[rows] /= sums[:, n_dims]
-            np.multiply(sums[:, :n_dims], gate[rows, None], out=f[rows])
+            gate[rows] /= sums[n_dims]
+            np.multiply(sums[:n_dims], gate[rows], out=f[:, rows])
         return f
 
     def kernel_tiles(
@@ -491,7 +513,39 @@ class Primitive:
         tau = self.config.tau if tau is None else tau
         x = t * (1.0 / (tau * self.base_duration))
         np.minimum(x, 1.0, out=x)
-        return kernels.kernel_tiles(x, self.centres, self.widths)
+        return self._layout().tiles(x)
+
+    def _layout(self) -> kernels.KernelLayout:
+        layout = self.__dict__.get("_kernel_layout")
+        if layout is None:
+            layout = kernels.KernelLayout(self.centres, self.widths)
+            self.__dict__["_kernel_layout"] = layout
+        return layout
+
+    def _kernel_batches(
+        self, t: FloatArray, tau: float, step: float | None
+    ) -> Iterator[kernels.KernelTiles | kernels.UniformTiles]:
+        """Kernels on non-decreasing ``t`` in batches with grid rows ``r0 .. r0 + n_rows``.
+
+        On an evenly spaced grid (``step``) the part up to ``tau T`` goes the fast way
+        (:meth:`kernels.KernelLayout.uniform_tiles`); the rest, where normalised time is
+        held at 1, and any other grid go by :meth:`kernels.KernelLayout.tiles`.
+        """
+        end = tau * self.base_duration
+        layout = self._layout()
+        inside = 0
+        if step is not None and t.shape[0] > 1:
+            inside = int(np.searchsorted(t, end, side="right"))
+            fast = layout.uniform_tiles(float(t[0]) / end, step / end, inside)
+            if fast is None:
+                inside = 0
+            else:
+                yield fast
+        if inside < t.shape[0]:
+            x = t[inside:] * (1.0 / end)
+            np.minimum(x, 1.0, out=x)
+            for batch in layout.tiles(x):
+                yield batch._replace(r0=batch.r0 + inside)
 
     # ------------------------------------------------------------------ generalisation
     def moved(self, start: ArrayLike | None = None, goal: ArrayLike | None = None) -> Primitive:
@@ -582,7 +636,9 @@ class Primitive:
         total = tau_run * self.base_duration + extra
         # the whole number of steps that keeps every step <= dt (1e-9: rounding slack)
         n_steps = max(2, math.ceil(total / step - 1e-9) + 1)
-        t = np.linspace(0.0, total, n_steps)
+        t = np.arange(n_steps, dtype=np.float64)
+        t *= total / (n_steps - 1)
+        t[-1] = total
         forcing = self._grid_forcing(t, tau_run, alpha_w)
         moved = self.moved(start, goal)
         if start_velocity is None:
@@ -592,7 +648,7 @@ class Primitive:
         return moved._integrate(t, tau_run, z0, integrator, forcing)
 
     def _grid_forcing(self, t: FloatArray, tau: float, alpha_w: float | None) -> FloatArray:
-        """The forcing term on a rollout grid, cached per grid.
+        """The forcing term on a rollout grid, (n_dims, n_steps), cached per grid.
 
         f depends on time only, not on start, goal or initial state, so rollouts that
         change only those (the usual case) reuse it. The cache holds a few read-only
@@ -602,7 +658,8 @@ class Primitive:
         cache: dict[tuple[Any, ...], FloatArray] = self._forcing_cache  # type: ignore[attr-defined]
         if key in cache:
             return cache[key]
-        forcing = frozen(self.forcing(t, tau, alpha_w))
+        step = float(t[1] - t[0]) if t.shape[0] > 1 else None  # rollout grids are even
+        forcing = frozen(self._forcing_rows(t, tau, alpha_w, step))
         if t.shape[0] <= FORCING_CACHE_STEPS:
             if len(cache) >= FORCING_CACHE_SIZE:
                 cache.pop(next(iter(cache)))
@@ -624,31 +681,35 @@ class Primitive:
         )
         gain = cfg.alpha_z * cfg.beta_z
         n_steps = t.shape[0]
-        blocks = [(a, min(n_steps, a + ROW_BLOCK)) for a in range(0, n_steps, ROW_BLOCK)]
-        # element-wise work in blocks of rows, so long sequences stay in cache; the goal
-        # function is kept when there is a single block, recomputed otherwise
-        kept: FloatArray | None = None
-        u = np.empty((n_steps, self.n_dims))
-        for a, b in blocks:
-            r = self.goal_function(t[a:b], tau)
-            if len(blocks) == 1:
-                kept = r.copy()
-            r *= gain
-            r += f[a:b]
-            u[a:b] = r
-        y, z = simulate(disc, self.start.copy(), z0, u)
+        # a row per dimension: the element-wise work runs along time
+        u = np.empty((self.n_dims, n_steps))
+        if self.n_segments == 1 and isinstance(cfg, ModifiedDMP):
+            # Eq. 7: r = s + x (g - s), x = min(t / (tau T), 1); u = alpha_z beta_z r + f
+            x = t * (1.0 / (tau * self.base_duration))
+            np.minimum(x, 1.0, out=x)
+            np.multiply.outer(gain * (self.goal - self.start), x, out=u)
+            u += (gain * self.start)[:, None]
+            u += f
+        else:  # in blocks of samples, so long sequences stay in cache
+            for a in range(0, n_steps, ROW_BLOCK):
+                b = min(n_steps, a + ROW_BLOCK)
+                block = self.goal_function(t[a:b], tau).T
+                block *= gain
+                block += f[:, a:b]
+                u[:, a:b] = block
+        y, z = simulate_rows(disc, self.start, z0, u)
         assert z is not None
-        # Eq. 1 solved for the acceleration: (alpha_z (beta_z (r - y) - z) + f) / tau^2
+        # Eq. 1 solved for the acceleration: (u - alpha_z beta_z y - alpha_z z) / tau^2
         ydd = u  # reuse the buffer
-        for a, b in blocks:
-            block = kept if kept is not None else self.goal_function(t[a:b], tau)
-            block -= y[a:b]
-            block *= gain
-            block -= cfg.alpha_z * z[a:b]
-            block += f[a:b]
-            block /= tau**2
-            ydd[a:b] = block
-            z[a:b] /= tau
-        junctions = tau * np.cumsum(self.segment_durations)[:-1]
-        # arrays made here are handed over read-only, so the trajectory need not copy them
-        return Trajectory._trusted(t, y, z, ydd, junctions)
+        for a in range(0, n_steps, ROW_BLOCK):
+            b = min(n_steps, a + ROW_BLOCK)
+            block = ydd[:, a:b]
+            block -= gain * y[:, a:b]
+            block -= cfg.alpha_z * z[:, a:b]
+        ydd *= 1.0 / tau**2
+        z *= 1.0 / tau
+        junctions = (
+            NO_JUNCTIONS if self.n_segments == 1 else tau * np.cumsum(self.segment_durations)[:-1]
+        )
+        # made here and handed over read-only: time-first views of the rows, no copies
+        return Trajectory._trusted(t, y.T, z.T, ydd.T, junctions)

@@ -78,12 +78,13 @@ class Trajectory:
         ydd: FloatArray,
         junction_times: FloatArray,
     ) -> Trajectory:
-        """A trajectory from arrays this package made and checked (no copies, frozen)."""
+        """A trajectory from arrays this package made and checked (no copies, made read-only)."""
         new = object.__new__(cls)
         for name, value in zip(
             ("t", "y", "yd", "ydd", "junction_times"), (t, y, yd, ydd, junction_times), strict=True
         ):
-            new.__dict__[name] = frozen(value)
+            value.flags.writeable = False
+            new.__dict__[name] = value
         return new
 
     @property
