@@ -259,8 +259,7 @@ def simulate_rows(
     phi, g0, g1 = disc.phi, disc.g0, disc.g1
     b = numerators[:, 0]
     if abs(det) > 1e-12:
-        zi = np.ascontiguousarray((disc.position_filter_state @ s).T)
-        y = _filter(b, a, u, zi)
+        y = _filter(b, a, u, s.T @ disc.position_filter_state.T)
     else:  # a singular step matrix (Euler at h alpha_z = 1): start the filter at k = 2
         y = _filter_from_two(b, a, u, y0, x1[0])
     y[:, 0], y[:, 1] = y0, x1[0]
@@ -276,7 +275,8 @@ def simulate_rows(
     for coefficient, values in ((phi[0, 0], y[:, :-1]), (g0[0], u[:, :-1]), (g1[0], u[:, 1:])):
         head -= (coefficient / phi[0, 1]) * values
     z[:, 0] = z0
-    z[:, -1] = phi[1, 0] * y[:, -2] + phi[1, 1] * z[:, -2] + g0[1] * u[:, -2] + g1[1] * u[:, -1]
+    s[0], s[1], s[2], s[3] = y[:, -2], z[:, -2], u[:, -2], u[:, -1]  # the last step
+    z[:, -1] = disc.first_step[1] @ s
     return y, z
 
 

@@ -42,7 +42,7 @@ BAND = 6.75
 #: Squared distance (in widths, times 1/2: the exponent) from the nearest centre beyond
 #: which rows are shifted before exponentiation, so narrow kernels cannot all underflow.
 UNDERFLOW_GUARD = 1000.0
-#: Largest tile drift (in kernel widths) for which :class:`UniformTiles` expands the
+#: Largest distance (in kernel widths) for which :class:`UniformTiles` expands the
 #: squared distance into one matrix product (terms up to its square: rounding ~1e-13).
 EXPANSION_LIMIT = 30.0
 #: Upper bound on the entries of one batch of tiles of :func:`kernel_tiles`.
@@ -291,6 +291,12 @@ class KernelLayout:
             and gaps[0] > 0
         ):
             self.spacing = float(centres[-1] - centres[0]) / (self.n_kernels - 1)
+        # scalars of the evenly spaced case (UniformTiles)
+        self._first_centre = float(centres[0])
+        self._last_centre = float(centres[-1])
+        self._reach = max(BAND * float(sigmas[0]), self.spacing or 0.0)
+        self._scale = math.sqrt(-float(self.curvature[0]))
+        self._shift_free = self._half_gap**2 <= 0.5 * UNDERFLOW_GUARD
 
     def needs_shift(self, x: FloatArray) -> bool:
         """Whether some row of ``x`` could have all its kernels underflow (:func:`kernel_tiles`)."""
@@ -310,50 +316,52 @@ class KernelLayout:
         ``TILE_ENTRIES``; the general :meth:`tiles` covers those cases.
         """
         delta = self.spacing
-        if delta is None or n_steps < 2 or not 0 < step <= delta:
+        if delta is None or n_steps < 2 or not 0 < step <= delta or not self._shift_free:
             return None
+        c0 = self._first_centre
         x_end = x0 + step * (n_steps - 1)
-        if x0 < float(self.centres[0]) - 1e-12 or x_end > float(self.centres[-1]) + 1e-12:
-            return None
-        if self._half_gap**2 > 0.5 * UNDERFLOW_GUARD:
+        if x0 < c0 - 1e-12 or x_end > self._last_centre + 1e-12:
             return None
         rows = max(1, round(delta / step))
         n_tiles = -(-n_steps // rows)
-        reach = max(BAND * float(self.sigmas[0]), delta)
-        c0 = float(self.centres[0])
+        reach, scale = self._reach, self._scale
         # Kernels whose band (Eq. 10 bands) reaches tile t's first and last rows are
         # ceil(a + t d) + t .. floor(b + t d) + t: the extremes are at the first or last tile.
         a = (x0 - reach - c0) / delta
         b = (x0 + (rows - 1) * step + reach - c0) / delta
-        d = rows * step / delta - 1.0
-        ends = (0, n_tiles - 1)
-        offset = min(math.ceil(a + t * d) for t in ends)
-        width = max(math.floor(b + t * d) for t in ends) - offset + 1
+        d = (rows * step / delta - 1.0) * (n_tiles - 1)
+        offset = min(math.ceil(a), math.ceil(a + d))
+        width = max(math.floor(b), math.floor(b + d)) - offset + 1
         if n_tiles * rows * width > TILE_ENTRIES:
             return None
-        scale = math.sqrt(-float(self.curvature[0]))
-        # exponent -(a_t + b_rj)^2 in widths: a_t the tile's drift, b_rj within the window
-        drift = np.arange(n_tiles) * ((rows * step - delta) * scale)
-        within = np.arange(rows)[:, None] * step - (offset + np.arange(width)) * delta
-        within += x0 - c0
-        within *= scale
-        if abs(float(drift[-1])) <= EXPANSION_LIMIT:
-            # -a^2 - 2 a b - b^2 as one product [1, a, a^2] @ [-b^2, -2 b, -1]; its terms
-            # stay below EXPANSION_LIMIT^2, so rounding stays below ~1e-13
-            powers = np.empty((n_tiles, 3))
-            powers[:, 0] = 1.0
-            powers[:, 1] = drift
-            np.multiply(drift, drift, out=powers[:, 2])
-            terms = np.empty((3, rows * width))
-            flat = within.reshape(-1)
-            np.multiply(flat, -flat, out=terms[0])
-            np.multiply(flat, -2.0, out=terms[1])
-            terms[2] = -1.0
-            exponents = (powers @ terms).reshape(n_tiles, rows, width)
+        # in widths: X = (x_r - c_(t + offset)) scale for row r of tile t (linear within a
+        # tile, drifting by `tile_drift` per tile), Q_j = j delta scale, and the exponent of
+        # column j is -(X - Q_j)^2
+        first = (x0 - c0 - offset * delta) * scale
+        tile_drift = (rows * step - delta) * scale
+        ramp = np.arange(rows) * (step * scale)
+        ramp += first
+        distance = np.add.outer(np.arange(n_tiles) * tile_drift, ramp).reshape(-1)
+        column = np.arange(width) * (delta * scale)
+        extremes = (first, first + (n_tiles - 1) * tile_drift)
+        largest = max(abs(e) for e in extremes) + float(ramp[-1] - first)
+        if largest + float(column[-1]) <= EXPANSION_LIMIT:
+            # -X^2 + 2 X Q - Q^2 as one product [X^2, X, 1] @ [-1, 2 Q, -Q^2]: its terms stay
+            # below EXPANSION_LIMIT^2, so its rounding stays below ~1e-13
+            powers = np.empty((distance.shape[0], 3))
+            np.multiply(distance, distance, out=powers[:, 0])
+            powers[:, 1] = distance
+            powers[:, 2] = 1.0
+            terms = np.empty((3, width))
+            terms[0] = -1.0
+            np.multiply(column, 2.0, out=terms[1])
+            np.multiply(column, -column, out=terms[2])
+            exponents = powers @ terms
         else:
-            exponents = np.add.outer(drift, within)
+            exponents = np.subtract.outer(distance, column)
             np.square(exponents, out=exponents)
             np.negative(exponents, out=exponents)
+        exponents = exponents.reshape(n_tiles, rows, width)
         # |x - c| within a window is at most about reach + a tile + a spacing
         if ((reach + rows * step + 2 * delta) * scale) ** 2 > -EXP_FLOOR:
             np.maximum(exponents, EXP_FLOOR, out=exponents)

@@ -486,10 +486,13 @@ class Primitive:
 
         ``step``: the times are evenly spaced by it (the fast kernel evaluation).
         """
-        gate = self.gate(t, tau)
         if isinstance(self.config, OriginalDMP):
+            gate = self.gate(t, tau)
             psi = kernels.phase_kernels(gate, self.centres, self.widths)
             return np.ascontiguousarray((gate[:, None] * (psi @ self.weights)).T)
+        gate = systems.sigmoid_gate(
+            t, self.base_duration, self.config.gate_steepness, tau, sorted_times=True
+        )
         scale = self.config.alpha_w if alpha_w is None else alpha_w
         n_dims = self.n_dims
         # one product per tile gives sum_i psi_i w_i and, from a column of ones, sum_i psi_i
@@ -535,7 +538,7 @@ class Primitive:
         layout = self._layout()
         inside = 0
         if step is not None and t.shape[0] > 1:
-            inside = int(np.searchsorted(t, end, side="right"))
+            inside = t.shape[0] if t[-1] <= end else int(np.searchsorted(t, end, side="right"))
             fast = layout.uniform_tiles(float(t[0]) / end, step / end, inside)
             if fast is None:
                 inside = 0

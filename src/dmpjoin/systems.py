@@ -7,8 +7,12 @@ temporal scaling of the whole system.
 from __future__ import annotations
 
 import numpy as np
+from scipy.special import expit
 
 from ._validation import FloatArray
+
+#: expit(z) rounds to exactly 1 for z above this (exp(-40) ~ 4e-18 < half an ulp of 1).
+GATE_SATURATION = 40.0
 
 __all__ = ["delayed_goal", "exponential_decay", "piecewise_linear_goal", "sigmoid_gate"]
 
@@ -56,7 +60,14 @@ def piecewise_linear_goal(
     return np.asarray(r)
 
 
-def sigmoid_gate(t: FloatArray, duration: float, steepness: float, tau: float = 1.0) -> FloatArray:
+def sigmoid_gate(
+    t: FloatArray,
+    duration: float,
+    steepness: float,
+    tau: float = 1.0,
+    *,
+    sorted_times: bool = False,
+) -> FloatArray:
     """Sigmoidal decay ``v(t) = 1 / (1 + exp(alpha_v^s (t / tau - T)))`` (Eq. 8).
 
     Eq. 8 is garbled in the text; this is the logistic function centred at ``tau T``
@@ -70,14 +81,22 @@ def sigmoid_gate(t: FloatArray, duration: float, steepness: float, tau: float = 
     steepness : float
         ``alpha_v^s`` per second.
     tau : float, default=1.0
+    sorted_times : bool, default=False
+        ``t`` is non-decreasing: the samples more than ``GATE_SATURATION / steepness``
+        before ``tau T``, where v is 1 to the last bit, are set without evaluating it.
 
     Returns
     -------
     array of shape (n_steps,)
     """
-    from scipy.special import expit
-
-    return np.asarray(expit(-steepness * (t / tau - duration)))
+    start = 0
+    if sorted_times:
+        start = int(np.searchsorted(t, tau * (duration - GATE_SATURATION / steepness)))
+    gate = np.ones(t.shape[0])
+    z = t[start:] * (-steepness / tau)
+    z += steepness * duration
+    expit(z, out=gate[start:])
+    return gate
 
 
 def exponential_decay(t: FloatArray, alpha_v: float, tau: float = 1.0) -> FloatArray:
