@@ -26,6 +26,7 @@ import numpy as np
 from scipy import linalg, signal
 
 from ._validation import FloatArray, frozen
+from ._workspace import scratch
 from .errors import InvalidParameterError, UnstableStepError
 
 __all__ = [
@@ -218,6 +219,7 @@ def simulate_rows(
     u: FloatArray,
     *,
     velocity: bool = True,
+    out: tuple[FloatArray, FloatArray | None] | None = None,
 ) -> tuple[FloatArray, FloatArray | None]:
     """The linear recurrence on rows: one time series per row, every row at once.
 
@@ -230,10 +232,18 @@ def simulate_rows(
         Input ``alpha_z beta_z r + f`` on the grid, a row per dimension or column.
     velocity : bool, default=True
         False skips ``z`` and returns ``None`` for it.
+    out : tuple of arrays of shape (n_cols, n_steps), optional
+        Where to write ``y`` and ``z`` (``z``'s may be None without ``velocity``); they
+        are then what is returned.
 
     Returns
     -------
     y, z : arrays of shape (n_cols, n_steps)
+
+    Notes
+    -----
+    Many rows (learning: one per kernel) go by :func:`_blocked`, a few matrix products;
+    a few rows (a rollout) by the compiled filter below.
 
     Notes
     -----
@@ -244,6 +254,27 @@ def simulate_rows(
     and ``x[1]``. The velocity follows from consecutive positions,
     ``z[k] = (y[k+1] - Phi00 y[k] - G0_0 u[k] - G1_0 u[k+1]) / Phi01``.
     """
+    n_cols, n_steps = u.shape
+    if out is not None and n_cols >= BLOCKED_MIN_ROWS and 2 <= n_steps <= BLOCKED_MAX_STEPS:
+        x0 = np.empty((n_cols, 2))
+        x0[:, 0], x0[:, 1] = y0, z0
+        targets = (out[0], out[1] if velocity else None)
+        _blocked(disc, x0, u, targets)
+        return targets
+    y, z = _simulate_rows(disc, y0, z0, u, velocity)
+    if out is None:
+        return y, z
+    out[0][...] = y
+    if z is not None and out[1] is not None:
+        out[1][...] = z
+        return out[0], out[1]
+    return out[0], None
+
+
+def _simulate_rows(
+    disc: Discretisation, y0: FloatArray, z0: FloatArray, u: FloatArray, velocity: bool
+) -> tuple[FloatArray, FloatArray | None]:
+    """:func:`simulate_rows` by the compiled filter."""
     n_cols, n_steps = u.shape
     if n_steps == 1:
         y1 = np.asarray(y0, dtype=float).reshape(n_cols, 1)
@@ -278,6 +309,110 @@ def simulate_rows(
     s[0], s[1], s[2], s[3] = y[:, -2], z[:, -2], u[:, -2], u[:, -1]  # the last step
     z[:, -1] = disc.first_step[1] @ s
     return y, z
+
+
+#: The blocked recurrence (:func:`_blocked`) is used for at least this many rows ...
+BLOCKED_MIN_ROWS = 16
+#: ... and at most this many samples (beyond, the filter is as fast and needs no set-up).
+BLOCKED_MAX_STEPS = 5000
+
+
+@dataclass(frozen=True, eq=False)
+class _BlockOperators:
+    """Matrices that run the recurrence ``length`` samples at a time (:func:`_blocked`).
+
+    Within a block starting at state ``s``, position and velocity are
+    ``P s + T u_block`` (``P`` rows of ``Phi^j``, ``T`` lower triangular: the response to
+    the block's inputs); the next block starts at ``A s + E u_block + G1 u_next`` with
+    ``A = Phi^length``; all block starts follow at once from ``s_0`` and the ``e`` terms
+    through ``carry_start`` and ``carry``.
+    """
+
+    length: int
+    n_blocks: int
+    response: FloatArray  # (2, length, length): T for y and z
+    free: FloatArray  # (2, length, 2): P for y and z
+    to_end: FloatArray  # (2, length): E
+    carry_start: FloatArray  # (2 n_blocks, 2): A^b
+    carry: FloatArray  # (2 n_blocks, 2 n_blocks): A^(b - 1 - b') below the block diagonal
+
+
+@functools.lru_cache(maxsize=64)
+def _block_operators(disc: Discretisation, length: int, n_blocks: int) -> _BlockOperators:
+    """The matrices of :class:`_BlockOperators` for ``disc`` (cached per step and size)."""
+    powers = np.empty((length + 1, 2, 2))
+    powers[0] = np.eye(2)
+    for j in range(1, length + 1):
+        powers[j] = disc.phi @ powers[j - 1]
+    through_g0 = powers @ disc.g0  # Phi^d G0, (length + 1, 2)
+    through_g1 = powers @ disc.g1
+    # x[j] = Phi^j s + sum_{m=0}^{j} (Phi^(j-1-m) G0 [m < j] + Phi^(j-m) G1 [m > 0]) u[m]
+    row, m = np.meshgrid(np.arange(length), np.arange(length), indexing="ij")
+    lag = row - m
+    response = np.where((lag >= 1)[..., None], through_g0[np.maximum(lag - 1, 0)], 0.0)
+    response += np.where(((m >= 1) & (lag >= 0))[..., None], through_g1[np.maximum(lag, 0)], 0.0)
+    to_end = through_g0[length - 1 - np.arange(length)].T.copy()
+    to_end[:, 1:] += through_g1[length - np.arange(1, length)].T
+    step = powers[length]
+    carry_powers = np.empty((n_blocks, 2, 2))
+    carry_powers[0] = np.eye(2)
+    for b in range(1, n_blocks):
+        carry_powers[b] = step @ carry_powers[b - 1]
+    carry = np.zeros((n_blocks, 2, n_blocks, 2))
+    for b in range(1, n_blocks):
+        carry[b, :, :b, :] = carry_powers[b - 1 :: -1][:b].transpose(1, 0, 2)
+    return _BlockOperators(
+        length,
+        n_blocks,
+        np.ascontiguousarray(response.transpose(2, 0, 1)),
+        np.ascontiguousarray(powers[:length].transpose(1, 0, 2)),
+        to_end,
+        carry_powers.reshape(2 * n_blocks, 2),
+        carry.reshape(2 * n_blocks, 2 * n_blocks),
+    )
+
+
+def _blocked(
+    disc: Discretisation,
+    x0: FloatArray,
+    u: FloatArray,
+    out: tuple[FloatArray, FloatArray | None],
+) -> None:
+    """The recurrence for many rows as a few matrix products, ``length`` samples per block.
+
+    ``x0`` of shape (n_rows, 2) holds each row's ``(y0, z0)``; ``u`` (n_rows, n_steps);
+    positions (and velocities, when ``out[1]`` is given) are written into ``out``. About
+    ``2 n_steps^(1/3)`` samples per block balances the block products against the carry
+    between blocks. Exact to rounding (the same linear map as the filter).
+    """
+    n_rows, n_steps = u.shape
+    length = max(4, round(2.0 * n_steps ** (1.0 / 3.0)))
+    n_blocks = -(-n_steps // length)
+    ops = _block_operators(disc, length, n_blocks)
+    n_padded = length * n_blocks
+    if n_padded == n_steps:
+        padded = u
+    else:  # later samples never reach earlier outputs: zeros are harmless
+        padded = scratch("blocked_input", (n_rows, n_padded))
+        padded[:, :n_steps] = u
+        padded[:, n_steps:] = 0.0
+    blocks = padded.reshape(n_rows * n_blocks, length)
+    ends = (blocks @ ops.to_end.T).reshape(n_rows, n_blocks, 2)
+    ends[:, :-1, :] += padded[:, length::length, None] * disc.g1
+    starts = x0 @ ops.carry_start.T
+    starts += ends.reshape(n_rows, 2 * n_blocks) @ ops.carry.T
+    starts = starts.reshape(n_rows * n_blocks, 2)
+    from_starts = scratch("blocked_free", (n_rows * n_blocks, length))
+    for component, target in enumerate(out):
+        if target is None:
+            continue
+        whole = target if n_padded == n_steps else scratch("blocked_output", (n_rows, n_padded))
+        result = whole.reshape(n_rows * n_blocks, length)
+        np.matmul(blocks, ops.response[component].T, out=result)
+        np.matmul(starts, ops.free[component].T, out=from_starts)
+        result += from_starts
+        if whole is not target:
+            target[...] = whole[:, :n_steps]
 
 
 def _filter_from_two(

@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from scipy import sparse
 
 from ._validation import FloatArray
+from ._workspace import scratch
 from .errors import InvalidParameterError
 
 IntArray = NDArray[np.int64]
@@ -136,14 +137,14 @@ class KernelTiles(NamedTuple):
         """``sum_i psi_i(x_r)`` for every row, shape (n_rows,)."""
         return self.rows_first(self.psi.sum(axis=2))
 
-    def scatter(self, dense: FloatArray, row_scale: FloatArray) -> None:
-        """Write ``psi * row_scale[:, None]`` into ``dense``: these rows, every kernel.
+    def scatter_rows(self, out: FloatArray, row_scale: FloatArray) -> None:
+        """Write ``psi * row_scale`` into ``out`` (n_kernels, n_rows): these rows, every kernel.
 
-        ``dense`` has shape (n_rows, n_kernels); ``row_scale`` shape (n_rows,).
+        Entries of ``out`` outside the tiles are left as they are.
         """
         psi = self.psi * self.tiled(row_scale)[:, :, None]
         row, col, real = self.coordinates()
-        dense[row[real] - self.r0, col[real]] = psi[real]
+        out[col[real], row[real] - self.r0] = psi[real]
 
     def rows_first(self, values: FloatArray) -> FloatArray:
         """``(n_tiles, rows, ...)`` values back on the grid's rows, shape (n_rows, ...)."""
@@ -168,7 +169,8 @@ class UniformTiles:
     and column ``i`` of tile ``t``: one broadcast sum, no gathers. Columns that fall outside
     ``0 .. n_kernels - 1`` are virtual kernels that every method leaves out. Made by
     :meth:`KernelLayout.uniform_tiles`; it has the methods of :class:`KernelTiles` that
-    consumers use (``r0``, ``n_rows``, ``psi``, ``weighted_sums``, ``row_sums``, ``scatter``).
+    consumers use (``r0``, ``n_rows``, ``psi``, ``weighted_sums``, ``row_sums``,
+    ``scatter_rows``).
     """
 
     def __init__(self, psi: FloatArray, n_rows: int, offset: int, n_kernels: int) -> None:
@@ -208,20 +210,23 @@ class UniformTiles:
         """``sum_i psi_i(x_r)`` over the real kernels, shape (n_rows,)."""
         return self.weighted_sums(np.ones((self.n_kernels, 1)))[:, 0]
 
-    def scatter(self, dense: FloatArray, row_scale: FloatArray) -> None:
-        """Write ``psi * row_scale[:, None]`` into ``dense`` (n_rows, n_kernels)."""
+    def scatter_rows(self, out: FloatArray, row_scale: FloatArray) -> None:
+        """Write ``psi * row_scale`` into ``out`` of shape (n_kernels, n_rows): a row per kernel."""
         n_tiles, rows, width = self.psi.shape
-        padded = np.zeros((n_tiles * rows, self._n_padded))
-        step_row, step_col = padded.strides
+        n_samples = n_tiles * rows
+        padded = scratch("uniform_tiles_rows", (self._n_padded, n_samples))
+        padded.fill(0.0)
+        step_kernel, step_sample = padded.strides
+        # tile t, row r, column j is kernel t + offset + j at sample t * rows + r
         view = np.ndarray(
             (n_tiles, rows, width),
             buffer=padded,
-            offset=(self.offset - self._low) * step_col,
-            strides=(rows * step_row + step_col, step_row, step_col),
+            offset=(self.offset - self._low) * step_kernel,
+            strides=(step_kernel + rows * step_sample, step_sample, step_kernel),
         )
         view[...] = self.psi
-        padded[: self.n_rows] *= row_scale[:, None]
-        dense[: self.n_rows] = padded[: self.n_rows, -self._low : -self._low + self.n_kernels]
+        real = padded[-self._low : -self._low + self.n_kernels, : self.n_rows]
+        np.multiply(real, row_scale, out=out)
 
 
 def band_rows(x: FloatArray, centres: FloatArray, sigmas: FloatArray) -> tuple[IntArray, IntArray]:

@@ -18,8 +18,9 @@ import numpy as np
 from scipy import linalg
 
 from ._validation import FloatArray, positive_float
+from ._workspace import scratch
 from .demonstration import Demonstration
-from .dynamics import discretise, response_peak_time, simulate
+from .dynamics import discretise, response_peak_time, simulate_rows
 from .errors import DivergenceWarning, InvalidParameterError
 from .kernels import modified_centres
 from .primitive import Config, ModifiedDMP, OriginalDMP, Primitive
@@ -211,19 +212,23 @@ class _LinearResponse:
         gain = cfg.alpha_z * cfg.beta_z
         r = template.goal_function(t)
         z0 = cfg.tau * template.start_velocity
-        self.basis = template.basis(t)
-        n_dims, k = r.shape[1], self.basis.shape[1]
-        # one filter pass for the free response (first n_dims columns) and every kernel's
+        n_dims, k, n_steps = r.shape[1], template.n_kernels, t.shape[0]
+        # one pass of the recurrence for the free response (first n_dims rows) and every
+        # kernel's response, a row each; the rows are scratch space (see _workspace)
+        u = scratch("response_input", (n_dims + k, n_steps))
+        np.multiply(r.T, gain, out=u[:n_dims])
+        template._basis_rows(t, template.config.tau, u[n_dims:])
         y0 = np.concatenate([template.start, np.zeros(k)])
         z_init = np.concatenate([z0, np.zeros(k)])
-        u = np.concatenate([gain * r, self.basis], axis=1)
-        y, z = simulate(disc, y0, z_init, u, velocity=velocity)
-        self.y_free, self.gain_matrix = y[:, :n_dims], y[:, n_dims:]
+        out_y = scratch("response_positions", (n_dims + k, n_steps))
+        out_z = scratch("response_velocities", (n_dims + k, n_steps)) if velocity else None
+        y, z = simulate_rows(disc, y0, z_init, u, velocity=velocity, out=(out_y, out_z))
+        self.y_free, self.gain_matrix = y[:n_dims].T, y[n_dims:].T
         # velocities (units/s), only when asked for: ydot = z / tau
         self.yd_free: FloatArray | None = None
         self.velocity_matrix: FloatArray | None = None
         if z is not None:
-            self.yd_free, self.velocity_matrix = z[:, :n_dims] / cfg.tau, z[:, n_dims:] / cfg.tau
+            self.yd_free, self.velocity_matrix = z[:n_dims].T / cfg.tau, z[n_dims:].T / cfg.tau
 
     def positions(self, weights: FloatArray) -> FloatArray:
         return np.asarray(self.y_free + self.gain_matrix @ weights)

@@ -447,20 +447,29 @@ class Primitive:
 
         The forcing term is ``alpha_w * basis @ weights`` (Eqs. 5, 9).
         """
-        order = self._unsorted(t)
+        times = np.asarray(t, dtype=float)
+        order = self._unsorted(times)
         if order is not None:
-            return self.basis(np.asarray(t)[order], tau)[np.argsort(order)]
-        gate = self.gate(t, tau)
+            return self.basis(times[order], tau)[np.argsort(order)]
+        rows = np.empty((self.n_kernels, times.shape[0]))
+        self._basis_rows(times, self.config.tau if tau is None else tau, rows)
+        return rows.T
+
+    def _basis_rows(self, t: FloatArray, tau: float, out: FloatArray) -> None:
+        """:meth:`basis` on non-decreasing ``t``, transposed: ``out`` (n_kernels, n_steps)."""
         if isinstance(self.config, OriginalDMP):
-            return np.asarray(
-                kernels.phase_kernels(gate, self.centres, self.widths) * gate[:, None]
-            )
-        dense = np.zeros((t.shape[0], self.n_kernels))
-        tau = self.config.tau if tau is None else tau
-        for batch in self._kernel_batches(t, tau, _even_step(t)):
+            gate = self.gate(t, tau)
+            out[...] = (kernels.phase_kernels(gate, self.centres, self.widths) * gate[:, None]).T
+            return
+        gate = systems.sigmoid_gate(
+            t, self.base_duration, self.config.gate_steepness, tau, sorted_times=True
+        )
+        batches = list(self._kernel_batches(t, tau, _even_step(t)))
+        if len(batches) > 1 or not isinstance(batches[0], kernels.UniformTiles):
+            out.fill(0.0)  # the general tiles write their own entries only
+        for batch in batches:
             rows = slice(batch.r0, batch.r0 + batch.n_rows)
-            batch.scatter(dense[rows], gate[rows] / batch.row_sums())
-        return dense
+            batch.scatter_rows(out[:, rows], gate[rows] / batch.row_sums())
 
     def time_kernels(self, t: FloatArray, tau: float | None = None) -> tuple[Any, FloatArray]:
         """Modified DMP only: banded kernels and row sums (:func:`kernels.time_kernels`)."""
