@@ -301,16 +301,24 @@ def _simulate_rows(
         z[:, 0], z[:, 1] = z0, x1[1]
         return y, z
     z = np.empty_like(y)
-    head = z[:, :-1]
-    np.multiply(y[:, 1:], 1.0 / phi[0, 1], out=head)
-    for coefficient, values in ((phi[0, 0], y[:, :-1]), (g0[0], u[:, :-1]), (g1[0], u[:, 1:])):
-        head -= (coefficient / phi[0, 1]) * values
+    for k0 in range(0, n_steps - 1, DERIVE_BLOCK):  # in blocks: small temporaries
+        k1 = min(n_steps - 1, k0 + DERIVE_BLOCK)
+        head = z[:, k0:k1]
+        np.multiply(y[:, k0 + 1 : k1 + 1], 1.0 / phi[0, 1], out=head)
+        for coefficient, values in (
+            (phi[0, 0], y[:, k0:k1]),
+            (g0[0], u[:, k0:k1]),
+            (g1[0], u[:, k0 + 1 : k1 + 1]),
+        ):
+            head -= (coefficient / phi[0, 1]) * values
     z[:, 0] = z0
     s[0], s[1], s[2], s[3] = y[:, -2], z[:, -2], u[:, -2], u[:, -1]  # the last step
     z[:, -1] = disc.first_step[1] @ s
     return y, z
 
 
+#: Samples per block when velocities are derived from positions (small temporaries).
+DERIVE_BLOCK = 1 << 15
 #: The blocked recurrence (:func:`_blocked`) is used for at least this many rows ...
 BLOCKED_MIN_ROWS = 16
 #: ... and at most this many samples (beyond, the filter is as fast and needs no set-up).

@@ -12,7 +12,6 @@ from scipy.special import expit
 from . import kernels
 from ._validation import FloatArray, as_vector, positive_float
 from .errors import DimensionMismatchError, InvalidParameterError
-from .kernels import IntArray
 from .primitive import ModifiedDMP, Primitive
 from .trajectory import Trajectory
 
@@ -21,6 +20,8 @@ __all__ = ["WEIGHT_MODES", "join", "join_simple"]
 WEIGHT_MODES = ("refit", "concatenate")
 #: Relative ridge of the refit's normal equations (guards kernels with little support).
 REFIT_RIDGE = 1e-10
+#: Samples per chunk of the refit (its temporaries stay a few MB however long the sequence).
+REFIT_CHUNK = 1 << 17
 
 
 def _check_sequence(primitives: Sequence[Primitive]) -> list[Primitive]:
@@ -160,63 +161,102 @@ def _refit_weights(items: list[Primitive], joined: Primitive) -> FloatArray:
     step = joined.dt
     total = joined.base_duration
     n_steps = max(2, round(total / step) + 1)
-    t = np.linspace(0.0, total, n_steps)
+    spacing = total / (n_steps - 1)
     durations = np.array([p.base_duration for p in items])
     ends = np.cumsum(durations)
-    part = np.clip(np.searchsorted(ends, t, side="right"), 0, len(items) - 1)
-    local_t = np.clip(t - (ends - durations)[part], 0.0, durations[part])
     n_per = np.array([p.n_kernels for p in items])
     own_widths = np.concatenate([p.widths for p in items])
     gap = 2.0 + 2.0 * kernels.BAND * float(own_widths.max())
-    x_block = part * gap + local_t / durations[part]
     centres_block = np.repeat(np.arange(len(items)) * gap, n_per) + np.concatenate(
         [p.centres for p in items]
     )
+    own_layout = kernels.KernelLayout(centres_block, own_widths)
     steepness = np.array([p.config.gate_steepness for p in items])  # type: ignore[union-attr]
     alpha_w = np.array([p.config.alpha_w for p in items])  # type: ignore[union-attr]
-    own_gate = alpha_w[part] * expit(-steepness[part] * (local_t - durations[part]))
     own_weights = np.concatenate([p.weights for p in items])
-    target = np.empty((n_steps, joined.n_dims))
-    for batch in kernels.kernel_tiles(x_block, centres_block, own_widths):
-        span = slice(batch.r0, batch.r0 + batch.n_rows)
-        sums = batch.rows_first(batch.psi.sum(axis=2))
-        own = batch.rows_first(np.matmul(batch.psi, own_weights[batch.kernel_index]))
-        target[span] = own * (own_gate[span] / sums)[:, None]
-    # normal equations of the joined basis, accumulated tile by tile in banded form; two
-    # kernels share rows only within the bandwidth of their bands
-    gate = joined.gate(t, 1.0)
     n_kernels = joined.n_kernels
-    lo, hi = kernels.band_rows(t / total, joined.centres, joined.widths)
-    partner = np.searchsorted(np.maximum.accumulate(hi), lo, side="right")
+    # two kernels share rows only when their bands overlap: the bandwidth of N
+    left, right = kernels.band_edges(joined.centres, joined.widths)
+    partner = np.searchsorted(np.maximum.accumulate(right), left, side="left")
     bandwidth = int(max(1, (np.arange(n_kernels) - partner).max()))
     rhs = np.zeros((n_kernels, joined.n_dims))
-    entries: list[tuple[IntArray, IntArray, FloatArray]] = []
+    # upper banded storage of the symmetric normal matrix: banded[u + i - j, j] = N[i, j]
+    banded = np.zeros((bandwidth + 1, n_kernels))
+    # chunks of samples, so that no temporary is as long as the whole sequence
+    for c0 in range(0, n_steps, REFIT_CHUNK):
+        t = np.arange(c0, min(n_steps, c0 + REFIT_CHUNK), dtype=np.float64) * spacing
+        if c0 + t.shape[0] == n_steps:
+            t[-1] = total
+        target = _own_forcing(t, ends, durations, gap, steepness, alpha_w, own_layout, own_weights)
+        _accumulate_normal_equations(joined, t, target, bandwidth, banded, rhs)
+    banded[bandwidth] += REFIT_RIDGE * float(banded[bandwidth].mean())
+    return np.asarray(linalg.solveh_banded(banded, rhs)).reshape(joined.weights.shape)
+
+
+def _own_forcing(
+    t: FloatArray,
+    ends: FloatArray,
+    durations: FloatArray,
+    gap: float,
+    steepness: FloatArray,
+    alpha_w: FloatArray,
+    layout: kernels.KernelLayout,
+    weights: FloatArray,
+) -> FloatArray:
+    """Each part's own forcing at the joined times ``t`` (the refit's target), (n, n_dims).
+
+    Part j's kernels sit on their own copy of normalised time, ``j * gap + t_local / T_j``
+    (``layout``), far enough apart that parts never meet: each is normalised alone.
+    """
+    part = np.clip(np.searchsorted(ends, t, side="right"), 0, ends.shape[0] - 1)
+    local_t = np.clip(t - (ends - durations)[part], 0.0, durations[part])
+    x_block = part * gap + local_t / durations[part]
+    own_gate = alpha_w[part] * expit(-steepness[part] * (local_t - durations[part]))
+    target = np.empty((t.shape[0], weights.shape[1]))
+    for batch in layout.tiles(x_block):
+        span = slice(batch.r0, batch.r0 + batch.n_rows)
+        sums = batch.rows_first(batch.psi.sum(axis=2))
+        own = batch.rows_first(np.matmul(batch.psi, weights[batch.kernel_index]))
+        target[span] = own * (own_gate[span] / sums)[:, None]
+    return target
+
+
+def _accumulate_normal_equations(
+    joined: Primitive,
+    t: FloatArray,
+    target: FloatArray,
+    bandwidth: int,
+    banded: FloatArray,
+    rhs: FloatArray,
+) -> None:
+    """Add the rows ``t`` of the joined basis to the banded normal equations, in place.
+
+    ``banded`` (bandwidth + 1, n_kernels) is the upper banded storage of ``B^T B`` and
+    ``rhs`` (n_kernels, n_dims) ``B^T target``; tile by tile, each tile's dense Gram goes
+    into the band diagonal by diagonal.
+    """
+    gate = joined.gate(t, 1.0)
     for batch in joined.kernel_tiles(t, 1.0):
         span = slice(batch.r0, batch.r0 + batch.n_rows)
         psi = batch.psi
         psi *= batch.tiled(gate[span])[:, :, None] / psi.sum(axis=2, keepdims=True)
         index = batch.kernel_index
+        # kernels of a batch are consecutive: add into their span of the rows of N
+        low = int(index[0, 0])
+        n_span = int(index[-1, -1]) - low + 1
+        local = index - low
         # padding rows have zero gate weight, so they add nothing
         products = np.matmul(psi.transpose(0, 2, 1), batch.tiled(target[span]))
-        for d in range(joined.n_dims):
-            rhs[:, d] += np.bincount(
-                index.ravel(), weights=products[:, :, d].ravel(), minlength=n_kernels
+        for d in range(rhs.shape[1]):
+            rhs[low : low + n_span, d] += np.bincount(
+                local.ravel(), weights=products[:, :, d].ravel(), minlength=n_span
             )
-        gram = np.matmul(psi.transpose(0, 2, 1), psi)
-        width = psi.shape[2]
-        a, b = np.triu_indices(width)
-        near = b - a <= bandwidth
-        a, b = a[near], b[near]
-        entries.append((index[:, a].ravel(), index[:, b].ravel(), gram[:, a, b].ravel()))
-    rows = np.concatenate([e[0] for e in entries])
-    cols = np.concatenate([e[1] for e in entries])
-    data = np.concatenate([e[2] for e in entries])
-    # upper banded storage of a symmetric matrix: banded[u + i - j, j] = A[i, j]
-    flat = (bandwidth + rows - cols) * n_kernels + cols  # blocks overlap: entries add up
-    banded = np.bincount(flat, weights=data, minlength=(bandwidth + 1) * n_kernels)
-    banded = banded.reshape(bandwidth + 1, n_kernels)
-    banded[bandwidth] += REFIT_RIDGE * float(banded[bandwidth].mean())
-    return np.asarray(linalg.solveh_banded(banded, rhs)).reshape(joined.weights.shape)
+        gram = np.matmul(psi.transpose(0, 2, 1), psi)  # each tile's kernels, (n_tiles, w, w)
+        for d in range(min(psi.shape[2], bandwidth + 1)):  # diagonal d: N[i, i + d]
+            values = np.diagonal(gram, offset=d, axis1=1, axis2=2)
+            banded[bandwidth - d, low : low + n_span] += np.bincount(
+                local[:, d:].ravel(), weights=values.ravel(), minlength=n_span
+            )
 
 
 def join_simple(

@@ -29,6 +29,7 @@ __all__ = [
     "KernelLayout",
     "KernelTiles",
     "UniformTiles",
+    "band_edges",
     "band_rows",
     "default_sigma",
     "kernel_tiles",
@@ -235,13 +236,13 @@ def band_rows(x: FloatArray, centres: FloatArray, sigmas: FloatArray) -> tuple[I
     The band is ``BAND`` widths about the centre, and at least up to the neighbouring
     centres; the first kernel's reaches every row before it, the last one's every row after.
     """
-    left, right = _band_edges(centres, sigmas)
+    left, right = band_edges(centres, sigmas)
     lo = np.searchsorted(x, left, side="left")
     hi = np.searchsorted(x, right, side="right")
     return lo, hi
 
 
-def _band_edges(centres: FloatArray, sigmas: FloatArray) -> tuple[FloatArray, FloatArray]:
+def band_edges(centres: FloatArray, sigmas: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Normalised times where each kernel's band begins and ends (see :func:`band_rows`)."""
     reach = BAND * sigmas
     gaps = np.diff(centres)
@@ -282,7 +283,7 @@ class KernelLayout:
             if self.n_kernels > 1
             else 0.0
         )
-        self.left, self.right = _band_edges(centres, sigmas)
+        self.left, self.right = band_edges(centres, sigmas)
         # first kernel whose band ends at or after x / last that begins by x: binary searches
         self._ends_by = np.maximum.accumulate(self.right)
         self._begins_from = np.minimum.accumulate(self.left[::-1])[::-1]
@@ -379,7 +380,9 @@ class KernelLayout:
         if n_steps == 0:
             return
         shift = self.needs_shift(x)
-        rows = max(1, -(-n_steps // n_kernels))
+        # about as many rows per tile as lie between neighbouring centres on this stretch
+        local = np.searchsorted(self.centres, (x[0], x[-1]))
+        rows = max(1, -(-n_steps // max(1, int(local[1] - local[0]))))
         n_tiles = -(-n_steps // rows)
         if n_tiles * rows == n_steps:
             tiles_x = x.reshape(n_tiles, rows)

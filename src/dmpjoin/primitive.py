@@ -29,7 +29,8 @@ DEFAULT_GATE_STEEPNESS = 100.0
 #: Forcing terms of up to this many samples are cached per rollout grid (a few per
 #: primitive), so repeated rollouts with new start, goal or start velocity reuse them.
 FORCING_CACHE_STEPS = 200_000
-#: Rows per block of the element-wise work in a rollout (keeps it in cache).
+#: Samples per block of the element-wise work in a rollout and of the kernel evaluation
+#: (keeps temporaries small and in cache however long the sequence).
 ROW_BLOCK = 1 << 15
 FORCING_CACHE_SIZE = 4
 #: Values a primitive derives from its fields on first use (dropped by ``_replace_trusted``).
@@ -553,11 +554,12 @@ class Primitive:
                 inside = 0
             else:
                 yield fast
-        if inside < t.shape[0]:
-            x = t[inside:] * (1.0 / end)
+        # in chunks of samples, so that no temporary is as long as a long sequence
+        for c0 in range(inside, t.shape[0], ROW_BLOCK):
+            x = t[c0 : c0 + ROW_BLOCK] * (1.0 / end)
             np.minimum(x, 1.0, out=x)
             for batch in layout.tiles(x):
-                yield batch._replace(r0=batch.r0 + inside)
+                yield batch._replace(r0=batch.r0 + c0)
 
     # ------------------------------------------------------------------ generalisation
     def moved(self, start: ArrayLike | None = None, goal: ArrayLike | None = None) -> Primitive:
