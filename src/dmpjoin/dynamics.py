@@ -76,20 +76,25 @@ class Discretisation:
         return np.column_stack([self.phi, self.g0, self.g1])
 
     @functools.cached_property
-    def position_filter_state(self) -> FloatArray:
-        """Map from ``s = (y0, z0, u[0], u[1])`` to the position filter's initial state.
+    def filter_states(self) -> FloatArray:
+        """Maps from ``s = (y0, z0, u[0], u[1])`` to each state component's filter state.
 
-        Shape (2, 4). The filter runs from k = 0 with zero inputs before it; its state is
-        that of the outputs ``y[-1]``, ``y[-2]`` for which the recurrence gives ``x[0]``
-        and ``x[1]`` (transposed direct form II). Every term is linear in ``s``. Needs a
-        non-singular ``Phi`` (``det != 0``).
+        Shape (2, 2, 4): ``[component] @ s`` starts the filter of ``y`` (0) or ``z`` (1).
+        It runs from k = 0 with zero inputs before it; its state is that of the outputs
+        ``x[-1]``, ``x[-2]`` for which the recurrence gives ``x[0]`` and ``x[1]``
+        (transposed direct form II). Every term is linear in ``s``. Needs a non-singular
+        ``Phi`` (``det != 0``).
         """
         numerators, a, tr, det = self.filter_coefficients
-        b = numerators[:, 0]
-        e_y0, e_u0, e_u1 = np.eye(4)[0], np.eye(4)[2], np.eye(4)[3]
-        y_m1 = (tr * e_y0 + b[0] * e_u1 + b[1] * e_u0 - self.first_step[0]) / det
-        y_m2 = (tr * y_m1 + b[0] * e_u0 - e_y0) / det
-        return np.stack([-a[1] * y_m1 - a[2] * y_m2, -a[2] * y_m1])
+        e_u0, e_u1 = np.eye(4)[2], np.eye(4)[3]
+        states = np.empty((2, 2, 4))
+        for component in (0, 1):
+            b = numerators[:, component]
+            e_x0 = np.eye(4)[component]
+            x_m1 = (tr * e_x0 + b[0] * e_u1 + b[1] * e_u0 - self.first_step[component]) / det
+            x_m2 = (tr * x_m1 + b[0] * e_u0 - e_x0) / det
+            states[component] = np.stack([-a[1] * x_m1 - a[2] * x_m2, -a[2] * x_m1])
+        return states
 
 
 def euler_max_step(alpha_z: float, beta_z: float, tau: float = 1.0) -> float:
@@ -251,8 +256,7 @@ def simulate_rows(
     ``x[k] = tr x[k-1] - det x[k-2] + N2 u[k] + N1 u[k-1] + N0 u[k-2]`` with
     ``N2 = G1``, ``N1 = G0 + (Phi - tr I) G1`` and ``N0 = (Phi - tr I) G0``: a
     second-order IIR filter (compiled, along each row) whose state is set from ``x[0]``
-    and ``x[1]``. The velocity follows from consecutive positions,
-    ``z[k] = (y[k+1] - Phi00 y[k] - G0_0 u[k] - G1_0 u[k+1]) / Phi01``.
+    and ``x[1]``; one pass for ``y``, one for ``z``.
     """
     n_cols, n_steps = u.shape
     if out is not None and n_cols >= BLOCKED_MIN_ROWS and 2 <= n_steps <= BLOCKED_MAX_STEPS:
@@ -287,38 +291,18 @@ def _simulate_rows(
     s[2], s[3] = u[:, 0], u[:, 1]
     x1 = disc.first_step @ s
     numerators, a, _, det = disc.filter_coefficients
-    phi, g0, g1 = disc.phi, disc.g0, disc.g1
-    b = numerators[:, 0]
-    if abs(det) > 1e-12:
-        y = _filter(b, a, u, s.T @ disc.position_filter_state.T)
-    else:  # a singular step matrix (Euler at h alpha_z = 1): start the filter at k = 2
-        y = _filter_from_two(b, a, u, y0, x1[0])
-    y[:, 0], y[:, 1] = y0, x1[0]
-    if not velocity:
-        return y, None
-    if abs(phi[0, 1]) <= 1e-12 * max(abs(phi[0, 0]), 1.0):  # z does not show in y: filter it
-        z = _filter_from_two(numerators[:, 1], a, u, z0, x1[1])
-        z[:, 0], z[:, 1] = z0, x1[1]
-        return y, z
-    z = np.empty_like(y)
-    for k0 in range(0, n_steps - 1, DERIVE_BLOCK):  # in blocks: small temporaries
-        k1 = min(n_steps - 1, k0 + DERIVE_BLOCK)
-        head = z[:, k0:k1]
-        np.multiply(y[:, k0 + 1 : k1 + 1], 1.0 / phi[0, 1], out=head)
-        for coefficient, values in (
-            (phi[0, 0], y[:, k0:k1]),
-            (g0[0], u[:, k0:k1]),
-            (g1[0], u[:, k0 + 1 : k1 + 1]),
-        ):
-            head -= (coefficient / phi[0, 1]) * values
-    z[:, 0] = z0
-    s[0], s[1], s[2], s[3] = y[:, -2], z[:, -2], u[:, -2], u[:, -1]  # the last step
-    z[:, -1] = disc.first_step[1] @ s
-    return y, z
+    outputs: list[FloatArray] = []
+    for component in (0, 1) if velocity else (0,):
+        b = numerators[:, component]
+        if abs(det) > 1e-12:
+            out = _filter(b, a, u, s.T @ disc.filter_states[component].T)
+        else:  # a singular step matrix (Euler at h alpha_z = 1): start the filter at k = 2
+            out = _filter_from_two(b, a, u, s[component], x1[component])
+        out[:, 0], out[:, 1] = s[component], x1[component]
+        outputs.append(out)
+    return outputs[0], (outputs[1] if velocity else None)
 
 
-#: Samples per block when velocities are derived from positions (small temporaries).
-DERIVE_BLOCK = 1 << 15
 #: The blocked recurrence (:func:`_blocked`) is used for at least this many rows ...
 BLOCKED_MIN_ROWS = 16
 #: ... and at most this many samples (beyond, the filter is as fast and needs no set-up).

@@ -490,16 +490,26 @@ class Primitive:
         return self._forcing_rows(times, tau, alpha_w, _even_step(times)).T
 
     def _forcing_rows(
-        self, t: FloatArray, tau: float, alpha_w: float | None, step: float | None = None
+        self,
+        t: FloatArray,
+        tau: float,
+        alpha_w: float | None,
+        step: float | None = None,
+        out: FloatArray | None = None,
     ) -> FloatArray:
         """:meth:`forcing` on non-decreasing times, a row per dimension: (n_dims, n_steps).
 
-        ``step``: the times are evenly spaced by it (the fast kernel evaluation).
+        ``step``: the times are evenly spaced by it (the fast kernel evaluation); ``out``:
+        where to write it.
         """
         if isinstance(self.config, OriginalDMP):
             gate = self.gate(t, tau)
             psi = kernels.phase_kernels(gate, self.centres, self.widths)
-            return np.ascontiguousarray((gate[:, None] * (psi @ self.weights)).T)
+            values = (gate[:, None] * (psi @ self.weights)).T
+            if out is None:
+                return np.ascontiguousarray(values)
+            out[...] = values
+            return out
         gate = systems.sigmoid_gate(
             t, self.base_duration, self.config.gate_steepness, tau, sorted_times=True
         )
@@ -510,7 +520,7 @@ class Primitive:
         if weights is None:
             weights = np.concatenate([self.weights, np.ones((self.n_kernels, 1))], axis=1)
             self.__dict__["_weights_and_ones"] = weights
-        f = np.empty((n_dims, t.shape[0]))
+        f = np.empty((n_dims, t.shape[0])) if out is None else out
         gate *= scale
         for batch in self._kernel_batches(t, tau, step):
             sums = batch.weighted_sums(weights).T
@@ -653,13 +663,16 @@ class Primitive:
         t = np.arange(n_steps, dtype=np.float64)
         t *= total / (n_steps - 1)
         t[-1] = total
-        forcing = self._grid_forcing(t, tau_run, alpha_w)
+        # long grids are not cached: their forcing is computed into the integration's input
+        forcing = (
+            self._grid_forcing(t, tau_run, alpha_w) if n_steps <= FORCING_CACHE_STEPS else None
+        )
         moved = self.moved(start, goal)
         if start_velocity is None:
             z0 = self.config.tau * self.start_velocity
         else:
             z0 = tau_run * as_vector(start_velocity, self.n_dims, "start_velocity")
-        return moved._integrate(t, tau_run, z0, integrator, forcing)
+        return moved._integrate(t, tau_run, z0, integrator, forcing, alpha_w)
 
     def _grid_forcing(self, t: FloatArray, tau: float, alpha_w: float | None) -> FloatArray:
         """The forcing term on a rollout grid, (n_dims, n_steps), cached per grid.
@@ -686,8 +699,10 @@ class Primitive:
         tau: float,
         z0: FloatArray,
         integrator: str | None,
-        f: FloatArray,
+        f: FloatArray | None,
+        alpha_w: float | None = None,
     ) -> Trajectory:
+        """Integrate on the even grid ``t``; ``f`` the forcing rows, or None to compute them."""
         cfg = self.config
         assert cfg.beta_z is not None
         disc = discretise(
@@ -697,7 +712,16 @@ class Primitive:
         n_steps = t.shape[0]
         # a row per dimension: the element-wise work runs along time
         u = np.empty((self.n_dims, n_steps))
-        if self.n_segments == 1 and isinstance(cfg, ModifiedDMP):
+        if f is None:  # the forcing goes straight into u, and u += gain * r below
+            self._forcing_rows(t, tau, alpha_w, float(t[1] - t[0]), out=u)
+            f = u
+        if f is u:
+            for a in range(0, n_steps, ROW_BLOCK):
+                b = min(n_steps, a + ROW_BLOCK)
+                block = self.goal_function(t[a:b], tau).T
+                block *= gain
+                u[:, a:b] += block
+        elif self.n_segments == 1 and isinstance(cfg, ModifiedDMP):
             # Eq. 7: r = s + x (g - s), x = min(t / (tau T), 1); u = alpha_z beta_z r + f
             x = t * (1.0 / (tau * self.base_duration))
             np.minimum(x, 1.0, out=x)
