@@ -93,8 +93,9 @@ def sigmoid_gate(
     if sorted_times:
         start = int(np.searchsorted(t, tau * (duration - GATE_SATURATION / steepness)))
     gate = np.ones(t.shape[0])
-    z = t[start:] * (-steepness / tau)
-    z += steepness * duration
+    z = t[start:] / tau
+    z -= duration
+    z *= -steepness
     expit(z, out=gate[start:])
     return gate
 
