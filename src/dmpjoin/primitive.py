@@ -510,9 +510,6 @@ class Primitive:
                 return np.ascontiguousarray(values)
             out[...] = values
             return out
-        gate = systems.sigmoid_gate(
-            t, self.base_duration, self.config.gate_steepness, tau, sorted_times=True
-        )
         scale = self.config.alpha_w if alpha_w is None else alpha_w
         n_dims = self.n_dims
         # one product per tile gives sum_i psi_i w_i and, from a column of ones, sum_i psi_i
@@ -521,12 +518,15 @@ class Primitive:
             weights = np.concatenate([self.weights, np.ones((self.n_kernels, 1))], axis=1)
             self.__dict__["_weights_and_ones"] = weights
         f = np.empty((n_dims, t.shape[0])) if out is None else out
-        gate *= scale
         for batch in self._kernel_batches(t, tau, step):
             sums = batch.weighted_sums(weights).T
             rows = slice(batch.r0, batch.r0 + batch.n_rows)
-            gate[rows] /= sums[n_dims]
-            np.multiply(sums[:n_dims], gate[rows], out=f[:, rows])
+            gate = systems.sigmoid_gate(
+                t[rows], self.base_duration, self.config.gate_steepness, tau, sorted_times=True
+            )
+            gate *= scale
+            gate /= sums[n_dims]
+            np.multiply(sums[:n_dims], gate, out=f[:, rows])
         return f
 
     def kernel_tiles(
