@@ -178,14 +178,36 @@ def test_uncached_rollout_equals_the_cached_one(modified: Primitive, monkeypatch
     np.testing.assert_allclose(fresh.ydd, cached.ydd, rtol=1e-12, atol=1e-9)
 
 
-def test_long_rollout_blocks_equal_one_block(joined: Primitive, monkeypatch) -> None:
-    whole = joined.rollout(extra_time=0.1)
+@pytest.mark.parametrize("integrator", ["exact", "euler"])
+def test_long_rollout_blocks_equal_one_block(
+    joined: Primitive, monkeypatch: pytest.MonkeyPatch, integrator: str
+) -> None:
+    whole = joined.rollout(extra_time=0.1, integrator=integrator)
     monkeypatch.setattr(primitive, "ROW_BLOCK", 64)
-    blocked = dataclass_copy(joined).rollout(extra_time=0.1)
+    monkeypatch.setattr(primitive, "FORCING_CACHE_STEPS", 10)  # as for a long sequence
+    calls = []
+    streamed = primitive.Primitive._integrate_in_blocks
+    monkeypatch.setattr(
+        primitive.Primitive,
+        "_integrate_in_blocks",
+        lambda self, *args: calls.append(1) or streamed(self, *args),
+    )
+    blocked = dataclass_copy(joined).rollout(extra_time=0.1, integrator=integrator)
+    assert calls  # the block-by-block path ran
     # other tiles hold other kernels beyond the band: the band's truncation, ~1e-11 here
     scale = np.abs(whole.y).max()
     np.testing.assert_allclose(blocked.y, whole.y, rtol=0, atol=1e-9 * scale)
     np.testing.assert_allclose(blocked.yd, whole.yd, rtol=0, atol=1e-8 * np.abs(whole.yd).max())
+
+
+def test_singular_step_falls_back_from_blocks(modified: Primitive, monkeypatch) -> None:
+    # Euler at h alpha_z = 1 has a singular step matrix: no filter state to carry
+    dt = 1.0 / 25.0
+    whole = modified.rollout(dt=dt, integrator="euler", extra_time=2.0)
+    monkeypatch.setattr(primitive, "ROW_BLOCK", 8)
+    monkeypatch.setattr(primitive, "FORCING_CACHE_STEPS", 4)
+    fallback = dataclass_copy(modified).rollout(dt=dt, integrator="euler", extra_time=2.0)
+    np.testing.assert_allclose(fallback.y, whole.y, rtol=0, atol=1e-10)
 
 
 def test_derived_values_follow_new_weights(modified: Primitive) -> None:

@@ -32,6 +32,7 @@ from .errors import InvalidParameterError, UnstableStepError
 __all__ = [
     "INTEGRATORS",
     "Discretisation",
+    "FilterStream",
     "discretise",
     "euler_max_step",
     "response_peak_time",
@@ -301,6 +302,55 @@ def _simulate_rows(
         out[:, 0], out[:, 1] = s[component], x1[component]
         outputs.append(out)
     return outputs[0], (outputs[1] if velocity else None)
+
+
+class FilterStream:
+    """The recurrence over consecutive blocks of input, its filter state carried along.
+
+    For long rollouts: each block of input is filtered while it is in cache, and nothing
+    as long as the whole sequence is needed but the outputs. The first block must hold at
+    least two samples. Needs a non-singular ``Phi`` (see :meth:`create`).
+    """
+
+    def __init__(
+        self, disc: Discretisation, y0: FloatArray, z0: FloatArray, first: FloatArray
+    ) -> None:
+        n_cols = first.shape[0]
+        s = np.empty((4, n_cols))
+        s[0], s[1] = y0, z0
+        s[2], s[3] = first[:, 0], first[:, 1]
+        self._head = np.stack([s[:2], (disc.first_step @ s)])  # x[0], x[1]: (2, 2, n_cols)
+        numerators, self._a, _, _ = disc.filter_coefficients
+        self._b = (numerators[:, 0], numerators[:, 1])
+        self._state = [np.ascontiguousarray(s.T @ disc.filter_states[c].T) for c in (0, 1)]
+        self._started = False
+
+    @classmethod
+    def create(
+        cls, disc: Discretisation, y0: FloatArray, z0: FloatArray, first: FloatArray
+    ) -> FilterStream | None:
+        """A stream, or None when the step matrix is singular (use :func:`simulate_rows`)."""
+        if abs(disc.filter_coefficients[3]) <= 1e-12:
+            return None
+        return cls(disc, y0, z0, first)
+
+    def run(self, u: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Positions and scaled velocities for the next block ``u`` (n_cols, n_block)."""
+        outputs = []
+        for component in (0, 1):
+            if _LINEAR_FILTER is not None:
+                out, self._state[component] = _LINEAR_FILTER(
+                    self._b[component], self._a, u, -1, self._state[component]
+                )
+            else:  # pragma: no cover - a scipy without it
+                out, self._state[component] = signal.lfilter(
+                    self._b[component], self._a, u, axis=-1, zi=self._state[component]
+                )
+            if not self._started:
+                out[:, 0], out[:, 1] = self._head[0, component], self._head[1, component]
+            outputs.append(np.asarray(out))
+        self._started = True
+        return outputs[0], outputs[1]
 
 
 #: The blocked recurrence (:func:`_blocked`) is used for at least this many rows ...

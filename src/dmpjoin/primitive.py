@@ -14,7 +14,8 @@ from numpy.typing import ArrayLike
 
 from . import kernels, systems
 from ._validation import FloatArray, as_float_array, as_vector, fields_equal, frozen, positive_float
-from .dynamics import INTEGRATORS, discretise, simulate_rows
+from ._workspace import scratch
+from .dynamics import INTEGRATORS, Discretisation, FilterStream, discretise, simulate_rows
 from .errors import InvalidParameterError, ShapeMismatchError
 from .trajectory import Trajectory
 
@@ -711,6 +712,10 @@ class Primitive:
         gain = cfg.alpha_z * cfg.beta_z
         n_steps = t.shape[0]
         # a row per dimension: the element-wise work runs along time
+        if f is None and n_steps > ROW_BLOCK:
+            streamed = self._integrate_in_blocks(t, tau, z0, disc, alpha_w)
+            if streamed is not None:
+                return streamed
         u = np.empty((self.n_dims, n_steps))
         if f is None:  # the forcing goes straight into u, and u += gain * r below
             self._forcing_rows(t, tau, alpha_w, float(t[1] - t[0]), out=u)
@@ -746,8 +751,50 @@ class Primitive:
             block -= cfg.alpha_z * z[:, a:b]
         ydd *= 1.0 / tau**2
         z *= 1.0 / tau
-        junctions = (
-            NO_JUNCTIONS if self.n_segments == 1 else tau * np.cumsum(self.segment_durations)[:-1]
-        )
         # made here and handed over read-only: time-first views of the rows, no copies
-        return Trajectory._trusted(t, y.T, z.T, ydd.T, junctions)
+        return Trajectory._trusted(t, y.T, z.T, ydd.T, self._junction_times(tau))
+
+    def _junction_times(self, tau: float) -> FloatArray:
+        if self.n_segments == 1:
+            return NO_JUNCTIONS
+        return np.asarray(tau * np.cumsum(self.segment_durations)[:-1])
+
+    def _integrate_in_blocks(
+        self,
+        t: FloatArray,
+        tau: float,
+        z0: FloatArray,
+        disc: Discretisation,
+        alpha_w: float | None,
+    ) -> Trajectory | None:
+        """:meth:`_integrate` for a long grid, ``ROW_BLOCK`` samples at a time.
+
+        Forcing, input, filter and acceleration of each block are computed while it is in
+        cache (the filter's state carried from block to block), so only the outputs are as
+        long as the sequence. None when the step matrix is singular.
+        """
+        cfg = self.config
+        assert cfg.beta_z is not None
+        gain = cfg.alpha_z * cfg.beta_z
+        n_steps, n_dims = t.shape[0], self.n_dims
+        step = float(t[1] - t[0])
+        y, z, ydd = (np.empty((n_dims, n_steps)) for _ in range(3))
+        u = scratch("rollout_input", (n_dims, ROW_BLOCK))
+        stream: FilterStream | None = None
+        for a in range(0, n_steps, ROW_BLOCK):
+            b = min(n_steps, a + ROW_BLOCK)
+            block = u[:, : b - a]
+            self._forcing_rows(t[a:b], tau, alpha_w, step, out=block)
+            block += gain * self.goal_function(t[a:b], tau).T
+            if stream is None:
+                stream = FilterStream.create(disc, self.start, z0, block[:, :2])
+                if stream is None:
+                    return None
+            y_block, z_block = stream.run(block)
+            y[:, a:b], z[:, a:b] = y_block, z_block
+            # Eq. 1 solved for the acceleration: (u - alpha_z beta_z y - alpha_z z) / tau^2
+            block -= gain * y_block
+            block -= cfg.alpha_z * z_block
+            np.multiply(block, 1.0 / tau**2, out=ydd[:, a:b])
+        z *= 1.0 / tau
+        return Trajectory._trusted(t, y.T, z.T, ydd.T, self._junction_times(tau))
