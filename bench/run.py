@@ -94,9 +94,9 @@ def join_costs(repeats: int, big: int) -> tuple[float, float]:
     def join_and_roll(count: int) -> None:
         join([library[i % len(library)] for i in range(count)]).rollout()
 
-    return best_of(lambda: join_and_roll(1000), repeats), best_of(
-        lambda: join_and_roll(big), max(1, repeats // 2)
-    )
+    # the same number of calls for both sizes (best of), so neither gets a kinder minimum
+    calls = max(1, repeats // 2 + 1)
+    return best_of(lambda: join_and_roll(1000), calls), best_of(lambda: join_and_roll(big), calls)
 
 
 def join_growth_memory_kept(repeats: int, big: int) -> float | None:

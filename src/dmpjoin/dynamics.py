@@ -4,8 +4,9 @@ With state ``x = (y, z)`` per dimension and input ``u(t) = alpha_z beta_z r(t) +
 Eqs. 1–2 read ``tau xdot = A x + B u`` with ``A = [[0, 1], [-alpha_z beta_z, -alpha_z]]``
 and ``B = [0, 1]``. Because ``r`` and ``f`` depend on time only, a rollout is a linear
 recurrence ``x[k+1] = Phi x[k] + G0 u[k] + G1 u[k+1]``, evaluated here as a
-second-order IIR filter in compiled code (``scipy.signal.lfilter``): no Python loop
-over steps, dimensions or kernels.
+second-order IIR filter in compiled code (scipy's ``lfilter`` routine) for a few rows,
+or as blocked matrix products for many rows (learning's kernel responses): no Python
+loop over steps, dimensions or kernels.
 
 Integrators
 -----------
