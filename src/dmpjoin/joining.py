@@ -215,9 +215,8 @@ def _own_forcing(
     target = np.empty((t.shape[0], weights.shape[1]))
     for batch in layout.tiles(x_block):
         span = slice(batch.r0, batch.r0 + batch.n_rows)
-        sums = batch.rows_first(batch.psi.sum(axis=2))
-        own = batch.rows_first(np.matmul(batch.psi, weights[batch.kernel_index]))
-        target[span] = own * (own_gate[span] / sums)[:, None]
+        own = batch.weighted_sums(weights)
+        target[span] = own * (own_gate[span] / batch.row_sums())[:, None]
     return target
 
 
