@@ -149,6 +149,19 @@ def test_scratch_reuses_one_buffer_per_name_and_grows() -> None:
     assert not np.shares_memory(huge, bigger)
 
 
+def test_large_outputs_are_ordinary_arrays(monkeypatch: pytest.MonkeyPatch) -> None:
+    small = _workspace.output_array((3, 4))
+    assert small.shape == (3, 4) and small.flags.writeable
+    monkeypatch.setattr(_workspace, "LARGE_OUTPUT_BYTES", 64)
+    large = _workspace.output_array((100, 3))
+    other = _workspace.output_array((100, 3))
+    assert large.shape == (100, 3) and large.dtype == np.float64 and large.flags.writeable
+    large[...] = 1.5
+    other[...] = -2.0
+    assert not np.shares_memory(large, other)
+    np.testing.assert_array_equal(large.T @ np.ones(100), np.full(3, 150.0))
+
+
 def test_fits_in_a_row_do_not_share_results(demo: Demonstration, long_demo: Demonstration) -> None:
     # learning uses scratch space; what it returns must not point into it
     first = fit(demo, ModifiedDMP(n_kernels=30))
@@ -185,6 +198,7 @@ def test_long_rollout_blocks_equal_one_block(
     whole = joined.rollout(extra_time=0.1, integrator=integrator)
     monkeypatch.setattr(primitive, "ROW_BLOCK", 64)
     monkeypatch.setattr(primitive, "FORCING_CACHE_STEPS", 10)  # as for a long sequence
+    monkeypatch.setattr(_workspace, "LARGE_OUTPUT_BYTES", 0)  # outputs as memory maps
     calls = []
     streamed = primitive.Primitive._integrate_in_blocks
     monkeypatch.setattr(

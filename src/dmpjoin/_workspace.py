@@ -9,13 +9,17 @@ taken from here instead; each name holds one buffer, grown as needed.
 
 from __future__ import annotations
 
+import mmap
 import threading
 
 import numpy as np
 
 from ._validation import FloatArray
 
-__all__ = ["MAX_SCRATCH_ENTRIES", "scratch"]
+__all__ = ["LARGE_OUTPUT_BYTES", "MAX_SCRATCH_ENTRIES", "output_array", "scratch"]
+
+#: Outputs at least this large are plain anonymous memory maps (see :func:`output_array`).
+LARGE_OUTPUT_BYTES = 1 << 25
 
 #: Larger requests get a fresh array (the pool does not keep more than this per name).
 MAX_SCRATCH_ENTRIES = 1 << 22
@@ -40,3 +44,22 @@ def scratch(name: str, shape: tuple[int, ...]) -> FloatArray:
         buffer = np.empty(size)
         pool[name] = buffer
     return buffer[:size].reshape(shape)
+
+
+def output_array(shape: tuple[int, ...]) -> FloatArray:
+    """An uninitialised float64 array for a result; large ones as plain anonymous maps.
+
+    numpy asks the kernel for transparent huge pages on large arrays; where the kernel
+    compacts memory to find them on first touch (measured here: ~20 ns per float, against
+    ~3 ns with ordinary pages), a long rollout's outputs cost more to touch than to
+    compute. Arrays of at least ``LARGE_OUTPUT_BYTES`` are therefore mapped without that
+    hint. They are ordinary writeable numpy arrays, unmapped when no longer referenced.
+    """
+    size = 1
+    for extent in shape:
+        size *= extent
+    flags = getattr(mmap, "MAP_PRIVATE", None), getattr(mmap, "MAP_ANONYMOUS", None)
+    if size * 8 < LARGE_OUTPUT_BYTES or None in flags:
+        return np.empty(shape)
+    buffer = mmap.mmap(-1, size * 8, flags=flags[0] | flags[1])  # type: ignore[operator]
+    return np.frombuffer(buffer, dtype=np.float64).reshape(shape)

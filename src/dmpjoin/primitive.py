@@ -14,7 +14,7 @@ from numpy.typing import ArrayLike
 
 from . import kernels, systems
 from ._validation import FloatArray, as_float_array, as_vector, fields_equal, frozen, positive_float
-from ._workspace import scratch
+from ._workspace import output_array, scratch
 from .dynamics import INTEGRATORS, Discretisation, FilterStream, discretise, simulate_rows
 from .errors import InvalidParameterError, ShapeMismatchError
 from .trajectory import Trajectory
@@ -37,6 +37,21 @@ FORCING_CACHE_SIZE = 4
 #: Values a primitive derives from its fields on first use (dropped by ``_replace_trusted``).
 DERIVED = ("_weights_and_ones", "_kernel_layout", "base_duration")
 NO_JUNCTIONS = frozen(np.zeros(0))
+
+
+def _even_grid(n_steps: int, total: float) -> FloatArray:
+    """``linspace(0, total, n_steps)`` as ``arange * step``, the last sample exactly ``total``."""
+    spacing = total / (n_steps - 1)
+    if n_steps <= ROW_BLOCK:
+        t = np.arange(n_steps, dtype=np.float64)
+        t *= spacing
+    else:  # a long grid goes into its output array block by block
+        t = output_array((n_steps,))
+        for a in range(0, n_steps, ROW_BLOCK):
+            b = min(n_steps, a + ROW_BLOCK)
+            np.multiply(np.arange(a, b, dtype=np.float64), spacing, out=t[a:b])
+    t[-1] = total
+    return t
 
 
 def _even_step(t: FloatArray) -> float | None:
@@ -661,9 +676,7 @@ class Primitive:
         total = tau_run * self.base_duration + extra
         # the whole number of steps that keeps every step <= dt (1e-9: rounding slack)
         n_steps = max(2, math.ceil(total / step - 1e-9) + 1)
-        t = np.arange(n_steps, dtype=np.float64)
-        t *= total / (n_steps - 1)
-        t[-1] = total
+        t = _even_grid(n_steps, total)
         # long grids are not cached: their forcing is computed into the integration's input
         forcing = (
             self._grid_forcing(t, tau_run, alpha_w) if n_steps <= FORCING_CACHE_STEPS else None
@@ -778,7 +791,7 @@ class Primitive:
         gain = cfg.alpha_z * cfg.beta_z
         n_steps, n_dims = t.shape[0], self.n_dims
         step = float(t[1] - t[0])
-        y, z, ydd = (np.empty((n_dims, n_steps)) for _ in range(3))
+        y, z, ydd = (output_array((n_dims, n_steps)) for _ in range(3))
         u = scratch("rollout_input", (n_dims, ROW_BLOCK))
         stream: FilterStream | None = None
         for a in range(0, n_steps, ROW_BLOCK):
