@@ -99,30 +99,6 @@ def join_costs(repeats: int, big: int) -> tuple[float, float]:
     return best_of(lambda: join_and_roll(1000), calls), best_of(lambda: join_and_roll(big), calls)
 
 
-def join_growth_memory_kept(repeats: int, big: int) -> float | None:
-    """The join growth again, in a process whose allocator keeps freed memory mapped.
-
-    Arrays above glibc's mmap threshold (at most 32 MB) come fresh from the kernel on every
-    call, and this virtual machine hands out new pages slowly (first touch ~20 ns per
-    float): the ``big`` sequence's outputs pay that, the 1000-primitive one's, being
-    smaller, reuse memory. ``GLIBC_TUNABLES`` lifts the threshold for that child process
-    only; the ratio then shows the algorithm's own growth. None if the child fails.
-    """
-    import os
-    import subprocess
-
-    env = dict(os.environ)
-    env["GLIBC_TUNABLES"] = (
-        "glibc.malloc.mmap_threshold=4294967296:glibc.malloc.trim_threshold=17179869184"
-    )
-    command = [sys.executable, __file__, "--join-only", str(repeats), str(big)]
-    done = subprocess.run(command, env=env, capture_output=True, text=True, check=False)
-    if done.returncode != 0:
-        return None
-    small_s, big_s = json.loads(done.stdout.strip().splitlines()[-1])
-    return float(big_s / small_s)
-
-
 def speed(
     shapes: list[tuple[str, np.ndarray, np.ndarray]], repeats: int, big: int
 ) -> dict[str, float]:
@@ -136,20 +112,27 @@ def speed(
         primitive._forcing_cache.clear()  # type: ignore[attr-defined]
         primitive.rollout(dt=step)
 
-    goals = iter(np.random.default_rng(0).normal(size=(10_000, 2)))
-    # each side gets about the same wall time, best of its calls: ours are ~100x shorter,
-    # so ~100x more of them (a minimum over a few 0.1 ms calls is mostly noise)
-    ours_rollout = best_of(cold, repeats * 100)
-    ours_rollout_warm = best_of(lambda: primitive.rollout(dt=step, goal=next(goals)), repeats * 100)
+    goals = iter(np.random.default_rng(0).normal(size=(100_000, 2)))
+
+    def new_goal() -> None:
+        primitive.rollout(dt=step, goal=next(goals))
+
+    # Interleaved rounds, best of each side over all of them: a burst of load on this shared
+    # machine then slows both sides alike instead of one. In each round each side gets about
+    # the same wall time: ours are ~100x shorter, so ~100x more calls of them.
+    ours_rollout = ours_rollout_warm = mp_rollout = np.inf
+    for _ in range(repeats):
+        ours_rollout = min(ours_rollout, best_of(cold, 100))
+        ours_rollout_warm = min(ours_rollout_warm, best_of(new_goal, 100))
+        for name in others.MP_INTEGRATORS:
+            mp_cost = others.mp_rollout_cost(50, 1000, integrator=name, repeats=1)
+            mp_rollout = min(mp_rollout, mp_cost * 1000e-6)
     assert primitive.rollout(dt=step).n_steps == 1000
-    mp_rollout = min(
-        others.mp_rollout_cost(50, 1000, integrator=name, repeats=repeats) * 1000e-6
-        for name in others.MP_INTEGRATORS
-    )
-    # the same number of repeats for both, enough for stable minima of millisecond calls
-    fit_repeats = 10 * repeats
-    ours_fit = best_of(lambda: fit(demo, ModifiedDMP(n_kernels=50)), fit_repeats)
-    mp_fit = others.mp_fit_ms(t, y, 50, repeats=fit_repeats) * 1e-3
+    # the same number of calls for both, in interleaved rounds (as for the rollout)
+    ours_fit = mp_fit = np.inf
+    for _ in range(repeats):
+        ours_fit = min(ours_fit, best_of(lambda: fit(demo, ModifiedDMP(n_kernels=50)), 10))
+        mp_fit = min(mp_fit, others.mp_fit_ms(t, y, 50, repeats=10) * 1e-3)
 
     join_small, join_big = join_costs(repeats, big)
 
@@ -174,7 +157,6 @@ def speed(
         "join_rollout_1000_s": join_small,
         f"join_rollout_{big}_s": join_big,
         "join_growth": join_big / join_small,
-        "join_growth_memory_kept": join_growth_memory_kept(repeats, big),
         "join_count_ratio": big / 1000,
         "step_us": ours_step * 1e6,
         "mp_step_euler_cython_us": mp_step["euler-cython"] * 1e6,
@@ -289,14 +271,6 @@ def table(results: dict[str, Any]) -> str:
             "<= 12x for 10x",
         ),
         (
-            f"  same, allocator keeping freed memory mapped: {big} / 1000 primitives (time ratio)",
-            s.get("join_growth_memory_kept") or float("nan"),
-            float("nan"),
-            f"{s.get('join_growth_memory_kept') or float('nan'):.1f}x for "
-            f"{s['join_count_ratio']:.0f}x",
-            "(the algorithm's own growth)",
-        ),
-        (
             "Stepper.step (us) vs mp euler-cython",
             s["step_us"],
             s["mp_step_euler_cython_us"],
@@ -328,20 +302,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="5 shapes, fewer repeats")
     parser.add_argument("--json", type=Path, default=Path("bench/results.json"))
-    parser.add_argument(
-        "--join-only",
-        nargs=2,
-        type=int,
-        metavar=("REPEATS", "BIG"),
-        help="print the join + rollout times as JSON (for join_growth_memory_kept)",
-    )
     args = parser.parse_args()
-    if args.join_only:
-        from threadpoolctl import threadpool_limits
-
-        threadpool_limits(limits=1, user_api="blas")
-        print(json.dumps(join_costs(*args.join_only)))
-        return 0
     shapes = lasa_shapes()
     if args.quick:
         shapes = shapes[:5]
