@@ -340,31 +340,31 @@ class KernelLayout:
         width = max(math.floor(b), math.floor(b + d)) - offset + 1
         if n_tiles * rows * width > TILE_ENTRIES:
             return None
-        # in widths: X = (x_r - c_(t + offset)) scale for row r of tile t (linear within a
-        # tile, drifting by `tile_drift` per tile), Q_j = j delta scale, and the exponent of
-        # column j is -(X - Q_j)^2
+        # in widths, row r of tile t and column j (kernel t + offset + j) are
+        # (x - c) scale = a_t + e_rj: a_t = t * drift the tiles' drift, e_rj = ramp_r - Q_j
         first = (x0 - c0 - offset * delta) * scale
         tile_drift = (rows * step - delta) * scale
-        ramp = np.arange(rows) * (step * scale)
-        ramp += first
-        distance = np.add.outer(np.arange(n_tiles) * tile_drift, ramp).reshape(-1)
-        column = np.arange(width) * (delta * scale)
-        extremes = (first, first + (n_tiles - 1) * tile_drift)
-        largest = max(abs(e) for e in extremes) + float(ramp[-1] - first)
-        if largest + float(column[-1]) <= EXPANSION_LIMIT:
-            # -X^2 + 2 X Q - Q^2 as one product [X^2, X, 1] @ [-1, 2 Q, -Q^2]: its terms stay
-            # below EXPANSION_LIMIT^2, so its rounding stays below ~1e-13
-            powers = np.empty((distance.shape[0], 3))
-            np.multiply(distance, distance, out=powers[:, 0])
-            powers[:, 1] = distance
-            powers[:, 2] = 1.0
-            terms = np.empty((3, width))
-            terms[0] = -1.0
-            np.multiply(column, 2.0, out=terms[1])
-            np.multiply(column, -column, out=terms[2])
+        within = np.subtract.outer(
+            np.arange(rows) * (step * scale), np.arange(width) * (delta * scale)
+        )
+        within += first
+        drift = np.arange(n_tiles) * tile_drift
+        largest = abs(float(drift[-1])) + float(np.abs(within).max())
+        if largest <= EXPANSION_LIMIT:
+            # -(a + e)^2 = -a^2 - 2 a e - e^2 as one product [1, a, a^2] @ [-e^2, -2 e, -1]:
+            # its terms stay below EXPANSION_LIMIT^2, so its rounding stays below ~1e-13
+            powers = np.empty((n_tiles, 3))
+            powers[:, 0] = 1.0
+            powers[:, 1] = drift
+            np.multiply(drift, drift, out=powers[:, 2])
+            flat = within.reshape(-1)
+            terms = np.empty((3, flat.shape[0]))
+            np.multiply(flat, -flat, out=terms[0])
+            np.multiply(flat, -2.0, out=terms[1])
+            terms[2] = -1.0
             exponents = powers @ terms
         else:
-            exponents = np.subtract.outer(distance, column)
+            exponents = np.add.outer(drift, within)
             np.square(exponents, out=exponents)
             np.negative(exponents, out=exponents)
         exponents = exponents.reshape(n_tiles, rows, width)

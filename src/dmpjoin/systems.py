@@ -91,7 +91,7 @@ def sigmoid_gate(
     """
     start = 0
     if sorted_times:
-        start = int(np.searchsorted(t, tau * (duration - GATE_SATURATION / steepness)))
+        start = int(t.searchsorted(tau * (duration - GATE_SATURATION / steepness)))
     gate = np.ones(t.shape[0])
     z = t[start:] / tau
     z -= duration
