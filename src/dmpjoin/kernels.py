@@ -302,7 +302,8 @@ class KernelLayout:
         self._last_centre = float(centres[-1])
         self._reach = max(BAND * float(sigmas[0]), self.spacing or 0.0)
         self._scale = math.sqrt(-float(self.curvature[0]))
-        self._shift_free = self._half_gap**2 <= 0.5 * UNDERFLOW_GUARD
+        #: No row within the centres' span can have all its kernels underflow (no shift needed).
+        self.shift_free = self._half_gap**2 <= 0.5 * UNDERFLOW_GUARD
 
     def needs_shift(self, x: FloatArray) -> bool:
         """Whether some row of ``x`` could have all its kernels underflow (:func:`kernel_tiles`)."""
@@ -322,7 +323,7 @@ class KernelLayout:
         ``TILE_ENTRIES``; the general :meth:`tiles` covers those cases.
         """
         delta = self.spacing
-        if delta is None or n_steps < 2 or not 0 < step <= delta or not self._shift_free:
+        if delta is None or n_steps < 2 or not 0 < step <= delta or not self.shift_free:
             return None
         c0 = self._first_centre
         x_end = x0 + step * (n_steps - 1)

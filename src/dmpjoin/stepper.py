@@ -88,7 +88,10 @@ class Stepper:
         self._seg_spans = list(np.array(p.segment_goals - p.segment_starts))
         self._centres = np.array(p.centres)
         self._curvature = -0.5 / np.array(p.widths) ** 2
-        self._weights = np.array(p.weights)
+        # the weights with a column of ones: one product gives sum psi w and sum psi
+        self._weights = np.concatenate([p.weights, np.ones((p.n_kernels, 1))], axis=1)
+        # rows far from every centre need the softmax shift (see kernels.kernel_tiles)
+        self._shift = isinstance(p.config, OriginalDMP) or not p._layout().shift_free
         self._g0 = self._disc.g0[:, None]
         self._g1 = self._disc.g1[:, None]
         self._u = self._input(0.0)
@@ -166,7 +169,7 @@ class Stepper:
         if isinstance(cfg, OriginalDMP):
             v = math.exp(-cfg.alpha_v * t / self.tau)
             log_psi = -p.widths * (v - p.centres) ** 2
-            weights, scale = p.weights, v
+            weights, scale = self._weights, v
         else:
             x = min(t / (self.tau * self._duration), 1.0)
             lo = max(bisect.bisect_left(self._centres_list, x - self._reach) - 1, 0)
@@ -177,8 +180,9 @@ class Stepper:
             z = cfg.gate_steepness * (t / self.tau - self._duration)
             gate = 1.0 / (1.0 + math.exp(z)) if z < 700 else 0.0
             scale = cfg.alpha_w * gate
-        psi = np.exp(log_psi - log_psi.max())
-        return (scale / psi.sum()) * (psi @ weights)
+        psi = np.exp(log_psi - log_psi.max()) if self._shift else np.exp(log_psi)
+        sums = psi @ weights
+        return sums[:-1] * (scale / sums[-1])
 
     def _input(self, t: float) -> FloatArray:
         u = self._gain * self._goal(t)
