@@ -21,8 +21,9 @@ __all__ = ["LARGE_OUTPUT_BYTES", "MAX_SCRATCH_ENTRIES", "output_array", "scratch
 #: Outputs at least this large are plain anonymous memory maps (see :func:`output_array`).
 LARGE_OUTPUT_BYTES = 1 << 25
 
-#: Larger requests get a fresh array (the pool does not keep more than this per name).
-MAX_SCRATCH_ENTRIES = 1 << 22
+#: Larger requests get a fresh array: the pool keeps at most this many floats (4 MB) per
+#: name, a few tens of MB per thread in all.
+MAX_SCRATCH_ENTRIES = 1 << 19
 
 _local = threading.local()
 
