@@ -161,13 +161,14 @@ class KernelTiles(NamedTuple):
 
 
 class UniformTiles:
-    """Kernels on an evenly spaced grid, evenly spaced centres and one width: the fast case.
+    """Eq. 10's kernels on an even grid, evenly spaced centres of one width: the fast case.
 
     The grid ``x_r = x_0 + r h`` is cut into tiles of ``rows`` samples, about one centre
     spacing ``delta``; tile ``t`` holds the kernels ``t + offset .. t + offset + width - 1``,
     so every tile's window of kernels is the previous one moved by one and
     ``x_r - c_k = t (rows h - delta) + (x_0 + j h - c_0 - (offset + i) delta)`` for row ``j``
-    and column ``i`` of tile ``t``: one broadcast sum, no gathers. Columns that fall outside
+    and column ``i`` of tile ``t``: a per-tile drift plus one small within-tile matrix, so
+    all exponents are one matrix product and nothing is gathered. Columns that fall outside
     ``0 .. n_kernels - 1`` are virtual kernels that every method leaves out. Made by
     :meth:`KernelLayout.uniform_tiles`; it has the methods of :class:`KernelTiles` that
     consumers use (``r0``, ``n_rows``, ``psi``, ``weighted_sums``, ``row_sums``,
