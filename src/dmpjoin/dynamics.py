@@ -287,71 +287,69 @@ def _simulate_rows(
         return y1.copy(), (
             np.asarray(z0, dtype=float).reshape(n_cols, 1).copy() if velocity else None
         )
-    # s = (y0, z0, u[0], u[1]): the first step and the filter's initial state are linear in it
-    s = np.empty((4, n_cols))
-    s[0], s[1] = y0, z0
-    s[2], s[3] = u[:, 0], u[:, 1]
+    stream = FilterStream.create(disc, y0, z0, u)
+    if stream is not None:
+        return stream.run(u, velocity)
+    # a singular step matrix (Euler at h alpha_z = 1): each filter starts at k = 2
+    s = _first_inputs(y0, z0, u)
     x1 = disc.first_step @ s
-    numerators, a, _, det = disc.filter_coefficients
+    numerators, a, _, _ = disc.filter_coefficients
     outputs: list[FloatArray] = []
     for component in (0, 1) if velocity else (0,):
-        b = numerators[:, component]
-        if abs(det) > 1e-12:
-            out = _filter(b, a, u, s.T @ disc.filter_states[component].T)
-        else:  # a singular step matrix (Euler at h alpha_z = 1): start the filter at k = 2
-            out = _filter_from_two(b, a, u, s[component], x1[component])
+        out = _filter_from_two(numerators[:, component], a, u, s[component], x1[component])
         out[:, 0], out[:, 1] = s[component], x1[component]
         outputs.append(out)
     return outputs[0], (outputs[1] if velocity else None)
 
 
+def _first_inputs(y0: FloatArray, z0: FloatArray, u: FloatArray) -> FloatArray:
+    """``s = (y0, z0, u[0], u[1])``, shape (4, n_cols): the first step is linear in it."""
+    s = np.empty((4, u.shape[0]))
+    s[0], s[1] = y0, z0
+    s[2], s[3] = u[:, 0], u[:, 1]
+    return s
+
+
 class FilterStream:
     """The recurrence over consecutive blocks of input, its filter state carried along.
 
-    For long rollouts: each block of input is filtered while it is in cache, and nothing
-    as long as the whole sequence is needed but the outputs. The first block must hold at
-    least two samples. Needs a non-singular ``Phi`` (see :meth:`create`).
+    One block holding the whole input is :func:`simulate_rows`' filter path; long rollouts
+    filter each block while it is in cache, and nothing as long as the whole sequence is
+    needed but the outputs. The first block must hold at least two samples. Needs a
+    non-singular ``Phi`` (see :meth:`create`).
     """
 
     def __init__(
         self, disc: Discretisation, y0: FloatArray, z0: FloatArray, first: FloatArray
     ) -> None:
-        n_cols = first.shape[0]
-        s = np.empty((4, n_cols))
-        s[0], s[1] = y0, z0
-        s[2], s[3] = first[:, 0], first[:, 1]
-        self._head = np.stack([s[:2], (disc.first_step @ s)])  # x[0], x[1]: (2, 2, n_cols)
+        s = _first_inputs(y0, z0, first)
+        self._head = (s, disc.first_step @ s)  # x[0] (as s[:2]) and x[1]
         numerators, self._a, _, _ = disc.filter_coefficients
         self._b = (numerators[:, 0], numerators[:, 1])
-        self._state = [np.ascontiguousarray(s.T @ disc.filter_states[c].T) for c in (0, 1)]
+        self._state = [s.T @ disc.filter_states[c].T for c in (0, 1)]
         self._started = False
 
     @classmethod
     def create(
         cls, disc: Discretisation, y0: FloatArray, z0: FloatArray, first: FloatArray
     ) -> FilterStream | None:
-        """A stream, or None when the step matrix is singular (use :func:`simulate_rows`)."""
+        """A stream, or None when the step matrix is singular (no such filter state)."""
         if abs(disc.filter_coefficients[3]) <= 1e-12:
             return None
         return cls(disc, y0, z0, first)
 
-    def run(self, u: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Positions and scaled velocities for the next block ``u`` (n_cols, n_block)."""
+    def run(self, u: FloatArray, velocity: bool = True) -> tuple[FloatArray, FloatArray | None]:
+        """Positions and scaled velocities (None without ``velocity``) for the next block."""
         outputs = []
-        for component in (0, 1):
-            if _LINEAR_FILTER is not None:
-                out, self._state[component] = _LINEAR_FILTER(
-                    self._b[component], self._a, u, -1, self._state[component]
-                )
-            else:  # pragma: no cover - a scipy without it
-                out, self._state[component] = signal.lfilter(
-                    self._b[component], self._a, u, axis=-1, zi=self._state[component]
-                )
+        for component in (0, 1) if velocity else (0,):
+            out, self._state[component] = _filter(
+                self._b[component], self._a, u, self._state[component]
+            )
             if not self._started:
-                out[:, 0], out[:, 1] = self._head[0, component], self._head[1, component]
-            outputs.append(np.asarray(out))
+                out[:, 0], out[:, 1] = self._head[0][component], self._head[1][component]
+            outputs.append(out)
         self._started = True
-        return outputs[0], outputs[1]
+        return outputs[0], (outputs[1] if velocity else None)
 
 
 #: The blocked recurrence (:func:`_blocked`) is used for at least this many rows ...
@@ -467,15 +465,19 @@ def _filter_from_two(
         zi = np.empty((u.shape[0], 2))
         zi[:, 0] = b[1] * u[:, 1] + b[2] * u[:, 0] - a[1] * x1 - a[2] * x0
         zi[:, 1] = b[2] * u[:, 1] - a[2] * x1
-        out[:, 2:] = _filter(b, a, np.ascontiguousarray(u[:, 2:]), zi)
+        out[:, 2:] = _filter(b, a, np.ascontiguousarray(u[:, 2:]), zi)[0]
     return out
 
 
-def _filter(b: FloatArray, a: FloatArray, u: FloatArray, zi: FloatArray) -> FloatArray:
-    """``scipy.signal.lfilter`` along the last axis with initial state ``zi``, outputs only."""
+def _filter(
+    b: FloatArray, a: FloatArray, u: FloatArray, zi: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """``scipy.signal.lfilter`` along the last axis from state ``zi``: outputs, final state."""
     if _LINEAR_FILTER is not None:  # the compiled routine itself: lfilter's checks cost more
-        return np.asarray(_LINEAR_FILTER(b, a, u, -1, zi)[0])
-    return np.asarray(signal.lfilter(b, a, u, axis=-1, zi=zi)[0])
+        out, final = _LINEAR_FILTER(b, a, u, -1, zi)
+    else:  # pragma: no cover - a scipy without it
+        out, final = signal.lfilter(b, a, u, axis=-1, zi=zi)
+    return np.asarray(out), np.asarray(final)
 
 
 try:  # scipy's own compiled filter, which lfilter calls after checking its arguments

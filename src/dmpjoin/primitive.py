@@ -528,14 +528,9 @@ class Primitive:
             return out
         scale = self.config.alpha_w if alpha_w is None else alpha_w
         n_dims = self.n_dims
-        # one product per tile gives sum_i psi_i w_i and, from a column of ones, sum_i psi_i
-        weights = self.__dict__.get("_weights_and_ones")
-        if weights is None:
-            weights = np.concatenate([self.weights, np.ones((self.n_kernels, 1))], axis=1)
-            self.__dict__["_weights_and_ones"] = weights
         f = np.empty((n_dims, t.shape[0])) if out is None else out
         for batch in self._kernel_batches(t, tau, step):
-            sums = batch.weighted_sums(weights).T
+            sums = batch.weighted_sums(self._weights_and_ones).T
             rows = slice(batch.r0, batch.r0 + batch.n_rows)
             gate = systems.sigmoid_gate(
                 t[rows], self.base_duration, self.config.gate_steepness, tau, sorted_times=True
@@ -548,18 +543,29 @@ class Primitive:
     def kernel_tiles(
         self, t: FloatArray, tau: float | None = None
     ) -> Iterator[kernels.KernelTiles]:
-        """Modified DMP only: the kernels on ``t`` tile by tile (:func:`kernels.kernel_tiles`)."""
-        tau = self.config.tau if tau is None else tau
-        x = t * (1.0 / (tau * self.base_duration))
-        np.minimum(x, 1.0, out=x)
-        return self._layout().tiles(x)
+        """Modified DMP only: the kernels on non-decreasing ``t`` tile by tile.
 
-    def _layout(self) -> kernels.KernelLayout:
-        layout = self.__dict__.get("_kernel_layout")
-        if layout is None:
-            layout = kernels.KernelLayout(self.centres, self.widths)
-            self.__dict__["_kernel_layout"] = layout
-        return layout
+        :meth:`kernels.KernelLayout.tiles` on normalised time (held at 1 after the end), in
+        chunks of ``ROW_BLOCK`` samples so that no temporary is as long as a long sequence;
+        each batch's ``r0`` counts from the start of ``t``.
+        """
+        tau = self.config.tau if tau is None else tau
+        scale = 1.0 / (tau * self.base_duration)
+        for c0 in range(0, t.shape[0], ROW_BLOCK):
+            x = t[c0 : c0 + ROW_BLOCK] * scale
+            np.minimum(x, 1.0, out=x)
+            for batch in self._kernel_layout.tiles(x):
+                yield batch._replace(r0=batch.r0 + c0)
+
+    @functools.cached_property
+    def _kernel_layout(self) -> kernels.KernelLayout:
+        """The modified DMP's kernels with their evaluation set-up (derived, see DERIVED)."""
+        return kernels.KernelLayout(self.centres, self.widths)
+
+    @functools.cached_property
+    def _weights_and_ones(self) -> FloatArray:
+        """The weights with a column of ones: one product gives sum psi w and sum psi."""
+        return np.concatenate([self.weights, np.ones((self.n_kernels, 1))], axis=1)
 
     def _kernel_batches(
         self, t: FloatArray, tau: float, step: float | None
@@ -568,24 +574,20 @@ class Primitive:
 
         On an evenly spaced grid (``step``) the part up to ``tau T`` goes the fast way
         (:meth:`kernels.KernelLayout.uniform_tiles`); the rest, where normalised time is
-        held at 1, and any other grid go by :meth:`kernels.KernelLayout.tiles`.
+        held at 1, and any other grid go by :meth:`kernel_tiles`.
         """
         end = tau * self.base_duration
-        layout = self._layout()
         inside = 0
         if step is not None and t.shape[0] > 1:
             inside = t.shape[0] if t[-1] <= end else int(np.searchsorted(t, end, side="right"))
-            fast = layout.uniform_tiles(float(t[0]) / end, step / end, inside)
+            fast = self._kernel_layout.uniform_tiles(float(t[0]) / end, step / end, inside)
             if fast is None:
                 inside = 0
             else:
                 yield fast
-        # in chunks of samples, so that no temporary is as long as a long sequence
-        for c0 in range(inside, t.shape[0], ROW_BLOCK):
-            x = t[c0 : c0 + ROW_BLOCK] * (1.0 / end)
-            np.minimum(x, 1.0, out=x)
-            for batch in layout.tiles(x):
-                yield batch._replace(r0=batch.r0 + c0)
+        if inside < t.shape[0]:
+            for batch in self.kernel_tiles(t[inside:], tau):
+                yield batch._replace(r0=batch.r0 + inside)
 
     # ------------------------------------------------------------------ generalisation
     def moved(self, start: ArrayLike | None = None, goal: ArrayLike | None = None) -> Primitive:
@@ -716,7 +718,7 @@ class Primitive:
         f: FloatArray | None,
         alpha_w: float | None = None,
     ) -> Trajectory:
-        """Integrate on the even grid ``t``; ``f`` the forcing rows, or None to compute them."""
+        """Integrate on the even grid ``t``; ``f`` the forcing rows, or None (long grid)."""
         cfg = self.config
         assert cfg.beta_z is not None
         disc = discretise(
@@ -724,22 +726,14 @@ class Primitive:
         )
         gain = cfg.alpha_z * cfg.beta_z
         n_steps = t.shape[0]
-        # a row per dimension: the element-wise work runs along time
-        if f is None and n_steps > ROW_BLOCK:
+        if f is None:  # a long grid, not cached: block by block where the step allows it
             streamed = self._integrate_in_blocks(t, tau, z0, disc, alpha_w)
             if streamed is not None:
                 return streamed
+            f = self._forcing_rows(t, tau, alpha_w, float(t[1] - t[0]))
+        # a row per dimension: the element-wise work runs along time
         u = np.empty((self.n_dims, n_steps))
-        if f is None:  # the forcing goes straight into u, and u += gain * r below
-            self._forcing_rows(t, tau, alpha_w, float(t[1] - t[0]), out=u)
-            f = u
-        if f is u:
-            for a in range(0, n_steps, ROW_BLOCK):
-                b = min(n_steps, a + ROW_BLOCK)
-                block = self.goal_function(t[a:b], tau).T
-                block *= gain
-                u[:, a:b] += block
-        elif self.n_segments == 1 and isinstance(cfg, ModifiedDMP):
+        if self.n_segments == 1 and isinstance(cfg, ModifiedDMP):
             # Eq. 7: r = s + x (g - s), x = min(t / (tau T), 1); u = alpha_z beta_z r + f
             x = t * (1.0 / (tau * self.base_duration))
             np.minimum(x, 1.0, out=x)
@@ -804,6 +798,7 @@ class Primitive:
                 if stream is None:
                     return None
             y_block, z_block = stream.run(block)
+            assert z_block is not None
             y[:, a:b], z[:, a:b] = y_block, z_block
             # Eq. 1 solved for the acceleration: (u - alpha_z beta_z y - alpha_z z) / tau^2
             block -= gain * y_block

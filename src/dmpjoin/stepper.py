@@ -88,10 +88,9 @@ class Stepper:
         self._seg_spans = list(np.array(p.segment_goals - p.segment_starts))
         self._centres = np.array(p.centres)
         self._curvature = -0.5 / np.array(p.widths) ** 2
-        # the weights with a column of ones: one product gives sum psi w and sum psi
-        self._weights = np.concatenate([p.weights, np.ones((p.n_kernels, 1))], axis=1)
+        self._weights = p._weights_and_ones  # one product: sum psi w and sum psi
         # rows far from every centre need the softmax shift (see kernels.kernel_tiles)
-        self._shift = isinstance(p.config, OriginalDMP) or not p._layout().shift_free
+        self._shift = isinstance(p.config, OriginalDMP) or not p._kernel_layout.shift_free
         self._g0 = self._disc.g0[:, None]
         self._g1 = self._disc.g1[:, None]
         self._u = self._input(0.0)
