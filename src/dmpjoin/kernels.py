@@ -277,18 +277,20 @@ class KernelLayout:
         self.curvature = -0.5 / (sigmas * sigmas)
         inv_scale = np.sqrt(-self.curvature)
         self._inv_scale_ends = (float(inv_scale[0]), float(inv_scale[-1]))
+        self._first_centre = float(centres[0])
+        self._last_centre = float(centres[-1])
+        gaps = np.diff(centres)
         # A sample lies at most half a gap from a centre; only where that is many widths
         # could every kernel of its row underflow, and only then is the row shifted.
         self._half_gap = (
-            float((0.5 * np.diff(centres) * np.minimum(inv_scale[:-1], inv_scale[1:])).max())
+            float((0.5 * gaps * np.minimum(inv_scale[:-1], inv_scale[1:])).max())
             if self.n_kernels > 1
             else 0.0
         )
-        self.left, self.right = band_edges(centres, sigmas)
+        left, right = band_edges(centres, sigmas)
         # first kernel whose band ends at or after x / last that begins by x: binary searches
-        self._ends_by = np.maximum.accumulate(self.right)
-        self._begins_from = np.minimum.accumulate(self.left[::-1])[::-1]
-        gaps = np.diff(centres)
+        self._ends_by = np.maximum.accumulate(right)
+        self._begins_from = np.minimum.accumulate(left[::-1])[::-1]
         #: The spacing of evenly spaced centres of one width (a single primitive), else None.
         self.spacing: float | None = None
         if (
@@ -299,18 +301,15 @@ class KernelLayout:
         ):
             self.spacing = float(centres[-1] - centres[0]) / (self.n_kernels - 1)
         # scalars of the evenly spaced case (UniformTiles)
-        self._first_centre = float(centres[0])
-        self._last_centre = float(centres[-1])
         self._reach = max(BAND * float(sigmas[0]), self.spacing or 0.0)
-        self._scale = math.sqrt(-float(self.curvature[0]))
         #: No row within the centres' span can have all its kernels underflow (no shift needed).
         self.shift_free = self._half_gap**2 <= 0.5 * UNDERFLOW_GUARD
 
     def needs_shift(self, x: FloatArray) -> bool:
         """Whether some row of ``x`` could have all its kernels underflow (:func:`kernel_tiles`)."""
         outside = max(
-            (float(self.centres[0]) - float(x[0])) * self._inv_scale_ends[0],
-            (float(x[-1]) - float(self.centres[-1])) * self._inv_scale_ends[1],
+            (self._first_centre - float(x[0])) * self._inv_scale_ends[0],
+            (float(x[-1]) - self._last_centre) * self._inv_scale_ends[1],
             self._half_gap,
         )
         return outside * outside > 0.5 * UNDERFLOW_GUARD
@@ -332,7 +331,7 @@ class KernelLayout:
             return None
         rows = max(1, round(delta / step))
         n_tiles = -(-n_steps // rows)
-        reach, scale = self._reach, self._scale
+        reach, scale = self._reach, self._inv_scale_ends[0]
         # Kernels whose band (Eq. 10 bands) reaches tile t's first and last rows are
         # ceil(a + t d) + t .. floor(b + t d) + t: the extremes are at the first or last tile.
         a = (x0 - reach - c0) / delta

@@ -437,6 +437,12 @@ class Primitive:
             return systems.exponential_decay(t, self.config.alpha_v, tau)
         return systems.sigmoid_gate(t, self.base_duration, self.config.gate_steepness, tau)
 
+    def _sorted_gate(self, t: FloatArray, tau: float) -> FloatArray:
+        """Modified DMP only: :meth:`gate` on non-decreasing ``t`` (evaluated where below 1)."""
+        assert isinstance(self.config, ModifiedDMP)
+        steepness = self.config.gate_steepness
+        return systems.sigmoid_gate(t, self.base_duration, steepness, tau, sorted_times=True)
+
     def _unsorted(self, t: FloatArray) -> np.ndarray | None:
         """The sorting permutation of ``t`` when it is not non-decreasing, else None."""
         times = np.asarray(t, dtype=float).reshape(-1)
@@ -478,9 +484,7 @@ class Primitive:
             gate = self.gate(t, tau)
             out[...] = (kernels.phase_kernels(gate, self.centres, self.widths) * gate[:, None]).T
             return
-        gate = systems.sigmoid_gate(
-            t, self.base_duration, self.config.gate_steepness, tau, sorted_times=True
-        )
+        gate = self._sorted_gate(t, tau)
         batches = list(self._kernel_batches(t, tau, _even_step(t)))
         if len(batches) > 1 or not isinstance(batches[0], kernels.UniformTiles):
             out.fill(0.0)  # the general tiles write their own entries only
@@ -532,9 +536,7 @@ class Primitive:
         for batch in self._kernel_batches(t, tau, step):
             sums = batch.weighted_sums(self._weights_and_ones).T
             rows = slice(batch.r0, batch.r0 + batch.n_rows)
-            gate = systems.sigmoid_gate(
-                t[rows], self.base_duration, self.config.gate_steepness, tau, sorted_times=True
-            )
+            gate = self._sorted_gate(t[rows], tau)
             gate *= scale
             gate /= sums[n_dims]
             np.multiply(sums[:n_dims], gate, out=f[:, rows])
