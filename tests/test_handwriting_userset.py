@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from dmpjoin import read_demonstration
 from dmpjoin.errors import FileFormatError
 from dmpjoin.handwriting import (
     LetterSet,
@@ -21,6 +22,7 @@ from dmpjoin.handwriting import (
 )
 from dmpjoin.handwriting import cli as hw_cli
 from dmpjoin.handwriting.font import font_glyphs
+from dmpjoin.handwriting.recording import trim_rest
 from dmpjoin.handwriting.timing import EndSpec, TimingModel, time_path
 from dmpjoin.handwriting.userset import glyph_char, learn_letters
 
@@ -92,15 +94,18 @@ def test_learn_a_folder_and_write_with_it(folder: Path, tmp_path: Path) -> None:
     assert learned.x_height == X_HEIGHT and learned.space == 3.0
     assert len(learned["i"].extras) == 1 and not learned["T"].joins_left
     # the origin is the glyph's left side on the baseline
+    # (after the at-rest start is trimmed: the first sample where the pen moves)
     start = learned["b"].primitive("isolated", "modified").start
-    assert start == pytest.approx(font_glyphs("b")["b"].paths[0][0] * X_HEIGHT, abs=1e-6)
-    # a is cut at its entry and exit: moving there; b without cuts rests at both ends
-    medial = learned["a"].primitive("medial", "modified")
-    assert np.linalg.norm(medial.start_velocity) > 1.0
-    assert np.linalg.norm(medial.end_velocity) > 1.0
-    assert learned["b"].primitive("medial", "modified") is learned["b"].primitive(
-        "isolated", "modified"
-    )
+    recorded = trim_rest(read_demonstration(folder / "b.0.csv"))
+    assert start == pytest.approx(recorded.y[0] - [1.0, BASELINE], abs=1e-6)
+    assert np.linalg.norm(start - font_glyphs("b")["b"].paths[0][0] * X_HEIGHT) < 0.01
+    # a is cut at its entry and exit, b at its automatic ones: both moving there
+    for char in "ab":
+        medial = learned[char].primitive("medial", "modified")
+        assert np.linalg.norm(medial.start_velocity) > 1.0
+        assert np.linalg.norm(medial.end_velocity) > 1.0
+    # T does not join: one form, at rest at both ends
+    assert set(learned["T"].forms) == {"isolated"}
     # round trip through the JSON file
     path = save_letters(learned, tmp_path / "set.json")
     loaded = load_letters(path)

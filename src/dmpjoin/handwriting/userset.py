@@ -32,13 +32,20 @@ have no gaps.
       "glyphs": {                    # optional, per glyph (same names as the files)
         "a": {
           "left": 0.0,               # x of the glyph's origin (default: leftmost point)
-          "advance": 11.0,           # advance width (default: x extent + 0.1 x_height)
+          "advance": 11.0,           # advance width (default: see below)
           "joins": [true, true],     # joins left / right (default: lower-case letters)
-          "entry": [1.2, 5.0],       # where it is cut to join on the left (optional)
-          "exit": [10.8, 5.0]        # where it is cut to join on the right (optional)
+          "entry": [1.2, 5.0],       # where it is cut to join on the left (default: automatic)
+          "exit": [10.8, 5.0]        # where it is cut to join on the right (default: automatic)
         }
       }
     }
+
+Recorded strokes
+----------------
+Every stroke is read, resampled to a uniform rate where its time stamps are not
+(:class:`~dmpjoin.Demonstration`), and its at-rest parts at the start and end are
+removed (:func:`~dmpjoin.handwriting.recording.trim_rest`): a person recording a letter
+alone touches down, waits, writes, and waits again before lifting the pen.
 
 Entry and exit points
 ---------------------
@@ -47,7 +54,15 @@ moving at its ends, like a letter cut out of a couplet. ``entry`` and ``exit`` s
 the main stroke is cut (at the sample nearest to the point, velocity kept): the medial
 form is the piece between them, the initial form runs from the start to the exit, the
 final form from the entry to the end, the isolated form is the whole stroke. Without
-them every form is the whole stroke.
+them the points are found automatically where the pen has reached three quarters of
+the stroke's median speed (:func:`~dmpjoin.handwriting.recording.join_points`), so the
+letters join at speed; ``null`` means no cut (the letter joins from rest on that side).
+
+Advance
+-------
+Default: for a glyph that joins on the right, the x of the main stroke's last point
+(the next letter starts where this one ends, as in a font); otherwise the x extent of
+all strokes plus 0.1 x_height.
 """
 
 from __future__ import annotations
@@ -64,6 +79,7 @@ from .._threads import single_threaded_blas
 from ..demonstration import Demonstration, read_demonstration
 from ..errors import DmpjoinError, FileFormatError
 from ..primitive import Primitive
+from . import recording
 from .letters import (
     FORM_ENDS,
     FORMS,
@@ -202,18 +218,47 @@ def _read_stroke(path: Path, offset: np.ndarray) -> Demonstration:
     )
 
 
+def _trimmed(demo: Demonstration, path: Path) -> Demonstration:
+    """The stroke without its at-rest ends (:func:`~dmpjoin.handwriting.recording.trim_rest`)."""
+    try:
+        return recording.trim_rest(demo)
+    except DmpjoinError as exc:
+        raise FileFormatError(f"{path}: {exc}") from None
+
+
 def _cut(demo: Demonstration, start: int, stop: int, path: Path) -> Demonstration:
     """The piece ``[start, stop]`` (inclusive) with the velocities at the cuts."""
-    if stop - start + 1 < 4:
-        raise FileFormatError(f"{path}: the piece between entry and exit has too few samples")
-    velocity = demo.velocity
-    return Demonstration(
-        demo.t[start : stop + 1] - demo.t[start],
-        demo.y[start : stop + 1],
-        velocity[start],
-        velocity[stop],
-        demo.names,
-    )
+    try:
+        return recording.cut(demo, start, stop)
+    except DmpjoinError:
+        raise FileFormatError(
+            f"{path}: the piece between entry and exit has too few samples"
+        ) from None
+
+
+def _join_cuts(
+    main: Demonstration, meta: dict[str, Any], where: str, to_stroke: Any, path: Path
+) -> tuple[int | None, int | None]:
+    """Entry and exit samples of the main stroke: from the metadata, else automatic.
+
+    A point in the metadata is cut at the nearest sample; ``null`` means no cut (the
+    letter joins from rest there); a missing field means the automatic point
+    (:func:`~dmpjoin.handwriting.recording.join_points`).
+    """
+    try:
+        auto = recording.join_points(main)
+    except DmpjoinError as exc:
+        raise FileFormatError(f"{path}: {exc}") from None
+    out: list[int | None] = []
+    for side, field_name in enumerate(("entry", "exit")):
+        if field_name not in meta:
+            out.append(auto[side])
+        elif meta[field_name] is None:
+            out.append(None)
+        else:
+            target = to_stroke(_point(meta[field_name], f"{where}: {field_name}"))
+            out.append(int(np.argmin(np.linalg.norm(main.y - target, axis=1))))
+    return out[0], out[1]
 
 
 def _learn_glyph(
@@ -232,7 +277,7 @@ def _learn_glyph(
     if unknown:
         raise FileFormatError(f"{where}: unknown field(s) {', '.join(unknown)}")
     baseline_offset = np.array([0.0, origin[1]])
-    raw = [_read_stroke(path, baseline_offset) for path in files]
+    raw = [_trimmed(_read_stroke(path, baseline_offset), path) for path in files]
     all_x = np.concatenate([d.y[:, 0] for d in raw])
     left = _number(meta["left"], f"{where}: left") if "left" in meta else float(all_x.min())
     shift = np.array([left, 0.0])
@@ -250,17 +295,18 @@ def _learn_glyph(
         raise FileFormatError(f"{where}: 'joins' must be two booleans, got {joins!r}")
     if "advance" in meta:
         advance = _number(meta["advance"], f"{where}: advance", positive=True) * scale
+    elif joins[1]:
+        # joined on the right, the next letter starts where this one ends (as in a font)
+        advance = float(strokes[0].y[-1, 0])
     else:
         advance = float((all_x.max() - left) + 0.1 * x_height) * scale
     main = strokes[0]
     n = main.n_samples
-    entry = exit_ = None
-    if "entry" in meta:
-        target = (_point(meta["entry"], f"{where}: entry") - [left, origin[1]]) * scale
-        entry = int(np.argmin(np.linalg.norm(main.y - target, axis=1)))
-    if "exit" in meta:
-        target = (_point(meta["exit"], f"{where}: exit") - [left, origin[1]]) * scale
-        exit_ = int(np.argmin(np.linalg.norm(main.y - target, axis=1)))
+    entry, exit_ = (
+        _join_cuts(main, meta, where, lambda p: (p - [left, origin[1]]) * scale, files[0])
+        if joins[0] or joins[1]
+        else (None, None)
+    )
     if entry is not None and exit_ is not None and entry >= exit_:
         raise FileFormatError(f"{where}: the entry point comes after the exit point")
     pieces: dict[str, Demonstration] = {}
@@ -277,7 +323,8 @@ def _learn_glyph(
             learned[key] = learn_primitives(piece, KINDS, kernel_rate)
         forms[form] = learned[key]
     extras = tuple(learn_primitives(d, KINDS, kernel_rate) for d in strokes[1:])
-    joined_ref = pieces["medial"].y if "medial" in pieces and entry is not None else None
+    # written joined on the left, the letter runs from its entry to its end (or its exit)
+    joined_ref = pieces["final"].y if "final" in pieces and entry is not None else None
     return Letter(
         char,
         advance,
