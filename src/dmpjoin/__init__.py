@@ -33,6 +33,7 @@ d_pos, d_vel (12–14)      ``junction_deviation``
 from __future__ import annotations
 
 from .demonstration import Demonstration, read_demonstration
+from .distribution import Band, PrimitiveDistribution, fit_distribution
 from .errors import (
     DimensionMismatchError,
     DivergenceWarning,
@@ -62,6 +63,7 @@ from .trajectory import Trajectory
 __version__ = "0.1.0"
 
 __all__ = [
+    "Band",
     "Demonstration",
     "DimensionMismatchError",
     "DivergenceWarning",
@@ -75,6 +77,7 @@ __all__ = [
     "NonIncreasingTimeError",
     "OriginalDMP",
     "Primitive",
+    "PrimitiveDistribution",
     "ShapeMismatchError",
     "Stepper",
     "TooFewSamplesError",
@@ -86,6 +89,7 @@ __all__ = [
     "ZeroLengthMovementError",
     "__version__",
     "fit",
+    "fit_distribution",
     "join",
     "join_simple",
     "junction_deviation",

@@ -19,6 +19,10 @@ A JSON object::
     }
 
 Floats are written with ``repr`` precision, so a saved primitive loads bit-identical.
+
+A :class:`~dmpjoin.distribution.PrimitiveDistribution` is saved with ``"format":
+"dmpjoin-distribution"`` (its fields: :func:`dmpjoin.distribution.distribution_to_dict`);
+:func:`load` returns whichever the file holds.
 """
 
 from __future__ import annotations
@@ -27,13 +31,16 @@ import dataclasses
 import json
 import os
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ._atomic import atomic_write_text
 from .errors import DmpjoinError, FileFormatError, UnsupportedVersionError
 from .primitive import ModifiedDMP, OriginalDMP, Primitive
+
+if TYPE_CHECKING:
+    from .distribution import PrimitiveDistribution
 
 __all__ = ["FORMAT", "VERSION", "load", "primitive_from_dict", "primitive_to_dict", "save"]
 
@@ -131,22 +138,35 @@ def primitive_from_dict(data: Any, source: str = "<data>") -> Primitive:
         raise FileFormatError(f"{source}: invalid primitive ({exc})") from None
 
 
-def save(primitive: Primitive, path: str | os.PathLike[str]) -> Path:
-    """Write ``primitive`` to ``path`` as JSON, atomically (a failed write leaves no file).
+def save(primitive: Primitive | PrimitiveDistribution, path: str | os.PathLike[str]) -> Path:
+    """Write ``primitive`` (or a distribution) to ``path`` as JSON, atomically.
+
+    A failed write leaves no file.
 
     Returns
     -------
     Path
         The path written.
     """
-    text = json.dumps(primitive_to_dict(primitive), indent=1, allow_nan=False)
+    from . import distribution  # it builds on this module
+
+    if isinstance(primitive, distribution.PrimitiveDistribution):
+        data = distribution.distribution_to_dict(primitive)
+    else:
+        data = primitive_to_dict(primitive)
+    text = json.dumps(data, indent=1, allow_nan=False)
     target = Path(path)
     atomic_write_text(target, text + "\n")
     return target
 
 
-def load(path: str | os.PathLike[str]) -> Primitive:
-    """Read a primitive written by :func:`save`.
+def load(path: str | os.PathLike[str]) -> Any:
+    """Read a primitive (or a distribution) written by :func:`save`.
+
+    Returns
+    -------
+    Primitive or PrimitiveDistribution
+        As the file's ``format`` says.
 
     Raises
     ------
@@ -168,4 +188,8 @@ def load(path: str | os.PathLike[str]) -> Primitive:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise FileFormatError(f"{source}: malformed or truncated JSON ({exc})") from None
+    from . import distribution  # it builds on this module
+
+    if isinstance(data, dict) and data.get("format") == distribution.FORMAT:
+        return distribution.distribution_from_dict(data, str(source))
     return primitive_from_dict(data, str(source))

@@ -12,6 +12,7 @@ The demonstration's start velocity is the initial state (READING-NOTES, last sec
 from __future__ import annotations
 
 import warnings
+from collections.abc import Sequence
 from typing import Any, Literal
 
 import numpy as np
@@ -47,7 +48,7 @@ NORMAL_EQUATIONS_MAX_COND = 1e8
 
 
 def fit(
-    demo: Demonstration,
+    demo: Demonstration | Sequence[Demonstration],
     config: Config | None = None,
     method: Method = "lstsq",
     *,
@@ -62,7 +63,10 @@ def fit(
 
     Parameters
     ----------
-    demo : Demonstration
+    demo : Demonstration or sequence of Demonstration
+        Several demonstrations of one movement (same dimension; durations, starts and
+        goals may differ) are learned jointly into one primitive, by least squares only
+        (:func:`learning_multi.fit_several`); a sequence of one is that demonstration.
     config : ModifiedDMP or OriginalDMP, optional
         Default ``ModifiedDMP()``. Rates given per sample are converted with the
         demonstration's sample interval.
@@ -115,6 +119,20 @@ def fit(
     TypeError
         ``demo`` is not a Demonstration.
     """
+    if isinstance(demo, Sequence) and not isinstance(demo, str | bytes):
+        from . import learning_multi  # it builds on this module
+
+        demos = learning_multi.as_demonstrations(demo)
+        if len(demos) > 1:
+            return learning_multi.fit_several(
+                demos,
+                config,
+                method,
+                ridge=ridge,
+                velocity_weight=velocity_weight,
+                start_velocity=start_velocity,
+            )
+        demo = demos[0]
     if not isinstance(demo, Demonstration):
         raise TypeError(f"fit expects a Demonstration, got {type(demo).__name__}")
     config = ModifiedDMP() if config is None else config

@@ -1,0 +1,617 @@
+"""The distribution over primitives that several demonstrations span (ProMP-style).
+
+Parameters of one movement instance, stacked into one vector (ProMPs' weight-space
+Gaussian, with the DMP's own boundary values added)::
+
+    theta = [W.ravel() (n_kernels * n_dims, kernel-major), start (n_dims), goal (n_dims),
+             log duration (1)]
+
+Each demonstration gives one theta: its own weights are learned by least squares on its
+own response in the shared model of :mod:`learning_multi` (its start, goal, start velocity
+and ``tau_i = D_i / T``), its start and goal are its first and last sample, its duration
+``D_i``. The Gaussian ``N(mu, Sigma)`` over them is estimated with shrinkage, because 3 to
+10 demonstrations leave a sample covariance of rank at most ``n - 1`` in hundreds of
+dimensions: ``Sigma = (1 - lambda) S + lambda diag(S)``, ``S`` the sample covariance and
+``lambda`` the Schäfer–Strimmer (2005) estimate of the optimal intensity for the diagonal
+target (the sample correlations are shrunk towards 0, the variances kept). Positions are
+affine in theta at a fixed duration, so conditioning (on a start, a goal, positions at
+given times or a duration) is exact Gaussian conditioning, and the band is computed in
+closed form. References: Paraschos et al., "Probabilistic movement primitives" (NIPS 2013);
+Schäfer and Strimmer, Stat. Appl. Genet. Mol. Biol. 4(1), 2005.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal, NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy import special
+
+from ._validation import FloatArray, as_float_array, as_vector, frozen, positive_float
+from .demonstration import Demonstration
+from .errors import InvalidParameterError, ShapeMismatchError
+from .learning import _LinearResponse, _lstsq
+from .learning_multi import as_demonstrations, multi_response
+from .primitive import Config, ModifiedDMP, OriginalDMP, Primitive
+
+__all__ = ["Band", "PrimitiveDistribution", "fit_distribution", "shrinkage_intensity"]
+
+#: Eigenvalues of a covariance below this fraction of the largest count as zero.
+EIGEN_RCOND = 1e-12
+
+
+class Band(NamedTuple):
+    """A pointwise band of positions: ``t`` (n_steps,), ``mean``, ``lower``, ``upper``
+    (n_steps, n_dims)."""
+
+    t: FloatArray
+    mean: FloatArray
+    lower: FloatArray
+    upper: FloatArray
+
+
+def shrinkage_intensity(samples: FloatArray) -> float:
+    """Schäfer–Strimmer intensity for shrinking sample correlations towards zero.
+
+    ``lambda = sum_{i != j} Var(r_ij) / sum_{i != j} r_ij^2`` on the standardised
+    samples, clipped to [0, 1]; components without spread are left out. 0 when fewer than
+    two components vary.
+
+    Parameters
+    ----------
+    samples : array of shape (n, p)
+        One row per observation, n >= 2.
+    """
+    n = samples.shape[0]
+    sd = samples.std(axis=0, ddof=1)
+    varying = sd > 0
+    if n < 2 or np.count_nonzero(varying) < 2:
+        return 0.0
+    x = (samples[:, varying] - samples[:, varying].mean(axis=0)) / sd[varying]
+    products = x[:, :, None] * x[:, None, :]  # (n, p, p), small: n <= tens
+    mean_product = products.mean(axis=0)
+    r = mean_product * (n / (n - 1))
+    variance = ((products - mean_product) ** 2).sum(axis=0) * (n / (n - 1) ** 3)
+    off = ~np.eye(r.shape[0], dtype=bool)
+    denominator = float(np.sum(r[off] ** 2))
+    if denominator == 0.0:
+        return 1.0
+    return float(np.clip(np.sum(variance[off]) / denominator, 0.0, 1.0))
+
+
+def _check_level(level: Any) -> float:
+    value = positive_float(level, "level")
+    if not 0.0 < value < 1.0:
+        raise InvalidParameterError(f"level must be strictly between 0 and 1, got {level!r}")
+    return value
+
+
+@dataclass(frozen=True, eq=False)
+class PrimitiveDistribution:
+    """A Gaussian over primitives: weights, start, goal and log duration (module docstring).
+
+    Made by :func:`fit_distribution`; never changed in place. Every method that conditions
+    returns a new distribution.
+
+    Parameters
+    ----------
+    template : Primitive
+        The shared model: kernels, configuration (``tau`` the configured one), duration
+        ``T`` at ``config.tau`` (the geometric mean of the demonstrations'), mean boundary
+        velocities. Its weights, start and goal are not used (the mean vector holds them).
+    mean_vector : array of shape (p,)
+        ``mu``, ``p = n_kernels * n_dims + 2 n_dims + 1``.
+    covariance : array of shape (p, p)
+        ``Sigma``, symmetric positive semi-definite.
+    residual_variance : array of shape (n_dims,)
+        Mean squared distance of the demonstrations from their own fits, per dimension:
+        what no primitive of this model reproduces (added to the band and to the noise of
+        a via point).
+    n_demos : int
+        Demonstrations it was estimated from (the band's predictive factor ``1 + 1/n``).
+    shrinkage : float
+        The ``lambda`` used.
+    """
+
+    template: Primitive
+    mean_vector: FloatArray
+    covariance: FloatArray
+    residual_variance: FloatArray
+    n_demos: int
+    shrinkage: float = 0.0
+    info: dict[str, Any] = field(default_factory=dict, compare=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.template, Primitive):
+            raise TypeError(f"template must be a Primitive, got {type(self.template).__name__}")
+        if self.template.n_segments != 1:
+            raise InvalidParameterError("a distribution's template must have one segment")
+        p = self.n_params
+        mean = as_float_array(self.mean_vector, "mean_vector").reshape(-1)
+        if mean.shape != (p,):
+            raise ShapeMismatchError(f"mean_vector must have shape ({p},), got {mean.shape}")
+        cov = as_float_array(self.covariance, "covariance")
+        if cov.shape != (p, p):
+            raise ShapeMismatchError(f"covariance must have shape ({p}, {p}), got {cov.shape}")
+        scale = max(float(np.abs(cov).max()), np.finfo(float).tiny)
+        if float(np.abs(cov - cov.T).max()) > 1e-9 * scale:
+            raise InvalidParameterError("covariance must be symmetric")
+        cov = 0.5 * (cov + cov.T)
+        if float(np.linalg.eigvalsh(cov).min()) < -1e-9 * scale:
+            raise InvalidParameterError("covariance must be positive semi-definite")
+        residual = as_vector(self.residual_variance, self.template.n_dims, "residual_variance")
+        if np.any(residual < 0):
+            raise InvalidParameterError("residual_variance must be >= 0")
+        n = self.n_demos
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
+            raise InvalidParameterError(f"n_demos must be a positive integer, got {n!r}")
+        shrink = float(self.shrinkage)
+        if not 0.0 <= shrink <= 1.0:
+            raise InvalidParameterError(f"shrinkage must be in [0, 1], got {self.shrinkage!r}")
+        object.__setattr__(self, "mean_vector", frozen(mean))
+        object.__setattr__(self, "covariance", frozen(cov))
+        object.__setattr__(self, "residual_variance", frozen(residual))
+        object.__setattr__(self, "n_demos", int(n))
+        object.__setattr__(self, "shrinkage", shrink)
+
+    # ------------------------------------------------------------------ layout
+    @property
+    def n_dims(self) -> int:
+        """Number of dimensions."""
+        return self.template.n_dims
+
+    @property
+    def n_kernels(self) -> int:
+        """Number of kernels."""
+        return self.template.n_kernels
+
+    @property
+    def n_params(self) -> int:
+        """Length p of theta."""
+        return self.n_kernels * self.n_dims + 2 * self.n_dims + 1
+
+    def _start_index(self) -> slice:
+        k = self.n_kernels * self.n_dims
+        return slice(k, k + self.n_dims)
+
+    def _goal_index(self) -> slice:
+        k = self.n_kernels * self.n_dims + self.n_dims
+        return slice(k, k + self.n_dims)
+
+    @property
+    def start(self) -> FloatArray:
+        """Mean start, shape (n_dims,)."""
+        return np.array(self.mean_vector[self._start_index()])
+
+    @property
+    def goal(self) -> FloatArray:
+        """Mean goal, shape (n_dims,)."""
+        return np.array(self.mean_vector[self._goal_index()])
+
+    @property
+    def duration(self) -> float:
+        """Mean (geometric) duration in seconds."""
+        return float(np.exp(self.mean_vector[-1]))
+
+    @property
+    def std(self) -> FloatArray:
+        """Standard deviations of theta, shape (p,)."""
+        return np.sqrt(np.diag(self.covariance))
+
+    # ------------------------------------------------------------------ primitives
+    def _primitive(self, theta: FloatArray) -> Primitive:
+        """The primitive of one parameter vector (duration set through T, tau kept)."""
+        t = self.template
+        d, k = self.n_dims, self.n_kernels
+        duration = float(np.exp(theta[-1]))
+        base = duration / t.config.tau
+        ratio = t.base_duration / base  # velocities of the same shape played in a new time
+        return t._replace_trusted(
+            weights=np.array(theta[: k * d].reshape(k, d)),
+            segment_starts=np.array(theta[self._start_index()])[None],
+            segment_goals=np.array(theta[self._goal_index()])[None],
+            segment_durations=np.array([base]),
+            start_velocity=t.start_velocity * ratio,
+            end_velocity=t.end_velocity * ratio,
+            info={"from": "distribution"},
+        )
+
+    def mean(self) -> Primitive:
+        """The mean primitive (weights, start, goal and duration at ``mu``)."""
+        return self._primitive(self.mean_vector)
+
+    @functools.cached_property
+    def _factor(self) -> FloatArray:
+        """``L`` with ``L L^T = Sigma`` (eigen-decomposition: Sigma may be singular)."""
+        values, vectors = np.linalg.eigh(self.covariance)
+        cut = EIGEN_RCOND * max(float(values.max()), 0.0)
+        values = np.where(values > cut, values, 0.0)
+        return np.asarray(vectors * np.sqrt(values))
+
+    def sample(self, rng: np.random.Generator | int | None = None, scale: float = 1.0) -> Primitive:
+        """Draw one primitive: ``theta = mu + scale * L z``, ``z`` standard normal.
+
+        Parameters
+        ----------
+        rng : numpy Generator or int seed, optional
+        scale : float, default=1.0
+            Spread of the draw in standard deviations: 0 gives the mean, 1 a draw from
+            the estimated distribution.
+
+        Returns
+        -------
+        Primitive
+            An ordinary primitive (roll out, join, save). Its duration is set through its
+            T at the configured tau, so samples join with each other and with primitives
+            of the same gains.
+
+        Raises
+        ------
+        InvalidParameterError
+            A negative or non-finite ``scale``.
+        """
+        spread = positive_float(scale, "scale", allow_zero=True)
+        generator = np.random.default_rng(rng)
+        z = generator.standard_normal(self.n_params)
+        return self._primitive(self.mean_vector + spread * (self._factor @ z))
+
+    # ------------------------------------------------------------------ responses
+    def _responses(self, t: FloatArray, tau: float) -> tuple[FloatArray, FloatArray]:
+        """Positions on ``t`` at temporal scaling ``tau`` as a linear map of theta.
+
+        Returns ``A`` of shape (n_steps, n_kernels + 2), the rows ``[G, a_s, a_g]`` shared
+        by every dimension (dimension d's theta entries are its weights, start and goal),
+        and ``a_v`` (n_steps,), the response to the template's start velocity.
+        """
+        t0 = self.template
+        cfg = dataclasses.replace(t0.config, tau=tau)
+        # three unit "dimensions": start 1, goal 1, start velocity 1 at config.tau
+        unit = t0._replace_trusted(
+            config=cfg,
+            weights=np.zeros((self.n_kernels, 3)),
+            segment_starts=np.array([[1.0, 0.0, 0.0]]),
+            segment_goals=np.array([[0.0, 1.0, 0.0]]),
+            start_velocity=np.array([0.0, 0.0, t0.config.tau / tau]),
+            end_velocity=np.zeros(3),
+            names=("s", "g", "v"),
+        )
+        system = _LinearResponse(unit, t)
+        free = np.array(system.y_free)
+        rows = np.concatenate([system.gain_matrix, free[:, :2]], axis=1)
+        return rows, free[:, 2]
+
+    def _dimension_index(self, d: int) -> np.ndarray:
+        """theta indices of dimension d: its weights, start and goal (the rows' order)."""
+        k, n = self.n_kernels, self.n_dims
+        return np.concatenate([np.arange(k) * n + d, [k * n + d, k * n + n + d]])
+
+    def _grid(self, duration: float, dt: float | None) -> FloatArray:
+        step = self.template.dt if dt is None else positive_float(dt, "dt")
+        n_steps = max(2, math.ceil(duration / step - 1e-9) + 1)
+        return np.linspace(0.0, duration, n_steps)
+
+    # ------------------------------------------------------------------ conditioning
+    def condition(
+        self,
+        start: ArrayLike | None = None,
+        goal: ArrayLike | None = None,
+        via: Sequence[tuple[float, ArrayLike]] | None = None,
+        duration: float | None = None,
+    ) -> PrimitiveDistribution:
+        """Gaussian conditioning on a start, a goal, positions at given times, a duration.
+
+        Parameters
+        ----------
+        start, goal : array of shape (n_dims,), optional
+            Exact: the result's start (goal) is this, with no spread; weights correlated
+            with it move with it.
+        via : sequence of (time, position), optional
+            Positions the movement passes at ``time`` seconds (``0 <= time <= duration``,
+            the duration being the conditioned one, else the mean), observed with the
+            noise ``residual_variance``.
+        duration : float, optional
+            Exact duration in seconds.
+
+        Raises
+        ------
+        InvalidParameterError
+            A via time outside the movement, a non-positive duration.
+        ShapeMismatchError
+            Positions of the wrong size.
+        """
+        rows: list[FloatArray] = []
+        values: list[FloatArray] = []
+        noise: list[FloatArray] = []
+        p = self.n_params
+        if duration is not None:
+            row = np.zeros((1, p))
+            row[0, -1] = 1.0
+            rows.append(row)
+            values.append(np.array([np.log(positive_float(duration, "duration"))]))
+            noise.append(np.zeros(1))
+        for name, index, value in (
+            ("start", self._start_index(), start),
+            ("goal", self._goal_index(), goal),
+        ):
+            if value is not None:
+                rows.append(np.eye(p)[index])
+                values.append(as_vector(value, self.n_dims, name))
+                noise.append(np.zeros(self.n_dims))
+        result = self._update(rows, values, noise) if rows else self
+        return result._condition_via(via) if via else result
+
+    def _update(
+        self, rows: list[FloatArray], values: list[FloatArray], noise: list[FloatArray]
+    ) -> PrimitiveDistribution:
+        """Condition on ``H theta = o`` with independent noise variances ``R``."""
+        h = np.concatenate(rows)
+        o = np.concatenate(values)
+        r = np.concatenate(noise)
+        sigma = self.covariance
+        innovation = h @ sigma @ h.T + np.diag(r)
+        gain = sigma @ h.T @ np.linalg.pinv(innovation, rcond=1e-12, hermitian=True)
+        mean = self.mean_vector + gain @ (o - h @ self.mean_vector)
+        cov = sigma - gain @ h @ sigma
+        cov = 0.5 * (cov + cov.T)
+        exact = r == 0
+        if np.any(exact):  # an exact observation pins its entries (a pure selection row)
+            for row, value in zip(h[exact], o[exact], strict=True):
+                index = int(np.argmax(row))
+                mean[index] = value
+                cov[index, :] = 0.0
+                cov[:, index] = 0.0
+        return dataclasses.replace(self, mean_vector=mean, covariance=cov)
+
+    def _condition_via(self, via: Sequence[tuple[float, ArrayLike]]) -> PrimitiveDistribution:
+        duration = self.duration
+        times, points = [], []
+        for number, item in enumerate(via):
+            try:
+                time, point = item
+            except (TypeError, ValueError):
+                raise InvalidParameterError(
+                    f"via point {number} must be a (time, position) pair, got {item!r}"
+                ) from None
+            moment = positive_float(time, f"via point {number}'s time", allow_zero=True)
+            if moment > duration * (1 + 1e-12):
+                raise InvalidParameterError(
+                    f"via point {number} at t = {moment:g} s is outside the movement "
+                    f"(0 to {duration:g} s)"
+                )
+            times.append(moment)
+            points.append(as_vector(point, self.n_dims, f"via point {number}'s position"))
+        grid = self._grid(duration, None)
+        tau = duration / self.template.base_duration
+        a, a_v = self._responses(grid, tau)
+        at = np.array([np.interp(times, grid, column) for column in a.T]).T  # (n_via, k + 2)
+        av = np.interp(times, grid, a_v)
+        rows, values, noise = [], [], []
+        v0 = self.template.start_velocity
+        for d in range(self.n_dims):
+            row = np.zeros((len(times), self.n_params))
+            row[:, self._dimension_index(d)] = at
+            rows.append(row)
+            values.append(np.array([point[d] for point in points]) - av * v0[d])
+            noise.append(np.full(len(times), max(float(self.residual_variance[d]), 1e-12)))
+        return self._update(rows, values, noise)
+
+    # ------------------------------------------------------------------ band
+    def band(
+        self,
+        level: float = 0.95,
+        start: ArrayLike | None = None,
+        goal: ArrayLike | None = None,
+        duration: float | None = None,
+        dt: float | None = None,
+    ) -> Band:
+        """Pointwise ``level`` band of the positions of a new instance of the movement.
+
+        Conditioned on ``start``, ``goal`` and ``duration`` when given (default duration:
+        the mean). At each time and in each dimension, ``mean +- q sqrt(v)``, with ``q``
+        the normal quantile of ``(1 + level) / 2`` and ``v`` the predictive variance
+        ``(1 + 1/n) a^T Sigma_d a + residual_variance_d`` (``a`` the response of the
+        position to dimension d's weights, start and goal; ``1 + 1/n`` for the
+        uncertainty of the mean estimated from n demonstrations).
+
+        Parameters
+        ----------
+        level : float, default=0.95
+            In (0, 1).
+        start, goal : array of shape (n_dims,), optional
+        duration : float, optional
+            Seconds.
+        dt : float, optional
+            Step of the time grid; default the demonstrations' mean sample interval.
+
+        Returns
+        -------
+        Band
+            ``t``, ``mean``, ``lower``, ``upper``.
+
+        Raises
+        ------
+        InvalidParameterError
+            ``level`` outside (0, 1), a non-positive ``duration`` or ``dt``.
+        """
+        quantile = float(special.ndtri(0.5 + 0.5 * _check_level(level)))
+        dist = self.condition(start=start, goal=goal, duration=duration)
+        length = dist.duration
+        t = dist._grid(length, dt)
+        a, a_v = dist._responses(t, length / dist.template.base_duration)
+        mean = np.empty((t.shape[0], dist.n_dims))
+        spread = np.empty_like(mean)
+        factor = 1.0 + 1.0 / dist.n_demos
+        for d in range(dist.n_dims):
+            index = dist._dimension_index(d)
+            mean[:, d] = a @ dist.mean_vector[index] + a_v * dist.template.start_velocity[d]
+            block = dist.covariance[np.ix_(index, index)]
+            variance = factor * np.einsum("ij,jk,ik->i", a, block, a)
+            spread[:, d] = np.sqrt(np.maximum(variance, 0.0) + dist.residual_variance[d])
+        spread *= quantile
+        return Band(t, mean, mean - spread, mean + spread)
+
+
+def fit_distribution(
+    demos: Sequence[Demonstration],
+    config: Config | None = None,
+    *,
+    ridge: float = 0.0,
+    shrinkage: float | Literal["auto"] = "auto",
+    start_velocity: Literal["data", "zero"] = "data",
+) -> PrimitiveDistribution:
+    """The distribution over primitives that several demonstrations span.
+
+    Parameters
+    ----------
+    demos : sequence of Demonstration
+        At least 2, of the same dimension; durations, starts and goals may differ.
+    config : ModifiedDMP or OriginalDMP, optional
+        Default ``ModifiedDMP()``.
+    ridge : float, default=0.0
+        Ridge of each demonstration's least squares (as in :func:`dmpjoin.fit`).
+    shrinkage : float in [0, 1] or "auto", default="auto"
+        ``lambda`` of ``(1 - lambda) S + lambda diag(S)``; "auto" estimates it
+        (:func:`shrinkage_intensity`).
+    start_velocity : {"data", "zero"}, default="data"
+
+    Returns
+    -------
+    PrimitiveDistribution
+
+    Raises
+    ------
+    InvalidDemonstrationError
+        Fewer than 2 demonstrations.
+    DimensionMismatchError
+        Demonstrations of different dimension.
+    InvalidParameterError
+        Invalid ``ridge``, ``shrinkage`` or ``start_velocity``.
+    """
+    items = as_demonstrations(demos, minimum=2)
+    config = ModifiedDMP() if config is None else config
+    if not isinstance(config, ModifiedDMP | OriginalDMP):
+        raise TypeError(f"config must be ModifiedDMP or OriginalDMP, got {config!r}")
+    if start_velocity not in ("data", "zero"):
+        raise InvalidParameterError("start_velocity must be 'data' or 'zero'")
+    ridge = positive_float(ridge, "ridge", allow_zero=True)
+    if not (shrinkage == "auto" or isinstance(shrinkage, int | float)):
+        raise InvalidParameterError(
+            f"shrinkage must be 'auto' or a number in [0, 1], got {shrinkage!r}"
+        )
+    response = multi_response(items, config, start_velocity)
+    thetas, residuals = [], []
+    for y, g, demo in zip(response.y_free, response.gain, items, strict=True):
+        system = _Single(y, g)
+        weights = _lstsq(system, demo.y, ridge)  # type: ignore[arg-type]
+        residuals.append(np.mean((y + g @ weights - demo.y) ** 2, axis=0))
+        thetas.append(
+            np.concatenate([weights.ravel(), demo.y[0], demo.y[-1], [np.log(demo.duration)]])
+        )
+    samples = np.array(thetas)
+    if shrinkage == "auto":
+        intensity = shrinkage_intensity(samples)
+    else:
+        intensity = float(shrinkage)
+        if not 0.0 <= intensity <= 1.0:
+            raise InvalidParameterError(f"shrinkage must be in [0, 1], got {shrinkage!r}")
+    mean = samples.mean(axis=0)
+    same = np.all(samples == samples[0], axis=0)
+    mean[same] = samples[0, same]  # no spread: exactly that value, not its rounded mean
+    deviations = samples - mean
+    sample_cov = deviations.T @ deviations / (len(items) - 1)
+    cov = (1.0 - intensity) * sample_cov
+    cov[np.diag_indices_from(cov)] = np.diag(sample_cov)
+    return PrimitiveDistribution(
+        template=response.template,
+        mean_vector=mean,
+        covariance=cov,
+        residual_variance=np.mean(residuals, axis=0),
+        n_demos=len(items),
+        shrinkage=intensity,
+        info={"durations": [d.duration for d in items]},
+    )
+
+
+class _Single:
+    """One demonstration's response in the form :func:`learning._lstsq` reads."""
+
+    def __init__(self, y_free: FloatArray, gain: FloatArray) -> None:
+        self.y_free = y_free
+        self.gain_matrix = gain
+
+
+# ---------------------------------------------------------------------------- JSON
+FORMAT = "dmpjoin-distribution"
+VERSION = 1
+
+
+def distribution_to_dict(dist: PrimitiveDistribution) -> dict[str, Any]:
+    """The JSON-ready dictionary of a distribution (format ``dmpjoin-distribution`` 1).
+
+    ``template`` is a primitive's own dictionary (:func:`io.primitive_to_dict`);
+    ``mean`` (p,), ``covariance`` (p, p) and ``residual_variance`` (n_dims,) are lists of
+    floats, ``n_demos`` an integer, ``shrinkage`` a float, ``info`` free-form.
+    """
+    from .io import _json_safe, primitive_to_dict
+
+    if not isinstance(dist, PrimitiveDistribution):
+        raise TypeError(f"expected a PrimitiveDistribution, got {type(dist).__name__}")
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "template": primitive_to_dict(dist.template),
+        "mean": dist.mean_vector.tolist(),
+        "covariance": dist.covariance.tolist(),
+        "residual_variance": dist.residual_variance.tolist(),
+        "n_demos": dist.n_demos,
+        "shrinkage": dist.shrinkage,
+        "info": _json_safe(dist.info),
+    }
+
+
+def distribution_from_dict(data: Any, source: str = "<data>") -> PrimitiveDistribution:
+    """Rebuild a distribution from :func:`distribution_to_dict` output, validating it.
+
+    Raises
+    ------
+    FileFormatError
+        Not a distribution, a missing or malformed field.
+    UnsupportedVersionError
+        A newer format version.
+    """
+    from .errors import DmpjoinError, FileFormatError, UnsupportedVersionError
+    from .io import primitive_from_dict
+
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise FileFormatError(f"{source}: not a dmpjoin distribution")
+    version = data.get("version")
+    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
+        raise FileFormatError(f"{source}: invalid format version {version!r}")
+    if version > VERSION:
+        raise UnsupportedVersionError(
+            f"{source}: distribution format version {version} is newer than this dmpjoin "
+            f"reads ({VERSION}); upgrade dmpjoin"
+        )
+    fields = ("template", "mean", "covariance", "residual_variance", "n_demos")
+    missing = [name for name in fields if name not in data]
+    if missing:
+        raise FileFormatError(f"{source}: missing field(s) {', '.join(missing)}")
+    template = primitive_from_dict(data["template"], f"{source} (template)")
+    try:
+        return PrimitiveDistribution(
+            template=template,
+            mean_vector=np.asarray(data["mean"], dtype=float),
+            covariance=np.asarray(data["covariance"], dtype=float),
+            residual_variance=np.asarray(data["residual_variance"], dtype=float),
+            n_demos=data["n_demos"],
+            shrinkage=float(data.get("shrinkage", 0.0)),
+            info=dict(data.get("info") or {}),
+        )
+    except (DmpjoinError, TypeError, ValueError) as exc:
+        raise FileFormatError(f"{source}: invalid distribution ({exc})") from None

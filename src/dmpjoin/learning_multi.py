@@ -1,0 +1,247 @@
+"""Learning one primitive from several demonstrations of the same movement.
+
+Model (the temporal scaling of Eqs. 1–2): demonstration ``i`` is the primitive played
+with its own start ``s_i``, goal ``g_i``, start velocity and temporal scaling
+``tau_i = D_i / T``, where ``D_i`` is its duration and ``T`` the primitive's duration at
+``tau = 1`` (the geometric mean of the ``D_i`` divided by ``config.tau``). Every
+demonstration is so in its own normalised time ``t / (tau_i T)``, and all share one set of
+weights. Because the learned positions are affine in the weights (``learning`` module
+docstring), demonstration ``i`` contributes its own linear response ``y_i = y_free,i +
+G_i W``; the weights minimise the sum over demonstrations of their mean squared position
+error (each demonstration counts alike, however many samples it has), one least-squares
+problem solved by :func:`learning._lstsq`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from typing import Any, Literal
+
+import numpy as np
+
+from ._validation import FloatArray, positive_float
+from .demonstration import Demonstration
+from .dynamics import response_peak_time
+from .errors import DimensionMismatchError, InvalidDemonstrationError, InvalidParameterError
+from .learning import _LinearResponse, _lstsq, _template
+from .primitive import Config, ModifiedDMP, OriginalDMP, Primitive
+
+__all__ = ["MultiResponse", "as_demonstrations", "fit_several", "multi_response"]
+
+
+def as_demonstrations(demos: Any, minimum: int = 1) -> list[Demonstration]:
+    """Check a sequence of demonstrations of one movement and return it as a list.
+
+    Raises
+    ------
+    TypeError
+        Not a sequence, or an item that is not a Demonstration.
+    InvalidDemonstrationError
+        Fewer than ``minimum`` demonstrations, or dimensions named differently.
+    DimensionMismatchError
+        Demonstrations of different dimension.
+    """
+    if isinstance(demos, Demonstration):
+        items = [demos]
+    elif isinstance(demos, str | bytes) or not isinstance(demos, Sequence):
+        raise TypeError(
+            f"expected a Demonstration or a sequence of them, got {type(demos).__name__}"
+        )
+    else:
+        items = list(demos)
+    for index, item in enumerate(items):
+        if not isinstance(item, Demonstration):
+            raise TypeError(
+                f"demonstration {index} is a {type(item).__name__}, not a Demonstration"
+            )
+    if len(items) < minimum:
+        what = "a distribution" if minimum > 1 else "learning"
+        raise InvalidDemonstrationError(
+            f"{what} needs at least {minimum} demonstration(s), got {len(items)}"
+        )
+    dims = [d.n_dims for d in items]
+    if len(set(dims)) > 1:
+        raise DimensionMismatchError(
+            f"demonstrations of different dimension (n_dims: {', '.join(map(str, dims))}); "
+            "all must record the same coordinates"
+        )
+    for index, item in enumerate(items[1:], start=1):
+        if item.names != items[0].names:
+            raise InvalidDemonstrationError(
+                f"demonstration {index} names its dimensions {item.names}, demonstration 0 "
+                f"{items[0].names}; they must record the same coordinates"
+            )
+    return items
+
+
+@dataclasses.dataclass(frozen=True)
+class MultiResponse:
+    """Each demonstration's linear response to the shared weights (copies, not scratch).
+
+    Attributes
+    ----------
+    template : Primitive
+        Zero weights, duration ``T`` at ``config.tau``; boundary values the means of the
+        demonstrations' (velocities brought to ``config.tau``).
+    taus : array of shape (n_demos,)
+        ``tau_i = D_i / T``.
+    y_free, gain : list of arrays
+        ``y_free,i`` (n_i, n_dims) and ``G_i`` (n_i, n_kernels).
+    yd_free, velocity_gain : list of arrays, or None
+        The same for the velocities (units/s), when asked for.
+    """
+
+    template: Primitive
+    taus: FloatArray
+    y_free: list[FloatArray]
+    gain: list[FloatArray]
+    yd_free: list[FloatArray] | None
+    velocity_gain: list[FloatArray] | None
+
+
+def multi_response(
+    demos: list[Demonstration],
+    config: Config,
+    start_velocity: str = "data",
+    velocity: bool = False,
+) -> MultiResponse:
+    """The shared template and every demonstration's response (see the module docstring).
+
+    ``config`` is converted to rates per second with the demonstrations' mean sample
+    interval and ``T``.
+    """
+    durations = np.array([d.duration for d in demos])
+    mean_duration = float(np.exp(np.mean(np.log(durations))))
+    dt = float(np.mean([d.dt for d in demos]))
+    cfg = config.per_second(dt, mean_duration / config.tau)
+    base = mean_duration / cfg.tau
+    taus = durations / base
+    y_free: list[FloatArray] = []
+    gain: list[FloatArray] = []
+    yd_free: list[FloatArray] = []
+    velocity_gain: list[FloatArray] = []
+    starts, goals, v0, v1 = [], [], [], []
+    for demo, tau in zip(demos, taus, strict=True):
+        # demonstration i as the primitive at tau_i: its duration divided by tau_i is T
+        template = _template(demo, dataclasses.replace(cfg, tau=float(tau)), start_velocity)
+        system = _LinearResponse(template, demo.t - demo.t[0], velocity=velocity)
+        # the response lives in scratch buffers that the next one overwrites: copy
+        y_free.append(np.array(system.y_free))
+        gain.append(np.array(system.gain_matrix))
+        if velocity:
+            assert system.yd_free is not None and system.velocity_matrix is not None
+            yd_free.append(np.array(system.yd_free))
+            velocity_gain.append(np.array(system.velocity_matrix))
+        starts.append(template.start)
+        goals.append(template.goal)
+        # velocities at tau_i brought to config.tau: y_i(t) = y(t cfg.tau / tau_i)
+        v0.append(template.start_velocity * tau / cfg.tau)
+        v1.append(template.end_velocity * tau / cfg.tau)
+    # the shared template: demonstration 0's at tau_0 (so its kernels are those of T) with
+    # the configured tau and the mean boundary values
+    shared = _template(demos[0], dataclasses.replace(cfg, tau=float(taus[0])), start_velocity)
+    shared = shared._replace_trusted(
+        config=cfg,
+        segment_durations=np.array([base]),
+        segment_starts=np.mean(starts, axis=0)[None],
+        segment_goals=np.mean(goals, axis=0)[None],
+        start_velocity=np.mean(v0, axis=0),
+        end_velocity=np.mean(v1, axis=0),
+        dt=dt,
+    )
+    return MultiResponse(
+        shared,
+        taus,
+        y_free,
+        gain,
+        yd_free if velocity else None,
+        velocity_gain if velocity else None,
+    )
+
+
+class _Stacked:
+    """Every demonstration's response stacked, each scaled by ``1 / sqrt(n_i)``."""
+
+    def __init__(self, response: MultiResponse, demos: list[Demonstration]) -> None:
+        scales = [1.0 / np.sqrt(d.n_samples) for d in demos]
+        self.y_free = np.concatenate([s * y for s, y in zip(scales, response.y_free, strict=True)])
+        self.gain_matrix = np.concatenate(
+            [s * g for s, g in zip(scales, response.gain, strict=True)]
+        )
+        self.target = np.concatenate([s * d.y for s, d in zip(scales, demos, strict=True)])
+        self.yd_free: FloatArray | None = None
+        self.velocity_matrix: FloatArray | None = None
+        self.target_velocity: FloatArray | None = None
+        if response.yd_free is not None and response.velocity_gain is not None:
+            pairs = zip(scales, response.yd_free, strict=True)
+            self.yd_free = np.concatenate([s * y for s, y in pairs])
+            pairs = zip(scales, response.velocity_gain, strict=True)
+            self.velocity_matrix = np.concatenate([s * g for s, g in pairs])
+            self.target_velocity = np.concatenate(
+                [s * d.velocity for s, d in zip(scales, demos, strict=True)]
+            )
+
+
+def fit_several(
+    demos: Sequence[Demonstration],
+    config: Config | None = None,
+    method: str = "lstsq",
+    *,
+    ridge: float = 0.0,
+    velocity_weight: float = 0.0,
+    start_velocity: Literal["data", "zero"] = "data",
+) -> Primitive:
+    """One primitive from several demonstrations, by joint least squares.
+
+    Called by :func:`dmpjoin.fit` for a sequence; parameters as there (only
+    ``method="lstsq"``). The returned primitive's duration, start, goal and boundary
+    velocities are the demonstrations' (geometric mean duration, mean of the others);
+    ``info["rmse_per_demo"]`` holds each demonstration's RMSE when played with its own
+    start, goal, start velocity and duration (``rollout(duration=D_i, ...)``).
+
+    Raises
+    ------
+    InvalidParameterError
+        A method other than ``"lstsq"``, or invalid learning parameters.
+    InvalidDemonstrationError, DimensionMismatchError, TypeError
+        See :func:`as_demonstrations`.
+    """
+    items = as_demonstrations(demos)
+    config = ModifiedDMP() if config is None else config
+    if not isinstance(config, ModifiedDMP | OriginalDMP):
+        raise TypeError(f"config must be ModifiedDMP or OriginalDMP, got {config!r}")
+    if method != "lstsq":
+        raise InvalidParameterError(
+            f"several demonstrations are learned jointly by least squares: method must be "
+            f"'lstsq', got {method!r}"
+        )
+    if start_velocity not in ("data", "zero"):
+        raise InvalidParameterError("start_velocity must be 'data' or 'zero'")
+    ridge = positive_float(ridge, "ridge", allow_zero=True)
+    weight = positive_float(velocity_weight, "velocity_weight", allow_zero=True)
+    response = multi_response(items, config, start_velocity, velocity=weight > 0)
+    stacked = _Stacked(response, items)
+    cfg = response.template.config
+    if weight > 0:
+        assert cfg.beta_z is not None
+        scale = weight * response_peak_time(cfg.alpha_z, cfg.beta_z, cfg.tau)
+        weights = _lstsq(stacked, stacked.target, ridge, stacked.target_velocity, scale)  # type: ignore[arg-type]
+    else:
+        weights = _lstsq(stacked, stacked.target, ridge)  # type: ignore[arg-type]
+    if not np.all(np.isfinite(weights)):
+        raise InvalidParameterError("lstsq produced non-finite weights")
+    errors = [
+        float(np.sqrt(np.mean(np.sum((y + g @ weights - d.y) ** 2, axis=1))))
+        for y, g, d in zip(response.y_free, response.gain, items, strict=True)
+    ]
+    info: dict[str, Any] = {
+        "method": "lstsq",
+        "n_demos": len(items),
+        "rmse": float(np.sqrt(np.mean(np.square(errors)))),
+        "rmse_per_demo": errors,
+        "start_velocity": start_velocity,
+    }
+    if weight > 0:
+        info["velocity_weight"] = weight
+    return response.template._replace_trusted(weights=weights, info=info)

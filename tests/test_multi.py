@@ -1,0 +1,297 @@
+"""Several demonstrations: joint fit, the distribution over primitives, its JSON format."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from dmpjoin import (
+    Demonstration,
+    DimensionMismatchError,
+    FileFormatError,
+    InvalidDemonstrationError,
+    InvalidParameterError,
+    ModifiedDMP,
+    OriginalDMP,
+    Primitive,
+    PrimitiveDistribution,
+    UnsupportedVersionError,
+    ZeroLengthMovementError,
+    fit,
+    fit_distribution,
+    join,
+    load,
+    save,
+)
+from dmpjoin.learning import _LinearResponse
+from dmpjoin.learning_multi import multi_response
+
+CFG = ModifiedDMP(n_kernels=12)
+
+
+def resting_shape(n: int = 300) -> Demonstration:
+    """A 2-D stroke that starts and ends at rest (minimum-jerk ramps plus a bump)."""
+    t = np.linspace(0.0, 1.0, n)
+    s = 10 * t**3 - 15 * t**4 + 6 * t**5
+    bump = np.sin(np.pi * s) ** 2
+    y = np.c_[20 * s + 4 * bump, 10 * np.sin(np.pi * s) + 3 * bump]
+    return Demonstration(t, y)
+
+
+@pytest.fixture(scope="module")
+def truth() -> Primitive:
+    """A known primitive whose rollout settles at its goal (it rests at both ends)."""
+    return fit(resting_shape(), CFG, velocity_weight=1.0)
+
+
+def played(
+    p: Primitive, offset: np.ndarray, duration: float, noise: float, rng: np.random.Generator
+) -> Demonstration:
+    """``p`` translated by ``offset`` and played in ``duration`` seconds, plus noise.
+
+    The noise is added to the inner samples: the end points are the start and goal of the
+    goal function, whose errors would enter the weights by another route.
+    """
+    n = 300
+    dt = duration / (n - 1)
+    tr = p.rollout(
+        dt=dt * (1 - 1e-12), start=p.start + offset, goal=p.goal + offset, duration=duration
+    )
+    y = np.array(tr.y)
+    y[1:-1] += rng.normal(0.0, noise, y[1:-1].shape) if noise > 0 else 0.0
+    return Demonstration(tr.t, y, start_velocity=tr.yd[0], end_velocity=tr.yd[-1])
+
+
+def family(p: Primitive, rng: np.random.Generator, noise: float, n: int = 5) -> list[Demonstration]:
+    """``n`` demonstrations with durations of geometric mean ``p.duration``."""
+    factors = np.exp(np.linspace(-0.2, 0.2, n))
+    return [played(p, rng.normal(0, 3, p.n_dims), p.duration * f, noise, rng) for f in factors]
+
+
+# ---------------------------------------------------------------------------- fit
+def test_fit_of_one_demonstration_in_a_list_is_fit_of_it() -> None:
+    demo = resting_shape()
+    assert fit([demo], CFG) == fit(demo, CFG)
+    assert fit((demo,), CFG, velocity_weight=1.0) == fit(demo, CFG, velocity_weight=1.0)
+
+
+def test_joint_machinery_with_one_demonstration_matches_the_single_fit() -> None:
+    demo = resting_shape()
+    response = multi_response([demo], CFG)
+    single = _LinearResponse(fit(demo, CFG), demo.t - demo.t[0])
+    np.testing.assert_allclose(response.gain[0], single.gain_matrix, rtol=1e-12, atol=1e-12)
+    assert response.template.duration == pytest.approx(demo.duration, rel=1e-14)
+
+
+@settings(
+    max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(seed=st.integers(0, 2**32 - 1), noise=st.sampled_from([0.01, 0.05, 0.2]))
+def test_noisy_demonstrations_of_a_known_primitive_recover_its_weights(
+    truth: Primitive, seed: int, noise: float
+) -> None:
+    rng = np.random.default_rng(seed)
+    demos = family(truth, rng, noise)
+    p = fit(demos, CFG)
+    assert p.duration == pytest.approx(truth.duration, rel=1e-12)
+    # the least-squares weights' standard errors from the noise: sigma^2 (sum G_i^T G_i / n_i)^-1
+    # with each demonstration's rows scaled by 1 / sqrt(n_i), as fit weighs them
+    response = multi_response(demos, CFG)
+    normal = sum(g.T @ g / g.shape[0] for g in response.gain)
+    scale = sum(1.0 / g.shape[0] for g in response.gain) / len(demos)
+    covariance = noise**2 * np.linalg.inv(normal) * scale
+    stderr = np.sqrt(np.diag(covariance))[:, None]
+    # bias: without noise the weights come back to 2e-6 of their size (the truth's rollout
+    # ends a little short of the goal it was learned with)
+    bias = 1e-5 * float(np.abs(truth.weights).max())
+    assert np.all(np.abs(p.weights - truth.weights) <= 5 * stderr + bias)
+
+
+def test_several_demonstrations_each_played_with_their_own_boundary_values(
+    truth: Primitive,
+) -> None:
+    rng = np.random.default_rng(3)
+    demos = family(truth, rng, noise=0.0)
+    p = fit(demos, CFG)
+    extent = float(np.ptp(truth.rollout().y, axis=0).max())
+    assert p.info["n_demos"] == 5
+    for demo, error in zip(demos, p.info["rmse_per_demo"], strict=True):
+        tr = p.rollout(
+            dt=demo.dt * (1 - 1e-12), start=demo.y[0], goal=demo.y[-1], duration=demo.duration
+        )
+        assert tr.y.shape == demo.y.shape
+        measured = float(np.sqrt(np.mean(np.sum((tr.y - demo.y) ** 2, axis=1))))
+        assert measured == pytest.approx(error, rel=1e-6, abs=1e-9)
+        assert error < 2e-3 * extent
+    # one demonstration alone (the mean shape) reproduces the others worse
+    single = fit(demos[0], CFG)
+    far = demos[-1]
+    tr = single.rollout(
+        dt=far.dt * (1 - 1e-12), start=far.y[0], goal=far.y[-1], duration=far.duration
+    )
+    assert np.sqrt(np.mean(np.sum((tr.y - far.y) ** 2, axis=1))) > 2 * p.info["rmse_per_demo"][-1]
+
+
+def test_joint_fit_of_an_original_dmp(truth: Primitive) -> None:
+    rng = np.random.default_rng(4)
+    demos = family(truth, rng, noise=0.0)
+    p = fit(demos, OriginalDMP.classic(30))
+    assert p.kind == "original"
+    extent = float(np.ptp(truth.rollout().y, axis=0).max())
+    assert max(p.info["rmse_per_demo"]) < 2e-2 * extent
+
+
+def test_fit_errors(truth: Primitive) -> None:
+    demo = resting_shape()
+    other = Demonstration(demo.t, np.c_[demo.y, demo.y[:, :1]])
+    with pytest.raises(DimensionMismatchError, match=r"different dimension \(n_dims: 2, 3\)"):
+        fit([demo, other], CFG)
+    with pytest.raises(InvalidDemonstrationError, match="at least 1 demonstration"):
+        fit([], CFG)
+    with pytest.raises(TypeError, match="demonstration 1 is a ndarray"):
+        fit([demo, demo.y], CFG)
+    with pytest.raises(InvalidParameterError, match="jointly by least squares"):
+        fit([demo, demo], CFG, method="delta")
+    renamed = Demonstration(demo.t, demo.y, names=("a", "b"))
+    with pytest.raises(InvalidDemonstrationError, match="names its dimensions"):
+        fit([demo, renamed], CFG)
+    with pytest.raises(ZeroLengthMovementError, match="does not move"):
+        fit([demo, Demonstration(demo.t, np.ones_like(demo.y))], CFG)
+
+
+# ---------------------------------------------------------------------------- distribution
+@pytest.fixture(scope="module")
+def dist(truth: Primitive) -> PrimitiveDistribution:
+    return fit_distribution(family(truth, np.random.default_rng(7), noise=0.05, n=6), CFG)
+
+
+def test_distribution_of_identical_demonstrations_has_no_spread() -> None:
+    demo = resting_shape()
+    d = fit_distribution([demo, demo, demo], CFG)
+    assert np.all(d.covariance == 0)
+    mean = d.mean()
+    assert d.sample(1) == mean
+    assert d.sample(np.random.default_rng(2), scale=3.0) == mean
+    np.testing.assert_allclose(mean.weights, fit(demo, CFG).weights, rtol=1e-9, atol=1e-6)
+    band = d.band()  # only what the primitive leaves unexplained: the fit's residual
+    width = 2 * 1.959963984540054 * np.sqrt(d.residual_variance)
+    np.testing.assert_allclose(band.upper - band.lower, np.broadcast_to(width, band.mean.shape))
+
+
+def test_conditioning_on_the_means_own_start_and_goal_leaves_it_unchanged(
+    dist: PrimitiveDistribution,
+) -> None:
+    conditioned = dist.condition(start=dist.start, goal=dist.goal)
+    np.testing.assert_allclose(conditioned.mean_vector, dist.mean_vector, rtol=1e-10, atol=1e-10)
+    assert conditioned.mean() == dist.mean()
+    # ... and pins them: no spread left in start and goal
+    index = np.r_[dist._start_index(), dist._goal_index()]
+    assert np.all(conditioned.covariance[np.ix_(index, index)] == 0)
+
+
+def test_conditioning_on_a_new_start_and_goal_moves_them_exactly(
+    dist: PrimitiveDistribution,
+) -> None:
+    start, goal = dist.start + np.array([2.0, -1.0]), dist.goal + np.array([1.0, 1.5])
+    c = dist.condition(start=start, goal=goal)
+    np.testing.assert_array_equal(c.mean().start, start)
+    np.testing.assert_array_equal(c.mean().goal, goal)
+    for _ in range(3):
+        s = c.sample(5)
+        np.testing.assert_allclose(s.start, start, atol=1e-12)
+
+
+def test_via_point_pulls_the_mean_through_it(dist: PrimitiveDistribution) -> None:
+    mean = dist.mean().rollout()
+    k = mean.t.shape[0] // 2
+    target = mean.y[k] + np.array([1.0, -1.0])
+    c = dist.condition(via=[(float(mean.t[k]), target)])
+    after = c.mean().rollout()
+    assert np.linalg.norm(after.y[k] - target) < 0.2 * np.linalg.norm(mean.y[k] - target)
+
+
+def test_samples_spread_like_the_band(dist: PrimitiveDistribution) -> None:
+    band = dist.band(0.95)
+    np.testing.assert_allclose(
+        band.mean, dist.mean().rollout(dt=dist.template.dt).y[: band.t.shape[0]], atol=1e-6
+    )
+    rng = np.random.default_rng(0)
+    inside = []
+    for _ in range(200):
+        y = dist.sample(rng).rollout(duration=dist.duration, dt=dist.template.dt).y
+        n = min(y.shape[0], band.t.shape[0])
+        inside.append(np.mean((y[:n] >= band.lower[:n]) & (y[:n] <= band.upper[:n])))
+    # the band also holds the fit residual and the mean's uncertainty: at least 95 %
+    assert np.mean(inside) > 0.93
+    assert np.all(band.upper > band.lower)
+
+
+def test_sample_scale_zero_is_the_mean(dist: PrimitiveDistribution) -> None:
+    assert dist.sample(3, scale=0.0) == dist.mean()
+    assert dist.sample(3) == dist.sample(3)
+    assert dist.sample(3) != dist.sample(4)
+
+
+def test_samples_join(dist: PrimitiveDistribution) -> None:
+    parts = [dist.sample(i) for i in range(3)]
+    joined = join(parts)
+    assert joined.n_segments == 3
+
+
+def test_distribution_errors(dist: PrimitiveDistribution) -> None:
+    demo = resting_shape()
+    with pytest.raises(InvalidDemonstrationError, match="needs at least 2 demonstration"):
+        fit_distribution([demo], CFG)
+    with pytest.raises(InvalidParameterError, match="level must be strictly between 0 and 1"):
+        dist.band(level=1.0)
+    with pytest.raises(InvalidParameterError, match="level must be finite and > 0"):
+        dist.band(level=0.0)
+    with pytest.raises(InvalidParameterError, match="outside the movement"):
+        dist.condition(via=[(dist.duration * 1.5, dist.goal)])
+    with pytest.raises(InvalidParameterError, match="via point 0's time must be finite"):
+        dist.condition(via=[(-0.1, dist.goal)])
+    with pytest.raises(InvalidParameterError, match="scale must be finite and >= 0"):
+        dist.sample(0, scale=-1.0)
+    with pytest.raises(InvalidParameterError, match="shrinkage must be in"):
+        fit_distribution([demo, demo], CFG, shrinkage=1.5)
+    with pytest.raises(DimensionMismatchError, match="different dimension"):
+        fit_distribution([demo, Demonstration(demo.t, demo.y[:, 0])], CFG)
+
+
+# ---------------------------------------------------------------------------- JSON
+def test_distribution_round_trips_through_json(dist: PrimitiveDistribution, tmp_path: Path) -> None:
+    path = save(dist, tmp_path / "d.json")
+    back = load(path)
+    assert isinstance(back, PrimitiveDistribution)
+    np.testing.assert_array_equal(back.mean_vector, dist.mean_vector)
+    np.testing.assert_array_equal(back.covariance, dist.covariance)
+    assert back.mean() == dist.mean()
+    assert back.sample(9) == dist.sample(9)
+    data = json.loads(path.read_text())
+    assert data["format"] == "dmpjoin-distribution" and data["version"] == 1
+
+
+def test_distribution_json_errors(dist: PrimitiveDistribution, tmp_path: Path) -> None:
+    path = save(dist, tmp_path / "d.json")
+    data = json.loads(path.read_text())
+    newer = dict(data, version=2)
+    (tmp_path / "v2.json").write_text(json.dumps(newer))
+    with pytest.raises(UnsupportedVersionError, match="newer than this dmpjoin reads"):
+        load(tmp_path / "v2.json")
+    broken = dict(data, covariance=data["covariance"][:-1])
+    (tmp_path / "b.json").write_text(json.dumps(broken))
+    with pytest.raises(FileFormatError, match="covariance must have shape"):
+        load(tmp_path / "b.json")
+    negative = dict(data, covariance=(-np.eye(len(data["mean"]))).tolist())
+    (tmp_path / "n.json").write_text(json.dumps(negative))
+    with pytest.raises(FileFormatError, match="positive semi-definite"):
+        load(tmp_path / "n.json")
+    missing = {k: v for k, v in data.items() if k != "mean"}
+    (tmp_path / "m.json").write_text(json.dumps(missing))
+    with pytest.raises(FileFormatError, match="missing field"):
+        load(tmp_path / "m.json")
