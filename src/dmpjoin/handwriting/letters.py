@@ -47,7 +47,7 @@ import json
 import logging
 import os
 import warnings
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -59,6 +59,7 @@ from .._atomic import atomic_write_text
 from .._threads import single_threaded_blas
 from .._validation import FloatArray, frozen
 from ..demonstration import Demonstration
+from ..distribution import PrimitiveDistribution, distribution_from_dict, distribution_to_dict
 from ..errors import DmpjoinError, FileFormatError, InvalidParameterError, UnsupportedVersionError
 from ..io import primitive_from_dict, primitive_to_dict
 from ..learning import fit
@@ -149,6 +150,10 @@ class Letter:
     joined_reference : array of shape (n_points, 2), optional
         The source path of the main stroke as written when joined on the left, where it
         differs (a retraced lead-in, a trimmed entry).
+    distributions : dict of str to PrimitiveDistribution, optional
+        ``distributions[form]``: the variability of the main stroke's modified DMP in
+        that form, where the glyph was learned from several samples
+        (:func:`dmpjoin.fit_distribution`); ``write(..., variation=...)`` draws from it.
     """
 
     char: str
@@ -159,6 +164,7 @@ class Letter:
     extras: tuple[Mapping[str, Primitive], ...] = ()
     reference: tuple[FloatArray, ...] = ()
     joined_reference: FloatArray | None = None
+    distributions: Mapping[str, PrimitiveDistribution] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if "isolated" not in self.forms:
@@ -186,6 +192,15 @@ class Letter:
         if kind not in forms:
             raise InvalidParameterError(f"letter {self.char!r} has no {kind!r} primitive")
         return forms[kind]
+
+    def draw(self, form: str, kind: str, variation: float, rng: np.random.Generator) -> Primitive:
+        """One instance of the main stroke: drawn from its distribution (modified DMPs of
+        a glyph learned from several samples, ``variation`` standard deviations), else
+        :meth:`primitive`. ``variation=0`` is always :meth:`primitive`."""
+        name = form if form in self.forms else "isolated"
+        if variation == 0 or kind != "modified" or name not in self.distributions:
+            return self.primitive(form, kind)
+        return self.distributions[name].sample(rng, scale=variation)
 
     @property
     def kinds(self) -> tuple[str, ...]:
@@ -328,13 +343,17 @@ def _kernels(duration: float, rate: float) -> int:
 
 
 def learn_primitives(
-    demo: Demonstration, kinds: tuple[str, ...] = KINDS, kernel_rate: float = KERNEL_RATE
+    demo: Demonstration | Sequence[Demonstration],
+    kinds: tuple[str, ...] = KINDS,
+    kernel_rate: float = KERNEL_RATE,
 ) -> dict[str, Primitive]:
     """Learn one demonstration as each kind of DMP (see the module doc for the choices).
 
     Parameters
     ----------
-    demo : Demonstration
+    demo : Demonstration or sequence of Demonstration
+        Several demonstrations of the same stroke give their mean primitive
+        (:func:`dmpjoin.fit` of a sequence), with kernels for their mean duration.
     kinds : tuple of {"modified", "original"}
     kernel_rate : float, default=30.0
         Kernels per second of demonstration.
@@ -343,7 +362,12 @@ def learn_primitives(
     -------
     dict of str to Primitive
     """
-    n = _kernels(demo.duration, kernel_rate)
+    duration = (
+        demo.duration
+        if isinstance(demo, Demonstration)
+        else float(np.mean([d.duration for d in demo]))
+    )
+    n = _kernels(duration, kernel_rate)
     out: dict[str, Primitive] = {}
     if "modified" in kinds:
         out["modified"] = fit(demo, ModifiedDMP(n_kernels=n))
@@ -351,7 +375,7 @@ def learn_primitives(
         config = OriginalDMP(
             n_kernels=n,
             h=None,
-            alpha_v=ORIGINAL_PHASE_END / demo.duration,
+            alpha_v=ORIGINAL_PHASE_END / duration,
             alpha_g=ORIGINAL_ALPHA_G,
             rate_unit="second",
         )
@@ -508,6 +532,16 @@ def letters_to_dict(letters: LetterSet, key: Mapping[str, Any] | None = None) ->
                 "joined_reference": None
                 if letter.joined_reference is None
                 else np.round(letter.joined_reference, 6).tolist(),
+                **(
+                    {
+                        "distributions": {
+                            form: distribution_to_dict(d)
+                            for form, d in letter.distributions.items()
+                        }
+                    }
+                    if letter.distributions
+                    else {}
+                ),
             }
             for char, letter in letters.letters.items()
         },
@@ -592,8 +626,23 @@ def letters_from_dict(data: Any, source: str = "<data>") -> LetterSet:
             advance = float(_require(item, "advance", where, number))
             if not np.isfinite(advance) or advance < 0:
                 raise FileFormatError(f"{where}: invalid advance {advance!r}")
+            spreads = item.get("distributions") or {}
+            if not isinstance(spreads, dict) or not set(spreads) <= set(forms):
+                raise FileFormatError(f"{where}: 'distributions' must be an object by form")
+            distributions = {
+                form: distribution_from_dict(d, f"{where}.distributions.{form}")
+                for form, d in spreads.items()
+            }
             letters[char] = Letter(
-                char, advance, joins[0], joins[1], forms, extras, reference, joined_reference
+                char,
+                advance,
+                joins[0],
+                joins[1],
+                forms,
+                extras,
+                reference,
+                joined_reference,
+                distributions,
             )
         values = {
             name: float(_require(data, name, source, number))

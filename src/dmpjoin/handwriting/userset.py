@@ -8,6 +8,7 @@ Layout of the folder
       letters.json      metadata (required)
       a.0.csv           stroke 0 of the glyph "a": its main stroke, joined to neighbours
       a.1.csv           stroke 1, 2, ...: extra strokes written after the word (a dot)
+      a.0.1.csv         sample 1 of stroke 0 (a.0.csv is sample 0; version 2)
       T.0.npy, period.0.json, u00e9.0.csv, ...
 
 Every stroke file is a demonstration that :func:`dmpjoin.read_demonstration` reads, with
@@ -15,15 +16,31 @@ time and two coordinates: CSV with a header ``t,x,y``; ``.npy`` with columns t, 
 ``.npz`` or JSON with ``t`` and ``y`` (n, 2). Coordinates are in any unit (the tablet's
 mm, say), x to the right and y **up**, in one frame for all files; time in seconds.
 
-A file is named ``<glyph>.<index>.<ext>``. ``<glyph>`` is the character itself (letters,
-digits and any character allowed in a file name except ``.``), a name from
+A file is named ``<glyph>.<stroke>.<ext>`` or ``<glyph>.<stroke>.<sample>.<ext>``.
+``<glyph>`` is the character itself (letters, digits and any character allowed in a
+file name except ``.``), a name from
 :data:`GLYPH_NAMES` (``period``, ``comma``, ``slash``, ...) or ``uXXXX`` (hexadecimal code
-point; use it for capitals on case-insensitive file systems). Indices start at 0 and
-have no gaps.
+point; use it for capitals on case-insensitive file systems). Stroke and sample indices
+start at 0 and have no gaps; ``a.0.csv`` is sample 0 of stroke 0 (``a.0.0.csv`` too: not
+both), and every stroke of a glyph has the same number of samples.
+
+Several samples (layout version 2)
+----------------------------------
+A person writes a glyph several times (3 is a good number). Each sample is a complete
+writing of the glyph: sample ``k`` of every stroke. Every form of the main stroke is then
+learned from all samples at once: its primitive is their mean (:func:`dmpjoin.fit` of
+the sequence of pieces), and its variability a
+:class:`~dmpjoin.PrimitiveDistribution` (:func:`dmpjoin.fit_distribution`) kept in the
+letter set, from which ``write(..., variation=v, seed=s)`` draws each letter instance
+(``v`` scales the spread, 0 is the mean). Extra strokes are the mean of their samples.
+The reference path (for quality figures) is sample 0. A folder with one sample per
+stroke reads as before; ``"version": 2`` in letters.json marks the multi-sample layout
+(optional; a version newer than this module reads is refused).
 
 ``letters.json``::
 
     {
+      "version": 2,                  # optional: layout version (1 or 2)
       "name": "my hand",             # optional
       "x_height": 9.0,               # required: height of a lower-case x, data units
       "baseline": 0.0,               # optional: y of the baseline (default 0)
@@ -77,8 +94,9 @@ import numpy as np
 
 from .._threads import single_threaded_blas
 from ..demonstration import Demonstration, read_demonstration
-from ..errors import DmpjoinError, FileFormatError
-from ..primitive import Primitive
+from ..distribution import PrimitiveDistribution, fit_distribution
+from ..errors import DmpjoinError, FileFormatError, UnsupportedVersionError
+from ..primitive import ModifiedDMP, Primitive
 from . import recording
 from .letters import (
     FORM_ENDS,
@@ -92,7 +110,7 @@ from .letters import (
 )
 from .timing import TimingModel
 
-__all__ = ["GLYPH_NAMES", "METADATA", "glyph_char", "learn_letters"]
+__all__ = ["GLYPH_NAMES", "LAYOUT_VERSION", "METADATA", "glyph_char", "learn_letters"]
 
 METADATA = "letters.json"
 #: Names for characters that are awkward in file names.
@@ -113,7 +131,12 @@ GLYPH_NAMES = {
     "backslash": "\\",
     "asterisk": "*",
 }
-_FILE = re.compile(r"^(?P<glyph>.+)\.(?P<index>\d+)\.(?P<ext>csv|npy|npz|json)$", re.IGNORECASE)
+_FILE = re.compile(
+    r"^(?P<glyph>[^.]+)\.(?P<index>\d+)(?:\.(?P<sample>\d+))?\.(?P<ext>csv|npy|npz|json)$",
+    re.IGNORECASE,
+)
+#: Version of the folder layout this module reads (``"version"`` in letters.json).
+LAYOUT_VERSION = 2
 _SUFFIXES = (".csv", ".npy", ".npz", ".json")
 
 
@@ -149,10 +172,22 @@ def _metadata(directory: Path) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise FileFormatError(f"{path}: expected a JSON object")
     known = {"name", "x_height", "baseline", "space", "extends", "glyphs", "units", "info"}
-    unknown = sorted(set(data) - known)
+    unknown = sorted(set(data) - known - {"version"})
     if unknown:
         raise FileFormatError(f"{path}: unknown field(s) {', '.join(unknown)}")
+    _check_version(data.get("version", 1), path)
     return data
+
+
+def _check_version(version: Any, path: Path) -> None:
+    """The folder's layout version: 1 (one sample per stroke) or 2 (several)."""
+    if isinstance(version, bool) or not isinstance(version, int) or version < 1:
+        raise FileFormatError(f"{path}: 'version' must be a positive integer, got {version!r}")
+    if version > LAYOUT_VERSION:
+        raise UnsupportedVersionError(
+            f"{path}: letter folder version {version} is newer than this dmpjoin reads "
+            f"({LAYOUT_VERSION}); upgrade dmpjoin"
+        )
 
 
 def _number(value: Any, where: str, *, positive: bool = False) -> float:
@@ -170,8 +205,18 @@ def _point(value: Any, where: str) -> np.ndarray:
     return np.array([_number(v, where) for v in value])
 
 
-def _stroke_files(directory: Path) -> dict[str, list[Path]]:
-    found: dict[str, dict[int, Path]] = {}
+def _numbered(items: dict[int, Any], what: str, where: str) -> list[Any]:
+    if sorted(items) != list(range(len(items))):
+        raise FileFormatError(
+            f"{where}: {what} must be numbered 0..{len(items) - 1} without gaps, "
+            f"found {sorted(items)}"
+        )
+    return [items[i] for i in range(len(items))]
+
+
+def _stroke_files(directory: Path) -> dict[str, list[list[Path]]]:
+    """The stroke files of each glyph: ``files[glyph][stroke][sample]``."""
+    found: dict[str, dict[int, dict[int, Path]]] = {}
     for path in sorted(directory.iterdir()):
         if path.name == METADATA or path.name.startswith(".") or not path.is_file():
             continue
@@ -179,22 +224,33 @@ def _stroke_files(directory: Path) -> dict[str, list[Path]]:
         if not match:
             if path.suffix.lower() in _SUFFIXES:
                 raise FileFormatError(
-                    f"{path}: stroke files are named <glyph>.<index>.<ext>, e.g. a.0.csv"
+                    f"{path}: stroke files are named <glyph>.<index>.<ext> or "
+                    f"<glyph>.<index>.<sample>.<ext>, e.g. a.0.csv, a.0.1.csv"
                 )
             continue
         name, index = match.group("glyph"), int(match.group("index"))
-        strokes = found.setdefault(name, {})
-        if index in strokes:
-            raise FileFormatError(f"{path}: stroke {index} of {name!r} given twice")
-        strokes[index] = path
-    out: dict[str, list[Path]] = {}
-    for name, strokes in found.items():
-        if sorted(strokes) != list(range(len(strokes))):
+        sample = int(match.group("sample") or 0)
+        samples = found.setdefault(name, {}).setdefault(index, {})
+        if sample in samples:
             raise FileFormatError(
-                f"{directory}: strokes of glyph {name!r} must be numbered 0..{len(strokes) - 1} "
-                f"without gaps, found {sorted(strokes)}"
+                f"{path}: sample {sample} of stroke {index} of {name!r} given twice"
             )
-        out[name] = [strokes[i] for i in range(len(strokes))]
+        samples[sample] = path
+    out: dict[str, list[list[Path]]] = {}
+    for name, strokes in found.items():
+        listed = [
+            _numbered(samples, f"samples of stroke {i} of glyph {name!r}", str(directory))
+            for i, samples in enumerate(
+                _numbered(strokes, f"strokes of glyph {name!r}", str(directory))
+            )
+        ]
+        counts = {len(samples) for samples in listed}
+        if len(counts) > 1:
+            raise FileFormatError(
+                f"{directory}: every stroke of glyph {name!r} needs the same number of "
+                f"samples, found {[len(samples) for samples in listed]}"
+            )
+        out[name] = listed
     if not out:
         raise FileFormatError(f"{directory}: no stroke files (<glyph>.<index>.csv|npy|npz|json)")
     return out
@@ -261,9 +317,33 @@ def _join_cuts(
     return out[0], out[1]
 
 
+def _forms(
+    main: Demonstration,
+    meta: dict[str, Any],
+    where: str,
+    joins: list[bool],
+    to_stroke: Any,
+    path: Path,
+) -> dict[str, Demonstration]:
+    """The main stroke's piece for every form it has (see "Entry and exit points")."""
+    n = main.n_samples
+    entry, exit_ = (
+        _join_cuts(main, meta, where, to_stroke, path) if joins[0] or joins[1] else (None, None)
+    )
+    if entry is not None and exit_ is not None and entry >= exit_:
+        raise FileFormatError(f"{where}: the entry point comes after the exit point")
+    pieces: dict[str, Demonstration] = {}
+    for form in FORMS if (joins[0] or joins[1]) else ("isolated",):
+        moving_in, moving_out = FORM_ENDS[form]
+        a = entry if (moving_in and joins[0] and entry is not None) else 0
+        b = exit_ if (moving_out and joins[1] and exit_ is not None) else n - 1
+        pieces[form] = main if (a, b) == (0, n - 1) else _cut(main, a, b, path)
+    return pieces
+
+
 def _learn_glyph(
     char: str,
-    files: list[Path],
+    files: list[list[Path]],
     meta: dict[str, Any],
     x_height: float,
     origin: tuple[float, float],
@@ -277,13 +357,20 @@ def _learn_glyph(
     if unknown:
         raise FileFormatError(f"{where}: unknown field(s) {', '.join(unknown)}")
     baseline_offset = np.array([0.0, origin[1]])
-    raw = [_trimmed(_read_stroke(path, baseline_offset), path) for path in files]
-    all_x = np.concatenate([d.y[:, 0] for d in raw])
+    # raw[stroke][sample]
+    raw = [
+        [_trimmed(_read_stroke(path, baseline_offset), path) for path in samples]
+        for samples in files
+    ]
+    all_x = np.concatenate([d.y[:, 0] for samples in raw for d in samples])
     left = _number(meta["left"], f"{where}: left") if "left" in meta else float(all_x.min())
     shift = np.array([left, 0.0])
     strokes = [
-        Demonstration(d.t, (d.y - shift) * scale, d.velocity[0] * scale, d.velocity[-1] * scale)
-        for d in raw
+        [
+            Demonstration(d.t, (d.y - shift) * scale, d.velocity[0] * scale, d.velocity[-1] * scale)
+            for d in samples
+        ]
+        for samples in raw
     ]
     default_joins = char.isascii() and char.islower()
     joins = meta.get("joins", [default_joins, default_joins])
@@ -296,35 +383,43 @@ def _learn_glyph(
     if "advance" in meta:
         advance = _number(meta["advance"], f"{where}: advance", positive=True) * scale
     elif joins[1]:
-        # joined on the right, the next letter starts where this one ends (as in a font)
-        advance = float(strokes[0].y[-1, 0])
+        # joined on the right, the next letter starts where this one ends (as in a font);
+        # with several samples, where they end on average
+        advance = float(np.mean([d.y[-1, 0] for d in strokes[0]]))
     else:
         advance = float((all_x.max() - left) + 0.1 * x_height) * scale
-    main = strokes[0]
-    n = main.n_samples
-    entry, exit_ = (
-        _join_cuts(main, meta, where, lambda p: (p - [left, origin[1]]) * scale, files[0])
-        if joins[0] or joins[1]
-        else (None, None)
-    )
-    if entry is not None and exit_ is not None and entry >= exit_:
-        raise FileFormatError(f"{where}: the entry point comes after the exit point")
-    pieces: dict[str, Demonstration] = {}
-    for form in FORMS if (joins[0] or joins[1]) else ("isolated",):
-        moving_in, moving_out = FORM_ENDS[form]
-        a = entry if (moving_in and joins[0] and entry is not None) else 0
-        b = exit_ if (moving_out and joins[1] and exit_ is not None) else n - 1
-        pieces[form] = main if (a, b) == (0, n - 1) else _cut(main, a, b, files[0])
-    learned: dict[int, dict[str, Primitive]] = {}
-    forms = {}
-    for form, piece in pieces.items():
-        key = id(piece)
+
+    def to_stroke(point: np.ndarray) -> np.ndarray:
+        return np.asarray((point - [left, origin[1]]) * scale)
+
+    # pieces[sample][form]
+    pieces = [
+        _forms(main, meta, where, joins, to_stroke, path)
+        for main, path in zip(strokes[0], files[0], strict=True)
+    ]
+    forms: dict[str, dict[str, Primitive]] = {}
+    distributions: dict[str, PrimitiveDistribution] = {}
+    learned: dict[tuple[int, ...], dict[str, Primitive]] = {}
+    for form in pieces[0]:
+        demos = [p[form] for p in pieces]
+        key = tuple(id(d) for d in demos)
         if key not in learned:
-            learned[key] = learn_primitives(piece, KINDS, kernel_rate)
+            learned[key] = learn_primitives(
+                demos[0] if len(demos) == 1 else demos, KINDS, kernel_rate
+            )
         forms[form] = learned[key]
-    extras = tuple(learn_primitives(d, KINDS, kernel_rate) for d in strokes[1:])
+        if len(demos) > 1:
+            config = forms[form]["modified"].config
+            distributions[form] = fit_distribution(demos, ModifiedDMP(n_kernels=config.n_kernels))
+    extras = tuple(
+        learn_primitives(samples[0] if len(samples) == 1 else samples, KINDS, kernel_rate)
+        for samples in strokes[1:]
+    )
+    first = pieces[0]
     # written joined on the left, the letter runs from its entry to its end (or its exit)
-    joined_ref = pieces["final"].y if "final" in pieces and entry is not None else None
+    joined_ref = (
+        first["final"].y if "final" in first and first["final"] is not strokes[0][0] else None
+    )
     return Letter(
         char,
         advance,
@@ -332,8 +427,9 @@ def _learn_glyph(
         joins[1],
         forms,
         extras,
-        tuple(d.y for d in strokes),
+        tuple(samples[0].y for samples in strokes),
         joined_ref,
+        distributions,
     )
 
 

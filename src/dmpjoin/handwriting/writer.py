@@ -167,9 +167,14 @@ def _scaled(traj: Trajectory, k: float, t0: float) -> Trajectory:
 
 
 def _run_primitives(
-    run: list[_Placed], letters: LetterSet, kind: str
+    run: list[_Placed],
+    letters: LetterSet,
+    kind: str,
+    variation: float = 0.0,
+    rng: np.random.Generator | None = None,
 ) -> tuple[list[Primitive], list[FloatArray]]:
-    """Letters (in their forms) and connectors of a run, first one placed; references."""
+    """Letters (in their forms, drawn with ``variation``) and connectors of a run, first
+    one placed; references."""
     prims: list[Primitive] = []
     refs: list[FloatArray] = []
     previous: tuple[FloatArray, FloatArray] | None = None  # exit point, exit velocity
@@ -177,7 +182,7 @@ def _run_primitives(
     for index, placed in enumerate(run):
         letter = letters[placed.char]
         form = form_of(index > 0, index < last) if len(run) > 1 else "isolated"
-        p = letter.primitive(form, kind)
+        p = letter.draw(form, kind, variation, rng or np.random.default_rng(0))
         entry = placed.origin + p.start
         if previous is not None:
             link = letters.connector(previous[0], previous[1], entry, p.start_velocity)
@@ -205,6 +210,8 @@ def write(
     skip_unknown: bool = False,
     rate: float = 200.0,
     cache_dir: str | os.PathLike[str] | None = None,
+    variation: float = 0.0,
+    seed: int | np.random.Generator | None = None,
 ) -> Handwriting:
     """Write ``text`` as timed pen movements.
 
@@ -234,6 +241,15 @@ def write(
         Samples per second of the trajectories.
     cache_dir : path-like, optional
         Cache directory of the built-in letter set.
+    variation : float, default=0.0
+        With a letter set whose glyphs were learned from several samples, each letter
+        instance's main stroke is drawn from its glyph's distribution
+        (:meth:`~dmpjoin.PrimitiveDistribution.sample`), ``variation`` scaling the spread
+        (in standard deviations: 0 is the mean, 1 the spread of the samples). Glyphs of
+        one sample, extra strokes and original DMPs are written as learned.
+    seed : int or numpy Generator, optional
+        Seed of the draws (:func:`numpy.random.default_rng`); the same seed writes the
+        same text identically.
 
     Returns
     -------
@@ -246,7 +262,7 @@ def write(
     ------
     InvalidParameterError
         Empty text, an unknown method or kind, ``kind="original"`` with overlap
-        joining, or a non-positive size, speed, width or rate.
+        joining, a non-positive size, speed, width or rate, or a negative variation.
     UnknownCharacterError
         Characters without a glyph (listed), unless ``skip_unknown``.
     FileFormatError, FileNotFoundError
@@ -263,6 +279,8 @@ def write(
     x_height = positive_float(x_height, "x_height")
     width = positive_float(width, "width")
     rate = positive_float(rate, "rate")
+    variation = positive_float(variation, "variation", allow_zero=True)
+    rng = np.random.default_rng(seed)
     spacing_mm = DEFAULT_LINE_SPACING * x_height if line_spacing is None else line_spacing
     spacing_mm = positive_float(spacing_mm, "line_spacing")
     if not isinstance(text, str):
@@ -302,7 +320,7 @@ def write(
         for word in line:
             extras: list[tuple[Primitive, FloatArray, str, list[FloatArray]]] = []
             for run in _runs(word, chosen):
-                prims, refs = _run_primitives(run, chosen, kind)
+                prims, refs = _run_primitives(run, chosen, kind, variation, rng)
                 timed = [_retimed(p, tau) for p in prims]
                 if method == "overlap":
                     traj = join(timed).rollout(dt=dt)

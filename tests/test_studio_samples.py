@@ -1,0 +1,122 @@
+"""Several samples per glyph: the folder layout, per-glyph distributions, write(variation)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dmpjoin.errors import FileFormatError, InvalidParameterError, UnsupportedVersionError
+from dmpjoin.handwriting import load_letters, quality, save_letters, write
+from dmpjoin.handwriting.userset import learn_letters
+from recorded import make_folder, record, write_csv
+
+
+@pytest.fixture(scope="module")
+def sampled(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """n, i (with its dot), u: three samples each, written with visible variation."""
+    return make_folder(
+        tmp_path_factory.mktemp("samples") / "hand",
+        "niu",
+        samples=3,
+        variation=0.06,
+        meta={"version": 2},
+    )
+
+
+def test_samples_give_a_distribution_per_form(sampled: Path) -> None:
+    letters = learn_letters(sampled)
+    n = letters["n"]
+    assert set(n.distributions) == set(n.forms)
+    dist = n.distributions["medial"]
+    assert dist.n_demos == 3
+    assert dist.std.max() > 0
+    # the dot of the i is an extra stroke (mean of its samples), no distribution
+    assert len(letters["i"].extras) == 1
+
+
+def test_write_with_variation(sampled: Path, tmp_path: Path) -> None:
+    letters = learn_letters(sampled)
+    mean = write("nun", letters)
+    zero = write("nun", letters, variation=0.0, seed=5)
+    np.testing.assert_array_equal(mean.strokes[0].trajectory.y, zero.strokes[0].trajectory.y)
+    a = write("nun", letters, variation=1.0, seed=1)
+    b = write("nun", letters, variation=1.0, seed=1)
+    c = write("nun", letters, variation=1.0, seed=2)
+    np.testing.assert_array_equal(a.strokes[0].trajectory.y, b.strokes[0].trajectory.y)
+    assert not np.array_equal(a.strokes[0].trajectory.y, c.strokes[0].trajectory.y)
+    # the spread grows with variation
+    far = [
+        np.abs(
+            write("nun", letters, variation=v, seed=3).strokes[0].trajectory.y[-1]
+            - mean.strokes[0].trajectory.y[-1]
+        ).max()
+        for v in (0.5, 2.0)
+    ]
+    assert far[0] < far[1]
+    # varied words still join at speed
+    assert quality(a).min_junction_ratio >= 0.5
+    # the distributions survive the letter-set JSON
+    loaded = load_letters(save_letters(letters, tmp_path / "set.json"))
+    again = write("nun", loaded, variation=1.0, seed=1)
+    np.testing.assert_allclose(again.strokes[0].trajectory.y, a.strokes[0].trajectory.y, atol=1e-9)
+
+
+def test_negative_variation(sampled: Path) -> None:
+    letters = learn_letters(sampled)
+    with pytest.raises(InvalidParameterError, match="variation must be finite and >= 0"):
+        write("nu", letters, variation=-0.5)
+
+
+def test_one_sample_folders_read_as_before(tmp_path: Path) -> None:
+    letters = learn_letters(make_folder(tmp_path / "one", "nu"))
+    assert not letters["n"].distributions
+    assert write("nu", letters, variation=1.0, seed=0).strokes[0].trajectory.y == pytest.approx(
+        write("nu", letters).strokes[0].trajectory.y
+    )
+
+
+def _copy(src: Path, dst: Path) -> Path:
+    dst.mkdir()
+    for path in src.iterdir():
+        (dst / path.name).write_bytes(path.read_bytes())
+    return dst
+
+
+@pytest.mark.parametrize(
+    ("damage", "error", "message"),
+    [
+        (lambda f: (f / "i.1.2.csv").unlink(), FileFormatError, "same number of samples"),
+        (
+            lambda f: (f / "n.0.2.csv").rename(f / "n.0.5.csv"),
+            FileFormatError,
+            r"samples of stroke 0 of glyph 'n' must be numbered 0\.\.2 without gaps",
+        ),
+        (
+            lambda f: write_csv(f / "n.0.0.csv", record("n")),
+            FileFormatError,
+            "sample 0 of stroke 0 of 'n' given twice",
+        ),
+        (
+            lambda f: (f / "letters.json").write_text(
+                json.dumps({"x_height": 4.0, "version": 3}), encoding="utf-8"
+            ),
+            UnsupportedVersionError,
+            "letter folder version 3 is newer",
+        ),
+        (
+            lambda f: (f / "letters.json").write_text(
+                json.dumps({"x_height": 4.0, "version": "2"}), encoding="utf-8"
+            ),
+            FileFormatError,
+            "'version' must be a positive integer",
+        ),
+    ],
+)
+def test_malformed_sample_layouts(sampled: Path, tmp_path: Path, damage, error, message) -> None:
+    folder = _copy(sampled, tmp_path / "copy")
+    damage(folder)
+    with pytest.raises(error, match=message):
+        learn_letters(folder)
