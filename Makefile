@@ -4,12 +4,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-$(shell cat pyproject.toml | cksum | cut -d' ' -f1)
 
-.PHONY: demo test lint bench reproduce clean sysdeps
+.PHONY: demo test lint bench reproduce clean sysdeps sysdeps-browser studio
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[dev,robot,paper]"
+	$(BIN)/python -m pip install --quiet -e ".[dev,robot,paper,studio]"
 	rm -f $(VENV)/.installed-*
 	touch $@
 
@@ -22,6 +22,16 @@ sysdeps:
 	  else echo "note: no libEGL; robot rendering will be skipped (apt-get install libegl1 libopengl0 libgl1-mesa-dri)"; fi; \
 	fi
 
+# the studio's browser tests drive Debian's Chromium (Playwright cannot download browsers)
+CHROMIUM ?= /usr/bin/chromium
+sysdeps-browser:
+	@if [ ! -x "$(CHROMIUM)" ]; then \
+	  if command -v apt-get >/dev/null && [ "$$(id -u)" = 0 ]; then \
+	    (apt-get update -qq && apt-get install -y -qq chromium) \
+	      || echo "note: could not install chromium; the browser tests will fail"; \
+	  else echo "note: no $(CHROMIUM); the browser tests will fail (apt-get install chromium)"; fi; \
+	fi
+
 demo: $(STAMP) sysdeps
 	MPLBACKEND=Agg $(BIN)/dmpjoin demo -o out
 	MPLBACKEND=Agg MUJOCO_GL=egl $(BIN)/dmpjoin robot "dmp" -o out/robot \
@@ -32,12 +42,16 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check src tests bench examples
 	$(BIN)/mypy
 
-test: lint sysdeps
-	MPLBACKEND=Agg MUJOCO_GL=egl $(BIN)/python -m pytest -q
+test: lint sysdeps sysdeps-browser
+	MPLBACKEND=Agg MUJOCO_GL=egl DMPJOIN_CHROMIUM=$(CHROMIUM) DMPJOIN_BROWSER_TESTS=required \
+	  $(BIN)/python -m pytest -q
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e ".[bench]"
 	MPLBACKEND=Agg $(BIN)/python bench/run.py
+
+studio: $(STAMP)
+	$(BIN)/dmpjoin studio --project studio-project
 
 reproduce: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/dmpjoin reproduce -o out/reproduce

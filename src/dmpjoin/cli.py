@@ -31,6 +31,7 @@ PLUGINS = (
     "dmpjoin.render.cli",
     "dmpjoin.paper.cli",
     "dmpjoin.robot.cli",
+    "dmpjoin.studio.cli",
 )
 
 
