@@ -91,6 +91,7 @@ class Guard:
         limit = MAX_ARCHIVE if scope["path"] == "/api/import" else MAX_BODY
         length = headers.get("content-length")
         if length is not None and (not length.isdigit() or int(length) > limit):
+            await _drain(receive, 8 * limit)
             await _plain(send, 413, f"request body larger than {limit} bytes")
             return
         received = 0
@@ -112,6 +113,18 @@ class Guard:
 
 class _TooLarge(Exception):
     pass
+
+
+async def _drain(receive: Receive, cap: int) -> None:
+    """Read and drop a refused body (up to ``cap`` bytes), so the client gets the answer."""
+    seen = 0
+    while seen <= cap:
+        message = await receive()
+        if message["type"] != "http.request":
+            return
+        seen += len(message.get("body", b""))
+        if not message.get("more_body", False):
+            return
 
 
 async def _plain(send: Send, status: int, message: str) -> None:
@@ -372,7 +385,15 @@ def create_app(project: Project, token: str, port: int) -> Any:
         Route("/api/export", export),
         Route("/api/import", import_, methods=["POST"]),
     ]
-    return Guard(Starlette(routes=routes), token, port)
+
+    async def not_found(request: Request, exc: Exception) -> Response:
+        return JSONResponse({"error": f"not found: {request.url.path}"}, status_code=404)
+
+    async def not_allowed(request: Request, exc: Exception) -> Response:
+        return JSONResponse({"error": f"{request.method} not allowed here"}, status_code=405)
+
+    app = Starlette(routes=routes, exception_handlers={404: not_found, 405: not_allowed})
+    return Guard(app, token, port)
 
 
 _NO_STORE = {"cache-control": "no-store"}
