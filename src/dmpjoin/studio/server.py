@@ -17,6 +17,7 @@ Security (every request, in :class:`Guard`, before any route runs):
 
 from __future__ import annotations
 
+import collections
 import json
 import secrets
 import tempfile
@@ -62,6 +63,12 @@ class Guard:
         self.app = app
         self.token = token
         self.port = port
+        #: Reasons of the refused requests, the latest 100.
+        self.refused: collections.deque[str] = collections.deque(maxlen=100)
+
+    async def refuse(self, send: Send, status: int, reason: str) -> None:
+        self.refused.append(reason)
+        await _plain(send, status, reason)
 
     def hosts(self) -> set[str]:
         return {f"127.0.0.1:{self.port}", f"localhost:{self.port}"}
@@ -71,7 +78,7 @@ class Guard:
             await self.app(scope, receive, send)
             return
         if scope["type"] != "http":
-            await _plain(send, 403, "only HTTP requests are served")
+            await self.refuse(send, 403, "only HTTP requests are served")
             return
         headers = {k.decode("latin-1").lower(): v.decode("latin-1") for k, v in scope["headers"]}
         if headers.get("host") not in self.hosts():
@@ -81,18 +88,18 @@ class Guard:
             return
         origin = headers.get("origin")
         if origin is not None and origin not in {f"http://{h}" for h in self.hosts()}:
-            await _plain(send, 403, "cross-origin request refused")
+            await self.refuse(send, 403, "cross-origin request refused")
             return
         query = parse_qs(scope.get("query_string", b"").decode("latin-1"))
         given = headers.get("x-studio-token") or (query.get("token") or [""])[0]
         if not secrets.compare_digest(given.encode(), self.token.encode()):
-            await _plain(send, 403, "missing or wrong token: open the URL the studio printed")
+            await self.refuse(send, 403, "missing or wrong token: open the URL the studio printed")
             return
         limit = MAX_ARCHIVE if scope["path"] == "/api/import" else MAX_BODY
         length = headers.get("content-length")
         if length is not None and (not length.isdigit() or int(length) > limit):
             await _drain(receive, 8 * limit)
-            await _plain(send, 413, f"request body larger than {limit} bytes")
+            await self.refuse(send, 413, f"request body larger than {limit} bytes")
             return
         received = 0
 
