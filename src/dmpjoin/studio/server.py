@@ -28,10 +28,12 @@ from urllib.parse import parse_qs
 
 import numpy as np
 
+from .._threads import single_threaded_blas
 from ..errors import DmpjoinError
-from ..handwriting import quality, write
+from ..handwriting import write
 from ..handwriting.letters import letters_to_dict
 from ..handwriting.model import Handwriting
+from ..handwriting.quality import junction_speed_ratios
 from .project import LIMITS, Project, ProjectError
 
 __all__ = ["MAX_ARCHIVE", "MAX_BODY", "Guard", "create_app"]
@@ -185,14 +187,18 @@ def handwriting_json(hw: Handwriting, rate_limit: int = 4000) -> dict[str, Any]:
         item["letters"] = stroke.letters
         strokes.append(item)
     travels = [pack(m.t, m.y, m.speed) for m in hw.travels]
-    q = quality(hw)
+    # junction speeds only: the distance from the references (quality.font_distance) is
+    # quadratic in the samples and not needed to show the writing
+    ratios = np.concatenate([junction_speed_ratios(s) for s in hw.strokes])
     return {
         "strokes": strokes,
         "travels": travels,
         "duration": float(max(s.trajectory.t[-1] for s in hw.strokes)),
         "quality": {
-            k: (None if isinstance(v, float) and not np.isfinite(v) else v)
-            for k, v in q.as_dict().items()
+            "n_strokes": len(hw.strokes),
+            "n_junctions": int(ratios.size),
+            "min_junction_ratio": float(ratios.min()) if ratios.size else None,
+            "mean_junction_ratio": float(ratios.mean()) if ratios.size else None,
         },
     }
 
@@ -222,7 +228,7 @@ def create_app(project: Project, token: str, port: int) -> Any:
         async def wrapped(request: Request) -> Response:
             try:
                 raw = await request.body()
-                result = await run_in_threadpool(handler, request, raw)
+                result = await run_in_threadpool(_blas_single, handler, request, raw)
             except _TooLarge:
                 return JSONResponse({"error": "request body too large"}, status_code=413)
             except ProjectError as exc:
@@ -404,6 +410,13 @@ def create_app(project: Project, token: str, port: int) -> Any:
 
 
 _NO_STORE = {"cache-control": "no-store"}
+
+
+def _blas_single(handler: Callable[..., Any], *args: Any) -> Any:
+    """Run with one BLAS thread: learning and joining are many small products
+    (:func:`dmpjoin._threads.single_threaded_blas`)."""
+    with single_threaded_blas():
+        return handler(*args)
 
 
 def _int(text: Any) -> int:
