@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
 from recorded import BASELINE, record
 
 #: Page px per tablet unit of tests/recorded.py (x-height 4 units = 100 px).

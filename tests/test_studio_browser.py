@@ -22,13 +22,12 @@ import pytest
 pytest.importorskip("starlette")
 pytest.importorskip("uvicorn")
 
-from recorded import record
-from studio_client import BASELINE_PX, PX, running
-
 from dmpjoin import read_demonstration
 from dmpjoin.handwriting import load_letters, recording
 from dmpjoin.handwriting.font import font_glyphs
 from dmpjoin.handwriting.quality import polyline_distance
+from recorded import record
+from studio_client import BASELINE_PX, PX, running
 
 CHROMIUM = os.environ.get("DMPJOIN_CHROMIUM", "/usr/bin/chromium")
 ARGS = [
@@ -261,7 +260,7 @@ def test_write_animates_and_offers_downloads(recorded_project, page, studio, tmp
         path = info.value.path()
         assert magic in Path(path).read_bytes()[:300], fmt
     with page.expect_download() as info:
-        page.click(f"#downloads a[data-fmt='letters']")
+        page.click("#downloads a[data-fmt='letters']")
     target = tmp_path / "letterset.json"
     info.value.save_as(target)
     assert load_letters(target).characters == "".join(sorted(GLYPHS))

@@ -14,12 +14,11 @@ import pytest
 pytest.importorskip("starlette")
 pytest.importorskip("uvicorn")
 
-from studio_client import BASELINE_PX, PX, page_stroke, request, running
-
 from dmpjoin import read_demonstration
 from dmpjoin.handwriting import load_letters, write
 from dmpjoin.handwriting.userset import learn_letters
 from dmpjoin.studio.project import LIMITS, Project, ProjectError, check_name, file_name
+from studio_client import BASELINE_PX, PX, page_stroke, request, running
 
 
 @pytest.fixture
