@@ -9,35 +9,27 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._validation import FloatArray
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, MissingDependencyError
 
 __all__ = ["bounding_box", "check_decimals", "format_number", "simplify_indices"]
 
 IntArray = NDArray[np.intp]
 
 
-def _segment_distances(points: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
-    """Distance of each of ``points`` (k, 2) to the closed segment from ``a`` to ``b``."""
-    ab = b - a
-    length2 = float(ab @ ab)
-    rel = points - a
-    if length2 == 0.0:
-        return np.asarray(np.linalg.norm(rel, axis=1))
-    s = np.clip(rel @ ab / length2, 0.0, 1.0)
-    return np.asarray(np.linalg.norm(rel - s[:, None] * ab, axis=1))
-
-
 def simplify_indices(points: FloatArray, tolerance: float) -> IntArray:
-    """Indices of the points a Ramer–Douglas–Peucker simplification keeps.
+    """Indices of the points a Douglas–Peucker simplification keeps.
 
-    Every dropped point lies within ``tolerance`` of the segment (not the infinite
-    line) joining the kept points on either side of it, so loops and retraces stay
-    within ``tolerance`` of the original polyline. The first and last points are always
-    kept.
+    The simplification is shapely's (GEOS), ``simplify(tolerance, preserve_topology=False)``:
+    every dropped point lies within ``tolerance`` of the segment (not the infinite line)
+    joining the kept points on either side of it, so loops and retraces stay within
+    ``tolerance`` of the original polyline. Kept points are samples, never moved; the
+    sample index rides along as the z coordinate, so the times of the kept points are
+    known (the G-code feed of each simplified segment comes from them). The first and
+    last points are always kept.
 
     Parameters
     ----------
-    points : array of shape (n_points, n_dims)
+    points : array of shape (n_points, 2)
     tolerance : float
         Maximum distance, in the units of ``points``; 0 drops only exactly collinear
         points.
@@ -46,25 +38,25 @@ def simplify_indices(points: FloatArray, tolerance: float) -> IntArray:
     -------
     array of int, shape (n_kept,)
         Increasing indices into ``points``.
+
+    Raises
+    ------
+    MissingDependencyError
+        shapely is not installed.
     """
     n = points.shape[0]
     if n <= 2:
         return np.arange(n, dtype=np.intp)
-    keep = np.zeros(n, dtype=bool)
-    keep[0] = keep[-1] = True
-    stack = [(0, n - 1)]
-    while stack:
-        first, last = stack.pop()
-        if last - first < 2:
-            continue
-        d = _segment_distances(points[first + 1 : last], points[first], points[last])
-        k = int(np.argmax(d))
-        if d[k] > tolerance:
-            middle = first + 1 + k
-            keep[middle] = True
-            stack.append((first, middle))
-            stack.append((middle, last))
-    return np.flatnonzero(keep).astype(np.intp)
+    try:
+        import shapely
+    except ImportError as exc:  # pragma: no cover - shapely is a dependency
+        raise MissingDependencyError("simplification needs shapely: pip install shapely") from exc
+    xyz = np.column_stack([np.asarray(points, dtype=float)[:, :2], np.arange(n, dtype=float)])
+    simple = shapely.simplify(shapely.linestrings(xyz), tolerance, preserve_topology=False)
+    kept = shapely.get_coordinates(simple, include_z=True)[:, 2].astype(np.intp)
+    if kept.shape[0] < 2:  # every point within tolerance of the first: a dot
+        return np.array([0, n - 1], dtype=np.intp)
+    return kept
 
 
 def format_number(value: float, decimals: int) -> str:

@@ -1,14 +1,19 @@
-"""G-code output for GRBL-style pen plotters, and a small reader for tests.
+"""G-code output for pen plotters (GRBL, Marlin), and a small reader for tests.
 
-The program is in millimetres and absolute coordinates (``G21 G90 G94``). Each pen-down
-stroke is a rapid ``G0`` to its start, the pen-down command and a dwell, ``G1`` moves
-whose feed rate follows the handwriting's own speed, then the pen-up command and a dwell.
+The program is in millimetres and absolute coordinates (``G21 G90 G94``). The text is
+placed on a page (:func:`dmpjoin.render.page.place`) and the page on the machine
+(:class:`~dmpjoin.render.page.MachineFrame`); every coordinate is checked against the
+machine's area before anything is written. Each pen-down stroke is a rapid ``G0`` to
+its start, the pen-down command and a dwell, ``G1`` moves whose feed rate follows the
+handwriting's own speed, then the pen-up command and a dwell. The program ends with the
+end block (``M2`` by default).
 """
 
 from __future__ import annotations
 
 import os
 import re
+import unicodedata
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Literal
@@ -19,11 +24,25 @@ from .._atomic import atomic_write_text
 from .._validation import FloatArray, positive_float
 from ..errors import FileFormatError, InvalidParameterError
 from ..handwriting.model import Handwriting
-from ._geometry import bounding_box, check_decimals, format_number, simplify_indices
+from ._geometry import check_decimals, format_number, simplify_indices
+from .page import FIT_SLACK, MachineFrame, Page, place
 
-__all__ = ["handwriting_to_gcode", "parse_gcode", "write_gcode"]
+__all__ = [
+    "FLAVORS",
+    "PEN_STYLES",
+    "check_machine_area",
+    "handwriting_to_gcode",
+    "parse_gcode",
+    "pen_commands",
+    "write_gcode",
+]
 
-Anchor = Literal["origin", "lower-left"]
+#: Firmware flavours: they differ in the unit of the dwell ``G4 P`` (s or ms).
+FLAVORS: tuple[str, ...] = ("grbl", "marlin")
+#: Pen lifts :func:`pen_commands` knows.
+PEN_STYLES: tuple[str, ...] = ("servo", "z")
+#: Unicode categories refused in command strings: controls, line and paragraph separators.
+_FORBIDDEN_CATEGORIES = ("Cc", "Zl", "Zp")
 
 
 def _normalise(command: str) -> str:
@@ -32,117 +51,271 @@ def _normalise(command: str) -> str:
     return " ".join(command.upper().split())
 
 
-def _check_command(command: str, name: str) -> str:
-    if not isinstance(command, str) or not _normalise(command) or "\n" in command:
+def _check_command(command: object, name: str) -> str:
+    """One G-code line: a non-empty str without line separators or control characters."""
+    if not isinstance(command, str):
+        raise InvalidParameterError(f"{name} must be a str, got {type(command).__name__}")
+    bad = sorted({c for c in command if unicodedata.category(c) in _FORBIDDEN_CATEGORIES})
+    if bad:
+        shown = ", ".join(repr(c) for c in bad[:5])
+        raise InvalidParameterError(
+            f"{name} must be one G-code line without line separators or control characters; "
+            f"it contains {shown}"
+        )
+    if not _normalise(command):
         raise InvalidParameterError(f"{name} must be one non-empty G-code line, got {command!r}")
     return command.strip()
 
 
+def _check_block(lines: Sequence[str] | str, name: str) -> list[str]:
+    if isinstance(lines, str):
+        lines = [lines]
+    return [_check_command(line, f"{name} line {i + 1}") for i, line in enumerate(lines)]
+
+
 def _comment(text: str) -> str:
-    """``text`` made safe for a ``;`` comment (ASCII, one line)."""
-    flat = " ".join(text.split())
-    return flat.encode("ascii", "backslashreplace").decode("ascii")
+    """``text`` made safe for a ``;`` comment (printable ASCII, one line)."""
+    flat = "".join(" " if unicodedata.category(c) in _FORBIDDEN_CATEGORIES else c for c in text)
+    return " ".join(flat.split()).encode("ascii", "backslashreplace").decode("ascii")
+
+
+def pen_commands(
+    style: str = "servo",
+    *,
+    servo: float = 1000.0,
+    z_up: float = 5.0,
+    z_down: float = 0.0,
+    z_feed: float = 1000.0,
+) -> tuple[str, str]:
+    """Pen-up and pen-down commands of a common pen lift.
+
+    Parameters
+    ----------
+    style : {"servo", "z"}, default="servo"
+        ``servo``: a hobby servo on the spindle PWM (GRBL servo builds, many Marlin
+        plotters): down ``M3 S<servo>``, up ``M5``. ``z``: a pen on the Z axis: up
+        ``G0 Z<z_up>``, down ``G1 Z<z_down> F<z_feed>``.
+    servo : float, default=1000
+        The ``S`` value that lowers the pen.
+    z_up, z_down : float, default=5, 0
+        Z heights (mm) of the pen up and down.
+    z_feed : float, default=1000
+        Feed (mm/min) of the pen-down move.
+
+    Returns
+    -------
+    (str, str)
+        ``(pen_up, pen_down)``.
+
+    Raises
+    ------
+    InvalidParameterError
+        An unknown style or a non-finite number.
+    """
+    if style == "servo":
+        value = positive_float(servo, "servo", allow_zero=True)
+        return "M5", f"M3 S{format_number(value, 3)}"
+    if style == "z":
+        up = float(z_up)
+        down = float(z_down)
+        if not (np.isfinite(up) and np.isfinite(down)):
+            raise InvalidParameterError(f"z_up and z_down must be finite, got {z_up}, {z_down}")
+        if up <= down:
+            raise InvalidParameterError(f"z_up ({z_up}) must be above z_down ({z_down})")
+        feed = positive_float(z_feed, "z_feed")
+        return (
+            f"G0 Z{format_number(up, 3)}",
+            f"G1 Z{format_number(down, 3)} F{format_number(feed, 1)}",
+        )
+    raise InvalidParameterError(f"unknown pen style {style!r}; use one of {', '.join(PEN_STYLES)}")
+
+
+def check_machine_area(
+    points: FloatArray, area: tuple[float, float, float, float], what: str = "the G-code"
+) -> None:
+    """Raise unless every point (n, 2) lies in ``area = (xmin, ymin, xmax, ymax)``.
+
+    Raises
+    ------
+    InvalidParameterError
+        Naming the axis, the coordinate reached and how far beyond the area it is.
+    """
+    if points.shape[0] == 0:
+        return
+    lo = points.min(axis=0)
+    hi = points.max(axis=0)
+    problems = []
+    for axis, name in enumerate("XY"):
+        low, high = area[axis], area[axis + 2]
+        if lo[axis] < low - FIT_SLACK:
+            problems.append(
+                f"{name} reaches {lo[axis]:.3f} ({low - lo[axis]:.3f} mm below {low:g})"
+            )
+        if hi[axis] > high + FIT_SLACK:
+            problems.append(
+                f"{name} reaches {hi[axis]:.3f} ({hi[axis] - high:.3f} mm beyond {high:g})"
+            )
+    if problems:
+        raise InvalidParameterError(
+            f"{what} would leave the machine area X{area[0]:g}..{area[2]:g} "
+            f"Y{area[1]:g}..{area[3]:g} mm: {'; '.join(problems)}"
+        )
+
+
+def _check_area(area: Sequence[float]) -> tuple[float, float, float, float]:
+    values = np.asarray(area, dtype=float).reshape(-1)
+    if values.shape != (4,) or not np.all(np.isfinite(values)):
+        raise InvalidParameterError(
+            f"bed must be four finite numbers (xmin, ymin, xmax, ymax), got {area!r}"
+        )
+    if values[2] <= values[0] or values[3] <= values[1]:
+        raise InvalidParameterError(f"bed must have xmax > xmin and ymax > ymin, got {area!r}")
+    return float(values[0]), float(values[1]), float(values[2]), float(values[3])
 
 
 def handwriting_to_gcode(
     hw: Handwriting,
     *,
-    pen_up: str = "M3 S0",
-    pen_down: str = "M3 S1000",
-    dwell_s: float = 0.15,
-    origin: Sequence[float] = (0.0, 0.0),
+    page: str | Sequence[float] | Page = "a4",
+    margin_mm: float = 10.0,
+    align: str = "top-left",
     scale: float = 1.0,
-    anchor: Anchor = "origin",
-    tau: float = 1.0,
+    frame: MachineFrame | None = None,
+    bed: Sequence[float] | None = None,
+    pen_up: str = "M5",
+    pen_down: str = "M3 S1000",
+    flavor: Literal["grbl", "marlin"] = "grbl",
+    dwell_s: float = 0.15,
+    feed_scale: float = 1.0,
     feed_min: float = 60.0,
     feed_max: float = 6000.0,
     tolerance_mm: float = 0.01,
     decimals: int = 3,
+    start: Sequence[str] | str = (),
+    end: Sequence[str] | str = ("M2",),
     park: Sequence[float] | None = None,
 ) -> str:
-    """The pen-down strokes of ``hw`` as a G-code program.
+    """The pen-down strokes of ``hw`` as a G-code program that stays on the page.
 
     Parameters
     ----------
     hw : Handwriting
-    pen_up, pen_down : str, default="M3 S0", "M3 S1000"
-        One G-code line each (a servo on the spindle PWM for GRBL; for a Z-axis pen
-        use e.g. ``"G0 Z5"`` and ``"G1 Z0 F1000"``).
-    dwell_s : float, default=0.15
-        Pause after each pen command for the pen to settle (``G4 P<seconds>``, GRBL's
-        unit); 0 writes no dwell.
-    origin : (float, float), default=(0, 0)
-        Plotter position (mm) of the anchor point.
+    page : str, (float, float) or Page, default="a4"
+        The sheet (:func:`~dmpjoin.render.page.page_size`): ``a3``–``a6``, ``letter``,
+        ``legal``, ``"WxH"`` in mm, or ``fit`` (the text's box plus margins).
+    margin_mm : float, default=10.0
+    align : str, default="top-left"
+        Where the text goes inside the margins (:data:`~dmpjoin.render.page.ALIGNMENTS`).
     scale : float, default=1.0
         Plotter mm per handwriting mm.
-    anchor : {"origin", "lower-left"}, default="origin"
-        Which handwriting point goes to ``origin``: the left end of the first baseline,
-        or the lower-left corner of the strokes' bounding box (all coordinates then
-        ``>= origin``).
-    tau : float, default=1.0
-        Temporal scaling: the plotter takes ``tau`` times as long as the handwriting
-        (before the feed rate is clipped).
+    frame : MachineFrame, optional
+        The machine's origin corner and axis directions on the page; default origin at
+        the lower-left corner, X right, Y up (GRBL and Marlin plotters homed at the
+        front-left).
+    bed : (float, float, float, float), optional
+        The machine's area ``(xmin, ymin, xmax, ymax)`` in machine mm; default the page.
+        Every coordinate of the program, the park position included, must lie in it.
+    pen_up, pen_down : str, default="M5", "M3 S1000"
+        One G-code line each (see :func:`pen_commands` for a servo or a Z axis).
+    flavor : {"grbl", "marlin"}, default="grbl"
+        The dwell is ``G4 P<seconds>`` for GRBL and ``G4 P<milliseconds>`` for Marlin.
+    dwell_s : float, default=0.15
+        Pause after each pen command for the pen to settle; 0 writes no dwell.
+    feed_scale : float, default=1.0
+        Multiplies every feed rate (2: the plotter writes twice as fast as the hand),
+        before the bounds clip it.
     feed_min, feed_max : float, default=60, 6000
         Bounds of the feed rate (mm/min).
     tolerance_mm : float, default=0.01
-        Samples within this distance (plotter mm) of the simplified path are dropped
-        (Ramer–Douglas–Peucker with segment distances, so the written path stays within
-        ``tolerance_mm`` of the trajectory, plus the rounding of ``decimals``).
+        Douglas–Peucker tolerance (plotter mm) of each stroke
+        (:func:`~dmpjoin.render._geometry.simplify_indices`): the written path stays
+        within ``tolerance_mm`` of the trajectory, plus the rounding of ``decimals``.
     decimals : int, default=3
         Decimals of the coordinates (0.001 mm).
+    start, end : sequence of str, default=(), ("M2",)
+        Lines written after the set-up (e.g. homing ``$H`` or ``G28``) and at the end of
+        the program (``M2``: end of program).
     park : (float, float), optional
-        Plotter position to move to at the end (pen up), e.g. ``(0, 0)``.
+        Machine position to move to at the end (pen up), e.g. ``(0, 0)``.
 
     Returns
     -------
     str
         The program, one command per line, ``;`` comments.
 
+    Raises
+    ------
+    InvalidParameterError
+        The text does not fit the page inside its margins (by how much), a coordinate
+        would leave the machine area (by how much), a pen, start or end command holds a
+        line separator or a control character (``\\r``, ``\\n``, ``\\x0b``, ``\\x0c``,
+        ``\\x85``, ``\\u2028``, ``\\u2029``, any other Unicode ``Cc``/``Zl``/``Zp``), or
+        any other option is out of range.
+
     Notes
     -----
-    The plotter position of a handwriting point ``p`` is ``origin + scale * (p - a)``
-    with ``a`` the anchor. The feed of each ``G1`` move is its chord length divided by
-    the time the trajectory takes between its end samples (times ``tau``), so the
+    A handwriting point ``p`` goes to page position ``scale * p + offset`` (from
+    :func:`~dmpjoin.render.page.place`), then to machine coordinates through
+    ``frame``. The feed of each ``G1`` move is its chord length divided by the time the
+    trajectory takes between the move's end samples, times ``feed_scale``: after
+    simplification each segment keeps the trajectory's mean speed over it, so the
     plotter keeps the handwriting's timing, including the slow-down at sharp turns,
     unless a bound clips it. Feed rates are whole mm/min and written only when they
     change (F is modal).
     """
     up = _check_command(pen_up, "pen_up")
     down = _check_command(pen_down, "pen_down")
+    start_block = _check_block(start, "start")
+    end_block = _check_block(end, "end")
+    if flavor not in FLAVORS:
+        raise InvalidParameterError(f"unknown flavor {flavor!r}; use one of {', '.join(FLAVORS)}")
     dwell = positive_float(dwell_s, "dwell_s", allow_zero=True)
-    factor = positive_float(scale, "scale")
-    tau = positive_float(tau, "tau")
+    speed_up = positive_float(feed_scale, "feed_scale")
     lo_feed = positive_float(feed_min, "feed_min")
     hi_feed = positive_float(feed_max, "feed_max")
     if hi_feed < lo_feed:
         raise InvalidParameterError(f"feed_max ({feed_max}) must be >= feed_min ({feed_min})")
     tolerance = positive_float(tolerance_mm, "tolerance_mm", allow_zero=True)
     digits = check_decimals(decimals)
-    offset = np.asarray(origin, dtype=float).reshape(-1)
-    if offset.shape != (2,) or not np.all(np.isfinite(offset)):
-        raise InvalidParameterError(f"origin must be two finite numbers, got {origin!r}")
+    machine = MachineFrame() if frame is None else frame
     paths = [np.asarray(stroke.trajectory.y[:, :2]) for stroke in hw.strokes]
-    xmin, ymin, xmax, ymax = bounding_box(paths)
-    if anchor == "origin":
-        anchor_point = np.zeros(2)
-    elif anchor == "lower-left":
-        anchor_point = np.array([xmin, ymin])
-    else:
-        raise InvalidParameterError(f"anchor must be 'origin' or 'lower-left', got {anchor!r}")
+    placement = place(paths, page, margin_mm=margin_mm, align=align, scale=scale)
+    sheet = placement.page
+    area = machine.page_area(sheet) if bed is None else _check_area(bed)
+    park_xy: FloatArray | None = None
+    if park is not None:
+        park_xy = np.asarray(park, dtype=float).reshape(-1)
+        if park_xy.shape != (2,) or not np.all(np.isfinite(park_xy)):
+            raise InvalidParameterError(f"park must be two finite numbers, got {park!r}")
 
     def plotter(xy: FloatArray) -> FloatArray:
-        return np.asarray(offset + factor * (xy - anchor_point))
+        return machine.to_machine(placement(xy), sheet)
+
+    machine_paths = [plotter(xy) for xy in paths if xy.shape[0]]
+    every = np.concatenate([*machine_paths, np.zeros((0, 2))])
+    check_machine_area(every, area, f"the text on page {sheet.name!r}")
+    if park_xy is not None:
+        check_machine_area(park_xy[None, :], area, "the park position")
 
     def xy_words(point: FloatArray) -> str:
         return f"X{format_number(point[0], digits)} Y{format_number(point[1], digits)}"
 
-    lo_box = plotter(np.array([xmin, ymin]))
-    hi_box = plotter(np.array([xmax, ymax]))
+    if dwell > 0:
+        value = dwell if flavor == "grbl" else dwell * 1000.0
+        dwell_line = [f"G4 P{format_number(value, 3)}"]
+    else:
+        dwell_line = []
+    lo_box = every.min(axis=0) if every.shape[0] else np.zeros(2)
+    hi_box = every.max(axis=0) if every.shape[0] else np.zeros(2)
     lines = [
         "; dmpjoin handwriting",
         f"; text: {_comment(hw.text)}",
-        f"; scale {format_number(factor, 6)}, tau {format_number(tau, 6)}, "
-        f"feed {format_number(lo_feed, 1)}..{format_number(hi_feed, 1)} mm/min",
+        f"; page {sheet.name} {format_number(sheet.width, 3)} x {format_number(sheet.height, 3)} "
+        f"mm, origin {machine.corner}, machine area X{area[0]:g}..{area[2]:g} "
+        f"Y{area[1]:g}..{area[3]:g} mm, flavor {flavor}",
+        f"; scale {format_number(scale, 6)}, feed scale {format_number(speed_up, 6)}, "
+        f"feed {format_number(lo_feed, 1)}..{format_number(hi_feed, 1)} mm/min, "
+        f"tolerance {format_number(tolerance, 6)} mm",
         f"; extent X{format_number(lo_box[0], digits)}..{format_number(hi_box[0], digits)} "
         f"Y{format_number(lo_box[1], digits)}..{format_number(hi_box[1], digits)} mm",
         f"; pen-down strokes: {len(hw.strokes)}",
@@ -150,13 +323,14 @@ def handwriting_to_gcode(
         "G90 ; absolute coordinates",
         "G94 ; feed in mm/min",
         up,
+        *dwell_line,
+        *start_block,
     ]
-    dwell_line = [f"G4 P{format_number(dwell, 3)}"] if dwell > 0 else []
-    lines += dwell_line
-    for index, (stroke, xy) in enumerate(zip(hw.strokes, paths, strict=True)):
-        if xy.shape[0] == 0:
+    points_of = iter(machine_paths)
+    for index, stroke in enumerate(hw.strokes):
+        if stroke.trajectory.n_steps == 0:
             continue
-        points = plotter(xy)
+        points = next(points_of)
         t = stroke.trajectory.t
         keep = simplify_indices(points, tolerance)
         lines.append(
@@ -169,9 +343,9 @@ def handwriting_to_gcode(
         last_words = xy_words(points[keep[0]])
         last_feed: int | None = None
         chords = np.linalg.norm(np.diff(points[keep], axis=0), axis=1)
-        times = tau * np.diff(t[keep])
+        times = np.diff(t[keep])
         with np.errstate(divide="ignore", invalid="ignore"):
-            feeds = np.where(times > 0, 60.0 * chords / times, hi_feed)
+            feeds = np.where(times > 0, 60.0 * speed_up * chords / times, hi_feed)
         feeds = np.clip(np.rint(np.clip(feeds, lo_feed, hi_feed)), 1, None)
         for k, feed in zip(keep[1:], feeds, strict=True):
             words = xy_words(points[k])
@@ -185,11 +359,9 @@ def handwriting_to_gcode(
             last_words = words
         lines.append(up)
         lines += dwell_line
-    if park is not None:
-        park_xy = np.asarray(park, dtype=float).reshape(-1)
-        if park_xy.shape != (2,) or not np.all(np.isfinite(park_xy)):
-            raise InvalidParameterError(f"park must be two finite numbers, got {park!r}")
+    if park_xy is not None:
         lines.append(f"G0 {xy_words(park_xy)}")
+    lines += end_block
     lines += ["; end", ""]
     return "\n".join(lines)
 
@@ -204,9 +376,7 @@ def write_gcode(hw: Handwriting, path: str | os.PathLike[str], **options: Any) -
 _WORD = re.compile(r"([A-Z])\s*([-+]?(?:\d+\.?\d*|\.\d+))")
 
 
-def parse_gcode(
-    text: str, *, pen_up: str = "M3 S0", pen_down: str = "M3 S1000"
-) -> list[FloatArray]:
+def parse_gcode(text: str, *, pen_up: str = "M5", pen_down: str = "M3 S1000") -> list[FloatArray]:
     """Pen-down polylines of a G-code program, in plotter coordinates.
 
     A polyline starts at the position where the pen goes down and collects every

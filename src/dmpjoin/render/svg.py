@@ -10,7 +10,9 @@ from __future__ import annotations
 import os
 import re
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
@@ -19,7 +21,8 @@ from .._atomic import atomic_write_text
 from .._validation import FloatArray, positive_float
 from ..errors import FileFormatError
 from ..handwriting.model import Handwriting
-from ._geometry import bounding_box, check_decimals, format_number, simplify_indices
+from ._geometry import check_decimals, format_number, simplify_indices
+from .page import Page, place
 
 __all__ = ["handwriting_to_svg", "read_svg_paths", "write_svg"]
 
@@ -30,10 +33,12 @@ INKSCAPE_NS = "http://www.inkscape.org/namespaces/inkscape"
 def handwriting_to_svg(
     hw: Handwriting,
     *,
+    page: str | Sequence[float] | Page = "a4",
     margin_mm: float = 10.0,
+    align: str = "top-left",
     stroke_width_mm: float = 0.5,
     decimals: int = 3,
-    tolerance_mm: float = 0.0,
+    tolerance_mm: float = 0.01,
     color: str = "black",
 ) -> str:
     """The pen-down strokes of ``hw`` as an SVG document in millimetres.
@@ -41,16 +46,23 @@ def handwriting_to_svg(
     Parameters
     ----------
     hw : Handwriting
+    page : str, (float, float) or Page, default="a4"
+        The sheet (:func:`~dmpjoin.render.page.page_size`): ``a3``–``a6``, ``letter``,
+        ``legal``, ``"WxH"`` in mm, or ``fit``: the strokes' bounding box plus margins.
     margin_mm : float, default=10.0
-        Blank border around the strokes' bounding box.
+        Blank border inside the page.
+    align : str, default="top-left"
+        Where the text goes inside the margins (:data:`~dmpjoin.render.page.ALIGNMENTS`).
     stroke_width_mm : float, default=0.5
         Line width (a fine-liner is about 0.3–0.5 mm).
     decimals : int, default=3
         Decimals of every coordinate, so a coordinate is within ``0.5 * 10**-decimals``
         mm of the trajectory's.
-    tolerance_mm : float, default=0.0
-        Drop samples lying within this distance of the simplified path
-        (Ramer–Douglas–Peucker); 0 keeps every sample that is not exactly collinear.
+    tolerance_mm : float, default=0.01
+        Douglas–Peucker tolerance of each stroke
+        (:func:`~dmpjoin.render._geometry.simplify_indices`, shapely's): every sample
+        stays within this distance of the written path; 0 keeps every sample that is
+        not exactly collinear.
     color : str, default="black"
         SVG stroke colour.
 
@@ -63,24 +75,29 @@ def handwriting_to_svg(
         the root's ``data-origin-x``/``data-origin-y`` attributes (the page position of
         the first baseline's left end) so :func:`read_svg_paths` can undo it.
 
+    Raises
+    ------
+    InvalidParameterError
+        The text does not fit the page inside its margins (the message says by how
+        much), or an option out of range.
+
     Notes
     -----
     Each stroke is ``<path id="stroke-<i>" data-letters="..." d="M x y L x y ...">`` in
     writing order inside one top-level group (an Inkscape layer named ``pen-down``,
     which vpype reads as one layer). Pen-up travel is not drawn.
     """
-    margin = positive_float(margin_mm, "margin_mm", allow_zero=True)
     width_line = positive_float(stroke_width_mm, "stroke_width_mm")
     tolerance = positive_float(tolerance_mm, "tolerance_mm", allow_zero=True)
     digits = check_decimals(decimals)
     paths = [np.asarray(stroke.trajectory.y[:, :2]) for stroke in hw.strokes]
-    xmin, ymin, xmax, ymax = bounding_box(paths)
-    origin_x = round(margin - xmin, digits)
-    origin_y = round(ymax + margin, digits)
+    placement = place(paths, page, margin_mm=margin_mm, align=align)
     # Round the page size up so rounding never clips a stroke.
     scale = 10.0**digits
-    width = np.ceil((xmax - xmin + 2 * margin) * scale) / scale
-    height = np.ceil((ymax - ymin + 2 * margin) * scale) / scale
+    width = float(np.ceil(placement.page.width * scale - 1e-6) / scale)
+    height = float(np.ceil(placement.page.height * scale - 1e-6) / scale)
+    origin_x = round(float(placement.offset[0]), digits)
+    origin_y = round(height - float(placement.offset[1]), digits)
     w_text = format_number(width, digits)
     h_text = format_number(height, digits)
 
@@ -117,25 +134,9 @@ def handwriting_to_svg(
     return "\n".join(lines)
 
 
-def write_svg(
-    hw: Handwriting,
-    path: str | os.PathLike[str],
-    *,
-    margin_mm: float = 10.0,
-    stroke_width_mm: float = 0.5,
-    decimals: int = 3,
-    tolerance_mm: float = 0.0,
-    color: str = "black",
-) -> Path:
-    """Write :func:`handwriting_to_svg` to ``path`` atomically and return the path."""
-    text = handwriting_to_svg(
-        hw,
-        margin_mm=margin_mm,
-        stroke_width_mm=stroke_width_mm,
-        decimals=decimals,
-        tolerance_mm=tolerance_mm,
-        color=color,
-    )
+def write_svg(hw: Handwriting, path: str | os.PathLike[str], **options: Any) -> Path:
+    """Write :func:`handwriting_to_svg` (keyword ``options``) to ``path`` atomically."""
+    text = handwriting_to_svg(hw, **options)
     atomic_write_text(path, text)
     return Path(path)
 
