@@ -43,12 +43,70 @@ def _letters_arg(value: str | None) -> Any:
     return value
 
 
+def _size(text: str) -> tuple[float, ...]:
+    """``WxH`` or ``XMIN,YMIN,XMAX,YMAX`` (mm) for ``--bed``."""
+    try:
+        if "x" in text.lower():
+            return tuple(float(v) for v in text.lower().split("x"))
+        return tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected WIDTHxHEIGHT or XMIN,YMIN,XMAX,YMAX in mm, got {text!r}"
+        ) from None
+
+
+def _plotter_options(args: argparse.Namespace) -> tuple[dict[str, Any], float | None]:
+    """Keyword options of the SVG, G-code and PNG writers; the usable page width (mm)."""
+    from ..errors import InvalidParameterError
+    from ..render.gcode import pen_commands
+    from ..render.page import MachineFrame, page_size
+
+    page = page_size(args.page)
+    frame = MachineFrame(args.origin, args.x_axis, args.y_axis)
+    up, down = pen_commands(args.pen, servo=args.servo, z_up=args.z_up, z_down=args.z_down)
+    bed = None
+    if args.bed is not None:
+        if len(args.bed) == 2:
+            bed = frame.area_from_origin(*args.bed)
+        elif len(args.bed) == 4:
+            bed = args.bed
+        else:
+            raise InvalidParameterError(
+                f"--bed takes WIDTHxHEIGHT or XMIN,YMIN,XMAX,YMAX, got {len(args.bed)} numbers"
+            )
+    placement = {"page": page, "margin_mm": args.margin, "align": args.align}
+    gcode = {
+        **placement,
+        "frame": frame,
+        "bed": bed,
+        "pen_up": args.pen_up if args.pen_up is not None else up,
+        "pen_down": args.pen_down if args.pen_down is not None else down,
+        "flavor": args.flavor,
+        "dwell_s": args.dwell,
+        "feed_scale": args.feed_scale,
+        "feed_max": args.feed_max,
+        "tolerance_mm": args.tolerance,
+        "start": [line for line in args.start_gcode if line],
+        "end": ["M2"] if args.end_gcode is None else [line for line in args.end_gcode if line],
+    }
+    options = {
+        "svg": {**placement, "tolerance_mm": args.tolerance},
+        "gcode": gcode,
+        "png": {"travel": args.travel},
+    }
+    usable = None if page.fits_text else page.width - 2 * args.margin
+    return options, usable
+
+
 def _write_one(
     text: str, outdir: Path, formats: tuple[str, ...], args: argparse.Namespace, **kw: Any
 ) -> Handwriting:
     from ..render import write_outputs
+    from ..render.page import check_width
     from .writer import write
 
+    options, usable = _plotter_options(args)
+    width = args.width if args.width is not None else (usable or 180.0)
     hw = write(
         text,
         _letters_arg(getattr(args, "letters", None)),
@@ -56,11 +114,13 @@ def _write_one(
         kind=kw.pop("kind", getattr(args, "kind", "modified")),
         x_height=args.x_height,
         speed=args.speed,
-        width=args.width,
+        width=width,
         line_spacing=getattr(args, "line_spacing", None),
         skip_unknown=getattr(args, "skip_unknown", False),
     )
-    paths = write_outputs(hw, outdir, formats)
+    check_width(hw, width)
+    chosen = {name: value for name, value in options.items() if name in formats}
+    paths = write_outputs(hw, outdir, formats, **chosen)
     for name, path in paths.items():
         print(f"{path}  ({name})")
     print(f"{text!r} ({hw.method}, {hw.kind} DMPs): {_figures(hw)}")
@@ -120,7 +180,79 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--speed", type=float, default=None, help="writing speed in mm/s (default: the set's, 40)"
     )
-    p.add_argument("--width", type=float, default=180.0, help="line width in mm (default 180)")
+    p.add_argument(
+        "--width",
+        type=float,
+        default=None,
+        help="line width in mm (default: the page inside its margins; 180 with --page fit)",
+    )
+    _plotter(p)
+
+
+def _plotter(p: argparse.ArgumentParser) -> None:
+    """Page, machine and pen options of the SVG, G-code and PNG outputs."""
+    from ..render.gcode import FLAVORS, PEN_STYLES
+    from ..render.page import ALIGNMENTS, CORNERS
+
+    g = p.add_argument_group("page (SVG and G-code)")
+    g.add_argument(
+        "--page",
+        default="a4",
+        help="a3, a4 (default), a5, a6, letter, legal, WIDTHxHEIGHT in mm, or fit (the text's "
+        "box plus margins)",
+    )
+    g.add_argument("--margin", type=float, default=10.0, help="mm on every side (default 10)")
+    g.add_argument("--align", choices=ALIGNMENTS, default="top-left", help="default top-left")
+    g.add_argument(
+        "--tolerance",
+        type=float,
+        default=0.01,
+        help="simplification tolerance in mm of SVG and G-code paths (default 0.01; 0 keeps "
+        "every sample); path.csv is always full rate",
+    )
+    g = p.add_argument_group("plotter (G-code)")
+    g.add_argument("--origin", choices=CORNERS, default="lower-left", help="page corner at X0 Y0")
+    g.add_argument("--x-axis", choices=("right", "left"), default=None, help="default: inwards")
+    g.add_argument("--y-axis", choices=("up", "down"), default=None, help="default: inwards")
+    g.add_argument(
+        "--bed",
+        type=_size,
+        default=None,
+        help="machine area, WIDTHxHEIGHT from the origin into the page or XMIN,YMIN,XMAX,YMAX "
+        "(default: the page); every coordinate must lie in it",
+    )
+    g.add_argument(
+        "--pen", choices=PEN_STYLES, default="servo", help="servo: M3 S../M5; z: Z moves"
+    )
+    g.add_argument("--servo", type=float, default=1000.0, help="S value of pen down (default 1000)")
+    g.add_argument("--z-up", type=float, default=5.0, help="Z of pen up, mm (default 5)")
+    g.add_argument("--z-down", type=float, default=0.0, help="Z of pen down, mm (default 0)")
+    g.add_argument("--pen-up", default=None, help="custom pen-up command (one line)")
+    g.add_argument("--pen-down", default=None, help="custom pen-down command (one line)")
+    g.add_argument(
+        "--flavor", choices=FLAVORS, default="grbl", help="dwell G4 P in s (grbl) or ms (marlin)"
+    )
+    g.add_argument("--dwell", type=float, default=0.15, help="s after each pen move (0.15)")
+    g.add_argument(
+        "--feed-scale", type=float, default=1.0, help="multiply the handwriting's feed (default 1)"
+    )
+    g.add_argument("--feed-max", type=float, default=6000.0, help="mm/min (default 6000)")
+    g.add_argument(
+        "--start-gcode",
+        action="append",
+        default=[],
+        metavar="LINE",
+        help="a line after the set-up, e.g. '$H' (repeat for several)",
+    )
+    g.add_argument(
+        "--end-gcode",
+        action="append",
+        default=None,
+        metavar="LINE",
+        help="a line of the end block (repeat; default M2; '' for none)",
+    )
+    g = p.add_argument_group("plot (PNG)")
+    g.add_argument("--travel", action="store_true", help="draw the pen-up travel, faint")
 
 
 def register(subparsers: Any) -> None:

@@ -29,6 +29,7 @@ __all__ = [
     "check_width",
     "page_size",
     "place",
+    "stroke_lines",
 ]
 
 #: Paper sizes (width, height) in mm, portrait.
@@ -295,6 +296,22 @@ class MachineFrame:
         )
 
 
+def stroke_lines(hw: Handwriting) -> list[int]:
+    """The layout line (0 = first) of each pen-down stroke of ``hw``.
+
+    A stroke belongs to the line whose baseline (at ``-k * line_spacing``) is nearest
+    the mean height of its samples; letters sit between about -1.5 and +2.7 x-heights of
+    their baseline, well inside the default spacing of 4 x-heights.
+    """
+    spacing = hw.layout.line_spacing
+    lines = []
+    for stroke in hw.strokes:
+        y = np.asarray(stroke.trajectory.y[:, 1])
+        mean = float(np.mean(y)) if y.shape[0] else 0.0
+        lines.append(max(0, round(-mean / spacing)) if spacing > 0 else 0)
+    return lines
+
+
 def check_width(hw: Handwriting, width: float) -> None:
     """Raise unless every line of ``hw`` fits ``width`` (mm) from its left end.
 
@@ -308,13 +325,11 @@ def check_width(hw: Handwriting, width: float) -> None:
         how much.
     """
     limit = positive_float(width, "width")
-    spacing = hw.layout.line_spacing
     widest: dict[int, float] = {}
-    for stroke in hw.strokes:
+    for stroke, line in zip(hw.strokes, stroke_lines(hw), strict=True):
         xy = np.asarray(stroke.trajectory.y[:, :2])
         if xy.shape[0] == 0:
             continue
-        line = round(-float(np.mean(xy[:, 1])) / spacing) if spacing > 0 else 0
         widest[line] = max(widest.get(line, -np.inf), float(xy[:, 0].max()))
     for line, right in sorted(widest.items()):
         if right > limit + FIT_SLACK:

@@ -33,7 +33,9 @@ if TYPE_CHECKING:
 __all__ = ["plot_handwriting", "plot_signals", "plot_trajectory", "save_figure"]
 
 PEN_COLOR = "black"
-TRAVEL_STYLE: dict[str, Any] = {"color": "0.6", "linestyle": "--", "linewidth": 0.8, "alpha": 0.7}
+TRAVEL_STYLE: dict[str, Any] = {"color": "0.75", "linestyle": ":", "linewidth": 0.6, "alpha": 0.6}
+#: Colours of ẋ and ẏ in the per-line velocity panels.
+VELOCITY_COLORS = ("tab:blue", "tab:orange")
 JUNCTION_COLOR = "tab:red"
 #: A stroke spanning less than this (mm) is drawn as a dot on the path.
 DOT_SIZE_MM = 0.05
@@ -87,6 +89,7 @@ def plot_handwriting(
     fig: Figure | None = None,
     dpi: float = 150.0,
     title: str | None = None,
+    travel: bool = False,
 ) -> Figure:
     """The written text above its x and y velocity profiles, like the paper's Fig. 5.
 
@@ -101,48 +104,70 @@ def plot_handwriting(
         Resolution when saving.
     title : str, optional
         Default: the text and the joining method.
+    travel : bool, default=False
+        Also draw the pen-up travel between strokes (faint, dotted).
 
     Returns
     -------
     matplotlib.figure.Figure
-        With three axes: the path (equal aspect; pen-down strokes solid, pen-up travel
-        faint and dashed, dots as dots, junctions as red dots), then ``ẋ(t)`` and
-        ``ẏ(t)`` (mm/s) of the pen-down strokes, with pen-up time shaded and a dotted
-        vertical line at every junction time.
+        The path on top (equal aspect, axes tight around the pen-down strokes; dots as
+        dots, junctions as red dots), then for each line of text one panel with ``ẋ(t)``
+        and ``ẏ(t)`` (mm/s) of that line's pen-down strokes over that line's time, with
+        pen-up time shaded and a dotted vertical line at every junction time (one line:
+        two panels, ``ẋ`` and ``ẏ``, as in the paper's Fig. 5).
     """
-    xmin, ymin, xmax, ymax = _extent(hw)
+    from .page import stroke_lines
+
+    xmin, ymin, xmax, ymax = bounding_box([s.trajectory.y[:, :2] for s in hw.strokes])
+    lines = stroke_lines(hw)
+    line_ids = sorted(set(lines)) or [0]
+    single = len(line_ids) == 1
+    n_panels = 2 if single else len(line_ids)
     if fig is None:
         aspect = (ymax - ymin) / max(xmax - xmin, 1e-9)
-        text_height = float(np.clip(9.0 * aspect, 1.2, 6.0))
-        fig = _new_figure(figsize=(10.0, text_height + 4.2), layout="constrained")
+        text_height = float(np.clip(9.0 * aspect, 1.2, 7.0))
+        panel = 1.8 if single else 1.5
+        fig = _new_figure(
+            figsize=(10.0, text_height + 0.6 + n_panels * panel), layout="constrained"
+        )
     else:
-        text_height = 2.0
-    grid = fig.add_gridspec(3, 1, height_ratios=[text_height, 1.8, 1.8])
+        text_height, panel = 2.0, 1.8
+    grid = fig.add_gridspec(1 + n_panels, 1, height_ratios=[text_height] + [panel] * n_panels)
     ax_path = fig.add_subplot(grid[0])
-    ax_vx = fig.add_subplot(grid[1])
-    ax_vy = fig.add_subplot(grid[2], sharex=ax_vx)
+    panels = [fig.add_subplot(grid[1 + k]) for k in range(n_panels)]
+    if single:
+        panels[1].sharex(panels[0])
+        targets = {line_ids[0]: [(panels[0], 0), (panels[1], 1)]}
+    else:
+        targets = {line: [(ax, 0), (ax, 1)] for line, ax in zip(line_ids, panels, strict=True)}
 
     junction_xy = []
-    junction_times = []
-    for index, stroke in enumerate(hw.strokes):
+    for index, (stroke, line) in enumerate(zip(hw.strokes, lines, strict=True)):
         traj = stroke.trajectory
         label = "pen down" if index == 0 else None
         if np.ptp(traj.y[:, :2], axis=0).max(initial=0.0) < DOT_SIZE_MM:
             # A dot (an i's or a full stop): a zero-length line would be invisible.
             ax_path.plot(traj.y[:1, 0], traj.y[:1, 1], "o", color=PEN_COLOR, markersize=2.5)
         ax_path.plot(traj.y[:, 0], traj.y[:, 1], color=PEN_COLOR, linewidth=1.4, label=label)
-        ax_vx.plot(traj.t, traj.yd[:, 0], color=PEN_COLOR, linewidth=1.0)
-        ax_vy.plot(traj.t, traj.yd[:, 1], color=PEN_COLOR, linewidth=1.0)
+        for ax, dim in targets[line]:
+            color = PEN_COLOR if single else VELOCITY_COLORS[dim]
+            name = None if single or index != lines.index(line) else "ẋ ẏ"[2 * dim]
+            ax.plot(traj.t, traj.yd[:, dim], color=color, linewidth=1.0, label=name)
         if stroke.junction_times.size:
-            junction_times.append(stroke.junction_times)
             junction_xy.append(_interp_rows(stroke.junction_times, traj.t, traj.y[:, :2]))
-    for index, travel in enumerate(hw.travels):
-        label = "pen up" if index == 0 else None
-        ax_path.plot(travel.y[:, 0], travel.y[:, 1], label=label, **TRAVEL_STYLE)
-        for ax in (ax_vx, ax_vy):
-            # Pen-up time is shaded rather than drawn: travel is faster than writing
-            # and would set the scale of the profiles.
-            ax.axvspan(float(travel.t[0]), float(travel.t[-1]), color="0.93", linewidth=0)
+            _mark_junctions(sorted({ax for ax, _ in targets[line]}, key=id), stroke.junction_times)
+    spans = _line_spans(hw, lines)
+    for index, move in enumerate(hw.travels):
+        if travel:
+            label = "pen up" if index == 0 else None
+            ax_path.plot(move.y[:, 0], move.y[:, 1], label=label, **TRAVEL_STYLE)
+        # Pen-up time is shaded rather than drawn: travel is faster than writing and
+        # would set the scale of the profiles. Each line's panel shows its own time.
+        t0, t1 = float(move.t[0]), float(move.t[-1])
+        for line, (lo, hi) in spans.items():
+            if t1 > lo and t0 < hi:
+                for ax in {ax for ax, _ in targets[line]}:
+                    ax.axvspan(max(t0, lo), min(t1, hi), color="0.93", linewidth=0)
     if junction_xy:
         points = np.concatenate(junction_xy)
         ax_path.plot(
@@ -155,27 +180,46 @@ def plot_handwriting(
             label="junction",
             zorder=3,
         )
-        _mark_junctions([ax_vx, ax_vy], np.concatenate(junction_times))
-    ax_path.set_aspect("equal", adjustable="datalim")
+    _tight_path_axes(ax_path, (xmin, ymin, xmax, ymax))
     ax_path.set_xlabel("x (mm)")
     ax_path.set_ylabel("y (mm)")
     if hw.strokes:
         ax_path.legend(loc="upper right", fontsize="small", frameon=False)
-    for ax, name in ((ax_vx, "ẋ (mm/s)"), (ax_vy, "ẏ (mm/s)")):
-        ax.set_ylabel(name)
+    if single:
+        for ax, name in zip(panels, ("ẋ (mm/s)", "ẏ (mm/s)"), strict=True):
+            ax.set_ylabel(name)
+        panels[0].tick_params(labelbottom=False)
+    else:
+        for line, ax in zip(line_ids, panels, strict=True):
+            ax.set_ylabel(f"line {line + 1}\n(mm/s)")
+            if line in spans:
+                ax.set_xlim(*spans[line])
+        panels[0].legend(loc="upper right", fontsize="small", frameon=False, ncols=2)
+    for ax in panels:
         ax.axhline(0.0, color="0.85", linewidth=0.6, zorder=0)
-    ax_vx.tick_params(labelbottom=False)
-    ax_vy.set_xlabel("time (s)")
+    panels[-1].set_xlabel("time (s)")
     ax_path.set_title(title if title is not None else f"“{hw.text}” ({hw.method} joining)")
     if path is not None:
         save_figure(fig, path, dpi=dpi)
     return fig
 
 
-def _extent(hw: Handwriting) -> tuple[float, float, float, float]:
-    return bounding_box(
-        [s.trajectory.y[:, :2] for s in hw.strokes] + [t.y[:, :2] for t in hw.travels]
-    )
+def _line_spans(hw: Handwriting, lines: list[int]) -> dict[int, tuple[float, float]]:
+    """First and last pen-down time (s) of each line."""
+    spans: dict[int, tuple[float, float]] = {}
+    for stroke, line in zip(hw.strokes, lines, strict=True):
+        lo, hi = spans.get(line, (np.inf, -np.inf))
+        spans[line] = (min(lo, stroke.start_time), max(hi, stroke.end_time))
+    return spans
+
+
+def _tight_path_axes(ax: Axes, box: tuple[float, float, float, float]) -> None:
+    """Equal aspect with the limits at the strokes' box plus a 3 % pad (no empty margins)."""
+    xmin, ymin, xmax, ymax = box
+    pad = 0.03 * max(xmax - xmin, ymax - ymin, 1.0)
+    ax.set_xlim(xmin - pad, xmax + pad)
+    ax.set_ylim(ymin - pad, ymax + pad)
+    ax.set_aspect("equal", adjustable="box")
 
 
 def _axes(ax: Any, n: int, name: str, **figure_kwargs: Any) -> list[Axes]:
