@@ -301,7 +301,7 @@ def table(results: dict[str, Any]) -> str:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="5 shapes, fewer repeats")
-    parser.add_argument("--json", type=Path, default=Path("bench/results.json"))
+    parser.add_argument("--json", type=Path, default=Path("out/bench/results.json"))
     args = parser.parse_args()
     shapes = lasa_shapes()
     if args.quick:
@@ -330,7 +330,9 @@ def main() -> int:
     print(f"{results['n_shapes']} LASA shapes; {results['machine']}")
     print(text)
     print(f"benchmark ran in {results['seconds']:.1f} s")
+    args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(results, indent=1) + "\n", encoding="utf-8")
+    print(f"results in {args.json}")
     return 0
 
 

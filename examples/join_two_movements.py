@@ -25,8 +25,8 @@ simple = dmpjoin.join_simple([dmpjoin.fit(first, original), dmpjoin.fit(second, 
 for name, trajectory in (("overlap", overlap), ("simple", simple)):
     deviation = dmpjoin.junction_deviation(demo, trajectory, trajectory.junction_times)
     print(
-        f"{name:8s} junction: d_pos {deviation.d_pos[0]:.4f} mm, speed error "
-        f"{deviation.d_vel[0]:.1f} mm/s (demonstration {deviation.target_speed[0]:.1f} mm/s)"
+        f"{name:8s} junction: d_pos {deviation.d_pos[0]:.3e} mm, speed error "
+        f"{deviation.d_vel[0]:.3e} mm/s (demonstration {deviation.target_speed[0]:.4g} mm/s)"
     )
 
 try:
@@ -41,11 +41,15 @@ try:
     left.plot(overlap.y[:, 0], overlap.y[:, 1], label="join (overlap)")
     left.plot(simple.y[:, 0], simple.y[:, 1], "--", label="simple joining")
     left.set_aspect("equal")
+    left.set_xlabel("x (mm)")
+    left.set_ylabel("y (mm)")
     left.legend(fontsize=8)
-    right.plot(t - t[0], np.linalg.norm(demo.velocity, axis=1), "k", lw=3, alpha=0.3)
-    right.plot(overlap.t, overlap.speed)
-    right.plot(simple.t, simple.speed, "--")
-    right.axvline(overlap.junction_times[0], color="grey", lw=0.8)
+    speed = np.linalg.norm(demo.velocity, axis=1)
+    right.plot(t - t[0], speed, "k", lw=3, alpha=0.3, label="demonstration")
+    right.plot(overlap.t, overlap.speed, label="join (overlap)")
+    right.plot(simple.t, simple.speed, "--", label="simple joining")
+    right.axvline(overlap.junction_times[0], color="grey", lw=0.8, label="junction")
+    right.legend(fontsize=8)
     right.set_xlabel("t (s)")
     right.set_ylabel("speed (mm/s)")
     figure.tight_layout()

@@ -46,12 +46,30 @@ def _vector(text: str) -> np.ndarray:
     return np.array(values)
 
 
+def _check_output(path: str, parents: bool) -> None:
+    """Refuse to create a missing folder outside the current one unless ``parents``."""
+    from pathlib import Path
+
+    from .errors import InvalidParameterError
+
+    folder = Path(path).absolute().parent
+    if parents or folder.is_dir():
+        return
+    if folder.resolve().is_relative_to(Path.cwd().resolve()):
+        return  # a new folder inside the current one is created by the write
+    raise InvalidParameterError(
+        f"folder {folder} does not exist and is outside the current folder; "
+        "create it, or pass --parents to have it created"
+    )
+
+
 def _fit(args: argparse.Namespace) -> int:
     from .demonstration import read_demonstration
     from .io import save
     from .learning import fit
     from .primitive import ModifiedDMP, OriginalDMP
 
+    _check_output(args.output, args.parents)
     demo = read_demonstration(args.demo, dt=args.dt)
     if args.kind == "modified":
         config: ModifiedDMP | OriginalDMP = ModifiedDMP(n_kernels=args.kernels)
@@ -72,6 +90,7 @@ def _fit(args: argparse.Namespace) -> int:
 def _rollout(args: argparse.Namespace) -> int:
     from .io import load
 
+    _check_output(args.output, args.parents)
     primitive = load(args.model)
     trajectory = primitive.rollout(
         dt=args.dt,
@@ -96,7 +115,15 @@ def _join(args: argparse.Namespace) -> int:
     from .io import load, save
     from .joining import join, join_simple
 
+    _check_output(args.output, args.parents)
     primitives = [load(path) for path in args.models]
+    if len(primitives) == 1:
+        warnings.warn(
+            f"only one model given ({args.models[0]}): nothing was joined, the output is "
+            "that model alone",
+            UserWarning,
+            stacklevel=1,
+        )
     if args.method == "overlap":
         joined = join(primitives, keep_positions=args.keep_positions)
         save(joined, args.output)
@@ -171,6 +198,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--kernels", type=int, default=15, help="number of kernels (default 15)")
     p.add_argument("--ridge", type=float, default=0.0, help="lstsq ridge term (default 0)")
     p.add_argument("--dt", type=float, default=None, help="sample interval if the file has no t")
+    p.add_argument(
+        "--parents", action="store_true", help="create missing folders of the output anywhere"
+    )
     p.set_defaults(handler=_fit)
 
     p = sub.add_parser("rollout", help="integrate a model and write its trajectory as CSV")
@@ -182,6 +212,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tau", type=float, help="temporal scaling")
     p.add_argument("--dt", type=float, help="step in seconds (default: the demo's)")
     p.add_argument("--extra-time", type=float, default=0.0, help="seconds past the end")
+    p.add_argument(
+        "--parents", action="store_true", help="create missing folders of the output anywhere"
+    )
     p.set_defaults(handler=_rollout)
 
     p = sub.add_parser("join", help="join models into one (overlap) or a trajectory (simple)")
@@ -190,6 +223,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=("overlap", "simple"), default="overlap")
     p.add_argument(
         "--keep-positions", action="store_true", help="keep each model's own start and goal"
+    )
+    p.add_argument(
+        "--parents", action="store_true", help="create missing folders of the output anywhere"
     )
     p.set_defaults(handler=_join)
 

@@ -370,15 +370,23 @@ def reproduce(out_dir: str | os.PathLike[str], options: Options | None = None) -
 
     start = time.perf_counter()
     target = Path(out_dir)
-    target.mkdir(parents=True, exist_ok=True)
+    created = not target.exists()
+    # The folder is made only once the experiments are done, and removed again if it is
+    # still empty when drawing fails or is interrupted: no empty output folder is left.
     reproduction = run(options)
-    files: dict[str, Path] = {}
-    if reproduction.options.figures:
-        clock = time.perf_counter()
-        files = draw(reproduction, target)
-        reproduction.timings["figures"] = time.perf_counter() - clock
-    runtime = time.perf_counter() - start
-    results = results_dict(reproduction, runtime)
-    atomic_write_text(target / "results.json", json.dumps(results, indent=1) + "\n")
-    write_report(results, {k: p.name for k, p in files.items()}, target / "report.md")
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+        files: dict[str, Path] = {}
+        if reproduction.options.figures:
+            clock = time.perf_counter()
+            files = draw(reproduction, target)
+            reproduction.timings["figures"] = time.perf_counter() - clock
+        runtime = time.perf_counter() - start
+        results = results_dict(reproduction, runtime)
+        atomic_write_text(target / "results.json", json.dumps(results, indent=1) + "\n")
+        write_report(results, {k: p.name for k, p in files.items()}, target / "report.md")
+    except BaseException:
+        if created and target.is_dir() and not any(target.iterdir()):
+            target.rmdir()
+        raise
     return results

@@ -27,7 +27,12 @@ def _plot(args: argparse.Namespace) -> int:
     if args.kind == "signals":
         axes: Any = plot_signals(primitive, dim=args.dim, dt=args.dt)
     else:
-        axes = plot_trajectory(primitive.rollout(dt=args.dt))
+        unit = primitive.info.get("unit")
+        axes = plot_trajectory(
+            primitive.rollout(dt=args.dt),
+            names=primitive.names,
+            unit=unit if isinstance(unit, str) and unit else "units",
+        )
     save_figure(axes[0].figure, output, dpi=args.dpi)
     print(f"{output}: {args.kind} of {args.model}")
     return 0

@@ -237,6 +237,9 @@ def plot_trajectory(
     traj: Trajectory,
     demo: Demonstration | None = None,
     ax: Sequence[Axes] | None = None,
+    *,
+    names: Sequence[str] | None = None,
+    unit: str = "units",
 ) -> tuple[Axes, Axes]:
     """Positions and speed over time, with junction markers.
 
@@ -247,6 +250,11 @@ def plot_trajectory(
         Drawn dashed underneath for comparison (same dimensions).
     ax : (Axes, Axes), optional
         Position and speed axes; default a new figure with both.
+    names : sequence of str, optional
+        Dimension names for the legend (e.g. a primitive's ``names``); default
+        ``y[0]``, ``y[1]``, ...
+    unit : str, default="units"
+        Unit of the positions, for the axis labels (``mm`` gives ``mm/s`` for speed).
 
     Returns
     -------
@@ -255,11 +263,16 @@ def plot_trajectory(
         are dotted vertical lines, and red dots on the speed.
     """
     ax_pos, ax_speed = _axes(ax, 2, "plot_trajectory", figsize=(8.0, 5.0))
+    labels = [f"y[{d}]" for d in range(traj.n_dims)] if names is None else list(names)
+    if len(labels) != traj.n_dims:
+        raise InvalidParameterError(
+            f"names has {len(labels)} entries for a trajectory of {traj.n_dims} dimensions"
+        )
     for d in range(traj.n_dims):
         color = f"C{d % 10}"
         if demo is not None and d < demo.n_dims:
             ax_pos.plot(demo.t, demo.y[:, d], color=color, linestyle="--", alpha=0.6)
-        ax_pos.plot(traj.t, traj.y[:, d], color=color, label=f"y[{d}]")
+        ax_pos.plot(traj.t, traj.y[:, d], color=color, label=labels[d])
     if demo is not None:
         demo_speed = np.linalg.norm(demo.velocity, axis=1)
         ax_speed.plot(demo.t, demo_speed, color="0.5", linestyle="--", label="demonstration")
@@ -276,9 +289,9 @@ def plot_trajectory(
             color=JUNCTION_COLOR,
             label="junction",
         )
-    ax_pos.set_ylabel("position")
+    ax_pos.set_ylabel(f"position ({unit})")
     ax_pos.legend(loc="best", fontsize="small", frameon=False)
-    ax_speed.set_ylabel("speed (units/s)")
+    ax_speed.set_ylabel(f"speed ({unit}/s)")
     ax_speed.set_xlabel("time (s)")
     ax_speed.legend(loc="best", fontsize="small", frameon=False)
     return ax_pos, ax_speed
