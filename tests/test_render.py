@@ -30,6 +30,8 @@ from dmpjoin.render import (
     write_summary,
     write_svg,
 )
+from dmpjoin.render.gcode import pen_commands
+from dmpjoin.render.page import MachineFrame
 from dmpjoin.trajectory import Trajectory
 
 SVG_NS = "{http://www.w3.org/2000/svg}"
@@ -145,7 +147,7 @@ def distances_to_points(points: np.ndarray, cloud: np.ndarray) -> np.ndarray:
 
 @pytest.mark.parametrize("decimals", [3, 5])
 def test_svg_parses_back_to_the_strokes(hw: Handwriting, decimals: int) -> None:
-    strokes = read_svg_paths(handwriting_to_svg(hw, decimals=decimals))
+    strokes = read_svg_paths(handwriting_to_svg(hw, decimals=decimals, tolerance_mm=0.0))
     assert len(strokes) == len(hw.strokes)
     # Each coordinate is rounded once (origin offsets are rounded to the same grid).
     tol = 0.5 * 10.0**-decimals + 1e-9
@@ -160,7 +162,7 @@ def test_svg_parses_back_to_the_strokes(hw: Handwriting, decimals: int) -> None:
 
 def test_svg_page_is_in_mm_with_y_flipped(hw: Handwriting) -> None:
     margin = 7.5
-    text = handwriting_to_svg(hw, margin_mm=margin, stroke_width_mm=0.3)
+    text = handwriting_to_svg(hw, page="fit", margin_mm=margin, stroke_width_mm=0.3)
     root = ET.fromstring(text)
     ys = np.concatenate([s.trajectory.y for s in hw.strokes])
     width = ys[:, 0].max() - ys[:, 0].min() + 2 * margin
@@ -203,7 +205,11 @@ def test_write_svg_file_and_empty_handwriting(
 ) -> None:
     target = write_svg(hw, tmp_path / "sub" / "out.svg")
     assert len(read_svg_paths(target)) == 3
-    assert read_svg_paths(str(target))[0].shape == hw.strokes[0].trajectory.y.shape
+    word = hw.strokes[0].trajectory.y
+    # The default tolerance (0.01 mm) drops samples, and every sample stays within it.
+    read = read_svg_paths(str(target))[0]
+    assert read.shape[0] < word.shape[0] // 2
+    assert distances_to_polyline(word, read).max() <= 0.01 + 1e-3
     assert sorted(p.name for p in target.parent.iterdir()) == ["out.svg"]  # no temp files
     assert read_svg_paths(handwriting_to_svg(empty)) == []
 
@@ -253,16 +259,22 @@ def test_svg_rejects_bad_options(hw: Handwriting, options: dict, match: str) -> 
 ROUNDING = np.sqrt(2) * 0.5e-3  # decimals=3: a vertex moves at most this far
 
 
-@pytest.mark.parametrize(("scale", "origin"), [(1.0, (0.0, 0.0)), (2.5, (40.0, -15.0))])
-def test_gcode_parses_back_to_the_path(
-    hw: Handwriting, scale: float, origin: tuple[float, float]
-) -> None:
+def box_min(hw: Handwriting) -> np.ndarray:
+    return np.concatenate([s.trajectory.y for s in hw.strokes]).min(axis=0)
+
+
+@pytest.mark.parametrize(("scale", "margin"), [(1.0, 0.0), (2.5, 12.0)])
+def test_gcode_parses_back_to_the_path(hw: Handwriting, scale: float, margin: float) -> None:
     tolerance = 0.01
-    text = handwriting_to_gcode(hw, scale=scale, origin=origin, tolerance_mm=tolerance)
+    text = handwriting_to_gcode(
+        hw, page="fit", margin_mm=margin, scale=scale, tolerance_mm=tolerance
+    )
     polylines = parse_gcode(text)
     assert len(polylines) == len(hw.strokes)
+    low = box_min(hw)
     for read, stroke in zip(polylines, hw.strokes, strict=True):
-        expected = np.asarray(origin) + scale * stroke.trajectory.y
+        # On a fitted page with the origin at its lower-left corner: margin + scale (p - min)
+        expected = margin + scale * (stroke.trajectory.y - low)
         # The written path stays within the tolerance of every sample ...
         assert distances_to_polyline(expected, read).max() <= tolerance + ROUNDING
         # ... and its vertices are samples (decimation keeps, never moves, points).
@@ -276,22 +288,41 @@ def test_gcode_parses_back_to_the_path(
 
 
 def test_gcode_program_structure(hw: Handwriting) -> None:
-    text = handwriting_to_gcode(hw, dwell_s=0.2, park=(0.0, 0.0))
+    text = handwriting_to_gcode(hw, dwell_s=0.2, park=(0.0, 0.0), start=["$H"])
     lines = [line.split(";")[0].strip() for line in text.splitlines()]
     lines = [line for line in lines if line]
-    assert lines[:4] == ["G21", "G90", "G94", "M3 S0"]
+    assert lines[:6] == ["G21", "G90", "G94", "M5", "G4 P0.2", "$H"]
     assert lines.count("M3 S1000") == 3
-    assert lines.count("M3 S0") == 4
+    assert lines.count("M5") == 4
     assert lines.count("G4 P0.2") == 1 + 2 * 3
-    assert lines[-1] == "G0 X0 Y0"
+    assert lines[-2:] == ["G0 X0 Y0", "M2"]  # park, then the end block
     for index, line in enumerate(lines):
         if line == "M3 S1000":
             assert lines[index - 1].startswith("G0 ")  # travel is rapid, pen up
-    allowed = ("G0 ", "G1 ", "G4 ", "M3 ", "G21", "G90", "G94")
+    allowed = ("G0 ", "G1 ", "G4 ", "M3 ", "M5", "M2", "G21", "G90", "G94", "$H")
     assert all(line.startswith(allowed) for line in lines)
     assert "lll & <b>" in text  # the text in a comment
-    no_dwell = handwriting_to_gcode(hw, dwell_s=0.0)
-    assert "G4" not in no_dwell
+    no_dwell = handwriting_to_gcode(hw, dwell_s=0.0, end=())
+    assert "G4" not in no_dwell and "M2" not in no_dwell
+
+
+def test_gcode_every_line_parses_with_gcodeparser(hw: Handwriting) -> None:
+    from gcodeparser import parse_gcode_lines
+
+    for options in ({}, {"flavor": "marlin", "start": ["G28"]}, {"pen_up": "G0 Z5"}):
+        text = handwriting_to_gcode(hw, **options)
+        written = [line for line in text.splitlines() if line.strip()]
+        parsed = list(parse_gcode_lines(text, include_comments=True))
+        assert len(parsed) == len(written)  # gcodeparser silently drops lines it cannot read
+        moves = [g for g in parsed if g.command in (("G", 0), ("G", 1))]
+        assert len(moves) > 3 * len(hw.strokes)
+
+
+def test_gcode_dwell_unit_follows_the_flavor(hw: Handwriting) -> None:
+    grbl = handwriting_to_gcode(hw, dwell_s=0.15, flavor="grbl")
+    marlin = handwriting_to_gcode(hw, dwell_s=0.15, flavor="marlin")
+    assert set(re.findall(r"^G4 P(\S+)$", grbl, flags=re.M)) == {"0.15"}  # seconds
+    assert set(re.findall(r"^G4 P(\S+)$", marlin, flags=re.M)) == {"150"}  # milliseconds
 
 
 def test_gcode_feed_follows_the_trajectory_speed() -> None:
@@ -299,13 +330,13 @@ def test_gcode_feed_follows_the_trajectory_speed() -> None:
     bar = make_trajectory(0.0, 1.0, 101, line((0.0, 0.0), (speed, 0.0)))
     word = make_trajectory(1.5, 1.2, 241, loops((30.0, 0.0)))
     hw = make_handwriting([PenStroke(bar, "l"), PenStroke(word, "lll")])
-    scale, tau = 0.5, 2.0
-    text = handwriting_to_gcode(hw, scale=scale, tau=tau, feed_min=10.0, feed_max=1e5)
+    scale, feed_scale = 0.5, 0.5
+    text = handwriting_to_gcode(hw, scale=scale, feed_scale=feed_scale, feed_min=10.0, feed_max=1e5)
     feeds = [int(f) for f in re.findall(r"^G1 .* F(\d+)$", text, flags=re.M)]
-    assert feeds[0] == round(60 * speed * scale / tau)  # 300 mm/min
+    assert feeds[0] == round(60 * speed * scale * feed_scale)  # 300 mm/min
     # The loop's speed a - b w cos(w s) runs from 6 to 26 mm/s: feeds stay inside.
     loop_feeds = np.array(feeds[1:])
-    lo, hi = 60 * 6.0 * scale / tau, 60 * 26.0 * scale / tau
+    lo, hi = 60 * 6.0 * scale * feed_scale, 60 * 26.0 * scale * feed_scale
     assert loop_feeds.min() >= lo - 1 and loop_feeds.max() <= hi + 1
     assert loop_feeds.max() - loop_feeds.min() > 0.5 * (hi - lo)
     clipped = handwriting_to_gcode(hw, feed_min=100.0, feed_max=500.0)
@@ -313,12 +344,138 @@ def test_gcode_feed_follows_the_trajectory_speed() -> None:
     assert min(values) >= 100 and max(values) <= 500 and 500 in values
 
 
-def test_gcode_anchor_lower_left_and_custom_pen_commands(hw: Handwriting) -> None:
-    up, down = "G0 Z5", "G1 Z0 F800"
-    text = handwriting_to_gcode(hw, anchor="lower-left", origin=(10, 20), pen_up=up, pen_down=down)
+def test_gcode_feed_of_each_simplified_segment_is_its_mean_speed() -> None:
+    # Speed v0 + A cos(w s) along a straight line: the whole line is one segment after
+    # simplification, and its feed is the length over the time, 60 v0 mm/min.
+    v0, amplitude = 20.0, 8.0
+    straight = make_trajectory(0.0, 1.0, 201, wave((0.0, 0.0), v0, amplitude, 2 * np.pi, 0.3))
+    hw = make_handwriting([PenStroke(straight, "l")])
+    text = handwriting_to_gcode(hw, feed_min=1.0, feed_max=1e5)
+    (move,) = re.findall(r"^G1 .*$", text, flags=re.M)
+    assert move.endswith(f" F{round(60 * v0)}")
+
+
+@pytest.mark.parametrize(
+    ("corner", "axes"),
+    [
+        ("lower-left", (None, None)),
+        ("upper-left", (None, None)),
+        ("lower-right", (None, None)),
+        ("upper-right", (None, None)),
+        ("upper-left", ("right", "up")),  # GRBL's negative work space
+    ],
+)
+def test_gcode_machine_frame(hw: Handwriting, corner: str, axes: tuple) -> None:
+    frame = MachineFrame(corner, *axes)
+    width, height = 210.0, 297.0
+    text = handwriting_to_gcode(hw, page="a4", frame=frame, tolerance_mm=0.0)
+    points = np.concatenate(parse_gcode(text))
+    samples = np.concatenate([s.trajectory.y for s in hw.strokes])
+    # Top-left alignment: the box's top-left corner goes to page (10, 287), y up.
+    page = samples - [samples[:, 0].min(), samples[:, 1].max()] + [10.0, height - 10.0]
+    x_right = axes[0] == "right" or (axes[0] is None and corner.endswith("left"))
+    y_up = axes[1] == "up" or (axes[1] is None and corner.startswith("lower"))
+    origin = [
+        0.0 if corner.endswith("left") else width,
+        0.0 if corner.startswith("lower") else height,
+    ]
+    expected = (page - origin) * [1.0 if x_right else -1.0, 1.0 if y_up else -1.0]
+    assert distances_to_points(points, expected).max() <= ROUNDING
+    assert distances_to_polyline(expected, points).max() <= ROUNDING + 1e-9
+    lo, hi = np.minimum(0, expected.min(axis=0)), np.maximum(0, expected.max(axis=0))
+    assert np.all(np.abs(lo) <= [width, height]) and np.all(np.abs(hi) <= [width, height])
+    if axes == (None, None):
+        assert points.min() >= 0.0  # axes pointing into the page: no negative coordinate
+
+
+@pytest.mark.parametrize("align", ["top-left", "center", "bottom-right", "top", "left"])
+def test_gcode_alignment_inside_the_margins(hw: Handwriting, align: str) -> None:
+    margin = 15.0
+    text = handwriting_to_gcode(hw, page="a5", margin_mm=margin, align=align)
+    points = np.concatenate(parse_gcode(text))
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    assert np.all(lo >= margin - ROUNDING) and np.all(hi <= [148 - margin, 210 - margin])
+    room = np.array([148.0, 210.0]) - 2 * margin - (hi - lo)  # the blank left inside
+    gap = lo - margin
+    horizontal = {"left": 0.0, "right": 1.0}.get(align.split("-")[-1], 0.5)
+    vertical = {"top": 1.0, "bottom": 0.0}.get(align.split("-")[0], 0.5)
+    np.testing.assert_allclose(gap, [horizontal * room[0], vertical * room[1]], atol=2e-3)
+
+
+def test_gcode_text_larger_than_the_page_is_refused(hw: Handwriting) -> None:
+    samples = np.concatenate([s.trajectory.y for s in hw.strokes])
+    tall = np.ptp(samples[:, 1]) * 100  # scale 100: taller than any page
+    over = tall - (297 - 20)
+    with pytest.raises(InvalidParameterError, match=re.escape(f"{over:.2f} mm too tall")):
+        handwriting_to_gcode(hw, scale=100.0)
+    with pytest.raises(InvalidParameterError, match="leave no room"):
+        handwriting_to_gcode(hw, page="30x30", margin_mm=15)
+
+
+def test_gcode_bed_limits(hw: Handwriting) -> None:
+    # Top-left alignment on A4 puts the text's top at Y = 297 - 10 = 287 mm.
+    with pytest.raises(
+        InvalidParameterError, match=r"Y reaches 287\.000 \(87\.000 mm beyond 200\)"
+    ):
+        handwriting_to_gcode(hw, bed=(0, 0, 200, 200))
+    text = handwriting_to_gcode(hw, bed=(0, 0, 210, 297), park=(0, 0))
+    assert parse_gcode(text)
+    with pytest.raises(InvalidParameterError, match=r"park position .* X reaches -5\.000"):
+        handwriting_to_gcode(hw, park=(-5.0, 0.0))
+    with pytest.raises(InvalidParameterError, match="xmax > xmin"):
+        handwriting_to_gcode(hw, bed=(0, 0, 0, 10))
+    with pytest.raises(InvalidParameterError, match="four finite numbers"):
+        handwriting_to_gcode(hw, bed=(0, 0, 10))
+
+
+def test_machine_area_from_origin() -> None:
+    assert MachineFrame().area_from_origin(300, 200) == (0.0, 0.0, 300.0, 200.0)
+    assert MachineFrame("upper-left").area_from_origin(300, 200) == (0.0, 0.0, 300.0, 200.0)
+    negative = MachineFrame("upper-right", "right", "up").area_from_origin(300, 200)
+    assert negative == (-300.0, -200.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize(
+    "bad", ["\r", "\n", "\x0b", "\x0c", "\x85", "\u2028", "\u2029", "\x00", "\x1b", "\t"]
+)
+@pytest.mark.parametrize("where", ["pen_up", "pen_down", "start", "end"])
+def test_gcode_refuses_control_characters_in_commands(
+    hw: Handwriting, bad: str, where: str
+) -> None:
+    value: object = f"M3 S0{bad}G1 X500"
+    if where in ("start", "end"):
+        value = ["G28", value]
+    with pytest.raises(
+        InvalidParameterError, match=f"{where}.*control characters.*{re.escape(repr(bad))}"
+    ):
+        handwriting_to_gcode(hw, **{where: value})
+
+
+def test_gcode_comments_never_break_lines() -> None:
+    stroke = make_trajectory(0.0, 1.0, 51, line((0.0, 0.0), (10.0, 0.0)))
+    text = "a\rG1 X900\x85G1 Y900\u2028M3\x1b"
+    hw = make_handwriting([PenStroke(stroke, "a\u2029G0 X-1")], text=text)
+    program = handwriting_to_gcode(hw)
+    assert not any(
+        line.startswith(("G1 X900", "G1 Y900", "G0 X-1")) for line in program.splitlines()
+    )
+    assert all(c.isprintable() for line in program.splitlines() for c in line)
+
+
+def test_pen_commands() -> None:
+    assert pen_commands() == ("M5", "M3 S1000")
+    assert pen_commands("servo", servo=90) == ("M5", "M3 S90")
+    assert pen_commands("z", z_up=3, z_down=-0.5, z_feed=800) == ("G0 Z3", "G1 Z-0.5 F800")
+    with pytest.raises(InvalidParameterError, match="unknown pen style"):
+        pen_commands("solenoid")
+    with pytest.raises(InvalidParameterError, match="z_up"):
+        pen_commands("z", z_up=0, z_down=1)
+
+
+def test_gcode_custom_pen_commands(hw: Handwriting) -> None:
+    up, down = pen_commands("z")
+    text = handwriting_to_gcode(hw, pen_up=up, pen_down=down)
     polylines = parse_gcode(text, pen_up=up, pen_down=down)
-    points = np.concatenate(polylines)
-    np.testing.assert_allclose(points.min(axis=0), [10.0, 20.0], atol=ROUNDING)
     assert len(polylines) == 3
     assert parse_gcode(text) == []  # the default pen commands never appear
 
@@ -334,18 +491,37 @@ def test_gcode_empty_handwriting(empty: Handwriting) -> None:
         ({"scale": 0.0}, "scale"),
         ({"feed_min": 500.0, "feed_max": 100.0}, "feed_max"),
         ({"feed_min": -1.0}, "feed_min"),
-        ({"anchor": "centre"}, "anchor"),
-        ({"origin": (1.0,)}, "origin"),
+        ({"align": "centre"}, "unknown align"),
+        ({"page": "b5"}, "unknown page 'b5'"),
+        ({"page": (10.0,)}, "page must be"),
+        ({"page": "0x10"}, "page width"),
+        ({"margin_mm": -1.0}, "margin_mm"),
         ({"park": (0.0, float("inf"))}, "park"),
         ({"pen_up": "M3 S0\nM5"}, "pen_up"),
         ({"pen_down": "  "}, "pen_down"),
+        ({"pen_down": 5}, "pen_down must be a str"),
         ({"dwell_s": -0.1}, "dwell_s"),
-        ({"tau": 0}, "tau"),
+        ({"feed_scale": 0}, "feed_scale"),
+        ({"flavor": "smoothie"}, "unknown flavor"),
+        ({"frame": None, "bed": (0, 0, float("nan"), 1)}, "four finite"),
     ],
 )
 def test_gcode_rejects_bad_options(hw: Handwriting, options: dict, match: str) -> None:
     with pytest.raises(InvalidParameterError, match=match):
         handwriting_to_gcode(hw, **options)
+
+
+@pytest.mark.parametrize(
+    ("frame", "match"),
+    [
+        (("centre",), "unknown origin corner"),
+        (("lower-left", "up"), "x_axis"),
+        (("lower-left", "right", "left"), "y_axis"),
+    ],
+)
+def test_machine_frame_rejects_bad_values(frame: tuple, match: str) -> None:
+    with pytest.raises(InvalidParameterError, match=match):
+        MachineFrame(*frame)
 
 
 @pytest.mark.parametrize(
@@ -363,7 +539,7 @@ def test_parse_gcode_rejects_what_it_cannot_read(text: str, match: str) -> None:
 
 
 def test_parse_gcode_modal_moves_and_comments() -> None:
-    text = "G0 X1 Y1\nm3 s1000 ; down\nG1 X2 (first)\nY3\nX4 Y4\nM3 S0\nG0 X9 Y9\n"
+    text = "G0 X1 Y1\nm3 s1000 ; down\nG1 X2 (first)\nY3\nX4 Y4\nM5\nG0 X9 Y9\n"
     (polyline,) = parse_gcode(text)
     np.testing.assert_allclose(polyline, [[1, 1], [2, 1], [2, 3], [4, 4]])
 
@@ -470,7 +646,7 @@ def test_summary_without_junctions(empty: Handwriting) -> None:
 
 def test_write_outputs_writes_every_format(hw: Handwriting, tmp_path: Path) -> None:
     out = tmp_path / "out"
-    written = write_outputs(hw, out, gcode={"scale": 2.0}, png={"dpi": 60})
+    written = write_outputs(hw, out, gcode={"scale": 2.0, "page": "fit"}, png={"dpi": 60})
     assert set(written) == {"svg", "png", "gcode", "csv", "summary"}
     names = {p.name for p in out.iterdir()}
     assert names == {
@@ -482,7 +658,8 @@ def test_write_outputs_writes_every_format(hw: Handwriting, tmp_path: Path) -> N
     }
     assert all(p.stat().st_size > 0 for p in written.values())
     polylines = parse_gcode(written["gcode"].read_text())
-    np.testing.assert_allclose(polylines[0][0], 2.0 * hw.strokes[0].trajectory.y[0], atol=1e-3)
+    expected = 10.0 + 2.0 * (hw.strokes[0].trajectory.y[0] - box_min(hw))
+    np.testing.assert_allclose(polylines[0][0], expected, atol=1e-3)
     assert json.loads(written["summary"].read_text())["n_strokes"] == 3
 
 
@@ -520,9 +697,10 @@ def test_plot_handwriting_writes_a_png(hw: Handwriting, tmp_path: Path) -> None:
     fig = plot_handwriting(hw, path, dpi=80)
     data = path.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
-    ax_path, ax_vx, ax_vy = fig.axes
+    # Two lines of text (the dot sits one line spacing below): one velocity panel each.
+    ax_path, line_one, line_two = fig.axes
     assert ax_path.get_aspect() == 1.0
-    # Two junctions: two red dots on the path and a vertical line each on both profiles.
+    # Two junctions: two red dots on the path and a vertical line each on line one's panel.
     dots = [line for line in ax_path.lines if line.get_label() == "junction"]
     assert len(dots) == 1 and len(dots[0].get_xdata()) == 2
     expected, _ = loops((0.0, 0.0))(np.array([0.4, 0.8]))  # junction times are samples
@@ -530,11 +708,40 @@ def test_plot_handwriting_writes_a_png(hw: Handwriting, tmp_path: Path) -> None:
     # The full stop is drawn as a dot of its own.
     (full_stop,) = [line for line in ax_path.lines if line.get_marker() == "o" and line not in dots]
     assert (full_stop.get_xdata()[0], full_stop.get_ydata()[0]) == (3.0, -12.0)
-    assert len(ax_vx.patches) == len(hw.travels)  # pen-up time shaded
+    # Travel is not drawn unless asked for.
+    assert not [line for line in ax_path.lines if line.get_label() == "pen up"]
+    # Tight axes: the limits are the strokes' box plus a 3 % pad of its larger side.
+    samples = np.concatenate([s.trajectory.y for s in hw.strokes])
+    lo, hi = samples.min(axis=0), samples.max(axis=0)
+    pad = 0.03 * np.ptp(samples, axis=0).max()
+    np.testing.assert_allclose(ax_path.get_xlim(), [lo[0] - pad, hi[0] + pad])
+    np.testing.assert_allclose(ax_path.get_ylim(), [lo[1] - pad, hi[1] + pad])
+    # Line one: x and y velocities of its two strokes, the travel between them shaded,
+    # the junction times marked; line two: only the dot, over the dot's own time.
+    assert len(line_one.patches) == 1
+    vertical = [line for line in line_one.lines if np.ptp(line.get_xdata()) == 0]
+    assert [line.get_xdata()[0] for line in vertical] == pytest.approx([0.4, 0.8])
+    assert len([line for line in line_one.lines if np.ptp(line.get_xdata()) > 0]) == 2 * 2 + 1
+    dot = hw.strokes[2]
+    assert line_two.get_xlim() == pytest.approx((dot.start_time, dot.end_time))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fig.png"]
+
+
+def test_plot_handwriting_draws_travel_faint_on_request(hw: Handwriting) -> None:
+    fig = plot_handwriting(hw, travel=True)
+    travel = [line for line in fig.axes[0].lines if line.get_linestyle() == ":"]
+    assert len(travel) == len(hw.travels)
+    assert all((line.get_alpha() or 1.0) < 1.0 for line in travel)
+
+
+def test_plot_handwriting_one_line_has_x_and_y_panels(hw: Handwriting) -> None:
+    one_line = make_handwriting(list(hw.strokes[:2]))
+    _, ax_vx, ax_vy = plot_handwriting(one_line).axes
+    assert ax_vx.get_ylabel() == "ẋ (mm/s)" and ax_vy.get_ylabel() == "ẏ (mm/s)"
+    assert len(ax_vx.patches) == len(one_line.travels)  # pen-up time shaded
     for ax in (ax_vx, ax_vy):
         vertical = [line for line in ax.lines if np.ptp(line.get_xdata()) == 0]
         assert [line.get_xdata()[0] for line in vertical] == pytest.approx([0.4, 0.8])
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["fig.png"]
 
 
 def test_plots_do_not_touch_pyplot(hw: Handwriting) -> None:
@@ -550,7 +757,7 @@ def test_plot_handwriting_on_a_given_figure(hw: Handwriting, empty: Handwriting)
 
     fig = Figure()
     assert plot_handwriting(hw, fig=fig) is fig
-    assert len(plot_handwriting(empty).axes) == 3
+    assert len(plot_handwriting(empty).axes) == 3  # the path and the x, y panels
 
 
 @pytest.fixture(scope="module")

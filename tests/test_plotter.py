@@ -1,0 +1,269 @@
+"""Pen-plotter outputs of real handwriting: pages, simplification, the CLI, the vpype plugin.
+
+Expectations come from the data (the written strokes), not from figures of the current
+timing, so a change of the handwriting's tempo does not break them.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dmpjoin.cli import main
+from dmpjoin.errors import InvalidParameterError
+from dmpjoin.handwriting import LetterSet
+from dmpjoin.handwriting.cli import DEMO_SENTENCE
+from dmpjoin.handwriting.model import Handwriting
+from dmpjoin.handwriting.writer import write
+from dmpjoin.render import handwriting_to_gcode, handwriting_to_svg, parse_gcode, read_svg_paths
+from dmpjoin.render.page import PAGES, check_width
+
+DEMO_TEXTS = ("dmp demo", DEMO_SENTENCE)
+
+
+@pytest.fixture(scope="module")
+def pangram(letters: LetterSet) -> Handwriting:
+    return write(DEMO_SENTENCE, letters)
+
+
+def path_length(polylines: list[np.ndarray]) -> float:
+    return float(sum(np.linalg.norm(np.diff(p, axis=0), axis=1).sum() for p in polylines))
+
+
+def gcode_points(text: str) -> np.ndarray:
+    """Every X/Y end point of a G0/G1 move (modal, absolute)."""
+    x = y = 0.0
+    points = []
+    for raw in text.splitlines():
+        line = raw.split(";")[0]
+        words = dict(re.findall(r"([XY])([-+]?[\d.]+)", line))
+        if re.match(r"\s*G0*[01]\b", line) and words:
+            x = float(words.get("X", x))
+            y = float(words.get("Y", y))
+            points.append((x, y))
+    return np.array(points)
+
+
+# ------------------------------------------------------------------ pages and targets
+
+
+@pytest.mark.parametrize("page", sorted(PAGES))
+@pytest.mark.parametrize("text", DEMO_TEXTS)
+def test_demo_texts_stay_on_every_page(letters: LetterSet, page: str, text: str) -> None:
+    margin = 10.0
+    width, height = PAGES[page]
+    hw = write(text, letters, width=width - 2 * margin)  # as the CLI does by default
+    box = np.concatenate([s.trajectory.y for s in hw.strokes])
+    fits = np.all(np.ptp(box, axis=0) <= [width - 2 * margin, height - 2 * margin])
+    if not fits:
+        with pytest.raises(InvalidParameterError, match="does not fit page"):
+            handwriting_to_gcode(hw, page=page, margin_mm=margin)
+        return
+    for align in ("top-left", "center", "bottom-right"):
+        program = handwriting_to_gcode(hw, page=page, margin_mm=margin, align=align)
+        points = gcode_points(program)
+        assert points.shape[0] > len(hw.strokes)
+        assert points.min() >= 0.0
+        assert np.all(points.max(axis=0) <= [width, height])
+
+
+def test_the_pangram_fits_a4_and_letter(pangram: Handwriting) -> None:
+    for page in ("a4", "letter"):
+        assert parse_gcode(handwriting_to_gcode(pangram, page=page))
+
+
+def test_simplification_keeps_the_path_length(pangram: Handwriting) -> None:
+    full = [s.trajectory.y[:, :2] for s in pangram.strokes]
+    n_samples = sum(p.shape[0] - 1 for p in full)
+    svg = read_svg_paths(handwriting_to_svg(pangram))  # default tolerance 0.01 mm
+    n_segments = sum(p.shape[0] - 1 for p in svg)
+    assert n_segments < n_samples / 3
+    assert path_length(svg) == pytest.approx(path_length(full), rel=0.005)
+    gcode = parse_gcode(handwriting_to_gcode(pangram))
+    assert path_length(gcode) == pytest.approx(path_length(full), rel=0.005)
+    assert sum(p.shape[0] - 1 for p in gcode) < n_samples / 3
+
+
+def test_width_that_a_word_does_not_fit_is_an_error(letters: LetterSet) -> None:
+    hw = write("dmp", letters, width=5.0)
+    right = max(float(s.trajectory.y[:, 0].max()) for s in hw.strokes)
+    with pytest.raises(InvalidParameterError, match=re.escape(f"{right - 5.0:.2f} mm more")):
+        check_width(hw, 5.0)
+    check_width(hw, right + 0.01)
+
+
+# ------------------------------------------------------------------ the CLI
+
+
+def test_write_cli_plotter_options(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "hw"
+    args = ["write", "dmp", "-o", str(out), "--format", "svg,gcode,csv", "--page", "a5"]
+    args += ["--margin", "15", "--align", "center", "--origin", "upper-left", "--pen", "z"]
+    args += ["--flavor", "marlin", "--start-gcode", "G28", "--end-gcode", "M84", "--dwell", "0.2"]
+    assert main(args) == 0
+    program = (out / "handwriting.gcode").read_text()
+    lines = [line.split(";")[0].strip() for line in program.splitlines()]
+    lines = [line for line in lines if line]
+    assert "G28" in lines and lines[-1] == "M84" and "M2" not in lines
+    assert "G4 P200" in lines  # Marlin: milliseconds
+    assert "G0 Z5" in lines and "G1 Z0 F1000" in lines
+    points = gcode_points(program)
+    assert points.min() >= 15.0 - 1e-3 and np.all(points.max(axis=0) <= [148 - 15, 210 - 15])
+    svg = (out / "handwriting.svg").read_text()
+    assert 'width="148mm" height="210mm"' in svg
+    # The timed CSV stays at full rate: one row per sample.
+    rows = (out / "path.csv").read_text().splitlines()
+    assert len(rows) - 1 > 3 * len(re.findall(r"^G1 ", program, flags=re.M))
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--width", "5"], "mm more than the width 5 mm"),
+        (["--page", "a6", "--x-height", "20", "--width", "300"], "does not fit page 'a6'"),
+        (["--x-height", "1000"], "mm more than the width 190 mm"),
+        (["--page", "b5"], "unknown page 'b5'"),
+        (["--bed", "100x100"], "would leave the machine area X0..100 Y0..100 mm"),
+        (["--bed", "1,2,3"], "--bed takes WIDTHxHEIGHT or XMIN,YMIN,XMAX,YMAX"),
+        (["--pen-up", "M5\rG1 X999"], "pen_up must be one G-code line without line separators"),
+        (["--start-gcode", "G28\u2028G1 X999"], "start line 1 must be one G-code line"),
+        (["--feed-scale", "0"], "feed_scale"),
+    ],
+)
+def test_write_cli_errors(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], extra: list[str], message: str
+) -> None:
+    out = tmp_path / "hw"
+    assert main(["write", "dmp", "-o", str(out), "--format", "gcode", *extra]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("dmpjoin: error: ") and message in err, err
+    assert not (out / "handwriting.gcode").exists()
+
+
+def test_join_of_one_model_warns(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    t = np.linspace(0.0, 1.0, 201)
+    demo = tmp_path / "demo.csv"
+    demo.write_text("t,x,y\n" + "".join(f"{a},{np.sin(a)},{a * a}\n" for a in t))
+    model = tmp_path / "a.json"
+    assert main(["fit", str(demo), "-o", str(model)]) == 0
+    with pytest.warns(UserWarning, match="only one model given .* nothing was joined"):
+        assert main(["join", str(model), "-o", str(tmp_path / "b.json")]) == 0
+
+
+def test_outputs_outside_the_current_folder_need_parents(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    here = tmp_path / "here"
+    here.mkdir()
+    monkeypatch.chdir(here)
+    t = np.linspace(0.0, 1.0, 101)
+    (here / "demo.csv").write_text("t,x\n" + "".join(f"{a},{np.sin(a)}\n" for a in t))
+    assert main(["fit", "demo.csv", "-o", "model.json"]) == 0
+    outside = tmp_path / "missing" / "dir" / "x.csv"
+    assert main(["rollout", "model.json", "-o", str(outside)]) == 2
+    err = capsys.readouterr().err
+    assert "does not exist and is outside the current folder" in err and "--parents" in err
+    assert not (tmp_path / "missing").exists()
+    assert main(["rollout", "model.json", "-o", str(outside), "--parents"]) == 0
+    assert outside.is_file()
+    # inside the current folder a new folder is made as before
+    assert main(["rollout", "model.json", "-o", "new/x.csv"]) == 0
+    assert (here / "new" / "x.csv").is_file()
+
+
+def test_interrupted_reproduce_leaves_no_empty_folder(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import importlib
+
+    module = importlib.import_module("dmpjoin.paper.reproduce")
+
+    def interrupted(*args: object, **kwargs: object) -> None:
+        raise KeyboardInterrupt
+
+    for name in ("run", "draw"):
+        with monkeypatch.context() as patch:
+            if name == "draw":
+                patch.setattr(module, "run", lambda options: _Fake())
+            patch.setattr(module, name, interrupted)
+            target = tmp_path / f"out-{name}"
+            with pytest.raises(KeyboardInterrupt):
+                module.reproduce(target)
+            assert not target.exists()
+
+
+class _Fake:
+    class options:  # stands in for Options
+        figures = True
+
+    timings: dict[str, float] = {}  # noqa: RUF012
+
+
+def test_plot_trajectory_cli_uses_dimension_names(tmp_path: Path) -> None:
+    t = np.linspace(0.0, 1.0, 101)
+    demo = tmp_path / "demo.csv"
+    demo.write_text("t,alpha,beta\n" + "".join(f"{a},{np.sin(a)},{a}\n" for a in t))
+    model = tmp_path / "m.json"
+    assert main(["fit", str(demo), "-o", str(model)]) == 0
+    from dmpjoin.io import load
+    from dmpjoin.render.plot import plot_trajectory
+
+    primitive = load(model)
+    ax_pos, ax_speed = plot_trajectory(primitive.rollout(), names=primitive.names, unit="mm")
+    assert [line.get_label() for line in ax_pos.lines] == ["alpha", "beta"]
+    assert ax_pos.get_ylabel() == "position (mm)" and ax_speed.get_ylabel() == "speed (mm/s)"
+    with pytest.raises(InvalidParameterError, match="names has 1 entries"):
+        plot_trajectory(primitive.rollout(), names=["alpha"])
+    assert main(["plot", str(model), "-o", str(tmp_path / "m.png"), "--kind", "trajectory"]) == 0
+
+
+# ------------------------------------------------------------------ vpype
+
+
+def vpype_command() -> str | None:
+    found = Path(sys.executable).parent / "vpype"
+    return str(found) if found.exists() else shutil.which("vpype")
+
+
+needs_vpype = pytest.mark.skipif(vpype_command() is None, reason="vpype (plotter extra) missing")
+
+
+def run_vpype(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    command = [str(vpype_command()), *args]
+    return subprocess.run(command, cwd=cwd, capture_output=True, text=True, timeout=300)
+
+
+@needs_vpype
+def test_vpype_plugin_writes_svg_and_gcode(tmp_path: Path, letters: LetterSet) -> None:
+    text = "the quick brown fox"
+    done = run_vpype("dmpjoin", text, "linesort", "write", "x.svg", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    svg = (tmp_path / "x.svg").read_text()
+    assert svg.count("<polyline") + svg.count("<path") >= 1
+    done = run_vpype(
+        "dmpjoin", "--x-height", "5mm", text, "linemerge", "linesort", "layout", "a4",
+        "gwrite", "--profile", "gcodemm", "x.gcode", cwd=tmp_path,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    moves = gcode_points((tmp_path / "x.gcode").read_text())
+    assert moves.shape[0] > 100 and moves.min() >= 0.0
+    assert np.all(moves.max(axis=0) <= [210.0, 297.0])
+    # the drawn size is the handwriting's: 5 mm x-height is half of the default 10 mm
+    hw = write(text, letters, x_height=5.0)
+    box = np.ptp(np.concatenate([s.trajectory.y for s in hw.strokes]), axis=0)
+    pen_down = moves  # gwrite moves include travel, but travel stays inside the box
+    np.testing.assert_allclose(np.ptp(pen_down, axis=0), box, atol=0.05)
+
+
+@needs_vpype
+def test_vpype_plugin_reports_errors(tmp_path: Path) -> None:
+    done = run_vpype("dmpjoin", "--width", "5mm", "dmp", "write", "y.svg", cwd=tmp_path)
+    assert done.returncode != 0
+    assert "mm more than the width 5 mm" in done.stderr and "Traceback" not in done.stderr
+    assert not (tmp_path / "y.svg").exists()
