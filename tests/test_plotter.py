@@ -22,7 +22,7 @@ from dmpjoin.handwriting.cli import DEMO_SENTENCE
 from dmpjoin.handwriting.model import Handwriting
 from dmpjoin.handwriting.writer import write
 from dmpjoin.render import handwriting_to_gcode, handwriting_to_svg, parse_gcode, read_svg_paths
-from dmpjoin.render.page import PAGES, check_width
+from dmpjoin.render.page import OVERHANG, PAGES, check_width, default_width, page_size
 
 DEMO_TEXTS = ("dmp demo", DEMO_SENTENCE)
 
@@ -58,9 +58,19 @@ def gcode_points(text: str) -> np.ndarray:
 def test_demo_texts_stay_on_every_page(letters: LetterSet, page: str, text: str) -> None:
     margin = 10.0
     width, height = PAGES[page]
-    hw = write(text, letters, width=width - 2 * margin)  # as the CLI does by default
+    line_width = default_width(page_size(page), margin, 10.0)  # as the CLI does by default
+    assert line_width is not None
+    hw = write(text, letters, width=line_width)
+    usual = page in ("a3", "a4", "letter", "legal")
+    if not usual and max(s.trajectory.y[:, 0].max() for s in hw.strokes) > line_width + 10:
+        with pytest.raises(InvalidParameterError, match="mm more than the width"):
+            check_width(hw, line_width)  # a word wider than a small sheet
+        return
+    check_width(hw, line_width)
     box = np.concatenate([s.trajectory.y for s in hw.strokes])
     fits = np.all(np.ptp(box, axis=0) <= [width - 2 * margin, height - 2 * margin])
+    if usual:
+        assert fits  # the demo texts fit the usual sheets at the default size
     if not fits:
         with pytest.raises(InvalidParameterError, match="does not fit page"):
             handwriting_to_gcode(hw, page=page, margin_mm=margin)
@@ -96,6 +106,9 @@ def test_width_that_a_word_does_not_fit_is_an_error(letters: LetterSet) -> None:
     with pytest.raises(InvalidParameterError, match=re.escape(f"{right - 5.0:.2f} mm more")):
         check_width(hw, 5.0)
     check_width(hw, right + 0.01)
+    check_width(hw, right - 0.99 * OVERHANG * hw.layout.x_height)  # ink may overhang a little
+    with pytest.raises(InvalidParameterError, match="mm more than the width"):
+        check_width(hw, right - 1.01 * OVERHANG * hw.layout.x_height)
 
 
 # ------------------------------------------------------------------ the CLI
@@ -127,7 +140,8 @@ def test_write_cli_plotter_options(tmp_path: Path, capsys: pytest.CaptureFixture
     [
         (["--width", "5"], "mm more than the width 5 mm"),
         (["--page", "a6", "--x-height", "20", "--width", "300"], "does not fit page 'a6'"),
-        (["--x-height", "1000"], "mm more than the width 190 mm"),
+        (["--x-height", "100"], "mm more than the width 90 mm"),
+        (["--x-height", "1000"], "an x-height of 1000 mm leaves no line width on page 'a4'"),
         (["--page", "b5"], "unknown page 'b5'"),
         (["--bed", "100x100"], "would leave the machine area X0..100 Y0..100 mm"),
         (["--bed", "1,2,3"], "--bed takes WIDTHxHEIGHT or XMIN,YMIN,XMAX,YMAX"),

@@ -56,10 +56,10 @@ def _size(text: str) -> tuple[float, ...]:
 
 
 def _plotter_options(args: argparse.Namespace) -> tuple[dict[str, Any], float | None]:
-    """Keyword options of the SVG, G-code and PNG writers; the usable page width (mm)."""
+    """Keyword options of the SVG, G-code and PNG writers; the default line width (mm)."""
     from ..errors import InvalidParameterError
     from ..render.gcode import pen_commands
-    from ..render.page import MachineFrame, page_size
+    from ..render.page import MachineFrame, default_width, page_size
 
     page = page_size(args.page)
     frame = MachineFrame(args.origin, args.x_axis, args.y_axis)
@@ -94,8 +94,7 @@ def _plotter_options(args: argparse.Namespace) -> tuple[dict[str, Any], float | 
         "gcode": gcode,
         "png": {"travel": args.travel},
     }
-    usable = None if page.fits_text else page.width - 2 * args.margin
-    return options, usable
+    return options, default_width(page, args.margin, args.x_height)
 
 
 def _write_one(
@@ -105,8 +104,8 @@ def _write_one(
     from ..render.page import check_width
     from .writer import write
 
-    options, usable = _plotter_options(args)
-    width = args.width if args.width is not None else (usable or 180.0)
+    options, fitting = _plotter_options(args)
+    width = args.width if args.width is not None else (fitting or 180.0)
     hw = write(
         text,
         _letters_arg(getattr(args, "letters", None)),
@@ -184,7 +183,8 @@ def _common(p: argparse.ArgumentParser) -> None:
         "--width",
         type=float,
         default=None,
-        help="line width in mm (default: the page inside its margins; 180 with --page fit)",
+        help="line width in mm (default: the page inside its margins less one x-height; "
+        "180 with --page fit)",
     )
     _plotter(p)
 

@@ -22,11 +22,13 @@ from ._geometry import bounding_box
 __all__ = [
     "ALIGNMENTS",
     "CORNERS",
+    "OVERHANG",
     "PAGES",
     "MachineFrame",
     "Page",
     "Placement",
     "check_width",
+    "default_width",
     "page_size",
     "place",
     "stroke_lines",
@@ -62,6 +64,10 @@ _SIZE = re.compile(r"^\s*([0-9]*\.?[0-9]+)\s*[x×]\s*([0-9]*\.?[0-9]+)\s*(mm)?\s
 
 #: Slack (mm) of the fit checks, for coordinates rounded to 0.001 mm.
 FIT_SLACK = 1e-6
+#: How far (x-heights) a line's ink may reach past the line width: glyph strokes overhang
+#: their advance widths (built-in set, pangram: a j's tail 0.9 x-heights left of its line,
+#: a final tail 0.2 to the right).
+OVERHANG = 1.0
 
 
 @dataclass(frozen=True)
@@ -150,7 +156,7 @@ def _fit_error(
     what: str, size: tuple[float, float], room: tuple[float, float], where: str
 ) -> InvalidParameterError:
     over = [
-        f"{size[i] - room[i]:.3g} mm too {name}"
+        f"{size[i] - room[i]:.2f} mm too {name}"
         for i, name in enumerate(("wide", "tall"))
         if size[i] > room[i] + FIT_SLACK
     ]
@@ -312,19 +318,38 @@ def stroke_lines(hw: Handwriting) -> list[int]:
     return lines
 
 
+def default_width(page: Page, margin_mm: float, x_height: float) -> float | None:
+    """The line width (mm) that keeps text on ``page``: the room inside the margins less
+    the ink's possible overhang (:data:`OVERHANG` x-heights); None for a ``fit`` page."""
+    if page.fits_text:
+        return None
+    width = page.width - 2 * margin_mm - OVERHANG * x_height
+    if width <= 0:
+        raise InvalidParameterError(
+            f"an x-height of {x_height:g} mm leaves no line width on page {page.name!r} "
+            f"({page.width:g} mm wide, margins of {margin_mm:g} mm, one x-height kept for the "
+            "ink's overhang); use a smaller x-height or a larger page"
+        )
+    return width
+
+
 def check_width(hw: Handwriting, width: float) -> None:
     """Raise unless every line of ``hw`` fits ``width`` (mm) from its left end.
 
     The layout wraps words at the line width, but a word longer than the width gets a
-    line of its own and sticks out; this is the check that refuses it.
+    line of its own and sticks out; this is the check that refuses it. Glyph strokes
+    may reach a little past their advance width (a final stroke's tail), so the ink may
+    overhang ``width`` by :data:`OVERHANG` x-heights; the page check
+    (:func:`place`) is the hard limit.
 
     Raises
     ------
     InvalidParameterError
-        A line's ink reaches beyond ``width``; the message names the line and says by
-        how much.
+        A line's ink reaches beyond ``width`` plus the overhang; the message names the
+        line and says by how much it exceeds ``width``.
     """
     limit = positive_float(width, "width")
+    slack = OVERHANG * hw.layout.x_height
     widest: dict[int, float] = {}
     for stroke, line in zip(hw.strokes, stroke_lines(hw), strict=True):
         xy = np.asarray(stroke.trajectory.y[:, :2])
@@ -332,11 +357,11 @@ def check_width(hw: Handwriting, width: float) -> None:
             continue
         widest[line] = max(widest.get(line, -np.inf), float(xy[:, 0].max()))
     for line, right in sorted(widest.items()):
-        if right > limit + FIT_SLACK:
+        if right > limit + slack + FIT_SLACK:
             texts = hw.layout.lines
             label = f" ({texts[line]!r})" if 0 <= line < len(texts) else ""
             raise InvalidParameterError(
-                f"line {line + 1}{label} is {right:.1f} mm wide, {right - limit:.3g} mm more "
+                f"line {line + 1}{label} is {right:.1f} mm wide, {right - limit:.2f} mm more "
                 f"than the width {limit:g} mm; a word longer than the width cannot wrap: use a "
                 "larger width or a smaller x-height"
             )
