@@ -295,3 +295,26 @@ def test_distribution_json_errors(dist: PrimitiveDistribution, tmp_path: Path) -
     (tmp_path / "m.json").write_text(json.dumps(missing))
     with pytest.raises(FileFormatError, match="missing field"):
         load(tmp_path / "m.json")
+
+
+def test_joint_fit_equals_the_stacked_least_squares_with_velocities(truth: Primitive) -> None:
+    """Grouped normal equations (demos of equal length share G) against a plain solve."""
+    rng = np.random.default_rng(11)
+    demos = family(truth, rng, noise=0.05, n=4)
+    short = played(truth, np.zeros(2), truth.duration * 0.9, 0.05, rng)
+    short = Demonstration(short.t[::2], short.y[::2])  # another sample count: its own G
+    demos.append(short)
+    p = fit(demos, CFG, velocity_weight=0.5)
+    response = multi_response(demos, CFG, velocity=True)
+    cfg = response.template.config
+    from dmpjoin.dynamics import response_peak_time
+
+    s = 0.5 * response_peak_time(cfg.alpha_z, cfg.beta_z or 0.0, cfg.tau)
+    rows, rhs = [], []
+    for i, d in enumerate(demos):
+        c = 1.0 / np.sqrt(d.n_samples)
+        assert response.yd_free is not None and response.velocity_gain is not None
+        rows += [c * response.gain[i], c * s * response.velocity_gain[i]]
+        rhs += [c * (d.y - response.y_free[i]), c * s * (d.velocity - response.yd_free[i])]
+    expected, *_ = np.linalg.lstsq(np.concatenate(rows), np.concatenate(rhs), rcond=None)
+    np.testing.assert_allclose(p.weights, expected, rtol=1e-7, atol=1e-7 * np.abs(expected).max())

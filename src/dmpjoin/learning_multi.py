@@ -117,27 +117,51 @@ def multi_response(
     cfg = config.per_second(dt, mean_duration / config.tau)
     base = mean_duration / cfg.tau
     taus = durations / base
-    y_free: list[FloatArray] = []
-    gain: list[FloatArray] = []
-    yd_free: list[FloatArray] = []
-    velocity_gain: list[FloatArray] = []
-    starts, goals, v0, v1 = [], [], [], []
-    for demo, tau in zip(demos, taus, strict=True):
+    templates = [
         # demonstration i as the primitive at tau_i: its duration divided by tau_i is T
-        template = _template(demo, dataclasses.replace(cfg, tau=float(tau)), start_velocity)
-        system = _LinearResponse(template, demo.t - demo.t[0], velocity=velocity)
+        _template(demo, dataclasses.replace(cfg, tau=float(tau)), start_velocity)
+        for demo, tau in zip(demos, taus, strict=True)
+    ]
+    n_demos, n_dims = len(demos), demos[0].n_dims
+    y_free: list[Any] = [None] * n_demos
+    gain: list[Any] = [None] * n_demos
+    yd_free: list[Any] = [None] * n_demos
+    velocity_gain: list[Any] = [None] * n_demos
+    # demonstrations with as many samples have the same step in their own normalised time,
+    # so the same kernel response G_i: one pass of the recurrence per sample count, with
+    # every member's free response as extra rows
+    for n_samples in sorted({d.n_samples for d in demos}):
+        group = [i for i, d in enumerate(demos) if d.n_samples == n_samples]
+        ref = templates[group[0]]
+        tau_ref = float(taus[group[0]])
+        stacked = ref._replace_trusted(
+            weights=np.zeros((ref.n_kernels, n_dims * len(group))),
+            segment_starts=np.concatenate([templates[i].segment_starts for i in group], axis=1),
+            segment_goals=np.concatenate([templates[i].segment_goals for i in group], axis=1),
+            # the same initial state z = tau_i v_i at the reference's tau
+            start_velocity=np.concatenate(
+                [templates[i].start_velocity * taus[i] / tau_ref for i in group]
+            ),
+            end_velocity=np.zeros(n_dims * len(group)),
+            names=tuple(f"x{j}" for j in range(n_dims * len(group))),
+        )
+        system = _LinearResponse(stacked, demos[group[0]].t - demos[group[0]].t[0], velocity)
         # the response lives in scratch buffers that the next one overwrites: copy
-        y_free.append(np.array(system.y_free))
-        gain.append(np.array(system.gain_matrix))
-        if velocity:
-            assert system.yd_free is not None and system.velocity_matrix is not None
-            yd_free.append(np.array(system.yd_free))
-            velocity_gain.append(np.array(system.velocity_matrix))
-        starts.append(template.start)
-        goals.append(template.goal)
-        # velocities at tau_i brought to config.tau: y_i(t) = y(t cfg.tau / tau_i)
-        v0.append(template.start_velocity * tau / cfg.tau)
-        v1.append(template.end_velocity * tau / cfg.tau)
+        shared_gain = np.array(system.gain_matrix)
+        for j, i in enumerate(group):
+            columns = slice(j * n_dims, (j + 1) * n_dims)
+            y_free[i] = np.array(system.y_free[:, columns])
+            gain[i] = shared_gain
+            if velocity:
+                assert system.yd_free is not None and system.velocity_matrix is not None
+                ratio = tau_ref / float(taus[i])  # velocities at tau_i: z / tau_i
+                yd_free[i] = system.yd_free[:, columns] * ratio
+                velocity_gain[i] = system.velocity_matrix * ratio
+    starts = [t.start for t in templates]
+    goals = [t.goal for t in templates]
+    # velocities at tau_i brought to config.tau: y_i(t) = y(t cfg.tau / tau_i)
+    v0 = [t.start_velocity * tau / cfg.tau for t, tau in zip(templates, taus, strict=True)]
+    v1 = [t.end_velocity * tau / cfg.tau for t, tau in zip(templates, taus, strict=True)]
     # the shared template: demonstration 0's at tau_0 (so its kernels are those of T) with
     # the configured tau and the mean boundary values
     shared = _template(demos[0], dataclasses.replace(cfg, tau=float(taus[0])), start_velocity)
@@ -161,26 +185,50 @@ def multi_response(
 
 
 class _Stacked:
-    """Every demonstration's response stacked, each scaled by ``1 / sqrt(n_i)``."""
+    """The joint least squares as one system, a block per shared kernel response.
+
+    Demonstration i's squared errors count with ``c_i = 1 / n_i``. Members of a group
+    share ``G`` (see :func:`multi_response`), and ``sum_i c_i ||G W - r_i||^2`` equals
+    ``C ||G W - sum_i c_i r_i / C||^2`` plus a constant (``C = sum_i c_i``), so each group
+    enters as one block scaled by ``sqrt(C)``. Their velocity responses are ``G_v``
+    scaled by ``q_i = tau_ref / tau_i``, the same with ``c_i q_i^2`` and ``r_i / q_i``.
+    """
 
     def __init__(self, response: MultiResponse, demos: list[Demonstration]) -> None:
-        scales = [1.0 / np.sqrt(d.n_samples) for d in demos]
-        self.y_free = np.concatenate([s * y for s, y in zip(scales, response.y_free, strict=True)])
-        self.gain_matrix = np.concatenate(
-            [s * g for s, g in zip(scales, response.gain, strict=True)]
-        )
-        self.target = np.concatenate([s * d.y for s, d in zip(scales, demos, strict=True)])
-        self.yd_free: FloatArray | None = None
-        self.velocity_matrix: FloatArray | None = None
-        self.target_velocity: FloatArray | None = None
-        if response.yd_free is not None and response.velocity_gain is not None:
-            pairs = zip(scales, response.yd_free, strict=True)
-            self.yd_free = np.concatenate([s * y for s, y in pairs])
-            pairs = zip(scales, response.velocity_gain, strict=True)
-            self.velocity_matrix = np.concatenate([s * g for s, g in pairs])
-            self.target_velocity = np.concatenate(
-                [s * d.velocity for s, d in zip(scales, demos, strict=True)]
+        groups: dict[int, list[int]] = {}
+        for i, g in enumerate(response.gain):
+            groups.setdefault(id(g), []).append(i)
+        blocks_g, blocks_r = [], []
+        blocks_gv, blocks_rv = [], []
+        for members in groups.values():
+            c = np.array([1.0 / demos[i].n_samples for i in members])
+            total = float(c.sum())
+            r = sum(
+                ci * (demos[i].y - response.y_free[i]) for ci, i in zip(c, members, strict=True)
             )
+            blocks_g.append(np.sqrt(total) * response.gain[members[0]])
+            blocks_r.append(np.asarray(r) / np.sqrt(total))
+            if response.yd_free is not None and response.velocity_gain is not None:
+                ref = response.velocity_gain[members[0]]
+                # member i's velocity response is the first member's times tau_0 / tau_i
+                q = response.taus[members[0]] / response.taus[np.array(members)]
+                cq = c * q**2
+                rv = sum(
+                    cqi * (demos[i].velocity - response.yd_free[i]) / qi
+                    for cqi, qi, i in zip(cq, q, members, strict=True)
+                )
+                blocks_gv.append(np.sqrt(cq.sum()) * ref)
+                blocks_rv.append(np.asarray(rv) / np.sqrt(cq.sum()))
+        self.gain_matrix = np.concatenate(blocks_g)
+        self.y_free = np.zeros_like(np.concatenate(blocks_r))
+        self.target = np.concatenate(blocks_r)
+        self.velocity_matrix: FloatArray | None = None
+        self.yd_free: FloatArray | None = None
+        self.target_velocity: FloatArray | None = None
+        if blocks_gv:
+            self.velocity_matrix = np.concatenate(blocks_gv)
+            self.target_velocity = np.concatenate(blocks_rv)
+            self.yd_free = np.zeros_like(self.target_velocity)
 
 
 def fit_several(
