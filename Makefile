@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-$(shell cat pyproject.toml | cksum | cut -d' ' -f1)
 
-.PHONY: demo test lint bench reproduce clean sysdeps
+.PHONY: demo test lint bench bench-multi reproduce clean sysdeps
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -38,6 +38,11 @@ test: lint sysdeps
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e ".[bench]"
 	MPLBACKEND=Agg $(BIN)/python bench/run.py
+
+# several demonstrations on LASA against ProMP and mp DMP (bench/bench_multi.py)
+bench-multi: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[bench]"
+	MPLBACKEND=Agg $(BIN)/python bench/bench_multi.py
 
 reproduce: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/dmpjoin reproduce -o out/reproduce

@@ -179,7 +179,7 @@ def test_distribution_of_identical_demonstrations_has_no_spread() -> None:
     assert d.sample(np.random.default_rng(2), scale=3.0) == mean
     np.testing.assert_allclose(mean.weights, fit(demo, CFG).weights, rtol=1e-9, atol=1e-6)
     band = d.band()  # only what the primitive leaves unexplained: the fit's residual
-    width = 2 * 1.959963984540054 * np.sqrt(d.residual_variance)
+    width = 2 * 4.302652729911275 * np.sqrt(d.residual_variance)  # t quantile, 2 dof
     np.testing.assert_allclose(band.upper - band.lower, np.broadcast_to(width, band.mean.shape))
 
 

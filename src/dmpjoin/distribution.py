@@ -413,11 +413,12 @@ class PrimitiveDistribution:
         """Pointwise ``level`` band of the positions of a new instance of the movement.
 
         Conditioned on ``start``, ``goal`` and ``duration`` when given (default duration:
-        the mean). At each time and in each dimension, ``mean +- q sqrt(v)``, with ``q``
-        the normal quantile of ``(1 + level) / 2`` and ``v`` the predictive variance
+        the mean). At each time and in each dimension, ``mean +- q sqrt(v)``: the textbook
+        prediction interval of a new draw from a Gaussian whose mean and covariance were
+        estimated from n demonstrations, ``q`` the Student-t quantile of ``(1 + level) / 2``
+        with ``n - 1`` degrees of freedom and ``v`` the predictive variance
         ``(1 + 1/n) a^T Sigma_d a + residual_variance_d`` (``a`` the response of the
-        position to dimension d's weights, start and goal; ``1 + 1/n`` for the
-        uncertainty of the mean estimated from n demonstrations).
+        position to dimension d's weights, start and goal).
 
         Parameters
         ----------
@@ -439,8 +440,9 @@ class PrimitiveDistribution:
         InvalidParameterError
             ``level`` outside (0, 1), a non-positive ``duration`` or ``dt``.
         """
-        quantile = float(special.ndtri(0.5 + 0.5 * _check_level(level)))
+        level = _check_level(level)
         dist = self.condition(start=start, goal=goal, duration=duration)
+        quantile = float(special.stdtrit(max(dist.n_demos - 1, 1), 0.5 + 0.5 * level))
         length = dist.duration
         t = dist._grid(length, dt)
         a, a_v = dist._responses(t, length / dist.template.base_duration)
