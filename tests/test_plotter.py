@@ -157,7 +157,7 @@ def test_write_cli_errors(
     assert main(["write", "dmp", "-o", str(out), "--format", "gcode", *extra]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("dmpjoin: error: ") and message in err, err
-    assert not (out / "handwriting.gcode").exists()
+    assert not out.exists()  # nothing written, no empty folder left
 
 
 def test_join_of_one_model_warns(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

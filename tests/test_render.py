@@ -539,7 +539,7 @@ def test_parse_gcode_rejects_what_it_cannot_read(text: str, match: str) -> None:
 
 
 def test_parse_gcode_modal_moves_and_comments() -> None:
-    text = "G0 X1 Y1\nm3 s1000 ; down\nG1 X2 (first)\nY3\nX4 Y4\nM5\nG0 X9 Y9\n"
+    text = "$H\nG0 X1 Y1\nm3 s1000 ; down\nG1 X2 (first)\nY3\nX4 Y4\nM5\nG0 X9 Y9\n"
     (polyline,) = parse_gcode(text)
     np.testing.assert_allclose(polyline, [[1, 1], [2, 1], [2, 3], [4, 4]])
 

@@ -103,8 +103,10 @@ def write_outputs(
     ------
     InvalidParameterError
         An unknown format name (the message lists the valid ones), options for an
-        unknown format or options that are not a mapping. Each file is written
-        atomically; files written before an error are kept.
+        unknown format or options that are not a mapping, and the errors of each
+        writer (e.g. text that does not fit the page). Each file is written atomically;
+        files written before an error are kept, and a folder this call created is
+        removed again if it is still empty.
     """
     chosen = [formats] if isinstance(formats, str) else list(formats)
     unknown = sorted({name for name in chosen if name not in FORMATS})
@@ -125,10 +127,16 @@ def write_outputs(
                 f"options for {name!r} must be a dict of keyword arguments, got {value!r}"
             )
     directory = Path(outdir)
+    created = not directory.exists()
     directory.mkdir(parents=True, exist_ok=True)
     written: dict[str, Path] = {}
-    for name in [*dict.fromkeys(chosen), "summary"]:
-        target = directory / FILE_NAMES[name]
-        _WRITERS[name](hw, target, **dict(options.get(name, {})))
-        written[name] = target
+    try:
+        for name in [*dict.fromkeys(chosen), "summary"]:
+            target = directory / FILE_NAMES[name]
+            _WRITERS[name](hw, target, **dict(options.get(name, {})))
+            written[name] = target
+    except BaseException:
+        if created and not any(directory.iterdir()):
+            directory.rmdir()  # leave no empty folder behind
+        raise
     return written

@@ -381,7 +381,8 @@ def parse_gcode(text: str, *, pen_up: str = "M5", pen_down: str = "M3 S1000") ->
 
     A polyline starts at the position where the pen goes down and collects every
     ``G0``/``G1`` end point until the pen goes up (a line equal to ``pen_up`` /
-    ``pen_down`` after removing comments and case). Motion modes are modal.
+    ``pen_down`` after removing comments and case). Motion modes are modal. GRBL system
+    commands (lines starting with ``$``) are skipped.
 
     Parameters
     ----------
@@ -409,8 +410,8 @@ def parse_gcode(text: str, *, pen_up: str = "M5", pen_down: str = "M3 S1000") ->
     current: list[tuple[float, float]] = []
     for number, raw in enumerate(text.splitlines(), start=1):
         line = _normalise(raw)
-        if not line:
-            continue
+        if not line or line.startswith("$"):
+            continue  # blank, a comment, or a GRBL system command ($H, $X, ...)
         if line == down:
             if not pen_is_down:
                 pen_is_down = True
