@@ -175,7 +175,8 @@ def _body_errors(text: str, folder: Path) -> list[tuple[str, float]]:
 @pytest.mark.xfail(
     strict=False,
     reason="open: after a junction a letter can deviate by up to about 6 % of the "
-    "x-height from its recorded shape (the target is 3 %); 'aua' meets it",
+    "x-height from its recorded shape (the target is 3 %); 'aua' meets it, 'minimum' "
+    "(3.8 %) and 'nin ini' (5.8 %) do not",
 )
 @pytest.mark.parametrize("text", WORDS)
 def test_letters_recorded_alone_keep_their_shape(rest_folder: Path, text: str) -> None:
