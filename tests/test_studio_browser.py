@@ -251,14 +251,14 @@ def test_write_animates_and_offers_downloads(recorded_project, page, studio, tmp
     for fmt, magic in (
         ("svg", b"<svg"),
         ("png", b"\x89PNG"),
-        ("gcode", b"G"),
-        ("csv", b"t"),
+        ("gcode", b"\nG1"),
+        ("csv", b"t,x,y"),
         ("letters", b"{"),
     ):
         with page.expect_download() as info:
             page.click(f"#downloads a[data-fmt='{fmt}']")
         path = info.value.path()
-        assert magic in Path(path).read_bytes()[:300], fmt
+        assert magic in Path(path).read_bytes(), fmt
     with page.expect_download() as info:
         page.click("#downloads a[data-fmt='letters']")
     target = tmp_path / "letterset.json"
