@@ -30,20 +30,32 @@ def test_trim_rest_removes_the_rest_and_keeps_the_moving_boundary() -> None:
     table = record("n", rest=0.3)
     demo = _demo(table)
     trimmed = recording.trim_rest(demo)
-    v = recording.speed(demo)
-    typical = recording.typical_speed(v)
     # about 0.3 s of rest at each end removed (the font's own stop ramps are slow too)
     assert demo.duration - trimmed.duration == pytest.approx(0.6, abs=0.15)
-    # the kept ends are the last sample at rest before the motion and the first after it
-    kept = recording.speed(trimmed)
-    assert kept[0] <= recording.REST_SPEED * typical < kept[1:4].max()
-    assert kept[-1] <= recording.REST_SPEED * typical < kept[-4:-1].max()
-    # their velocities are the data's, not forced to zero
-    assert np.array_equal(trimmed.start_velocity, trimmed.velocity[0])
-    # what is removed moves slower than the threshold: at most 0.1 % of the x-height
-    removed = demo.duration - trimmed.duration
-    bound = recording.REST_SPEED * typical * removed
-    assert polyline_distance(demo.y, trimmed.y).max() <= min(bound, 1e-3 * X_HEIGHT)
+    # the kept ends are the last samples within the rest radius of touch-down / lift-off
+    extent = float(np.linalg.norm(np.ptp(demo.y, axis=0)))
+    radius = recording.REST_RADIUS * extent
+    start = np.linalg.norm(trimmed.y - demo.y[0], axis=1)
+    end = np.linalg.norm(trimmed.y - demo.y[-1], axis=1)
+    assert start[0] <= radius < start[1:].max() and end[-1] <= radius
+    # its boundary velocities are the data's (smoothed), not forced to zero
+    first, last = recording.moving_span(demo)
+    velocity = recording.smoothed_velocity(demo)
+    np.testing.assert_array_equal(trimmed.start_velocity, velocity[first])
+    np.testing.assert_array_equal(trimmed.end_velocity, velocity[last])
+    # what is removed lies within the rest radius (plus the averaging)
+    assert polyline_distance(demo.y, trimmed.y).max() <= 2 * radius
+
+
+def test_jitter_at_rest_is_not_motion() -> None:
+    """A pen held still jitters; the averaged positions still say it rests."""
+    table = record("n", rest=0.3)
+    rng = np.random.default_rng(4)
+    noisy = table.copy()
+    noisy[:, 1:] += rng.normal(0.0, 0.0025 * X_HEIGHT, noisy[:, 1:].shape)
+    clean = recording.trim_rest(_demo(table))
+    jittered = recording.trim_rest(_demo(noisy))
+    assert jittered.duration == pytest.approx(clean.duration, abs=0.06)
 
 
 def test_join_points_are_where_the_pen_is_at_speed() -> None:
@@ -51,10 +63,18 @@ def test_join_points_are_where_the_pen_is_at_speed() -> None:
     entry, exit_ = recording.join_points(demo)
     v = recording.speed(demo)
     median = float(np.median(v))
-    assert v[entry] >= recording.JOIN_SPEED * median
-    assert v[exit_] >= recording.JOIN_SPEED * median
-    assert (v[:entry] < recording.JOIN_SPEED * median).all()
-    assert (v[exit_ + 1 :] < recording.JOIN_SPEED * median).all()
+    # at speed, and at a speed peak: no tangential acceleration there
+    for k in (entry, exit_):
+        assert v[k] >= recording.JOIN_SPEED * median
+        assert v[k] >= v[k - 1] and v[k] >= v[k + 1]
+    # before the entry (after the exit) the pen only gets faster (slower)
+    first = int(np.flatnonzero(v >= recording.JOIN_SPEED * median)[0])
+    assert (np.diff(v[first : entry + 1]) > 0).all()
+    assert (v[:first] < recording.JOIN_SPEED * median).all()
+    # the cut parts are short: the lead-in and lead-out
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(demo.y, axis=0), axis=1))])
+    assert arc[entry] <= recording.MAX_CLIMB * arc[-1] + arc[first]
+    assert arc[-1] - arc[exit_] <= 0.25 * arc[-1]
 
 
 def test_recording_errors() -> None:
@@ -64,8 +84,8 @@ def test_recording_errors() -> None:
     with pytest.raises(InvalidDemonstrationError, match="barely moves"):
         recording.trim_rest(Demonstration(t, y))
     demo = _demo(record("n"))
-    with pytest.raises(InvalidParameterError, match=r"rest_speed must be a number in \(0, 1\)"):
-        recording.trim_rest(demo, rest_speed=1.5)
+    with pytest.raises(InvalidParameterError, match=r"rest_radius must be a number in \(0, 1\)"):
+        recording.trim_rest(demo, rest_radius=1.5)
     with pytest.raises(InvalidParameterError, match=r"join_speed must be a number in \(0, 1\)"):
         recording.join_points(demo, join_speed=0.0)
 
@@ -172,14 +192,21 @@ def _body_errors(text: str, folder: Path) -> list[tuple[str, float]]:
     return errors
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="open: after a junction a letter can deviate by up to about 6 % of the "
-    "x-height from its recorded shape (the target is 3 %); 'aua' meets it, 'minimum' "
-    "(3.8 %) and 'nin ini' (5.8 %) do not",
+@pytest.mark.parametrize(
+    "text",
+    [
+        *WORDS[:2],
+        pytest.param(
+            WORDS[2],
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="open: the u after the a deviates by 3.2 % of the x-height (target 3 %)",
+            ),
+        ),
+    ],
 )
-@pytest.mark.parametrize("text", WORDS)
 def test_letters_recorded_alone_keep_their_shape(rest_folder: Path, text: str) -> None:
+    """Outside the connecting parts, within 3 % of the x-height of the recorded shapes."""
     errors = _body_errors(text, rest_folder)
     assert max(e for _, e in errors) <= 0.03, errors
 
@@ -196,3 +223,25 @@ def test_the_studio_letter_set_is_the_cli_one(run, rest_folder: Path, tmp_path: 
     a = write("nim", load_letters(target))
     b = write("nim", learn_letters(rest_folder))
     np.testing.assert_allclose(a.strokes[0].trajectory.y, b.strokes[0].trajectory.y, atol=1e-9)
+
+
+def test_jittery_recordings_still_join(tmp_path: Path) -> None:
+    """Pen jitter of 0.75 % of the x-height (standard deviation) on every sample, at rest
+    too: the rest is still found and the letters still join at speed."""
+    import recorded
+
+    def jittery(*args, **kwargs):
+        table = record(*args, **kwargs)
+        rng = np.random.default_rng(kwargs.get("seed", 0) + 17)
+        table[:, 1:] += rng.normal(0.0, 0.0075 * X_HEIGHT, table[:, 1:].shape)
+        return table
+
+    original = recorded.record
+    recorded.record = jittery
+    try:
+        root = make_folder(tmp_path / "jitter", "nimua")
+    finally:
+        recorded.record = original
+    letters = learn_letters(root)
+    for text in WORDS:
+        assert quality(write(text, letters)).min_junction_ratio >= 0.5, text

@@ -4,21 +4,22 @@ A letter written alone on a tablet starts and ends at rest: the pen touches down
 accelerates, writes, slows down and waits again before it lifts. Two things follow.
 
 * **Rest trimming** (:func:`trim_rest`). The samples at the start and at the end where
-  the pen does not move (speed below ``REST_SPEED`` times the stroke's typical speed,
-  its 95th percentile while moving) carry no shape and only stretch the demonstration in time. They
-  are removed; the first and last kept samples are the ones where the pen starts and
-  stops moving, and their velocities (estimated from the data, small but not forced to
-  zero) stay the boundary velocities of the demonstration. A stroke with no moving
-  sample at all is an error.
+  the pen stays where it touched down (lifted), within ``REST_RADIUS`` of the stroke's
+  extent, its positions averaged over ``SMOOTHING`` seconds so that the jitter of a
+  pen held still does not count as motion, carry no shape and only stretch the
+  demonstration in time. They are removed; the first and last kept samples are the
+  last ones at rest, and their velocities (:func:`smoothed_velocity`, small but not
+  forced to zero) stay the boundary velocities of the demonstration. A stroke that
+  never leaves its touch-down point is an error.
 * **Automatic entry and exit** (:func:`join_points`). Joined inside a word, a letter
   must already be moving at its first sample and still moving at its last, as if cut
-  out of a word (READING-NOTES, last section). Cutting a letter recorded from rest where
-  the pen is still accelerating keeps a low velocity at the cut, and the word slows
-  down to it at every junction (the figure was 1-2 % of the median speed). The entry is
-  therefore the first sample at which the pen reaches ``JOIN_SPEED`` times the
-  stroke's median speed, the exit the last one. The parts before the entry and after
-  the exit (the acceleration from rest and the slowing down to rest) are left out of
-  the joined forms; the connector between two letters
+  out of a word (READING-NOTES, last section). Cut where the pen is still accelerating,
+  it keeps a low velocity at the cut, and the word slows down to it at every junction
+  (the figure was 1-2 % of the median speed). The entry is therefore where the pen has
+  reached ``JOIN_SPEED`` times the stroke's median speed and then its first speed
+  peak (where it stops accelerating), the exit likewise from the end. The parts before
+  the entry and after the exit (the acceleration from rest and the slowing down to
+  rest) are left out of the joined forms; the connector between two letters
   (:mod:`~dmpjoin.handwriting.connectors`) is timed from the velocities at the cuts, so
   the pen keeps its speed through the junction.
 
@@ -36,38 +37,58 @@ from ..errors import InvalidDemonstrationError, InvalidParameterError
 
 __all__ = [
     "JOIN_SPEED",
-    "REST_SPEED",
+    "MAX_CLIMB",
+    "REST_RADIUS",
+    "SMOOTHING",
     "cut",
     "join_points",
     "moving_span",
+    "smoothed_velocity",
     "speed",
     "trim_rest",
-    "typical_speed",
 ]
 
-#: The pen is at rest below this fraction of the stroke's typical speed (:func:`typical_speed`).
-REST_SPEED = 0.05
+#: The pen is at rest within this fraction of the stroke's extent of where it touched down.
+REST_RADIUS = 0.01
 #: Automatic entry and exit: where the pen reaches this fraction of the median speed.
 JOIN_SPEED = 0.75
-#: Percentile of the speed that stands for the stroke's typical speed in rest trimming.
-_TYPICAL_PERCENTILE = 95.0
+#: ... and then on to the speed's first peak, but not beyond this fraction of the length.
+MAX_CLIMB = 0.15
+#: Seconds over which positions are averaged to estimate the pen's speed.
+SMOOTHING = 0.05
+
+
+def smoothed_velocity(demo: Demonstration) -> FloatArray:
+    """Velocity from a local cubic fit over ``SMOOTHING`` seconds (units/s).
+
+    A Savitzky-Golay derivative (``scipy.signal.savgol_filter``, cubic, window of about
+    ``SMOOTHING`` seconds): exact for a path that is locally cubic in time, so a clean
+    recording keeps its velocity, while the jitter of a pen held still (a fraction of a
+    pixel, several percent of the writing speed in raw differences) is averaged out.
+    Strokes too short for the window keep the demonstration's own velocity.
+
+    Returns
+    -------
+    array of shape (n_samples, n_dims)
+    """
+    from scipy.signal import savgol_filter
+
+    window = max(5, 2 * round(SMOOTHING / demo.dt / 2) + 1)
+    if demo.n_samples < window:
+        return np.asarray(demo.velocity)
+    return np.asarray(
+        savgol_filter(demo.y, window, 3, deriv=1, delta=demo.dt, axis=0, mode="interp")
+    )
 
 
 def speed(demo: Demonstration) -> FloatArray:
-    """Pen speed at every sample (units/s), from the demonstration's velocity.
+    """Pen speed at every sample (units/s), from :func:`smoothed_velocity`.
 
     Returns
     -------
     array of shape (n_samples,)
     """
-    return np.asarray(np.linalg.norm(demo.velocity, axis=1))
-
-
-def typical_speed(v: FloatArray) -> float:
-    """The 95th percentile of the speed over the samples that move at all (faster than
-    1 % of the top speed), so that a long wait at rest does not lower it."""
-    top = float(v.max())
-    return float(np.percentile(v[v > 0.01 * top], _TYPICAL_PERCENTILE)) if top > 0 else 0.0
+    return np.asarray(np.linalg.norm(smoothed_velocity(demo), axis=1))
 
 
 def _fraction(value: float, name: str) -> float:
@@ -76,32 +97,51 @@ def _fraction(value: float, name: str) -> float:
     return float(value)
 
 
-def moving_span(demo: Demonstration, rest_speed: float = REST_SPEED) -> tuple[int, int]:
+def _averaged(demo: Demonstration) -> FloatArray:
+    """Positions averaged over about ``SMOOTHING`` seconds (centred; ends held)."""
+    k = max(1, round(SMOOTHING / demo.dt))
+    if k == 1:
+        return np.asarray(demo.y)
+    kernel = np.ones(k) / k
+    padded = np.pad(demo.y, ((k // 2, k - 1 - k // 2), (0, 0)), mode="edge")
+    return np.column_stack(
+        [np.convolve(padded[:, d], kernel, mode="valid") for d in range(demo.n_dims)]
+    )
+
+
+def moving_span(demo: Demonstration, rest_radius: float = REST_RADIUS) -> tuple[int, int]:
     """First and last sample of the moving part (inclusive), see :func:`trim_rest`.
 
     Raises
     ------
+    InvalidParameterError
+        ``rest_radius`` outside (0, 1).
     InvalidDemonstrationError
         Fewer than ``MIN_SAMPLES`` samples move.
     """
-    rest_speed = _fraction(rest_speed, "rest_speed")
+    rest_radius = _fraction(rest_radius, "rest_radius")
+    y = _averaged(demo)
+    radius = rest_radius * float(np.linalg.norm(np.ptp(y, axis=0)))
+    left_start = np.flatnonzero(np.linalg.norm(y - y[0], axis=1) > radius)
+    left_end = np.flatnonzero(np.linalg.norm(y - y[-1], axis=1) > radius)
+    if left_start.size == 0 or left_end.size == 0:
+        raise InvalidDemonstrationError("the stroke barely moves: it never leaves where it began")
+    # back from where the pen leaves the rest radius to where its speed was lowest: the
+    # last sample at rest, the pen's own boundary (its velocity is data)
     v = speed(demo)
-    threshold = rest_speed * typical_speed(v)
-    moving = np.flatnonzero(v > threshold)
-    if moving.size == 0 or moving[-1] - moving[0] + 1 < MIN_SAMPLES:
+    first = _climb(-v, int(left_start[0]), -1, 0)
+    last = _climb(-v, int(left_end[-1]), 1, demo.n_samples - 1)
+    if last - first + 1 < MIN_SAMPLES or demo.t[last] - demo.t[first] < 2 * SMOOTHING:
         raise InvalidDemonstrationError(
-            f"the stroke barely moves: fewer than {MIN_SAMPLES} samples faster than "
-            f"{threshold:.3g} units/s"
+            f"the stroke barely moves: it moves for {demo.t[last] - demo.t[first]:.3f} s, "
+            f"less than {2 * SMOOTHING:g} s"
         )
-    # keep the last sample at rest before the motion and the first one after it: the
-    # pen's own boundary, with its (small) velocity as data
-    first = max(int(moving[0]) - 1, 0)
-    last = min(int(moving[-1]) + 1, demo.n_samples - 1)
     return first, last
 
 
 def cut(demo: Demonstration, first: int, last: int) -> Demonstration:
-    """The samples ``first..last`` (inclusive), time from 0, velocities at the cuts kept.
+    """The samples ``first..last`` (inclusive), time from 0, with the velocities there
+    (:func:`smoothed_velocity`) as boundary velocities.
 
     Raises
     ------
@@ -114,7 +154,7 @@ def cut(demo: Demonstration, first: int, last: int) -> Demonstration:
         )
     if (first, last) == (0, demo.n_samples - 1):
         return demo
-    velocity = demo.velocity
+    velocity = smoothed_velocity(demo)
     return Demonstration(
         demo.t[first : last + 1] - demo.t[first],
         demo.y[first : last + 1],
@@ -124,14 +164,16 @@ def cut(demo: Demonstration, first: int, last: int) -> Demonstration:
     )
 
 
-def trim_rest(demo: Demonstration, rest_speed: float = REST_SPEED) -> Demonstration:
+def trim_rest(demo: Demonstration, rest_radius: float = REST_RADIUS) -> Demonstration:
     """The stroke without the at-rest parts at its start and end.
 
     Parameters
     ----------
     demo : Demonstration
-    rest_speed : float, default=0.05
-        Fraction of the stroke's 95th-percentile speed below which the pen is at rest.
+    rest_radius : float, default=0.01
+        The pen is at rest while it stays within this fraction of the stroke's extent
+        (the diagonal of its bounding box) of where it touched down (lifted), its
+        positions averaged over ``SMOOTHING`` seconds.
 
     Returns
     -------
@@ -142,12 +184,20 @@ def trim_rest(demo: Demonstration, rest_speed: float = REST_SPEED) -> Demonstrat
     Raises
     ------
     InvalidParameterError
-        ``rest_speed`` outside (0, 1).
+        ``rest_radius`` outside (0, 1).
     InvalidDemonstrationError
         A stroke that barely moves.
     """
-    first, last = moving_span(demo, rest_speed)
+    first, last = moving_span(demo, rest_radius)
     return cut(demo, first, last)
+
+
+def _climb(v: FloatArray, start: int, step: int, stop: int) -> int:
+    """From ``start``, move by ``step`` while ``v`` keeps rising, not past ``stop``."""
+    i = start
+    while i != stop and v[i + step] > v[i]:
+        i += step
+    return i
 
 
 def join_points(demo: Demonstration, join_speed: float = JOIN_SPEED) -> tuple[int, int]:
@@ -158,8 +208,7 @@ def join_points(demo: Demonstration, join_speed: float = JOIN_SPEED) -> tuple[in
     demo : Demonstration
         A stroke, rest-trimmed (:func:`trim_rest`).
     join_speed : float, default=0.75
-        The entry is the first sample at which the speed reaches ``join_speed`` times
-        the median speed, the exit the last one.
+        The pen must have reached ``join_speed`` times its median speed.
 
     Returns
     -------
@@ -172,11 +221,26 @@ def join_points(demo: Demonstration, join_speed: float = JOIN_SPEED) -> tuple[in
         ``join_speed`` outside (0, 1).
     InvalidDemonstrationError
         Fewer than ``MIN_SAMPLES`` samples between entry and exit.
+
+    Notes
+    -----
+    With ``v`` the speed (:func:`speed`): the entry is the first sample where
+    ``v >= join_speed * median(v)``, moved on while ``v`` still rises (to the speed's
+    first peak, where the pen stops accelerating along its path) but not beyond
+    ``MAX_CLIMB`` of the stroke's length; the exit likewise from the end. Cut at a
+    speed peak, the tangential acceleration is about zero on both sides of a junction;
+    cut while the pen still accelerates (decelerates, at the exit) the joined word meets
+    a jump in acceleration there, and the next letter carries the transient (up to 6 % of
+    the x-height from its recorded shape, against 2-3 % cut at the peak).
     """
     join_speed = _fraction(join_speed, "join_speed")
     v = speed(demo)
     fast = np.flatnonzero(v >= join_speed * float(np.median(v)))
     entry, exit_ = int(fast[0]), int(fast[-1])
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(demo.y, axis=0), axis=1))])
+    reach = MAX_CLIMB * float(arc[-1])
+    entry = _climb(v, entry, 1, max(entry, int(np.searchsorted(arc, arc[entry] + reach)) - 1))
+    exit_ = _climb(v, exit_, -1, min(exit_, int(np.searchsorted(arc, arc[exit_] - reach)) + 1))
     if exit_ - entry + 1 < MIN_SAMPLES:
         raise InvalidDemonstrationError(
             f"the stroke is too short to join: {exit_ - entry + 1} samples between its "
