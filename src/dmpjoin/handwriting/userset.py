@@ -62,7 +62,8 @@ Recorded strokes
 Every stroke is read, resampled to a uniform rate where its time stamps are not
 (:class:`~dmpjoin.Demonstration`), and its at-rest parts at the start and end are
 removed (:func:`~dmpjoin.handwriting.recording.trim_rest`): a person recording a letter
-alone touches down, waits, writes, and waits again before lifting the pen.
+alone touches down, waits, writes, and waits again before lifting the pen. A stroke
+that moves for less than 0.1 s is an error (draw an i dot as a small stroke, not a tap).
 
 Entry and exit points
 ---------------------
@@ -71,9 +72,11 @@ moving at its ends, like a letter cut out of a couplet. ``entry`` and ``exit`` s
 the main stroke is cut (at the sample nearest to the point, velocity kept): the medial
 form is the piece between them, the initial form runs from the start to the exit, the
 final form from the entry to the end, the isolated form is the whole stroke. Without
-them the points are found automatically where the pen has reached three quarters of
-the stroke's median speed (:func:`~dmpjoin.handwriting.recording.join_points`), so the
-letters join at speed; ``null`` means no cut (the letter joins from rest on that side).
+them the points are found automatically: the first and last peak of the pen's speed
+once it has reached three quarters of the stroke's median speed
+(:func:`~dmpjoin.handwriting.recording.join_points`), so the letters join at speed and
+without a jump in acceleration; ``null`` means no cut (the letter joins from rest on
+that side).
 
 Advance
 -------

@@ -21,6 +21,7 @@ import collections
 import json
 import secrets
 import tempfile
+import time
 from collections.abc import Awaitable, Callable, MutableMapping
 from pathlib import Path
 from typing import Any
@@ -228,14 +229,20 @@ def create_app(project: Project, token: str, port: int) -> Any:
         async def wrapped(request: Request) -> Response:
             try:
                 raw = await request.body()
+                started = time.perf_counter()
                 result = await run_in_threadpool(_blas_single, handler, request, raw)
+                response = result if isinstance(result, Response) else JSONResponse(result)
+                # the server's own time for the request (W3C Server-Timing), as measured
+                # by bench/bench_studio.py beside the round trip
+                elapsed = 1000.0 * (time.perf_counter() - started)
+                response.headers["server-timing"] = f"app;dur={elapsed:.1f}"
+                return response
             except _TooLarge:
                 return JSONResponse({"error": "request body too large"}, status_code=413)
             except ProjectError as exc:
                 return JSONResponse({"error": str(exc)}, status_code=exc.status)
             except (DmpjoinError, ValueError, TypeError) as exc:
                 return JSONResponse({"error": str(exc) or type(exc).__name__}, status_code=422)
-            return result if isinstance(result, Response) else JSONResponse(result)
 
         return wrapped
 
