@@ -95,7 +95,12 @@ def test_write_and_downloads(server) -> None:
     assert simple["quality"]["min_junction_ratio"] < overlap["quality"]["min_junction_ratio"]
     assert overlap["strokes"][0]["junctions"]
     assert overlap["duration"] > 0
-    for fmt, magic in (("svg", b"<svg"), ("png", b"\x89PNG"), ("gcode", b"\nG1"), ("csv", b"t,x,y")):
+    for fmt, magic in (
+        ("svg", b"<svg"),
+        ("png", b"\x89PNG"),
+        ("gcode", b"\nG1"),
+        ("csv", b"t,x,y"),
+    ):
         status, payload = request(server, "GET", f"/api/download/{fmt}?text=nun")
         assert status == 200 and magic in payload, fmt
     status, out = request(server, "POST", "/api/write", {"text": "nun", "variation": -1})
