@@ -28,7 +28,6 @@ from __future__ import annotations
 import io
 import itertools
 import json
-import math
 import re
 import threading
 import zipfile
@@ -44,6 +43,7 @@ from ..demonstration import Demonstration, read_demonstration
 from ..errors import DmpjoinError, FileFormatError
 from ..handwriting import recording
 from ..handwriting.letters import LetterSet, save_letters
+from ..handwriting.quality import polyline_distance
 from ..handwriting.userset import (
     GLYPH_NAMES,
     LAYOUT_VERSION,
@@ -450,7 +450,8 @@ class Project:
         -------
         LetterSet, dict
             The set (also saved as ``.studio/letterset.json``) and per glyph: fit error
-            (% of x-height), thumbnail paths, entry/exit points, warnings per sample.
+            (mean distance of the samples from the learned stroke, % of x-height),
+            thumbnail paths, entry/exit points, warnings per sample.
 
         Raises
         ------
@@ -639,8 +640,11 @@ def review(root: Path, letters: LetterSet, meta: dict[str, Any]) -> dict[str, An
     x_height = float(meta["x_height"])
     baseline = float(meta.get("baseline", 0.0))
     files: dict[str, dict[int, Path]] = {}
+    every: dict[str, list[Path]] = {}
     for path in root.iterdir():
         match = _STROKE_FILE.match(path.name)
+        if match:
+            every.setdefault(match.group("glyph"), []).append(path)
         if match and match.group("stroke") == "0":
             files.setdefault(match.group("glyph"), {})[int(match.group("sample") or 0)] = path
     glyphs: dict[str, Any] = {}
@@ -652,9 +656,16 @@ def review(root: Path, letters: LetterSet, meta: dict[str, Any]) -> dict[str, An
         demos = [recording.trim_rest(read_demonstration(samples[k])) for k in sorted(samples)]
         isolated = letter.primitive("isolated", "modified")
         rollout = isolated.rollout().y  # the studio's sets are in the recording's units
-        rmse = float(isolated.info.get("rmse", math.nan))
-        left = float(min(d.y[:, 0].min() for d in demos))
+        # the glyph's origin as the loader places it: leftmost point of every stroke
+        left = float(
+            given_left
+            if (given_left := meta.get("glyphs", {}).get(name, {}).get("left")) is not None
+            else min(recording.trim_rest(read_demonstration(p)).y[:, 0].min() for p in every[name])
+        )
         origin = np.array([left, baseline])
+        # how far the samples are from the learned stroke, along the path (not in time:
+        # the samples' own tempo differs)
+        fit = float(np.mean([polyline_distance(d.y, rollout + origin).mean() for d in demos]))
         points = {}
         given = meta.get("glyphs", {}).get(name, {})
         if letter.joins_left or letter.joins_right:
@@ -670,7 +681,7 @@ def review(root: Path, letters: LetterSet, meta: dict[str, Any]) -> dict[str, An
         glyphs[name] = {
             "char": char,
             "samples": len(demos),
-            "fit_error": rmse / x_height * 100.0,
+            "fit_error": fit / x_height * 100.0,
             "learned": _thumbnail(rollout + origin),
             "recorded": [_thumbnail(d.y) for d in demos],
             "points": points,
