@@ -90,16 +90,30 @@ def test_recording_errors() -> None:
         recording.join_points(demo, join_speed=0.0)
 
 
-def test_a_barely_moving_stroke_file_names_the_file(tmp_path: Path) -> None:
+def _write_table(path: Path, t: np.ndarray, y: np.ndarray) -> None:
+    rows = "\n".join(f"{a},{b},{c}" for a, (b, c) in zip(t, y, strict=True))
+    path.write_text("t,x,y\n" + rows + "\n", encoding="utf-8")
+
+
+def test_a_tapped_dot_is_kept_as_recorded(tmp_path: Path) -> None:
+    """An i dot tapped with the pen barely moves: it cannot be told from rest, so it is
+    learned as recorded, and the i still writes with its dot."""
     root = make_folder(tmp_path / "hand", "n")
-    t = np.linspace(0, 1, 50)
-    y = np.full((50, 2), 2.0)
-    y[25, 0] += 1e-3
-    (root / "i.0.csv").write_text(
-        "t,x,y\n" + "\n".join(f"{a},{b},{c}" for a, (b, c) in zip(t, y, strict=True)) + "\n",
-        encoding="utf-8",
-    )
-    with pytest.raises(FileFormatError, match=r"i\.0\.csv: the stroke barely moves"):
+    _write_table(root / "i.0.csv", *(lambda r: (r[:, 0], r[:, 1:]))(record("i")))
+    t = np.linspace(0.0, 0.06, 10)
+    y = np.full((10, 2), [2.0, 7.0])
+    y[4:7, 0] += [0.01, 0.02, 0.01]
+    _write_table(root / "i.1.csv", t, y)
+    letters = learn_letters(root)
+    dot = letters["i"].extras[0]["modified"]
+    assert dot.duration == pytest.approx(0.06, abs=1e-9)
+    assert [s.letters for s in write("ini", letters).strokes] == ["ini", "i", "i"]
+
+
+def test_a_stroke_that_never_moves_names_the_file(tmp_path: Path) -> None:
+    root = make_folder(tmp_path / "hand", "n")
+    _write_table(root / "i.0.csv", np.linspace(0, 1, 50), np.full((50, 2), 2.0))
+    with pytest.raises(FileFormatError, match=r"i\.0\.csv: invalid stroke .*does not move"):
         learn_letters(root)
 
 

@@ -63,7 +63,7 @@ Every stroke is read, resampled to a uniform rate where its time stamps are not
 (:class:`~dmpjoin.Demonstration`), and its at-rest parts at the start and end are
 removed (:func:`~dmpjoin.handwriting.recording.trim_rest`): a person recording a letter
 alone touches down, waits, writes, and waits again before lifting the pen. A stroke
-that moves for less than 0.1 s is an error (draw an i dot as a small stroke, not a tap).
+that moves for less than 0.1 s (a dot tapped with the pen) is kept as recorded.
 
 Entry and exit points
 ---------------------
@@ -98,7 +98,12 @@ import numpy as np
 from .._threads import single_threaded_blas
 from ..demonstration import Demonstration, read_demonstration
 from ..distribution import PrimitiveDistribution, fit_distribution
-from ..errors import DmpjoinError, FileFormatError, UnsupportedVersionError
+from ..errors import (
+    DmpjoinError,
+    FileFormatError,
+    InvalidDemonstrationError,
+    UnsupportedVersionError,
+)
 from ..primitive import ModifiedDMP, Primitive
 from . import recording
 from .letters import (
@@ -277,12 +282,13 @@ def _read_stroke(path: Path, offset: np.ndarray) -> Demonstration:
     )
 
 
-def _trimmed(demo: Demonstration, path: Path) -> Demonstration:
-    """The stroke without its at-rest ends (:func:`~dmpjoin.handwriting.recording.trim_rest`)."""
+def _trimmed(demo: Demonstration) -> Demonstration:
+    """The stroke without its at-rest ends (:func:`~dmpjoin.handwriting.recording.trim_rest`);
+    a stroke that barely moves (a dot tapped with the pen) is kept as recorded."""
     try:
         return recording.trim_rest(demo)
-    except DmpjoinError as exc:
-        raise FileFormatError(f"{path}: {exc}") from None
+    except InvalidDemonstrationError:
+        return demo
 
 
 def _cut(demo: Demonstration, start: int, stop: int, path: Path) -> Demonstration:
@@ -361,10 +367,7 @@ def _learn_glyph(
         raise FileFormatError(f"{where}: unknown field(s) {', '.join(unknown)}")
     baseline_offset = np.array([0.0, origin[1]])
     # raw[stroke][sample]
-    raw = [
-        [_trimmed(_read_stroke(path, baseline_offset), path) for path in samples]
-        for samples in files
-    ]
+    raw = [[_trimmed(_read_stroke(path, baseline_offset)) for path in samples] for samples in files]
     all_x = np.concatenate([d.y[:, 0] for samples in raw for d in samples])
     left = _number(meta["left"], f"{where}: left") if "left" in meta else float(all_x.min())
     shift = np.array([left, 0.0])

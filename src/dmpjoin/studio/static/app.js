@@ -163,7 +163,7 @@ function endStroke(event) {
   studio.drawing = null;
   delete s.id;
   if (s.t.length < 4) {
-    status("stroke too short (fewer than 4 samples): ignored", true);
+    status("stroke too short (fewer than 4 samples): ignored; draw a dot as a tiny stroke", true);
     drawPad();
     return;
   }
