@@ -120,3 +120,30 @@ def test_malformed_sample_layouts(sampled: Path, tmp_path: Path, damage, error, 
     damage(folder)
     with pytest.raises(error, match=message):
         learn_letters(folder)
+
+
+def test_cli_write_variation(sampled: Path, tmp_path: Path, capsys) -> None:
+    from dmpjoin.cli import main
+
+    target = tmp_path / "set.json"
+    assert main(["letters", "learn", str(sampled), "-o", str(target)]) == 0
+    paths = []
+    for name, seed in (("a", "3"), ("b", "3"), ("c", "4")):
+        out = tmp_path / name
+        argv = ["write", "nun", "--letters", str(target), "-o", str(out), "--format", "csv"]
+        assert main([*argv, "--variation", "1", "--seed", seed]) == 0
+        paths.append((out / "path.csv").read_text(encoding="utf-8"))
+    assert paths[0] == paths[1] != paths[2]
+    capsys.readouterr()
+    argv = [
+        "write",
+        "nun",
+        "--letters",
+        str(target),
+        "-o",
+        str(tmp_path / "d"),
+        "--variation",
+        "-1",
+    ]
+    assert main(argv) == 2
+    assert "variation must be finite and >= 0" in capsys.readouterr().err

@@ -116,6 +116,8 @@ def _write_one(
         width=width,
         line_spacing=getattr(args, "line_spacing", None),
         skip_unknown=getattr(args, "skip_unknown", False),
+        variation=getattr(args, "variation", 0.0),
+        seed=getattr(args, "seed", None),
     )
     check_width(hw, width)
     chosen = {name: value for name, value in options.items() if name in formats}
@@ -276,6 +278,14 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--skip-unknown", action="store_true", help="leave out characters without a glyph"
     )
+    p.add_argument(
+        "--variation",
+        type=float,
+        default=0.0,
+        help="draw each letter from its glyph's distribution (letter sets learned from "
+        "several samples), in standard deviations (default 0: the mean)",
+    )
+    p.add_argument("--seed", type=int, default=None, help="seed of --variation's draws")
     p.set_defaults(handler=_write)
 
     p = subparsers.add_parser(
