@@ -82,7 +82,8 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         path = str(Path(tmp) / "primitive.json")
         _, t, y = lasa_shapes()[0]
-        dmpjoin.save(dmpjoin.fit(dmpjoin.Demonstration(t, y), dmpjoin.ModifiedDMP(n_kernels=50)), path)
+        primitive = dmpjoin.fit(dmpjoin.Demonstration(t, y), dmpjoin.ModifiedDMP(n_kernels=50))
+        dmpjoin.save(primitive, path)
         import_s = min(fresh(IMPORT) for _ in range(args.repeats))
         first_s = min(fresh(FIRST_ROLLOUT, path) for _ in range(args.repeats))
         frames = int(fresh(FRAMES, path, args.recurrence))

@@ -182,7 +182,7 @@ def test_euler_just_below_the_limit_is_bounded() -> None:
 
 
 def test_rollout_with_euler_above_the_limit_raises(modified: Primitive) -> None:
-    limit = euler_max_step(modified.config.alpha_z, modified.config.beta_z)
+    limit = euler_max_step(modified.config.alpha_z, modified.config.effective_beta_z)
     with pytest.raises(UnstableStepError, match=rf"use dt < {limit:.6g} s"):
         modified.rollout(dt=1.2 * limit, integrator="euler")
     # a duration that is a whole number of steps just below the limit is fine
@@ -192,7 +192,7 @@ def test_rollout_with_euler_above_the_limit_raises(modified: Primitive) -> None:
 
 
 def test_rollout_never_uses_a_larger_step_than_asked(modified: Primitive) -> None:
-    limit = euler_max_step(modified.config.alpha_z, modified.config.beta_z)
+    limit = euler_max_step(modified.config.alpha_z, modified.config.effective_beta_z)
     trajectory = modified.rollout(dt=0.99 * limit, integrator="euler", extra_time=5.0)
     assert np.diff(trajectory.t).max() <= 0.99 * limit * (1 + 1e-12)
     # just below the bound Euler is stable (|eigenvalues| < 1 but close to it, so it rings
@@ -322,7 +322,7 @@ def test_accelerations_satisfy_eqs_1_and_2(modified: Primitive) -> None:
     r = modified.goal_function(t)
     f = modified.forcing(t)
     cfg = modified.config
-    ydd = cfg.alpha_z * (cfg.beta_z * (r - trajectory.y) - trajectory.yd) + f
+    ydd = cfg.alpha_z * (cfg.effective_beta_z * (r - trajectory.y) - trajectory.yd) + f
     np.testing.assert_allclose(trajectory.ydd, ydd, rtol=0, atol=1e-9 * np.abs(ydd).max())
     # and yd is the derivative of y (trapezoid rule, error ~ dt^2 |y'''| / 12)
     dy = np.diff(trajectory.y, axis=0) / 0.001

@@ -57,7 +57,7 @@ def test_segment_structure_follows_eqs_15_to_20(three: list[Primitive]) -> None:
         [durations[j] * (i - 1) / (total * (n - 1)) + durations[:j].sum() / total for j in range(m)]
     )  # Eq. 15 and 16
     np.testing.assert_allclose(p.centres, expected_centres, rtol=0, atol=1e-15)
-    sigma = three[0].config.sigma
+    sigma = three[0].config.effective_sigma
     expected_widths = np.repeat(sigma * durations / total, n)  # Eqs. 17 and 18
     np.testing.assert_allclose(p.widths, expected_widths, rtol=1e-14)
     assert np.all(np.diff(p.centres) >= 0)

@@ -52,14 +52,14 @@ def test_centres_are_evenly_spaced_on_zero_one() -> None:
 
 def test_default_sigma_is_the_papers_at_fifteen_kernels() -> None:
     assert default_sigma(15) == pytest.approx(0.05, rel=1e-12)
-    assert ModifiedDMP().sigma == pytest.approx(0.05, rel=1e-12)
+    assert ModifiedDMP().effective_sigma == pytest.approx(0.05, rel=1e-12)
 
 
 @pytest.mark.parametrize("n", [2, 3, 10, 15, 50, 200])
 def test_overlap_ratio_is_constant(n: int) -> None:
     # sigma / gap between neighbouring centres stays the paper's 0.05 / (1/14) = 0.7
     assert default_sigma(n) * (n - 1) == pytest.approx(REFERENCE_OVERLAP, rel=1e-12)
-    assert ModifiedDMP(n_kernels=n).sigma == pytest.approx(default_sigma(n), rel=1e-12)
+    assert ModifiedDMP(n_kernels=n).effective_sigma == pytest.approx(default_sigma(n), rel=1e-12)
 
 
 @pytest.mark.parametrize("n", [0, -3])

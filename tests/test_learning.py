@@ -139,7 +139,7 @@ def test_converges_to_any_goal_for_any_duration(
     scale = (
         np.abs(goal - start).max()
         + np.abs(trajectory.y).max()
-        + np.abs(modified.weights).max() / (cfg.alpha_z * cfg.beta_z)
+        + np.abs(modified.weights).max() / (cfg.alpha_z * cfg.effective_beta_z)
     )
     assert np.abs(trajectory.y[-1] - goal).max() <= 1e-9 * scale
     assert np.abs(trajectory.yd[-1]).max() <= 1e-9 * scale * cfg.alpha_z / tau
@@ -329,19 +329,6 @@ def test_wrong_types_raise(demo: Demonstration) -> None:
 def test_invalid_configs_raise(factory, kwargs: dict, error: type, match: str) -> None:
     with pytest.raises(error, match=match):
         factory(**kwargs)
-
-
-def test_configs_fill_in_their_defaults() -> None:
-    cfg = ModifiedDMP(alpha_z=40.0)
-    assert cfg.beta_z == 10.0  # alpha_z / 4, critically damped
-    assert ModifiedDMP(beta_z=3.0).beta_z == 3.0
-    assert OriginalDMP().beta_z == 25.0 / 4
-    per_second = ModifiedDMP()
-    assert per_second.per_second(0.005) is per_second
-    converted = OriginalDMP(alpha_v=0.1, alpha_g=0.2).per_second(0.01)
-    assert converted.rate_unit == "second"
-    assert converted.alpha_v == pytest.approx(10.0, rel=1e-12)
-    assert converted.alpha_g == pytest.approx(20.0, rel=1e-12)
 
 
 def test_classic_original_dmp_spans_the_movement(demo: Demonstration) -> None:

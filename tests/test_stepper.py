@@ -42,7 +42,7 @@ def test_stepper_agrees_with_rollout(
     # v sum psi |w| / sum psi; y passes it through a filter of DC gain 1 / (alpha_z beta_z).
     cfg = p.config
     magnitude = float((p.basis(trajectory.t) @ np.abs(p.weights)).max())
-    rounding = 16 * np.finfo(float).eps * magnitude / (cfg.alpha_z * cfg.beta_z)
+    rounding = 16 * np.finfo(float).eps * magnitude / (cfg.alpha_z * cfg.effective_beta_z)
     size = np.abs(trajectory.y).max()
     np.testing.assert_allclose(y, trajectory.y, rtol=0, atol=1e-10 * size + rounding)
     speed = np.abs(trajectory.yd).max()
@@ -135,7 +135,7 @@ def test_set_goal_bends_the_movement_without_a_jump(modified: Primitive) -> None
     # h; a jump of the goal would move it by alpha_z beta_z |delta| h^2 / 2, h / (3 R)
     # times more. Allow twice the ramp's value.
     cfg = modified.config
-    gain = cfg.alpha_z * cfg.beta_z
+    gain = cfg.alpha_z * cfg.effective_beta_z
     h = modified.dt
     remaining = modified.duration - half * h
     moved = np.abs(changed.y - unchanged.y)

@@ -132,7 +132,8 @@ def _info(args: argparse.Namespace) -> int:
         f"goal        {np.array2string(p.goal, precision=4)}",
         f"start vel.  {np.array2string(p.start_velocity, precision=4)}",
         f"end vel.    {np.array2string(p.end_velocity, precision=4)}",
-        f"gains       alpha_z={p.config.alpha_z:g} beta_z={p.config.beta_z:g} tau={p.config.tau:g}",
+        f"gains       alpha_z={p.config.alpha_z:g} beta_z={p.config.effective_beta_z:g} "
+        f"tau={p.config.tau:g}",
     ]
     for key, value in p.info.items():
         if isinstance(value, str | int | float | bool):

@@ -43,7 +43,7 @@ def _check_sequence(primitives: Sequence[Primitive]) -> list[Primitive]:
 def _gains(p: Primitive) -> tuple[float, ...]:
     cfg = p.config
     steep = cfg.gate_steepness if isinstance(cfg, ModifiedDMP) else 0.0
-    return (cfg.alpha_z, float(cfg.beta_z or 0.0), cfg.tau, steep)
+    return (cfg.alpha_z, cfg.effective_beta_z, cfg.tau, steep)
 
 
 def join(

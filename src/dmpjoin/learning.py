@@ -130,10 +130,9 @@ def fit(
     weight = positive_float(velocity_weight, "velocity_weight", allow_zero=True)
     system = _LinearResponse(template, t, velocity=method == "lstsq" and weight > 0)
     if method == "lstsq":
-        assert cfg.beta_z is not None
         ridge = positive_float(ridge, "ridge", allow_zero=True)
         if weight > 0:
-            scale = weight * response_peak_time(cfg.alpha_z, cfg.beta_z, cfg.tau)
+            scale = weight * response_peak_time(cfg.alpha_z, cfg.effective_beta_z, cfg.tau)
             weights = _lstsq(system, demo.y, ridge, demo.velocity, scale)
         else:
             weights = _lstsq(system, demo.y, ridge)
@@ -173,9 +172,8 @@ def _template(demo: Demonstration, cfg: Config, start_velocity: str) -> Primitiv
     base_duration = demo.duration / cfg.tau
     n = cfg.n_kernels
     if isinstance(cfg, ModifiedDMP):
-        assert cfg.sigma is not None
         centres = modified_centres(n)
-        widths = np.full(n, cfg.sigma)
+        widths = np.full(n, cfg.effective_sigma)
     else:
         centres = np.exp(-cfg.alpha_v * np.linspace(0.0, base_duration, n))
         if cfg.h is not None:
@@ -207,9 +205,9 @@ class _LinearResponse:
 
     def __init__(self, template: Primitive, t: FloatArray, velocity: bool = False) -> None:
         cfg = template.config
-        assert cfg.beta_z is not None
-        disc = discretise(cfg.alpha_z, cfg.beta_z, cfg.tau, float(t[1] - t[0]), cfg.integrator)
-        gain = cfg.alpha_z * cfg.beta_z
+        step = float(t[1] - t[0])
+        disc = discretise(cfg.alpha_z, cfg.effective_beta_z, cfg.tau, step, cfg.integrator)
+        gain = cfg.alpha_z * cfg.effective_beta_z
         r = template.goal_function(t)
         z0 = cfg.tau * template.start_velocity
         n_dims, k, n_steps = r.shape[1], template.n_kernels, t.shape[0]
@@ -297,10 +295,9 @@ def _delta(
     error_lag: float | None,
 ) -> tuple[FloatArray, dict[str, Any]]:
     cfg = template.config
-    assert cfg.beta_z is not None
-    rate = learning_rate * cfg.alpha_z * cfg.beta_z
+    rate = learning_rate * cfg.alpha_z * cfg.effective_beta_z
     if error_lag is None:
-        error_lag = response_peak_time(cfg.alpha_z, cfg.beta_z, cfg.tau)
+        error_lag = response_peak_time(cfg.alpha_z, cfg.effective_beta_z, cfg.tau)
     samples = _centre_samples(template, target.shape[0], error_lag)
     weights = np.zeros((template.n_kernels, target.shape[1]))
     best, best_error, growing, previous = weights.copy(), np.inf, 0, np.inf
@@ -340,12 +337,11 @@ def _delta(
 def _lwr(template: Primitive, demo: Demonstration, t: FloatArray) -> FloatArray:
     """Locally weighted regression of the target forcing ``f_target ~ w_i v`` per kernel."""
     cfg = template.config
-    assert cfg.beta_z is not None
     tau = cfg.tau
     yd = demo.velocity
     ydd = np.gradient(yd, demo.dt, axis=0, edge_order=2)
     r = template.goal_function(t)
-    f_target = tau**2 * ydd - cfg.alpha_z * (cfg.beta_z * (r - demo.y) - tau * yd)
+    f_target = tau**2 * ydd - cfg.alpha_z * (cfg.effective_beta_z * (r - demo.y) - tau * yd)
     v = template.gate(t)
     if isinstance(cfg, OriginalDMP):
         psi = np.exp(-template.widths[None, :] * (v[:, None] - template.centres[None, :]) ** 2)

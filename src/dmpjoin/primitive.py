@@ -64,12 +64,17 @@ def _even_step(t: FloatArray) -> float | None:
     return step
 
 
-def _check_gains(alpha_z: float, beta_z: float | None, tau: float, integrator: str) -> float:
+def _check_gains(alpha_z: float, beta_z: float | None, tau: float, integrator: str) -> None:
     positive_float(alpha_z, "alpha_z")
     positive_float(tau, "tau")
     if integrator not in INTEGRATORS:
         raise InvalidParameterError(f"unknown integrator {integrator!r}; use one of {INTEGRATORS}")
-    return alpha_z / 4.0 if beta_z is None else positive_float(beta_z, "beta_z")
+    if beta_z is not None:
+        positive_float(beta_z, "beta_z")
+
+
+def _effective_beta_z(alpha_z: float, beta_z: float | None) -> float:
+    return alpha_z / 4.0 if beta_z is None else float(beta_z)
 
 
 def _check_n_kernels(n_kernels: Any) -> None:
@@ -160,16 +165,23 @@ class ModifiedDMP:
 
     def __post_init__(self) -> None:
         _check_n_kernels(self.n_kernels)
-        object.__setattr__(
-            self, "beta_z", _check_gains(self.alpha_z, self.beta_z, self.tau, self.integrator)
-        )
-        if self.sigma is None:
-            object.__setattr__(self, "sigma", kernels.default_sigma(self.n_kernels))
-        positive_float(self.sigma, "sigma")
+        _check_gains(self.alpha_z, self.beta_z, self.tau, self.integrator)
+        if self.sigma is not None:
+            positive_float(self.sigma, "sigma")
         positive_float(self.gate_steepness, "gate_steepness")
         _check_unit(self.rate_unit)
         if not np.isfinite(self.alpha_w):
             raise InvalidParameterError(f"alpha_w must be finite, got {self.alpha_w!r}")
+
+    @property
+    def effective_sigma(self) -> float:
+        """The kernel width used: ``sigma``, or the default for ``n_kernels`` when None."""
+        return kernels.default_sigma(self.n_kernels) if self.sigma is None else self.sigma
+
+    @property
+    def effective_beta_z(self) -> float:
+        """The ``beta_z`` used: as given, or ``alpha_z / 4`` (critically damped) when None."""
+        return _effective_beta_z(self.alpha_z, self.beta_z)
 
     def per_second(self, dt: float, duration: float | None = None) -> ModifiedDMP:
         """The same configuration with rates per second (see :func:`_rates_per_second`)."""
@@ -219,14 +231,17 @@ class OriginalDMP:
 
     def __post_init__(self) -> None:
         _check_n_kernels(self.n_kernels)
-        object.__setattr__(
-            self, "beta_z", _check_gains(self.alpha_z, self.beta_z, self.tau, self.integrator)
-        )
+        _check_gains(self.alpha_z, self.beta_z, self.tau, self.integrator)
         if self.h is not None:
             positive_float(self.h, "h")
         positive_float(self.alpha_v, "alpha_v")
         positive_float(self.alpha_g, "alpha_g")
         _check_unit(self.rate_unit)
+
+    @property
+    def effective_beta_z(self) -> float:
+        """The ``beta_z`` used: as given, or ``alpha_z / 4`` (critically damped) when None."""
+        return _effective_beta_z(self.alpha_z, self.beta_z)
 
     def per_second(self, dt: float, duration: float | None = None) -> OriginalDMP:
         """The same configuration with rates per second (see :func:`_rates_per_second`)."""
@@ -722,11 +737,10 @@ class Primitive:
     ) -> Trajectory:
         """Integrate on the even grid ``t``; ``f`` the forcing rows, or None (long grid)."""
         cfg = self.config
-        assert cfg.beta_z is not None
         disc = discretise(
-            cfg.alpha_z, cfg.beta_z, tau, float(t[1] - t[0]), integrator or cfg.integrator
+            cfg.alpha_z, cfg.effective_beta_z, tau, float(t[1] - t[0]), integrator or cfg.integrator
         )
-        gain = cfg.alpha_z * cfg.beta_z
+        gain = cfg.alpha_z * cfg.effective_beta_z
         n_steps = t.shape[0]
         if f is None:  # a long grid, not cached: block by block where the step allows it
             streamed = self._integrate_in_blocks(t, tau, z0, disc, alpha_w)
@@ -783,8 +797,7 @@ class Primitive:
         long as the sequence. None when the step matrix is singular.
         """
         cfg = self.config
-        assert cfg.beta_z is not None
-        gain = cfg.alpha_z * cfg.beta_z
+        gain = cfg.alpha_z * cfg.effective_beta_z
         n_steps, n_dims = t.shape[0], self.n_dims
         step = float(t[1] - t[0])
         y, z, ydd = (output_array((n_dims, n_steps)) for _ in range(3))

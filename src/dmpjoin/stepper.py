@@ -63,10 +63,9 @@ class Stepper:
         self.primitive = primitive.moved(start, goal)
         self.dt = primitive.dt if dt is None else positive_float(dt, "dt")
         cfg = primitive.config
-        assert cfg.beta_z is not None
-        self._alpha_z, self._beta_z = cfg.alpha_z, cfg.beta_z
+        self._alpha_z, self._beta_z = cfg.alpha_z, cfg.effective_beta_z
         self._disc = discretise(
-            cfg.alpha_z, cfg.beta_z, self.tau, self.dt, integrator or cfg.integrator
+            cfg.alpha_z, cfg.effective_beta_z, self.tau, self.dt, integrator or cfg.integrator
         )
         self.end_time = self.tau * self.primitive.base_duration
         self.t = 0.0

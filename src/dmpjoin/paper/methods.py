@@ -164,7 +164,7 @@ class JoinMethod:
             "kind": cfg.kind,
             "n_kernels": cfg.n_kernels,
             "alpha_z": cfg.alpha_z,
-            "beta_z": cfg.beta_z,
+            "beta_z": cfg.effective_beta_z,
             "fit": self.fit_method,
             "n_iter": self.n_iter,
             "learning_rate": self.learning_rate if self.fit_method == "delta" else None,
@@ -174,7 +174,7 @@ class JoinMethod:
         }
         if isinstance(cfg, ModifiedDMP):
             out.update(
-                sigma=cfg.sigma,
+                sigma=cfg.effective_sigma,
                 gate_steepness_per_s=cfg.gate_steepness,
                 join_weights=self.join_weights,
             )
