@@ -108,8 +108,7 @@ def speed(
     primitive = fit(demo, ModifiedDMP(n_kernels=50))
     step = primitive.duration / 999
 
-    def cold() -> None:
-        primitive._forcing_cache.clear()  # type: ignore[attr-defined]
+    def cold() -> None:  # nothing is cached between calls: every call is a first call
         primitive.rollout(dt=step)
 
     goals = iter(np.random.default_rng(0).normal(size=(100_000, 2)))
@@ -243,7 +242,7 @@ def table(results: dict[str, Any]) -> str:
             ">= 100x",
         ),
         (
-            "  same, each call a new goal (forcing reused) (ms)",
+            "  same, each call a new goal (ms)",
             s["rollout_new_goal_ms"],
             s["mp_rollout_fastest_ms"],
             f"{s['mp_rollout_fastest_ms'] / s['rollout_new_goal_ms']:.0f}x faster",

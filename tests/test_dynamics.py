@@ -16,7 +16,15 @@ from dmpjoin import (
     UnstableStepError,
     fit,
 )
-from dmpjoin.dynamics import discretise, euler_max_step, simulate
+from dmpjoin.dynamics import discretise, euler_max_step
+from dmpjoin.engine import run_recurrence
+
+
+def simulate(disc, y0, z0, u):
+    """The engine on time-first input (n_steps, n_cols)."""
+    y, z = run_recurrence(disc, y0, z0, np.ascontiguousarray(u.T))
+    return y.T, z.T
+
 
 ALPHA_Z = 25.0
 BETA_Z = ALPHA_Z / 4  # critically damped

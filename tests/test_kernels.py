@@ -1,10 +1,9 @@
-"""Kernels: Eq. 10 (banded, normalised), Eqs. 15–18 widths, Eq. 6 (phase)."""
+"""Kernels: Eq. 10 (banded, normalised), Eqs. 15–18 widths, Eq. 6 (phase): one evaluator."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy import sparse
 from scipy.special import softmax
 
 from dmpjoin import InvalidParameterError, ModifiedDMP, fit, join, kernels
@@ -12,10 +11,12 @@ from dmpjoin.kernels import (
     BAND,
     REFERENCE_OVERLAP,
     default_sigma,
+    kernel_matrix,
     modified_centres,
-    normalised_time_kernels,
-    phase_kernels,
+    normalised_kernels,
 )
+
+normalised_time_kernels = kernel_matrix
 
 
 def dense_reference(x: np.ndarray, centres: np.ndarray, sigmas: np.ndarray) -> np.ndarray:
@@ -40,8 +41,8 @@ def truncation_bound(n_kernels: int, sigma: float) -> float:
     return 2 * n_kernels * float(np.exp(-exponent)) + rounding
 
 
-def row_sums(matrix: sparse.spmatrix) -> np.ndarray:
-    return np.asarray(matrix.sum(axis=1)).ravel()
+def row_sums(matrix: np.ndarray) -> np.ndarray:
+    return np.asarray(matrix.sum(axis=1))
 
 
 # ---------------------------------------------------------------------------- centres and widths
@@ -80,7 +81,7 @@ def test_rows_sum_to_one_everywhere(n: int, sigma: float | None) -> None:
     x = np.concatenate([np.linspace(0, 1, 2001), np.linspace(1, 50, 200)])
     matrix = normalised_time_kernels(x, modified_centres(n), np.full(n, width))
     assert matrix.shape == (x.shape[0], n)
-    values = matrix.toarray()
+    values = matrix
     assert np.all(np.isfinite(values))
     assert values.min() >= 0.0
     np.testing.assert_allclose(row_sums(matrix), 1.0, rtol=0, atol=1e-12)
@@ -94,7 +95,7 @@ def test_tiny_sigma_where_dense_exp_underflows() -> None:
     with np.errstate(invalid="ignore"):
         naive_normalised = naive / naive.sum(axis=1, keepdims=True)
     assert np.isnan(naive_normalised).any()  # the dense formula divides 0 by 0 here
-    matrix = normalised_time_kernels(x, centres, widths).toarray()
+    matrix = normalised_time_kernels(x, centres, widths)
     np.testing.assert_allclose(matrix.sum(axis=1), 1.0, rtol=0, atol=1e-12)
     # Near a midpoint the exponents are ~(gap/2)^2 / (2 sigma^2) = 6.4e4; their rounding
     # (a few ulps of that) is the conditioning of the softmax itself, so compare to it.
@@ -114,8 +115,7 @@ def test_banded_matrix_equals_the_dense_softmax(n: int, ratio: float) -> None:
     centres, widths = modified_centres(n), np.full(n, sigma)
     x = np.linspace(0, 1, 4001)
     banded = normalised_time_kernels(x, centres, widths)
-    assert sparse.issparse(banded)
-    error = np.abs(banded.toarray() - dense_reference(x, centres, widths)).max()
+    error = np.abs(banded - dense_reference(x, centres, widths)).max()
     assert error <= truncation_bound(n, sigma)
 
 
@@ -126,8 +126,7 @@ def test_default_widths_are_accurate_to_the_band() -> None:
         x = np.linspace(0, 1, 5001)
         centres, widths = modified_centres(n), np.full(n, sigma)
         error = np.abs(
-            normalised_time_kernels(x, centres, widths).toarray()
-            - dense_reference(x, centres, widths)
+            normalised_time_kernels(x, centres, widths) - dense_reference(x, centres, widths)
         ).max()
         assert error <= truncation_bound(n, sigma) < 1e-7
 
@@ -140,7 +139,7 @@ def test_joined_widths_match_the_dense_softmax() -> None:
     centres = np.concatenate([(o + c * d) / total for o, d in zip(offsets, durations, strict=True)])
     widths = np.repeat(sigma * durations / total, 15)
     x = np.linspace(0, 1, 6001)
-    banded = normalised_time_kernels(x, centres, widths).toarray()
+    banded = normalised_time_kernels(x, centres, widths)
     np.testing.assert_allclose(banded.sum(axis=1), 1.0, rtol=0, atol=1e-12)
     # the widest segment's gap is 1.4/(3*14); bound with its ratio and all 45 kernels
     bound = 2 * 45 * np.exp(-(BAND**2 - (1 / 0.7) ** 2 / 4) / 2)
@@ -155,8 +154,8 @@ def test_band_is_linear_in_the_number_of_samples() -> None:
         centres = np.concatenate([(j + modified_centres(15)) / m for j in range(m)])
         widths = np.full(n, default_sigma(15) / m)
         x = np.linspace(0, 1, 1000 * m)
-        matrix = normalised_time_kernels(x, centres, widths)
-        per_row.append(matrix.nnz / x.shape[0])
+        tiles = normalised_kernels(x, centres, widths)
+        per_row.append(tiles.psi.shape[1])  # kernels evaluated per sample
     # a kernel reaches BAND*sigma = BAND*0.7 gaps to either side
     assert max(per_row) <= 2 * BAND * 0.7 + 3
     assert per_row[2] <= 1.05 * per_row[1]
@@ -167,24 +166,22 @@ def test_tiles_hold_every_kernel_of_their_rows_exactly() -> None:
     centres = modified_centres(n)
     widths = np.full(n, default_sigma(n))
     x = np.linspace(0, 1, 3001)
-    lo, hi = kernels.band_rows(x, centres, widths)
-    batches = list(kernels.kernel_tiles(x, centres, widths, max_entries=500))
-    assert len(batches) > 1
-    seen = np.zeros(x.shape[0], dtype=int)
-    covered = np.zeros((x.shape[0], n), dtype=bool)
-    for batch in batches:
-        row, col, real = batch.coordinates()
-        exact = np.exp(-0.5 * ((x[row[real]] - centres[col[real]]) / widths[col[real]]) ** 2)
-        np.testing.assert_allclose(
-            batch.psi[real], np.maximum(exact, np.exp(kernels.EXP_FLOOR)), rtol=1e-13, atol=0
-        )
-        covered[row[real], col[real]] = True
-        seen[batch.r0 : batch.r0 + batch.n_rows] += 1
-    np.testing.assert_array_equal(seen, 1)  # the tiles partition the rows
-    samples = np.arange(x.shape[0])[:, None]
-    assert np.all(covered[(samples >= lo) & (samples < hi)])  # every kernel in its band
+    tiles = normalised_kernels(x, centres, widths)
+    n_tiles, width, rows = tiles.psi.shape
+    assert n_tiles > 1 and n_tiles * rows >= x.shape[0] > (n_tiles - 1) * rows
+    left, right = kernels.band_edges(centres, widths)
+    for j in range(n_tiles):
+        samples = x[j * rows : (j + 1) * rows]
+        columns = tiles.first[j] + np.arange(width)
+        real = columns < n
+        exact = np.exp(-0.5 * ((samples[None, :] - centres[columns[real], None]) / widths[0]) ** 2)
+        np.testing.assert_allclose(tiles.psi[j, real, : samples.shape[0]], exact, rtol=1e-13)
+        np.testing.assert_array_equal(tiles.psi[j, ~real], 0.0)
+        # every kernel whose band reaches a sample of the tile is in it
+        reached = np.flatnonzero((left <= samples[-1]) & (right >= samples[0]))
+        assert set(reached) <= set(columns[real])
     # a tile is a few kernels wider than a row's band, never the whole set
-    assert covered.sum(axis=1).max() <= 2 * BAND * 0.7 + 4
+    assert width <= 2 * BAND * 0.7 + 4
 
 
 def test_mixed_widths_rows_still_sum_to_one() -> None:
@@ -193,7 +190,7 @@ def test_mixed_widths_rows_still_sum_to_one() -> None:
     widths = np.concatenate([np.full(15, 5e-4 * 0.5), np.full(15, 0.05 * 0.5)])
     x = np.linspace(0, 1, 2001)
     with np.errstate(all="ignore"):
-        matrix = normalised_time_kernels(x, centres, widths).toarray()
+        matrix = normalised_time_kernels(x, centres, widths)
     assert np.all(np.isfinite(matrix))
     np.testing.assert_allclose(matrix.sum(axis=1), 1.0, rtol=0, atol=1e-12)
 
@@ -209,11 +206,26 @@ def test_joining_a_narrow_kernel_primitive_gives_finite_rollout(demo) -> None:
 # ---------------------------------------------------------------------------- phase kernels
 @pytest.mark.parametrize("h", [150.0, 1e6])
 def test_phase_kernels_sum_to_one_even_for_vanishing_phase(h: float) -> None:
-    centres = np.exp(-20.0 * np.linspace(0, 1, 15))
-    v = np.exp(-20.0 * np.linspace(0, 30, 3001))  # down to e^-600
-    psi = phase_kernels(v, centres, np.full(15, h))
+    # Eq. 6 is the same Gaussian in the phase, h = 1 / (2 sigma^2); centres increasing
+    centres = np.exp(-20.0 * np.linspace(0, 1, 15))[::-1]
+    v = np.exp(-20.0 * np.linspace(0, 30, 3001))  # down to e^-600, decreasing
+    psi = kernel_matrix(v, centres, np.full(15, np.sqrt(0.5 / h)))
     assert psi.shape == (3001, 15)
     assert np.all(np.isfinite(psi))
     np.testing.assert_allclose(psi.sum(axis=1), 1.0, rtol=0, atol=1e-12)
     reference = softmax(-h * (v[:, None] - centres[None, :]) ** 2, axis=1)
     np.testing.assert_allclose(psi, reference, rtol=0, atol=1e-12)
+
+
+def test_kernel_sums_in_any_order_equal_the_matrix_product() -> None:
+    rng = np.random.default_rng(3)
+    centres, widths = modified_centres(20), np.full(20, default_sigma(20))
+    x = rng.uniform(-0.2, 1.2, 500)
+    weights = rng.normal(size=(20, 3))
+    expected = kernel_matrix(x, centres, widths) @ weights
+    np.testing.assert_allclose(
+        kernels.kernel_sums(x, centres, widths, weights), expected, atol=1e-12
+    )
+    np.testing.assert_allclose(
+        kernel_matrix(x, centres, widths), dense_reference(x, centres, widths), atol=1e-9
+    )

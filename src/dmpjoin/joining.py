@@ -6,10 +6,8 @@ import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
-from scipy import linalg
-from scipy.special import expit
 
-from . import kernels
+from . import kernels, systems
 from ._validation import FloatArray, as_vector, positive_float
 from .errors import DimensionMismatchError, InvalidParameterError
 from .primitive import ModifiedDMP, Primitive
@@ -154,70 +152,54 @@ def join(
 def _refit_weights(items: list[Primitive], joined: Primitive) -> FloatArray:
     """Least-squares weights whose joined forcing matches every part's own forcing.
 
-    The target is evaluated with one banded kernel matrix in which each part's kernels
-    sit on its own copy of normalised time, ``j * gap + t_local / T_j``, with gaps wide
-    enough that kernels of different parts never meet (each part normalised alone).
+    The normal equations are banded (kernels far apart never share a sample) and are
+    accumulated over chunks of samples, so the cost is linear in the number of parts.
     """
+    from scipy import linalg  # only the refit needs it (import dmpjoin stays light)
+
     step = joined.dt
     total = joined.base_duration
     n_steps = max(2, round(total / step) + 1)
-    spacing = total / (n_steps - 1)
-    durations = np.array([p.base_duration for p in items])
-    ends = np.cumsum(durations)
-    n_per = np.array([p.n_kernels for p in items])
-    own_widths = np.concatenate([p.widths for p in items])
-    gap = 2.0 + 2.0 * kernels.BAND * float(own_widths.max())
-    centres_block = np.repeat(np.arange(len(items)) * gap, n_per) + np.concatenate(
-        [p.centres for p in items]
-    )
-    own_layout = kernels.KernelLayout(centres_block, own_widths)
-    steepness = np.array([p.config.gate_steepness for p in items])  # type: ignore[union-attr]
-    alpha_w = np.array([p.config.alpha_w for p in items])  # type: ignore[union-attr]
-    own_weights = np.concatenate([p.weights for p in items])
     n_kernels = joined.n_kernels
-    # two kernels share rows only when their bands overlap: the bandwidth of N
+    # two kernels share samples only when their bands overlap: the bandwidth of N
     left, right = kernels.band_edges(joined.centres, joined.widths)
     partner = np.searchsorted(np.maximum.accumulate(right), left, side="left")
     bandwidth = int(max(1, (np.arange(n_kernels) - partner).max()))
     rhs = np.zeros((n_kernels, joined.n_dims))
     # upper banded storage of the symmetric normal matrix: banded[u + i - j, j] = N[i, j]
     banded = np.zeros((bandwidth + 1, n_kernels))
-    # chunks of samples, so that no temporary is as long as the whole sequence
-    for c0 in range(0, n_steps, REFIT_CHUNK):
-        t = np.arange(c0, min(n_steps, c0 + REFIT_CHUNK), dtype=np.float64) * spacing
-        if c0 + t.shape[0] == n_steps:
-            t[-1] = total
-        target = _own_forcing(t, ends, durations, gap, steepness, alpha_w, own_layout, own_weights)
+    t_all = np.linspace(0.0, total, n_steps)
+    for c0 in range(0, n_steps, kernels.CHUNK):  # chunks: no temporary as long as the whole
+        t = t_all[c0 : c0 + kernels.CHUNK]
+        target = _own_forcing(items, t)
         _accumulate_normal_equations(joined, t, target, bandwidth, banded, rhs)
     banded[bandwidth] += REFIT_RIDGE * float(banded[bandwidth].mean())
     return np.asarray(linalg.solveh_banded(banded, rhs)).reshape(joined.weights.shape)
 
 
-def _own_forcing(
-    t: FloatArray,
-    ends: FloatArray,
-    durations: FloatArray,
-    gap: float,
-    steepness: FloatArray,
-    alpha_w: FloatArray,
-    layout: kernels.KernelLayout,
-    weights: FloatArray,
-) -> FloatArray:
+def _own_forcing(items: list[Primitive], t: FloatArray) -> FloatArray:
     """Each part's own forcing at the joined times ``t`` (the refit's target), (n, n_dims).
 
-    Part j's kernels sit on their own copy of normalised time, ``j * gap + t_local / T_j``
-    (``layout``), far enough apart that parts never meet: each is normalised alone.
+    Part j's kernels sit on their own copy of normalised time, ``j * gap + t_local / T_j``,
+    far enough apart that parts never meet: each is normalised alone, and all are
+    evaluated together.
     """
+    durations = np.array([p.base_duration for p in items])
+    ends = np.cumsum(durations)
+    n_per = np.array([p.n_kernels for p in items])
+    own_widths = np.concatenate([p.widths for p in items])
+    gap = 2.0 + 2.0 * kernels.BAND * float(own_widths.max())
+    centres = np.repeat(np.arange(len(items)) * gap, n_per) + np.concatenate(
+        [p.centres for p in items]
+    )
+    steepness = np.array([p.config.gate_steepness for p in items])  # type: ignore[union-attr]
+    alpha_w = np.array([p.config.alpha_w for p in items])  # type: ignore[union-attr]
+    weights = np.concatenate([p.weights for p in items])
     part = np.clip(np.searchsorted(ends, t, side="right"), 0, ends.shape[0] - 1)
     local_t = np.clip(t - (ends - durations)[part], 0.0, durations[part])
-    x_block = part * gap + local_t / durations[part]
-    own_gate = alpha_w[part] * expit(-steepness[part] * (local_t - durations[part]))
-    target = np.empty((t.shape[0], weights.shape[1]))
-    for batch in layout.tiles(x_block):
-        span = slice(batch.r0, batch.r0 + batch.n_rows)
-        own = batch.weighted_sums(weights)
-        target[span] = own * (own_gate[span] / batch.row_sums())[:, None]
-    return target
+    x = part * gap + local_t / durations[part]
+    gate = alpha_w[part] * systems.sigmoid_gate(local_t, durations[part], steepness[part])
+    return kernels.kernel_sums(x, centres, own_widths, weights) * gate[:, None]
 
 
 def _accumulate_normal_equations(
@@ -228,34 +210,30 @@ def _accumulate_normal_equations(
     banded: FloatArray,
     rhs: FloatArray,
 ) -> None:
-    """Add the rows ``t`` of the joined basis to the banded normal equations, in place.
+    """Add the samples ``t`` of the joined basis to the banded normal equations, in place.
 
     ``banded`` (bandwidth + 1, n_kernels) is the upper banded storage of ``B^T B`` and
-    ``rhs`` (n_kernels, n_dims) ``B^T target``; tile by tile, each tile's dense Gram goes
-    into the band diagonal by diagonal.
+    ``rhs`` (n_kernels, n_dims) ``B^T target``; each tile's dense Gram goes into the band
+    diagonal by diagonal.
     """
-    gate = joined.gate(t, 1.0)
-    for batch in joined.kernel_tiles(t, 1.0):
-        span = slice(batch.r0, batch.r0 + batch.n_rows)
-        psi = batch.psi
-        psi *= batch.tiled(gate[span])[:, :, None] / psi.sum(axis=2, keepdims=True)
-        index = batch.kernel_index
-        # kernels of a batch are consecutive: add into their span of the rows of N
-        low = int(index[0, 0])
-        n_span = int(index[-1, -1]) - low + 1
-        local = index - low
-        # padding rows have zero gate weight, so they add nothing
-        products = np.matmul(psi.transpose(0, 2, 1), batch.tiled(target[span]))
-        for d in range(rhs.shape[1]):
-            rhs[low : low + n_span, d] += np.bincount(
-                local.ravel(), weights=products[:, :, d].ravel(), minlength=n_span
-            )
-        gram = np.matmul(psi.transpose(0, 2, 1), psi)  # each tile's kernels, (n_tiles, w, w)
-        for d in range(min(psi.shape[2], bandwidth + 1)):  # diagonal d: N[i, i + d]
-            values = np.diagonal(gram, offset=d, axis1=1, axis2=2)
-            banded[bandwidth - d, low : low + n_span] += np.bincount(
-                local[:, d:].ravel(), weights=values.ravel(), minlength=n_span
-            )
+    x = np.minimum(t / joined.base_duration, 1.0)
+    tiles = kernels.normalised_kernels(x, joined.centres, joined.widths)
+    basis = tiles.normalised()
+    basis *= tiles.tiled(joined.gate(t, 1.0))[:, None, :]  # padding samples weigh 0
+    n_kernels = joined.n_kernels
+    columns = tiles.columns
+    size = n_kernels + basis.shape[1]
+    products = np.matmul(basis, tiles.tiled_rows(target))  # (n_tiles, width, n_dims)
+    for d in range(rhs.shape[1]):
+        rhs[:, d] += np.bincount(
+            columns.ravel(), weights=products[:, :, d].ravel(), minlength=size
+        )[:n_kernels]
+    gram = np.matmul(basis, basis.transpose(0, 2, 1))  # (n_tiles, width, width)
+    for d in range(min(basis.shape[1], bandwidth + 1)):  # diagonal d: N[i, i + d]
+        values = np.diagonal(gram, offset=d, axis1=1, axis2=2)
+        banded[bandwidth - d] += np.bincount(
+            columns[:, d:].ravel(), weights=values.ravel(), minlength=size
+        )[:n_kernels]
 
 
 def join_simple(

@@ -6,7 +6,9 @@ response to the goal function and the initial state, and column ``i`` of ``G`` i
 response to kernel ``i``'s forcing ``v psi_i / sum psi``. All three methods use this:
 ``"lstsq"`` solves it exactly, ``"delta"`` iterates the paper's rule on it (each
 iteration is exactly a rollout), ``"lwr"`` fits the target forcing term kernel by kernel.
-The demonstration's start velocity is the initial state (READING-NOTES, last section).
+The demonstration's start velocity is the initial state (docs/paper-notes.md, "Initial
+state"). :func:`design_matrix` is that linear response; other fitting schemes (several
+demonstrations) build on it.
 """
 
 from __future__ import annotations
@@ -15,22 +17,18 @@ import warnings
 from typing import Any, Literal
 
 import numpy as np
-from scipy import linalg
 
+from . import dynamics, kernels
 from ._validation import FloatArray, positive_float
-from ._workspace import scratch
 from .demonstration import Demonstration
-from .dynamics import discretise, response_peak_time, simulate_rows
+from .dynamics import discretise, response_peak_time
+from .engine import run_recurrence
 from .errors import DivergenceWarning, InvalidParameterError
-from .kernels import modified_centres
 from .primitive import Config, ModifiedDMP, OriginalDMP, Primitive
 
-__all__ = ["METHODS", "fit"]
+__all__ = ["METHODS", "LinearResponse", "design_matrix", "fit"]
 
 METHODS = ("lstsq", "delta", "lwr")
-#: Width of an original-DMP kernel in phase, in units of the distance to its neighbour,
-#: when ``h=None`` (the modified DMP's default overlap).
-PHASE_OVERLAP = 0.7
 Method = Literal["lstsq", "delta", "lwr"]
 
 #: The delta rule stops when its error has grown for this many iterations in a row
@@ -124,11 +122,11 @@ def fit(
         raise InvalidParameterError(f"unknown method {method!r}; use one of {METHODS}")
     if start_velocity not in ("data", "zero"):
         raise InvalidParameterError("start_velocity must be 'data' or 'zero'")
-    cfg = config.per_second(demo.dt, demo.duration / config.tau)
-    template = _template(demo, cfg, start_velocity)
-    t = demo.t - demo.t[0]
     weight = positive_float(velocity_weight, "velocity_weight", allow_zero=True)
-    system = _LinearResponse(template, t, velocity=method == "lstsq" and weight > 0)
+    system = design_matrix(
+        demo, config, start_velocity=start_velocity, velocity=method == "lstsq" and weight > 0
+    )
+    template, cfg = system.template, system.template.config
     if method == "lstsq":
         ridge = positive_float(ridge, "ridge", allow_zero=True)
         if weight > 0:
@@ -148,7 +146,7 @@ def fit(
             None if error_lag is None else positive_float(error_lag, "error_lag", allow_zero=True),
         )
     else:
-        weights = _lwr(template, demo, t)
+        weights = _lwr(template, demo)
         info = {}
     residual = system.positions(weights) - demo.y
     info.update(
@@ -172,16 +170,11 @@ def _template(demo: Demonstration, cfg: Config, start_velocity: str) -> Primitiv
     base_duration = demo.duration / cfg.tau
     n = cfg.n_kernels
     if isinstance(cfg, ModifiedDMP):
-        centres = modified_centres(n)
+        centres = kernels.modified_centres(n)
         widths = np.full(n, cfg.effective_sigma)
     else:
-        centres = np.exp(-cfg.alpha_v * np.linspace(0.0, base_duration, n))
-        if cfg.h is not None:
-            widths = np.full(n, cfg.h)
-        else:
-            gaps = np.abs(np.diff(centres))
-            spacing = np.concatenate([gaps, gaps[-1:]]) if n > 1 else np.ones(1)
-            widths = 1.0 / (2.0 * (PHASE_OVERLAP * spacing) ** 2)
+        centres = kernels.phase_centres(n, cfg.alpha_v, base_duration)
+        widths = kernels.phase_widths(centres, cfg.h)
     assert demo.start_velocity is not None and demo.end_velocity is not None
     velocity = demo.start_velocity if start_velocity == "data" else np.zeros(demo.n_dims)
     # everything here comes from a validated demonstration and configuration
@@ -200,40 +193,79 @@ def _template(demo: Demonstration, cfg: Config, start_velocity: str) -> Primitiv
     )
 
 
-class _LinearResponse:
-    """``y(W) = y_free + G W`` on the demonstration's grid (exactly the rollout)."""
+class LinearResponse:
+    """``y(W) = y_free + G W`` on the demonstration's grid (exactly the rollout).
+
+    Attributes
+    ----------
+    template : Primitive
+        The primitive with zero weights (kernels, goal function, boundary values).
+    y_free : array of shape (n_samples, n_dims)
+        Response to the goal function and the initial state.
+    gain_matrix : array of shape (n_samples, n_kernels)
+        Column i: the position response to kernel i's forcing ``v psi_i / sum psi``.
+    yd_free : array of shape (n_samples, n_dims) or None
+    velocity_matrix : array of shape (n_samples, n_kernels) or None
+        The same for the velocities (units/s), when asked for.
+    """
 
     def __init__(self, template: Primitive, t: FloatArray, velocity: bool = False) -> None:
         cfg = template.config
-        step = float(t[1] - t[0])
-        disc = discretise(cfg.alpha_z, cfg.effective_beta_z, cfg.tau, step, cfg.integrator)
-        gain = cfg.alpha_z * cfg.effective_beta_z
-        r = template.goal_function(t)
-        z0 = cfg.tau * template.start_velocity
-        n_dims, k, n_steps = r.shape[1], template.n_kernels, t.shape[0]
+        beta_z = cfg.effective_beta_z
+        disc = discretise(cfg.alpha_z, beta_z, cfg.tau, float(t[1] - t[0]), cfg.integrator)
+        n_dims = template.n_dims
         # one pass of the recurrence for the free response (first n_dims rows) and every
-        # kernel's response, a row each; the rows are scratch space (see _workspace)
-        u = scratch("response_input", (n_dims + k, n_steps))
-        np.multiply(r.T, gain, out=u[:n_dims])
-        template._basis_rows(t, template.config.tau, u[n_dims:])
+        # kernel's response, a row each
+        r = template.goal_function(t)
+        u = np.concatenate(
+            [dynamics.system_input(r, np.zeros_like(r), cfg.alpha_z, beta_z).T, template.basis(t).T]
+        )
+        k = template.n_kernels
         y0 = np.concatenate([template.start, np.zeros(k)])
-        z_init = np.concatenate([z0, np.zeros(k)])
-        out_y = scratch("response_positions", (n_dims + k, n_steps))
-        out_z = scratch("response_velocities", (n_dims + k, n_steps)) if velocity else None
-        y, z = simulate_rows(disc, y0, z_init, u, velocity=velocity, out=(out_y, out_z))
+        z0 = np.concatenate([cfg.tau * template.start_velocity, np.zeros(k)])
+        y, z = run_recurrence(disc, y0, z0, u, velocity=velocity)
+        self.template = template
         self.y_free, self.gain_matrix = y[:n_dims].T, y[n_dims:].T
-        # velocities (units/s), only when asked for: ydot = z / tau
         self.yd_free: FloatArray | None = None
         self.velocity_matrix: FloatArray | None = None
-        if z is not None:
+        if z is not None:  # ydot = z / tau
             self.yd_free, self.velocity_matrix = z[:n_dims].T / cfg.tau, z[n_dims:].T / cfg.tau
 
     def positions(self, weights: FloatArray) -> FloatArray:
+        """``y_free + G W``, shape (n_samples, n_dims)."""
         return np.asarray(self.y_free + self.gain_matrix @ weights)
 
 
+def design_matrix(
+    demo: Demonstration,
+    config: Config,
+    *,
+    start_velocity: Literal["data", "zero"] = "data",
+    velocity: bool = False,
+) -> LinearResponse:
+    """The response of the dynamics to the kernel basis on the demonstration's grid.
+
+    Parameters
+    ----------
+    demo : Demonstration
+    config : ModifiedDMP or OriginalDMP
+        Rates in any unit (converted with the demonstration's sample interval).
+    start_velocity : {"data", "zero"}, default="data"
+    velocity : bool, default=False
+        Also the velocity responses.
+
+    Returns
+    -------
+    LinearResponse
+        ``y(W) = y_free + G W``: what every fitting method solves or iterates on.
+    """
+    cfg = config.per_second(demo.dt, demo.duration / config.tau)
+    template = _template(demo, cfg, start_velocity)
+    return LinearResponse(template, demo.t - demo.t[0], velocity=velocity)
+
+
 def _lstsq(
-    system: _LinearResponse,
+    system: LinearResponse,
     target: FloatArray,
     ridge: float,
     target_velocity: FloatArray | None = None,
@@ -254,6 +286,8 @@ def _lstsq(
         g = np.concatenate([g, velocity_scale * system.velocity_matrix])
         velocity_rhs = velocity_scale * (target_velocity - system.yd_free)
         rhs = np.concatenate([rhs, velocity_rhs])
+    from scipy import linalg  # only fitting needs it (import dmpjoin stays light)
+
     normal = g.T @ g
     if ridge > 0:
         normal[np.diag_indices_from(normal)] += ridge * float(np.mean(np.diag(normal)))
@@ -287,7 +321,7 @@ def _centre_samples(template: Primitive, n_samples: int, lag: float) -> np.ndarr
 
 
 def _delta(
-    system: _LinearResponse,
+    system: LinearResponse,
     target: FloatArray,
     template: Primitive,
     learning_rate: float,
@@ -334,20 +368,22 @@ def _delta(
     return best, info
 
 
-def _lwr(template: Primitive, demo: Demonstration, t: FloatArray) -> FloatArray:
-    """Locally weighted regression of the target forcing ``f_target ~ w_i v`` per kernel."""
+def _lwr(template: Primitive, demo: Demonstration) -> FloatArray:
+    """Locally weighted regression of the target forcing ``f_target ~ w_i v`` per kernel.
+
+    Each kernel's samples are weighted by its normalised activation
+    (:meth:`Primitive.kernel_matrix`).
+    """
     cfg = template.config
-    tau = cfg.tau
+    t = demo.t - demo.t[0]
     yd = demo.velocity
     ydd = np.gradient(yd, demo.dt, axis=0, edge_order=2)
     r = template.goal_function(t)
-    f_target = tau**2 * ydd - cfg.alpha_z * (cfg.effective_beta_z * (r - demo.y) - tau * yd)
+    f_target = dynamics.forcing_from_motion(
+        r, demo.y, yd, ydd, cfg.alpha_z, cfg.effective_beta_z, cfg.tau
+    )
     v = template.gate(t)
-    if isinstance(cfg, OriginalDMP):
-        psi = np.exp(-template.widths[None, :] * (v[:, None] - template.centres[None, :]) ** 2)
-    else:
-        x = t / (tau * template.base_duration)
-        psi = np.exp(-0.5 * ((x[:, None] - template.centres[None, :]) / template.widths) ** 2)
+    psi = template.kernel_matrix(t)
     numerator = (psi * v[:, None]).T @ f_target
     denominator = (psi * v[:, None] ** 2).sum(axis=0)[:, None]
     return np.asarray(numerator / np.maximum(denominator, np.finfo(float).tiny))

@@ -1,21 +1,25 @@
-"""Hyper-parameters (ModifiedDMP, OriginalDMP) and the learned, frozen Primitive."""
+"""Hyper-parameters (ModifiedDMP, OriginalDMP) and the learned Primitive (plain data).
+
+A :class:`Primitive` holds values only: weights, centres, widths, goal segments and
+boundary velocities. Its methods are thin: each signal comes from the module that
+writes its equation (:mod:`~dmpjoin.systems` for the goal and gate, :mod:`~dmpjoin.kernels`
+for the basis, :mod:`~dmpjoin.dynamics` for Eqs. 1–2, :mod:`~dmpjoin.engine` for the
+recurrence).
+"""
 
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
-from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import kernels, systems
+from . import dynamics, engine, kernels, systems
 from ._validation import FloatArray, as_float_array, as_vector, fields_equal, frozen, positive_float
-from ._workspace import output_array, scratch
-from .dynamics import INTEGRATORS, Discretisation, FilterStream, discretise, simulate_rows
+from .dynamics import INTEGRATORS
 from .errors import InvalidParameterError, ShapeMismatchError
 from .trajectory import Trajectory
 
@@ -27,41 +31,6 @@ RateUnit = Literal["second", "sample", "duration"]
 #: within 92 ms around T and is below 5e-5 at T + 0.1 s, so the end point is reached
 #: (|g - y| small) a few tenths of a second after T, set by alpha_z (see README).
 DEFAULT_GATE_STEEPNESS = 100.0
-#: Forcing terms of up to this many samples are cached per rollout grid (a few per
-#: primitive), so repeated rollouts with new start, goal or start velocity reuse them.
-FORCING_CACHE_STEPS = 200_000
-#: Samples per block of the element-wise work in a rollout and of the kernel evaluation
-#: (keeps temporaries small and in cache however long the sequence).
-ROW_BLOCK = 1 << 15
-FORCING_CACHE_SIZE = 4
-#: Values a primitive derives from its fields on first use (dropped by ``_replace_trusted``).
-DERIVED = ("_weights_and_ones", "_kernel_layout", "base_duration")
-NO_JUNCTIONS = frozen(np.zeros(0))
-
-
-def _even_grid(n_steps: int, total: float) -> FloatArray:
-    """``linspace(0, total, n_steps)`` as ``arange * step``, the last sample exactly ``total``."""
-    spacing = total / (n_steps - 1)
-    if n_steps <= ROW_BLOCK:
-        t = np.arange(n_steps, dtype=np.float64)
-        t *= spacing
-    else:  # a long grid goes into its output array block by block
-        t = output_array((n_steps,))
-        for a in range(0, n_steps, ROW_BLOCK):
-            b = min(n_steps, a + ROW_BLOCK)
-            np.multiply(np.arange(a, b, dtype=np.float64), spacing, out=t[a:b])
-    t[-1] = total
-    return t
-
-
-def _even_step(t: FloatArray) -> float | None:
-    """The step of an evenly spaced grid (to 1e-9 of a step), else None."""
-    if t.shape[0] < 2:
-        return None
-    step = float(t[-1] - t[0]) / (t.shape[0] - 1)
-    if step <= 0 or float(np.abs(np.diff(t) - step).max()) > 1e-9 * step:
-        return None
-    return step
 
 
 def _check_gains(alpha_z: float, beta_z: float | None, tau: float, integrator: str) -> None:
@@ -350,7 +319,6 @@ class Primitive:
         if len(names) != n_dims:
             raise ShapeMismatchError(f"{len(names)} names for {n_dims} dimension(s)")
         object.__setattr__(self, "names", names)
-        object.__setattr__(self, "_forcing_cache", {})
 
     @classmethod
     def _trusted(cls, **values: Any) -> Primitive:
@@ -369,7 +337,6 @@ class Primitive:
             if isinstance(value, np.ndarray):
                 value = frozen(np.asarray(value, dtype=np.float64))
             new.__dict__[item.name] = value
-        new.__dict__["_forcing_cache"] = {}
         return new
 
     def _replace_trusted(self, **changes: Any) -> Primitive:
@@ -384,9 +351,6 @@ class Primitive:
             if isinstance(value, np.ndarray):
                 value = frozen(np.asarray(value, dtype=np.float64))
             new.__dict__[name] = value
-        new.__dict__["_forcing_cache"] = {}
-        for name in DERIVED:  # computed from the old fields
-            new.__dict__.pop(name, None)
         return new
 
     # ------------------------------------------------------------------ properties
@@ -420,7 +384,7 @@ class Primitive:
         """Goal (end point) g, shape (n_dims,)."""
         return self.segment_goals[-1]
 
-    @functools.cached_property
+    @property
     def base_duration(self) -> float:
         """T' (sum of the segment durations) in seconds at tau = 1."""
         return float(self.segment_durations.sum())
@@ -436,175 +400,79 @@ class Primitive:
         return np.asarray(self.config.tau * np.cumsum(self.segment_durations)[:-1])
 
     # ------------------------------------------------------------------ signals
-    def goal_function(self, t: FloatArray, tau: float | None = None) -> FloatArray:
+    def goal_function(self, t: ArrayLike, tau: float | None = None) -> FloatArray:
         """Goal function r(t), shape (n_steps, n_dims) (Eqs. 3, 7, 20)."""
         tau = self.config.tau if tau is None else tau
+        times = np.asarray(t, dtype=float)
         if isinstance(self.config, OriginalDMP):
-            return systems.delayed_goal(t, self.start, self.goal, self.config.alpha_g, tau)
+            return systems.delayed_goal(times, self.start, self.goal, self.config.alpha_g, tau)
         return systems.piecewise_linear_goal(
-            t, self.segment_durations, self.segment_starts, self.segment_goals, tau
+            times, self.segment_durations, self.segment_starts, self.segment_goals, tau
         )
 
-    def gate(self, t: FloatArray, tau: float | None = None) -> FloatArray:
+    def gate(self, t: ArrayLike, tau: float | None = None) -> FloatArray:
         """Gate v(t): sigmoid (Eq. 8) or exponential phase (Eq. 4), shape (n_steps,)."""
         tau = self.config.tau if tau is None else tau
+        times = np.asarray(t, dtype=float)
         if isinstance(self.config, OriginalDMP):
-            return systems.exponential_decay(t, self.config.alpha_v, tau)
-        return systems.sigmoid_gate(t, self.base_duration, self.config.gate_steepness, tau)
+            return systems.exponential_decay(times, self.config.alpha_v, tau)
+        return systems.sigmoid_gate(times, self.base_duration, self.config.gate_steepness, tau)
 
-    def _sorted_gate(self, t: FloatArray, tau: float) -> FloatArray:
-        """Modified DMP only: :meth:`gate` on non-decreasing ``t`` (evaluated where below 1)."""
-        assert isinstance(self.config, ModifiedDMP)
-        steepness = self.config.gate_steepness
-        return systems.sigmoid_gate(t, self.base_duration, steepness, tau, sorted_times=True)
+    def _kernel_axis(self, t: FloatArray, tau: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Where the kernels are evaluated, and their centres and widths in that variable.
 
-    def _unsorted(self, t: FloatArray) -> np.ndarray | None:
-        """The sorting permutation of ``t`` when it is not non-decreasing, else None."""
-        times = np.asarray(t, dtype=float).reshape(-1)
-        if times.size > 1 and np.any(np.diff(times) < 0):
-            return np.argsort(times, kind="stable")
-        return None
-
-    def kernel_matrix(self, t: FloatArray, tau: float | None = None) -> Any:
-        """Normalised kernels on ``t``: sparse (modified, banded) or dense (original).
-
-        Shape (n_steps, n_kernels). The modified DMP's normalised time is held at 1 after
-        the end (kernels keep their values at T; the gate then removes the forcing).
+        Modified DMP: normalised time ``t / (tau T)``, held at 1 after the end (Eq. 10).
+        Original DMP: the phase (Eq. 4), the centres in increasing order and
+        ``sigma_i = 1 / sqrt(2 h_i)`` (Eq. 6).
         """
-        tau = self.config.tau if tau is None else tau
-        order = self._unsorted(t)
-        if order is not None:  # banded evaluation walks time forwards: sort, then restore
-            return self.kernel_matrix(np.asarray(t)[order], tau)[np.argsort(order)]
         if isinstance(self.config, OriginalDMP):
-            return kernels.phase_kernels(self.gate(t, tau), self.centres, self.widths)
-        x = np.minimum(t / (tau * self.base_duration), 1.0)
-        return kernels.normalised_time_kernels(x, self.centres, self.widths)
+            sigmas = np.sqrt(0.5 / self.widths[::-1])
+            return self.gate(t, tau), self.centres[::-1], sigmas
+        x = np.minimum(t * (1.0 / (tau * self.base_duration)), 1.0)
+        return x, self.centres, self.widths
 
-    def basis(self, t: FloatArray, tau: float | None = None) -> FloatArray:
-        """Dense ``v(t) psi_i(t) / sum_j psi_j(t)``, shape (n_steps, n_kernels).
+    def _kernel_weights(self) -> FloatArray:
+        """The weights in the order of :meth:`_kernel_axis`'s centres."""
+        return self.weights[::-1] if isinstance(self.config, OriginalDMP) else self.weights
+
+    def kernel_matrix(self, t: ArrayLike, tau: float | None = None) -> FloatArray:
+        """Normalised kernels ``psi_i / sum_j psi_j`` on ``t``, shape (n_steps, n_kernels)."""
+        times = np.asarray(t, dtype=float).reshape(-1)
+        x, centres, sigmas = self._kernel_axis(times, self.config.tau if tau is None else tau)
+        matrix = kernels.kernel_matrix(x, centres, sigmas)
+        return matrix[:, ::-1] if isinstance(self.config, OriginalDMP) else matrix
+
+    def basis(self, t: ArrayLike, tau: float | None = None) -> FloatArray:
+        """``v(t) psi_i(t) / sum_j psi_j(t)``, shape (n_steps, n_kernels).
 
         The forcing term is ``alpha_w * basis @ weights`` (Eqs. 5, 9).
         """
-        times = np.asarray(t, dtype=float)
-        order = self._unsorted(times)
-        if order is not None:
-            return self.basis(times[order], tau)[np.argsort(order)]
-        rows = np.empty((self.n_kernels, times.shape[0]))
-        self._basis_rows(times, self.config.tau if tau is None else tau, rows)
-        return rows.T
-
-    def _basis_rows(self, t: FloatArray, tau: float, out: FloatArray) -> None:
-        """:meth:`basis` on non-decreasing ``t``, transposed: ``out`` (n_kernels, n_steps)."""
-        if isinstance(self.config, OriginalDMP):
-            gate = self.gate(t, tau)
-            out[...] = (kernels.phase_kernels(gate, self.centres, self.widths) * gate[:, None]).T
-            return
-        gate = self._sorted_gate(t, tau)
-        batches = list(self._kernel_batches(t, tau, _even_step(t)))
-        if len(batches) > 1 or not isinstance(batches[0], kernels.UniformTiles):
-            out.fill(0.0)  # the general tiles write their own entries only
-        for batch in batches:
-            rows = slice(batch.r0, batch.r0 + batch.n_rows)
-            batch.scatter_rows(out[:, rows], gate[rows] / batch.row_sums())
-
-    def time_kernels(self, t: FloatArray, tau: float | None = None) -> tuple[Any, FloatArray]:
-        """Modified DMP only: banded kernels and row sums (:func:`kernels.time_kernels`)."""
-        tau = self.config.tau if tau is None else tau
-        x = np.minimum(t / (tau * self.base_duration), 1.0)
-        return kernels.time_kernels(x, self.centres, self.widths)
+        times = np.asarray(t, dtype=float).reshape(-1)
+        return self.kernel_matrix(times, tau) * self.gate(times, tau)[:, None]
 
     def forcing(
-        self, t: FloatArray, tau: float | None = None, alpha_w: float | None = None
+        self, t: ArrayLike, tau: float | None = None, alpha_w: float | None = None
     ) -> FloatArray:
         """Forcing term f(t), shape (n_steps, n_dims) (Eq. 5 or Eq. 9)."""
         tau = self.config.tau if tau is None else tau
-        order = self._unsorted(t)
-        if order is not None:
-            return self.forcing(np.asarray(t)[order], tau, alpha_w)[np.argsort(order)]
-        times = np.asarray(t, dtype=float)
-        return self._forcing_rows(times, tau, alpha_w, _even_step(times)).T
-
-    def _forcing_rows(
-        self,
-        t: FloatArray,
-        tau: float,
-        alpha_w: float | None,
-        step: float | None = None,
-        out: FloatArray | None = None,
-    ) -> FloatArray:
-        """:meth:`forcing` on non-decreasing times, a row per dimension: (n_dims, n_steps).
-
-        ``step``: the times are evenly spaced by it (the fast kernel evaluation); ``out``:
-        where to write it.
-        """
-        if isinstance(self.config, OriginalDMP):
-            gate = self.gate(t, tau)
-            psi = kernels.phase_kernels(gate, self.centres, self.widths)
-            values = (gate[:, None] * (psi @ self.weights)).T
-            if out is None:
-                return np.ascontiguousarray(values)
-            out[...] = values
-            return out
-        scale = self.config.alpha_w if alpha_w is None else alpha_w
-        n_dims = self.n_dims
-        f = np.empty((n_dims, t.shape[0])) if out is None else out
-        for batch in self._kernel_batches(t, tau, step):
-            sums = batch.weighted_sums(self._weights_and_ones).T
-            rows = slice(batch.r0, batch.r0 + batch.n_rows)
-            gate = self._sorted_gate(t[rows], tau)
-            gate *= scale
-            gate /= sums[n_dims]
-            np.multiply(sums[:n_dims], gate, out=f[:, rows])
+        times = np.asarray(t, dtype=float).reshape(-1)
+        x, centres, sigmas = self._kernel_axis(times, tau)
+        f = kernels.kernel_sums(x, centres, sigmas, self._kernel_weights())
+        scale = self.gate(times, tau)
+        if isinstance(self.config, ModifiedDMP):
+            scale *= self.config.alpha_w if alpha_w is None else alpha_w
+        f *= scale[:, None]
         return f
 
-    def kernel_tiles(
-        self, t: FloatArray, tau: float | None = None
-    ) -> Iterator[kernels.KernelTiles]:
-        """Modified DMP only: the kernels on non-decreasing ``t`` tile by tile.
-
-        :meth:`kernels.KernelLayout.tiles` on normalised time (held at 1 after the end), in
-        chunks of ``ROW_BLOCK`` samples so that no temporary is as long as a long sequence;
-        each batch's ``r0`` counts from the start of ``t``.
-        """
-        tau = self.config.tau if tau is None else tau
-        scale = 1.0 / (tau * self.base_duration)
-        for c0 in range(0, t.shape[0], ROW_BLOCK):
-            x = t[c0 : c0 + ROW_BLOCK] * scale
-            np.minimum(x, 1.0, out=x)
-            for batch in self._kernel_layout.tiles(x):
-                yield batch._replace(r0=batch.r0 + c0)
-
-    @functools.cached_property
-    def _kernel_layout(self) -> kernels.KernelLayout:
-        """The modified DMP's kernels with their evaluation set-up (derived, see DERIVED)."""
-        return kernels.KernelLayout(self.centres, self.widths)
-
-    @functools.cached_property
-    def _weights_and_ones(self) -> FloatArray:
-        """The weights with a column of ones: one product gives sum psi w and sum psi."""
-        return np.concatenate([self.weights, np.ones((self.n_kernels, 1))], axis=1)
-
-    def _kernel_batches(
-        self, t: FloatArray, tau: float, step: float | None
-    ) -> Iterator[kernels.KernelTiles | kernels.UniformTiles]:
-        """Kernels on non-decreasing ``t`` in batches with grid rows ``r0 .. r0 + n_rows``.
-
-        On an evenly spaced grid (``step``) the part up to ``tau T`` goes the fast way
-        (:meth:`kernels.KernelLayout.uniform_tiles`); the rest, where normalised time is
-        held at 1, and any other grid go by :meth:`kernel_tiles`.
-        """
-        end = tau * self.base_duration
-        inside = 0
-        if step is not None and t.shape[0] > 1:
-            inside = t.shape[0] if t[-1] <= end else int(np.searchsorted(t, end, side="right"))
-            fast = self._kernel_layout.uniform_tiles(float(t[0]) / end, step / end, inside)
-            if fast is None:
-                inside = 0
-            else:
-                yield fast
-        if inside < t.shape[0]:
-            for batch in self.kernel_tiles(t[inside:], tau):
-                yield batch._replace(r0=batch.r0 + inside)
+    def system_input(
+        self, t: ArrayLike, tau: float | None = None, alpha_w: float | None = None
+    ) -> FloatArray:
+        """Input ``u = alpha_z beta_z r + f`` of Eqs. 1–2, shape (n_steps, n_dims)."""
+        cfg = self.config
+        r = self.goal_function(t, tau)
+        return dynamics.system_input(
+            r, self.forcing(t, tau, alpha_w), cfg.alpha_z, cfg.effective_beta_z
+        )
 
     # ------------------------------------------------------------------ generalisation
     def moved(self, start: ArrayLike | None = None, goal: ArrayLike | None = None) -> Primitive:
@@ -621,14 +489,12 @@ class Primitive:
         new_goal = self.goal if goal is None else as_vector(goal, self.n_dims, "goal")
         shift_start = new_start - self.start
         ramp = new_goal - self.goal - shift_start
+        ends = np.cumsum(self.segment_durations) / self.base_duration
+        begins = ends - self.segment_durations / self.base_duration
+        starts = self.segment_starts + shift_start + begins[:, None] * ramp
+        goals = self.segment_goals + shift_start + ends[:, None] * ramp
         if self.n_segments == 1:  # Eq. 7: the ramp runs from the new start to the new goal
-            starts = (self.segment_starts + shift_start)[None, 0]
-            goals = (self.segment_goals + shift_start + ramp)[None, 0]
-        else:
-            ends = np.cumsum(self.segment_durations) / self.base_duration
-            begins = ends - self.segment_durations / self.base_duration
-            starts = self.segment_starts + shift_start + begins[:, None] * ramp
-            goals = self.segment_goals + shift_start + ends[:, None] * ramp
+            starts, goals = new_start[None, :], new_goal[None, :]
         return self._replace_trusted(segment_starts=starts, segment_goals=goals)
 
     # ------------------------------------------------------------------ rollout
@@ -639,6 +505,16 @@ class Primitive:
         if duration is not None:
             return positive_float(duration, "duration") / self.base_duration
         return self.config.tau if tau is None else positive_float(tau, "tau")
+
+    def initial_velocity(self, start_velocity: ArrayLike | None, tau: float) -> FloatArray:
+        """Scaled initial velocity ``z0 = tau ydot(0)``, shape (n_dims,).
+
+        Default: the demonstration's (at ``config.tau``), which scales with the change of
+        tau; else ``tau * start_velocity``.
+        """
+        if start_velocity is None:
+            return np.asarray(self.config.tau * self.start_velocity)
+        return tau * as_vector(start_velocity, self.n_dims, "start_velocity")
 
     def rollout(
         self,
@@ -695,129 +571,49 @@ class Primitive:
         total = tau_run * self.base_duration + extra
         # the whole number of steps that keeps every step <= dt (1e-9: rounding slack)
         n_steps = max(2, math.ceil(total / step - 1e-9) + 1)
-        t = _even_grid(n_steps, total)
-        # long grids are not cached: their forcing is computed into the integration's input
-        forcing = (
-            self._grid_forcing(t, tau_run, alpha_w) if n_steps <= FORCING_CACHE_STEPS else None
-        )
-        moved = self.moved(start, goal)
-        if start_velocity is None:
-            z0 = self.config.tau * self.start_velocity
-        else:
-            z0 = tau_run * as_vector(start_velocity, self.n_dims, "start_velocity")
-        return moved._integrate(t, tau_run, z0, integrator, forcing, alpha_w)
+        t = np.linspace(0.0, total, n_steps)
+        z0 = self.initial_velocity(start_velocity, tau_run)
+        return self.moved(start, goal).simulate(t, tau_run, z0, integrator, alpha_w)
 
-    def _grid_forcing(self, t: FloatArray, tau: float, alpha_w: float | None) -> FloatArray:
-        """The forcing term on a rollout grid, (n_dims, n_steps), cached per grid.
-
-        f depends on time only, not on start, goal or initial state, so rollouts that
-        change only those (the usual case) reuse it. The cache holds a few read-only
-        arrays of at most ``FORCING_CACHE_STEPS`` samples.
-        """
-        key = (t.shape[0], float(t[-1]), float(tau), alpha_w)
-        cache: dict[tuple[Any, ...], FloatArray] = self._forcing_cache  # type: ignore[attr-defined]
-        if key in cache:
-            return cache[key]
-        step = float(t[1] - t[0]) if t.shape[0] > 1 else None  # rollout grids are even
-        forcing = frozen(self._forcing_rows(t, tau, alpha_w, step))
-        if t.shape[0] <= FORCING_CACHE_STEPS:
-            if len(cache) >= FORCING_CACHE_SIZE:
-                cache.pop(next(iter(cache)))
-            cache[key] = forcing
-        return forcing
-
-    def _integrate(
+    def simulate(
         self,
         t: FloatArray,
         tau: float,
         z0: FloatArray,
-        integrator: str | None,
-        f: FloatArray | None,
+        integrator: str | None = None,
         alpha_w: float | None = None,
     ) -> Trajectory:
-        """Integrate on the even grid ``t``; ``f`` the forcing rows, or None (long grid)."""
+        """Eqs. 1–2 from ``(start, z0)`` on the evenly spaced grid ``t`` (from 0), open loop.
+
+        Parameters
+        ----------
+        t : array of shape (n_steps,), n_steps >= 2
+        tau : float
+        z0 : array of shape (n_dims,)
+            Scaled initial velocity ``tau * ydot(0)``.
+        integrator : {"exact", "euler"}, optional
+        alpha_w : float, optional
+        """
         cfg = self.config
-        disc = discretise(
-            cfg.alpha_z, cfg.effective_beta_z, tau, float(t[1] - t[0]), integrator or cfg.integrator
+        beta_z = cfg.effective_beta_z
+        disc = dynamics.discretise(
+            cfg.alpha_z, beta_z, tau, float(t[1] - t[0]), integrator or cfg.integrator
         )
-        gain = cfg.alpha_z * cfg.effective_beta_z
-        n_steps = t.shape[0]
-        if f is None:  # a long grid, not cached: block by block where the step allows it
-            streamed = self._integrate_in_blocks(t, tau, z0, disc, alpha_w)
-            if streamed is not None:
-                return streamed
-            f = self._forcing_rows(t, tau, alpha_w, float(t[1] - t[0]))
-        # a row per dimension: the element-wise work runs along time
-        u = np.empty((self.n_dims, n_steps))
-        if self.n_segments == 1 and isinstance(cfg, ModifiedDMP):
-            # Eq. 7: r = s + x (g - s), x = min(t / (tau T), 1); u = alpha_z beta_z r + f
-            x = t * (1.0 / (tau * self.base_duration))
-            np.minimum(x, 1.0, out=x)
-            np.multiply.outer(gain * (self.goal - self.start), x, out=u)
-            u += (gain * self.start)[:, None]
-            u += f
-        else:  # in blocks of samples, so long sequences stay in cache
-            for a in range(0, n_steps, ROW_BLOCK):
-                b = min(n_steps, a + ROW_BLOCK)
-                block = self.goal_function(t[a:b], tau).T
-                block *= gain
-                block += f[:, a:b]
-                u[:, a:b] = block
-        y, z = simulate_rows(disc, self.start, z0, u)
+        u = np.ascontiguousarray(self.system_input(t, tau, alpha_w).T)  # a row per dimension
+        y, z = engine.run_recurrence(disc, self.start, z0, u)
         assert z is not None
-        # Eq. 1 solved for the acceleration: (u - alpha_z beta_z y - alpha_z z) / tau^2
-        ydd = u  # reuse the buffer
-        for a in range(0, n_steps, ROW_BLOCK):
-            b = min(n_steps, a + ROW_BLOCK)
-            block = ydd[:, a:b]
-            block -= gain * y[:, a:b]
-            block -= cfg.alpha_z * z[:, a:b]
-        ydd *= 1.0 / tau**2
+        ydd = dynamics.acceleration(u, y, z, cfg.alpha_z, beta_z, tau)
         z *= 1.0 / tau
         # made here and handed over read-only: time-first views of the rows, no copies
         return Trajectory._trusted(t, y.T, z.T, ydd.T, self._junction_times(tau))
 
     def _junction_times(self, tau: float) -> FloatArray:
-        if self.n_segments == 1:
-            return NO_JUNCTIONS
         return np.asarray(tau * np.cumsum(self.segment_durations)[:-1])
 
-    def _integrate_in_blocks(
-        self,
-        t: FloatArray,
-        tau: float,
-        z0: FloatArray,
-        disc: Discretisation,
-        alpha_w: float | None,
-    ) -> Trajectory | None:
-        """:meth:`_integrate` for a long grid, ``ROW_BLOCK`` samples at a time.
-
-        Forcing, input, filter and acceleration of each block are computed while it is in
-        cache (the filter's state carried from block to block), so only the outputs are as
-        long as the sequence. None when the step matrix is singular.
-        """
-        cfg = self.config
-        gain = cfg.alpha_z * cfg.effective_beta_z
-        n_steps, n_dims = t.shape[0], self.n_dims
-        step = float(t[1] - t[0])
-        y, z, ydd = (output_array((n_dims, n_steps)) for _ in range(3))
-        u = scratch("rollout_input", (n_dims, ROW_BLOCK))
-        stream: FilterStream | None = None
-        for a in range(0, n_steps, ROW_BLOCK):
-            b = min(n_steps, a + ROW_BLOCK)
-            block = u[:, : b - a]
-            self._forcing_rows(t[a:b], tau, alpha_w, step, out=block)
-            block += gain * self.goal_function(t[a:b], tau).T
-            if stream is None:
-                stream = FilterStream.create(disc, self.start, z0, block[:, :2])
-                if stream is None:
-                    return None
-            y_block, z_block = stream.run(block)
-            assert z_block is not None
-            y[:, a:b], z[:, a:b] = y_block, z_block
-            # Eq. 1 solved for the acceleration: (u - alpha_z beta_z y - alpha_z z) / tau^2
-            block -= gain * y_block
-            block -= cfg.alpha_z * z_block
-            np.multiply(block, 1.0 / tau**2, out=ydd[:, a:b])
-        z *= 1.0 / tau
-        return Trajectory._trusted(t, y.T, z.T, ydd.T, self._junction_times(tau))
+    def __repr__(self) -> str:
+        """Kind, shape, duration and segments; not the arrays."""
+        return (
+            f"Primitive(kind={self.kind!r}, n_dims={self.n_dims}, n_kernels={self.n_kernels}, "
+            f"n_segments={self.n_segments}, duration={self.duration:.6g} s, dt={self.dt:.6g} s, "
+            f"names={self.names!r})"
+        )

@@ -1,18 +1,16 @@
 """Goal functions (Eqs. 3, 7, 20) and gates (Eqs. 4, 8): open-loop functions of time.
 
 Every function here is written in terms of ``t / tau``, so ``tau`` is an exact
-temporal scaling of the whole system.
+temporal scaling of the whole system. These are the only places the equations are
+written; rollout, :class:`~dmpjoin.Stepper`, learning and joining all call them.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy.special import expit
+from numpy.typing import ArrayLike
 
 from ._validation import FloatArray
-
-#: expit(z) rounds to exactly 1 for z above this (exp(-40) ~ 4e-18 < half an ulp of 1).
-GATE_SATURATION = 40.0
 
 __all__ = ["delayed_goal", "exponential_decay", "piecewise_linear_goal", "sigmoid_gate"]
 
@@ -28,7 +26,7 @@ def piecewise_linear_goal(
 
     Segment j ramps from ``s_j`` to ``g_j`` over ``[O_j, O_j + T_j]`` (``O_j`` the sum
     of the earlier durations, times ``tau``); after the last segment ``r`` holds ``g_m``.
-    Following READING-NOTES, the ramp reaches ``g_j`` at the segment's last sample
+    As docs/paper-notes.md reads Eq. 7, the ramp reaches ``g_j`` at the segment's last sample
     (``T_j`` is the time of the last sample, the paper's ``T - Delta_t``).
 
     Parameters
@@ -61,43 +59,32 @@ def piecewise_linear_goal(
 
 
 def sigmoid_gate(
-    t: FloatArray,
-    duration: float,
-    steepness: float,
-    tau: float = 1.0,
-    *,
-    sorted_times: bool = False,
+    t: FloatArray, duration: ArrayLike, steepness: ArrayLike, tau: float = 1.0
 ) -> FloatArray:
     """Sigmoidal decay ``v(t) = 1 / (1 + exp(alpha_v^s (t / tau - T)))`` (Eq. 8).
 
     Eq. 8 is garbled in the text; this is the logistic function centred at ``tau T``
-    (READING-NOTES): ``v(0) ~ 1``, ``v(tau T) = 0.5``, ``v -> 0`` after.
+    (docs/paper-notes.md): ``v(0) ~ 1``, ``v(tau T) = 0.5``, ``v -> 0`` after.
 
     Parameters
     ----------
     t : array of shape (n_steps,)
-    duration : float
-        T in seconds (at tau = 1).
-    steepness : float
+    duration : float or array of shape (n_steps,)
+        T in seconds (at tau = 1); an array gives each sample its own (joining's refit).
+    steepness : float or array of shape (n_steps,)
         ``alpha_v^s`` per second.
     tau : float, default=1.0
-    sorted_times : bool, default=False
-        ``t`` is non-decreasing: the samples more than ``GATE_SATURATION / steepness``
-        before ``tau T``, where v is 1 to the last bit, are set without evaluating it.
 
     Returns
     -------
     array of shape (n_steps,)
     """
-    start = 0
-    if sorted_times:
-        start = int(t.searchsorted(tau * (duration - GATE_SATURATION / steepness)))
-    gate = np.ones(t.shape[0])
-    z = t[start:] / tau
-    z -= duration
-    z *= -steepness
-    expit(z, out=gate[start:])
-    return gate
+    z = np.asarray(t, dtype=np.float64) / tau
+    z = np.asarray(np.multiply(np.subtract(z, duration), steepness))
+    np.minimum(z, 700.0, out=z)  # exp(700) is finite; v is 0 to double precision there
+    np.exp(z, out=z)
+    z += 1.0
+    return np.asarray(np.reciprocal(z, out=z))
 
 
 def exponential_decay(t: FloatArray, alpha_v: float, tau: float = 1.0) -> FloatArray:

@@ -1,0 +1,138 @@
+"""The one recurrence engine: ``x[k+1] = Phi x[k] + G0 u[k] + G1 u[k+1]`` for many rows.
+
+Rollout (a row per dimension), learning (a row per kernel's response) and joining all
+run the transformation system (Eqs. 1–2) through :func:`run_recurrence`. It is plain
+numpy, with no Python loop over samples: the samples are cut into blocks of ``BLOCK``;
+inside a block the state is a matrix product of the block's inputs (the response
+matrix below) plus the free response to the block's first state; the first states
+of all blocks follow from a prefix scan over the blocks, ``log2(n_blocks)`` vectorised
+steps. The plain loop it must agree with is ``tests/reference.py``'s ``recurrence``.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from ._validation import FloatArray
+from .dynamics import Discretisation
+
+__all__ = ["BLOCK", "run_recurrence"]
+
+#: Samples per block (see docs/concepts.md for how it was chosen).
+BLOCK = 16
+
+
+class _BlockOperators:
+    """The matrices that advance the recurrence a block of ``length`` samples at a time.
+
+    A block's row ``a = (u[0], ..., u[length - 1], s)`` holds its inputs and the state
+    ``s`` at its first sample. Then ``x[j] = Phi^j s + sum_m R[j, m] u[m]`` for y (0)
+    and z (1) is ``a @ outputs[component]``, and the next block starts at
+    ``Phi^length s + a @ to_next + G1 u_next``; only ``s`` is unknown, found by the
+    scan of :func:`run_recurrence`.
+    """
+
+    def __init__(self, disc: Discretisation, length: int) -> None:
+        powers = _powers(disc.phi, length + 1)  # Phi^0 .. Phi^length, (length + 1, 2, 2)
+        through_g0 = powers @ disc.g0  # Phi^d G0, (length + 1, 2)
+        through_g1 = powers @ disc.g1
+        # coefficient of u[m] in x[j]: Phi^(j-1-m) G0 (m < j) + Phi^(j-m) G1 (0 < m <= j)
+        j, m = np.meshgrid(np.arange(length + 1), np.arange(length), indexing="ij")
+        lag = j - m
+        full = np.where((lag >= 1)[..., None], through_g0[np.maximum(lag - 1, 0)], 0.0)
+        full += np.where(((m >= 1) & (lag >= 0))[..., None], through_g1[np.maximum(lag, 0)], 0.0)
+        #: (2, length + 2, length): rows of ``a`` to y (0) and z (1) at every sample
+        self.outputs = np.empty((2, length + 2, length))
+        self.outputs[:, :length] = full[:length].transpose(2, 1, 0)
+        self.outputs[:, length:] = powers[:length].transpose(1, 2, 0)
+        #: (length + 2, 2): the inputs' share of the next block's first state
+        self.to_next = np.zeros((length + 2, 2))
+        self.to_next[:length] = full[length]
+        self.g1 = disc.g1
+        self.step = powers[length]
+        self.length = length
+
+    @functools.cache  # noqa: B019 - an explicit memo of an immutable value's powers
+    def carry(self, distance: int) -> FloatArray:
+        """``(Phi^length)^distance`` transposed, for the scan over blocks."""
+        return np.ascontiguousarray(np.linalg.matrix_power(self.step, distance).T)
+
+
+def _powers(phi: FloatArray, count: int) -> FloatArray:
+    """``Phi^0 .. Phi^(count - 1)``, shape (count, 2, 2), by doubling."""
+    powers = np.empty((count, 2, 2))
+    powers[0] = np.eye(2)
+    filled = 1
+    while filled < count:
+        n = min(filled, count - filled)
+        powers[filled : filled + n] = powers[:n] @ np.linalg.matrix_power(phi, filled)
+        filled += n
+    return powers
+
+
+@functools.lru_cache(maxsize=64)
+def _operators(disc: Discretisation, length: int) -> _BlockOperators:
+    return _BlockOperators(disc, length)
+
+
+def run_recurrence(
+    disc: Discretisation,
+    y0: FloatArray,
+    z0: FloatArray,
+    u: FloatArray,
+    *,
+    velocity: bool = True,
+) -> tuple[FloatArray, FloatArray | None]:
+    """Run ``x[k+1] = Phi x[k] + G0 u[k] + G1 u[k+1]`` along every row at once.
+
+    Parameters
+    ----------
+    disc : Discretisation
+        ``Phi``, ``G0``, ``G1`` (:func:`dmpjoin.dynamics.discretise`).
+    y0, z0 : array of shape (n_rows,)
+        Initial position and scaled velocity ``z = tau * ydot`` of each row.
+    u : array of shape (n_rows, n_steps)
+        Input ``alpha_z beta_z r + f`` on the grid, a row per time series.
+    velocity : bool, default=True
+        False skips ``z`` (learning needs positions only) and returns None for it.
+
+    Returns
+    -------
+    y, z : arrays of shape (n_rows, n_steps)
+        ``y[:, 0] = y0``, ``z[:, 0] = z0``.
+
+    Notes
+    -----
+    Exact to rounding: the same linear map as the step-by-step loop, regrouped. The
+    scan's factors are powers of ``Phi^BLOCK``, which decay for a stable system.
+    """
+    n_rows, n_steps = u.shape
+    length = BLOCK
+    ops = _operators(disc, length)
+    n_blocks = -(-n_steps // length)
+    full = n_steps // length
+    # a row per block and time series, blocks first: the block's inputs, then its first
+    # state (zero inputs past the end never reach an earlier sample)
+    rows = np.zeros((n_blocks, n_rows, length + 2))
+    rows[:full, :, :length] = u[:, : full * length].reshape(n_rows, full, length).transpose(1, 0, 2)
+    if full < n_blocks:
+        rows[full, :, : n_steps - full * length] = u[:, full * length :]
+    flat = rows.reshape(n_blocks * n_rows, length + 2)
+    # block b's own inputs, and the next block's first, carry into block b + 1's first state
+    starts = np.empty((n_blocks, n_rows, 2))
+    starts[0, :, 0], starts[0, :, 1] = y0, z0
+    if n_blocks > 1:
+        carried = (flat[:-n_rows] @ ops.to_next).reshape(n_blocks - 1, n_rows, 2)
+        np.add(carried, rows[1:, :, :1] * ops.g1, out=starts[1:])
+    distance = 1
+    while distance < n_blocks:  # prefix scan over blocks: s_b += (Phi^length)^d s_(b-d)
+        starts[distance:] += starts[:-distance] @ ops.carry(distance)
+        distance *= 2
+    rows[:, :, length:] = starts
+    outputs: list[FloatArray | None] = []
+    for component in (0, 1) if velocity else (0,):
+        x = (flat @ ops.outputs[component]).reshape(n_blocks, n_rows, length)
+        outputs.append(x.transpose(1, 0, 2).reshape(n_rows, n_blocks * length)[:, :n_steps])
+    return outputs[0], (outputs[1] if velocity else None)  # type: ignore[return-value]
