@@ -337,3 +337,50 @@ def test_trajectory_validates_shapes() -> None:
         Trajectory(t, t, t, t).concatenate(
             Trajectory(t, np.zeros((5, 2)), np.zeros((5, 2)), np.zeros((5, 2)))
         )
+
+
+# ---------------------------------------------------------------------------- against the reference
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+import reference  # noqa: E402
+from strategies import modified_primitive, scale, seeds  # noqa: E402
+
+
+@settings(max_examples=20, deadline=None)
+@given(
+    seed=seeds,
+    m=st.integers(min_value=1, max_value=6),
+    n=st.integers(min_value=2, max_value=20),
+    dims=st.integers(min_value=1, max_value=3),
+)
+def test_join_equals_eqs_15_to_20(seed, m, n, dims) -> None:
+    rng = np.random.default_rng(seed)
+    parts = [modified_primitive(seed + j, n, dims, float(rng.uniform(0.3, 1.5))) for j in range(m)]
+    joined = join(parts, weights="concatenate")
+    centres, widths = reference.joined_kernels(parts)
+    starts, goals = reference.joined_segments(parts)
+    np.testing.assert_allclose(joined.centres, centres, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(joined.widths, widths, rtol=1e-12)
+    np.testing.assert_allclose(joined.segment_starts, starts, atol=1e-12)
+    np.testing.assert_allclose(joined.segment_goals, goals, atol=1e-12)
+    np.testing.assert_array_equal(joined.weights, np.concatenate([p.weights for p in parts]))
+    # the joined primitive's rollout is Eqs. 1-2 with that goal function and forcing
+    trajectory = joined.rollout(extra_time=0.1)
+    y, _, _ = reference.rollout(
+        joined, trajectory.t, 1.0, joined.config.tau * joined.start_velocity
+    )
+    size = max(scale(p) for p in parts) * m
+    np.testing.assert_allclose(trajectory.y, y, rtol=0, atol=1e-8 * size)
+    # the refit restores each part's own forcing (least squares on the joined basis)
+    refit = join(parts)
+    t = np.linspace(0.0, refit.base_duration, round(refit.base_duration / refit.dt) + 1)
+    own = reference.own_forcing(parts, t)
+    basis = refit.basis(t)
+    # dense normal equations with the refit's relative ridge (1e-10 of the mean diagonal)
+    normal = basis.T @ basis
+    normal[np.diag_indices_from(normal)] += 1e-10 * np.mean(np.diag(normal))
+    best = np.linalg.solve(normal, basis.T @ own)
+    np.testing.assert_allclose(
+        basis @ refit.weights, basis @ best, rtol=0, atol=1e-6 * np.abs(own).max()
+    )

@@ -229,3 +229,49 @@ def test_kernel_sums_in_any_order_equal_the_matrix_product() -> None:
     np.testing.assert_allclose(
         kernel_matrix(x, centres, widths), dense_reference(x, centres, widths), atol=1e-9
     )
+
+
+# ---------------------------------------------------------------------------- against the reference
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+import reference  # noqa: E402
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    m=st.integers(1, 6),
+    n_samples=st.integers(1, 400),
+    ratio=st.floats(0.5, 3.0),
+)
+def test_evaluator_equals_the_dense_reference(seed, m, n_samples, ratio) -> None:
+    # the layouts primitives have: m joined parts of evenly spaced kernels (Eqs. 15-18)
+    rng = np.random.default_rng(seed)
+    counts = rng.integers(2, 20, m)
+    durations = rng.uniform(0.5, 1.0, m)
+    offsets, total = np.cumsum(durations) - durations, durations.sum()
+    centres = np.concatenate(
+        [
+            (o + modified_centres(n) * d) / total
+            for n, o, d in zip(counts, offsets, durations, strict=True)
+        ]
+    )
+    sigmas = np.concatenate(
+        [np.full(n, ratio / (n - 1) * d / total) for n, d in zip(counts, durations, strict=True)]
+    )
+    x = np.sort(rng.uniform(0.0, 1.0, n_samples))
+    weights = rng.normal(size=(centres.shape[0], 2))
+    dense = reference.normalised_kernels(x, centres, sigmas)
+    # the band leaves out kernels beyond BAND widths and the neighbouring centres: relative
+    # to the nearest kernel they are below exp(-BAND^2 / 2 + gap^2 / (8 sigma^2)); widths
+    # differ by at most 2 * 19 across a junction
+    worst = max(truncation_bound(int(n), ratio / (n - 1)) for n in counts)
+    tolerance = centres.shape[0] * worst * 40
+    np.testing.assert_allclose(kernel_matrix(x, centres, sigmas), dense, rtol=0, atol=tolerance)
+    np.testing.assert_allclose(
+        kernels.kernel_sums(x, centres, sigmas, weights),
+        dense @ weights,
+        rtol=0,
+        atol=3 * tolerance,
+    )

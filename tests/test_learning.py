@@ -371,3 +371,42 @@ def test_velocity_weight_trades_a_little_position_for_velocity() -> None:
 def test_velocity_weight_must_be_non_negative(demo: Demonstration) -> None:
     with pytest.raises(InvalidParameterError, match="velocity_weight"):
         fit(demo, velocity_weight=-1.0)
+
+
+# ---------------------------------------------------------------------------- against the reference
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+import reference  # noqa: E402
+from dmpjoin.learning import design_matrix  # noqa: E402
+from strategies import integrators, seeds  # noqa: E402
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=seeds,
+    n=st.integers(min_value=1, max_value=30),
+    dims=st.integers(min_value=1, max_value=3),
+    n_samples=st.integers(min_value=5, max_value=300),
+    tau=st.floats(min_value=0.5, max_value=2.0),
+    integrator=integrators,
+)
+def test_design_matrix_equals_the_reference(seed, n, dims, n_samples, tau, integrator) -> None:
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, rng.uniform(0.3, 2.0), n_samples)
+    demo = Demonstration(t, np.cumsum(rng.normal(size=(n_samples, dims)), axis=0))
+    config = ModifiedDMP(n_kernels=n, tau=tau, integrator=integrator)
+    if integrator == "euler" and demo.dt >= 0.9 * 0.08 * tau:
+        config = ModifiedDMP(n_kernels=n, tau=tau)
+    system = design_matrix(demo, config)
+    expected = reference.design_matrix(system.template, t - t[0])
+    # a kernel's response is at most its forcing's static response 1 / (alpha_z beta_z)
+    cfg = system.template.config
+    size = 1.0 / (cfg.alpha_z * cfg.effective_beta_z)
+    np.testing.assert_allclose(system.gain_matrix, expected, rtol=0, atol=1e-8 * size)
+    # and the fitted weights minimise the residual through that matrix (lstsq)
+    primitive = fit(demo, config)
+    rollout = primitive.rollout()
+    np.testing.assert_allclose(
+        rollout.y, system.positions(primitive.weights), atol=1e-7 * (1 + np.abs(demo.y).max())
+    )

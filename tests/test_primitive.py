@@ -81,3 +81,69 @@ def test_old_files_with_resolved_parameters_still_load(demo: Demonstration, tmp_
     assert loaded.config.beta_z == 6.25 and loaded.config.sigma == 0.05
     np.testing.assert_allclose(loaded.rollout().y, primitive.rollout().y, rtol=0, atol=1e-12)
     assert load(path) == primitive
+
+
+# ---------------------------------------------------------------------------- rollout vs reference
+from hypothesis import strategies as hst  # noqa: E402
+
+import reference  # noqa: E402
+from strategies import (  # noqa: E402
+    durations,
+    integrators,
+    modified_primitive,
+    n_dims,
+    n_kernels,
+    original_primitive,
+    scale,
+    seeds,
+    taus,
+)
+
+
+def _check_rollout(p, tau, integrator, moved, seed) -> None:
+    rng = np.random.default_rng(seed + 1)
+    start = rng.normal(size=p.n_dims) if moved else None
+    goal = rng.normal(size=p.n_dims) if moved else None
+    trajectory = p.rollout(tau=tau, start=start, goal=goal, extra_time=0.1, integrator=integrator)
+    z0 = p.config.tau * p.start_velocity
+    y, yd, ydd = reference.rollout(p, trajectory.t, tau, z0, start, goal, integrator)
+    # the kernels' band leaves out < 1e-9 of the forcing; the rest is rounding
+    size = scale(p)
+    np.testing.assert_allclose(trajectory.y, y, rtol=0, atol=1e-8 * size)
+    np.testing.assert_allclose(trajectory.yd, yd, rtol=0, atol=1e-8 * size * p.config.alpha_z / tau)
+    np.testing.assert_allclose(
+        trajectory.ydd, ydd, rtol=0, atol=1e-8 * size * (p.config.alpha_z / tau) ** 2
+    )
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=seeds,
+    n=n_kernels,
+    dims=n_dims,
+    duration=durations,
+    tau=taus,
+    integrator=integrators,
+    moved=hst.booleans(),
+    sigma_ratio=hst.sampled_from([1.0, 0.05, 3.0]),
+)
+def test_modified_rollout_equals_the_reference(
+    seed, n, dims, duration, tau, integrator, moved, sigma_ratio
+) -> None:
+    p = modified_primitive(seed, n, dims, duration, sigma_ratio)
+    _check_rollout(p, tau, integrator, moved, seed)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=seeds, n=n_kernels, dims=n_dims, duration=durations, tau=taus, moved=hst.booleans())
+def test_original_rollout_equals_the_reference(seed, n, dims, duration, tau, moved) -> None:
+    p = original_primitive(seed, n, dims, duration)
+    _check_rollout(p, tau, "exact", moved, seed)
+
+
+def test_repr_is_short(demo: Demonstration) -> None:
+    primitive = fit(demo, ModifiedDMP(n_kernels=20))
+    text = repr(primitive)
+    assert text.startswith("Primitive(kind='modified', n_dims=2, n_kernels=20, n_segments=1")
+    assert "duration=1 s" in text and len(text) < 200
+    assert "array" not in repr(primitive.rollout()) and "array" not in repr(demo)

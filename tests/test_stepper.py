@@ -200,3 +200,69 @@ def test_stepper_state_is_a_copy(modified: Primitive) -> None:
     y = stepper.y
     y += 100.0
     np.testing.assert_array_equal(stepper.y, modified.start)
+
+
+# ---------------------------------------------------------------------------- against the reference
+from hypothesis import given, settings  # noqa: E402
+
+import reference  # noqa: E402
+from strategies import durations, modified_primitive, n_dims, n_kernels, scale, seeds, taus  # noqa: E402
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=seeds, n=n_kernels, dims=n_dims, duration=durations, tau=taus)
+def test_stepper_equals_the_reference_rollout(seed, n, dims, duration, tau) -> None:
+    p = modified_primitive(seed, n, dims, duration)
+    dt = p.dt
+    stepper = Stepper(p, dt=dt, tau=tau)
+    n_steps = int(tau * duration / dt) + 40  # past the end, across chunk boundaries
+    ys = [stepper.y]
+    for _ in range(n_steps - 1):
+        assert stepper.step() is None
+        ys.append(stepper.y)
+    t = np.arange(n_steps) * dt
+    y, _, _ = reference.rollout(p, t, tau, p.config.tau * p.start_velocity)
+    np.testing.assert_allclose(np.array(ys), y, rtol=0, atol=1e-8 * scale(p))
+    assert stepper.status == "finished" and stepper.t_bound == pytest.approx(tau * duration)
+
+
+def test_oderesolver_interface(modified: Primitive) -> None:
+    stepper = Stepper(modified)
+    assert stepper.status == "running" and stepper.t == 0.0
+    assert stepper.t_bound == pytest.approx(modified.duration) == stepper.end_time
+    assert stepper.step_size == modified.dt
+    assert stepper.step() is None and stepper.t == pytest.approx(modified.dt)
+
+
+def test_a_state_that_overflows_fails_with_a_message(modified: Primitive) -> None:
+    stepper = Stepper(modified)
+    stepper.y = np.full(modified.n_dims, 1e308)
+    message = None
+    with np.errstate(over="ignore", invalid="ignore"):
+        for _ in range(10):
+            message = stepper.step()
+            if message is not None:
+                break
+    assert stepper.status == "failed"
+    assert message is not None and "no longer finite" in message
+    t_failed = stepper.t
+    assert stepper.step() == message and stepper.t == t_failed  # failed: nothing moves
+    assert np.all(np.isfinite(stepper.y))
+
+
+@pytest.mark.parametrize("kind", ["modified", "original"])
+def test_goal_change_at_the_start_equals_a_moved_rollout(kind: str, modified, original) -> None:
+    p = modified if kind == "modified" else original
+    new_goal = p.goal + 0.3
+    stepper = Stepper(p)
+    stepper.set_goal(new_goal)
+    assert stepper.goal == pytest.approx(new_goal)
+    ys = [stepper.y]
+    while stepper.status != "finished":
+        stepper.step()
+        ys.append(stepper.y)
+    if kind == "modified":  # a ramp over the whole movement: exactly Eq. 7 with the new goal
+        expected = p.rollout(goal=new_goal).y
+        np.testing.assert_allclose(np.array(ys)[: expected.shape[0]], expected, atol=1e-9)
+    else:
+        assert np.all(np.isfinite(ys))

@@ -77,6 +77,13 @@ class Demonstration:
 
     __hash__ = None  # type: ignore[assignment]
 
+    def __repr__(self) -> str:
+        """Shape, duration and names; not the arrays."""
+        return (
+            f"Demonstration(n_samples={self.t.shape[0]}, n_dims={self.y.shape[1]}, "
+            f"duration={float(self.t[-1] - self.t[0]):.6g} s, names={self.names!r})"
+        )
+
     def __post_init__(self) -> None:
         t = as_float_array(self.t, "t")
         y = as_float_array(self.y, "y")

@@ -127,8 +127,9 @@ def run_recurrence(
         carried = (flat[:-n_rows] @ ops.to_next).reshape(n_blocks - 1, n_rows, 2)
         np.add(carried, rows[1:, :, :1] * ops.g1, out=starts[1:])
     distance = 1
+    flat_starts = starts.reshape(n_blocks * n_rows, 2)
     while distance < n_blocks:  # prefix scan over blocks: s_b += (Phi^length)^d s_(b-d)
-        starts[distance:] += starts[:-distance] @ ops.carry(distance)
+        flat_starts[distance * n_rows :] += flat_starts[: -distance * n_rows] @ ops.carry(distance)
         distance *= 2
     rows[:, :, length:] = starts
     outputs: list[FloatArray | None] = []

@@ -27,6 +27,7 @@ __all__ = [
     "band_edges",
     "default_sigma",
     "kernel_matrix",
+    "kernel_rows",
     "kernel_sums",
     "modified_centres",
     "normalised_kernels",
@@ -113,7 +114,9 @@ def band_edges(centres: FloatArray, sigmas: FloatArray) -> tuple[FloatArray, Flo
 
     The band is ``BAND`` widths about the centre, and at least up to the neighbouring
     centres; the first kernel's reaches every point before it, the last one's every point
-    after, so every point lies in some band. ``centres`` must be non-decreasing.
+    after, so every point lies in some band. ``centres`` must be non-decreasing. Outside
+    the centres' span this is the dense answer when the end kernels are the widest there
+    (equal widths, and the modified DMP's normalised time never leaves the span).
     """
     reach = BAND * sigmas
     gaps = np.diff(centres)
@@ -288,11 +291,16 @@ def kernel_sums(
     return out
 
 
-def kernel_matrix(x: FloatArray, centres: FloatArray, sigmas: FloatArray) -> FloatArray:
-    """The normalised kernels on ``x`` in any order, dense: shape (n_samples, n_kernels)."""
+def kernel_rows(x: FloatArray, centres: FloatArray, sigmas: FloatArray) -> FloatArray:
+    """The normalised kernels on ``x`` in any order, a row per kernel: (n_kernels, n_samples)."""
     order = _sorting(x)
     if order is None:
-        return normalised_kernels(x, centres, sigmas).dense().T
-    out = np.empty((x.shape[0], centres.shape[0]))
-    out[order] = normalised_kernels(x[order], centres, sigmas).dense().T
+        return normalised_kernels(x, centres, sigmas).dense()
+    out = np.empty((centres.shape[0], x.shape[0]))
+    out[:, order] = normalised_kernels(x[order], centres, sigmas).dense()
     return out
+
+
+def kernel_matrix(x: FloatArray, centres: FloatArray, sigmas: FloatArray) -> FloatArray:
+    """The normalised kernels on ``x`` in any order, dense: shape (n_samples, n_kernels)."""
+    return np.ascontiguousarray(kernel_rows(x, centres, sigmas).T)

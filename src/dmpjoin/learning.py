@@ -217,9 +217,8 @@ class LinearResponse:
         # one pass of the recurrence for the free response (first n_dims rows) and every
         # kernel's response, a row each
         r = template.goal_function(t)
-        u = np.concatenate(
-            [dynamics.system_input(r, np.zeros_like(r), cfg.alpha_z, beta_z).T, template.basis(t).T]
-        )
+        free_input = dynamics.system_input(r, np.zeros_like(r), cfg.alpha_z, beta_z)
+        u = np.concatenate([free_input.T, template.basis(t).T])
         k = template.n_kernels
         y0 = np.concatenate([template.start, np.zeros(k)])
         z0 = np.concatenate([cfg.tau * template.start_velocity, np.zeros(k)])

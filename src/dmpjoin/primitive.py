@@ -448,7 +448,11 @@ class Primitive:
         The forcing term is ``alpha_w * basis @ weights`` (Eqs. 5, 9).
         """
         times = np.asarray(t, dtype=float).reshape(-1)
-        return self.kernel_matrix(times, tau) * self.gate(times, tau)[:, None]
+        tau = self.config.tau if tau is None else tau
+        x, centres, sigmas = self._kernel_axis(times, tau)
+        rows = kernels.kernel_rows(x, centres, sigmas)  # (n_kernels, n_steps)
+        rows *= self.gate(times, tau)
+        return rows[::-1].T if isinstance(self.config, OriginalDMP) else rows.T
 
     def forcing(
         self, t: ArrayLike, tau: float | None = None, alpha_w: float | None = None

@@ -26,8 +26,8 @@ def piecewise_linear_goal(
 
     Segment j ramps from ``s_j`` to ``g_j`` over ``[O_j, O_j + T_j]`` (``O_j`` the sum
     of the earlier durations, times ``tau``); after the last segment ``r`` holds ``g_m``.
-    As docs/paper-notes.md reads Eq. 7, the ramp reaches ``g_j`` at the segment's last sample
-    (``T_j`` is the time of the last sample, the paper's ``T - Delta_t``).
+    As docs/paper-notes.md reads Eq. 7, the ramp reaches ``g_j`` at the segment's last
+    sample (``T_j`` is the time of the last sample, the paper's ``T - Delta_t``).
 
     Parameters
     ----------
@@ -43,16 +43,13 @@ def piecewise_linear_goal(
     -------
     array of shape (n_steps, n_dims)
     """
-    s = t / tau
-    if segment_durations.shape[0] == 1:
-        fraction = np.clip(s / segment_durations[0], 0.0, 1.0)[:, None]
-        return np.asarray(segment_starts[0] + fraction * (segment_goals[0] - segment_starts[0]))
+    s = np.asarray(t, dtype=np.float64) / tau
     ends = np.cumsum(segment_durations)
-    j = np.searchsorted(ends, s, side="left")
-    np.minimum(j, len(ends) - 1, out=j)
+    j = np.searchsorted(ends[:-1], s, side="left")  # the segment of each sample
     fraction = s - np.take(ends - segment_durations, j)
     fraction /= np.take(segment_durations, j)
-    np.clip(fraction, 0.0, 1.0, out=fraction)
+    np.maximum(fraction, 0.0, out=fraction)
+    np.minimum(fraction, 1.0, out=fraction)
     r = np.take(segment_starts, j, axis=0)
     r += fraction[:, None] * np.take(segment_goals - segment_starts, j, axis=0)
     return np.asarray(r)

@@ -49,6 +49,14 @@ class Trajectory:
 
     __hash__ = None  # type: ignore[assignment]
 
+    def __repr__(self) -> str:
+        """Shape, time span and junctions; not the arrays."""
+        span = f"{float(self.t[0]):.6g}..{float(self.t[-1]):.6g} s" if self.t.shape[0] else "empty"
+        return (
+            f"Trajectory(n_steps={self.t.shape[0]}, n_dims={self.y.shape[1]}, t={span}, "
+            f"n_junctions={self.junction_times.shape[0]})"
+        )
+
     def __post_init__(self) -> None:
         t = _owned(self.t).reshape(-1)
         arrays = {}

@@ -1,0 +1,53 @@
+"""The recurrence engine against the plain loop of tests/reference.py."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import reference
+from dmpjoin.dynamics import discretise
+from dmpjoin.engine import BLOCK, run_recurrence
+from strategies import integrators, seeds, taus
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    seed=seeds,
+    n_rows=st.integers(min_value=1, max_value=7),
+    n_steps=st.integers(min_value=1, max_value=5 * BLOCK + 3),
+    dt=st.floats(min_value=1e-4, max_value=0.05),
+    tau=taus,
+    integrator=integrators,
+)
+def test_engine_equals_the_loop(seed, n_rows, n_steps, dt, tau, integrator) -> None:
+    rng = np.random.default_rng(seed)
+    alpha_z = 25.0
+    if integrator == "euler":  # stay inside Euler's stability bound
+        dt = min(dt, 0.5 * 0.08 * tau)
+    disc = discretise(alpha_z, alpha_z / 4, tau, dt, integrator)
+    u = rng.normal(scale=100.0, size=(n_rows, n_steps))
+    y0, z0 = rng.normal(size=n_rows), rng.normal(size=n_rows)
+    y, z = run_recurrence(disc, y0, z0, u)
+    step = reference.discretise(alpha_z, alpha_z / 4, tau, dt, integrator)
+    y_ref, z_ref = reference.recurrence(step, y0, z0, u.T)
+    # rounding of a stable linear map: a few ulps of the state's size per step
+    size = 1.0 + np.abs(y_ref).max() + np.abs(z_ref).max()
+    tolerance = 64 * np.finfo(float).eps * size * max(1, n_steps) ** 0.5
+    np.testing.assert_allclose(y, y_ref.T, rtol=0, atol=tolerance)
+    np.testing.assert_allclose(z, z_ref.T, rtol=0, atol=tolerance)
+    y_only, none = run_recurrence(disc, y0, z0, u, velocity=False)
+    assert none is None
+    np.testing.assert_array_equal(y_only, y)
+
+
+def test_discretisation_matches_scipy_expm() -> None:
+    for tau, dt in [(1.0, 0.001), (0.5, 0.03), (2.0, 1.0), (1.0, 50.0)]:
+        ours = discretise(25.0, 6.25, tau, dt)
+        ref = reference.discretise(25.0, 6.25, tau, dt, "exact")
+        np.testing.assert_allclose(ours.phi, ref.phi, rtol=1e-13, atol=1e-15)
+        # G0 = Gamma_a - Gamma_b cancels at huge steps: compare to the size of the terms
+        size = float(np.abs(ref.g0).max() + np.abs(ref.g1).max())
+        np.testing.assert_allclose(ours.g0, ref.g0, rtol=0, atol=1e-12 * size)
+        np.testing.assert_allclose(ours.g1, ref.g1, rtol=0, atol=1e-12 * size)
