@@ -168,72 +168,82 @@ def _refit_weights(items: list[Primitive], joined: Primitive) -> FloatArray:
     rhs = np.zeros((n_kernels, joined.n_dims))
     # upper banded storage of the symmetric normal matrix: banded[u + i - j, j] = N[i, j]
     banded = np.zeros((bandwidth + 1, n_kernels))
-    t_all = np.linspace(0.0, total, n_steps)
-    for c0 in range(0, n_steps, kernels.CHUNK):  # chunks: no temporary as long as the whole
-        t = t_all[c0 : c0 + kernels.CHUNK]
-        target = _own_forcing(items, t)
-        _accumulate_normal_equations(joined, t, target, bandwidth, banded, rhs)
+    t = np.linspace(0.0, total, n_steps)
+    x = np.minimum(t / total, 1.0)
+    gate = joined.gate(t, 1.0)
+    own = _OwnForcing(items)
+    for rows, near in kernels.chunks(x, joined.centres, joined.widths):
+        tiles = kernels.normalised_kernels(x[rows], joined.centres[near], joined.widths[near])
+        _accumulate_normal_equations(
+            tiles, near.start, gate[rows], own(t[rows]), bandwidth, banded, rhs
+        )
     banded[bandwidth] += REFIT_RIDGE * float(banded[bandwidth].mean())
     return np.asarray(linalg.solveh_banded(banded, rhs)).reshape(joined.weights.shape)
 
 
-def _own_forcing(items: list[Primitive], t: FloatArray) -> FloatArray:
-    """Each part's own forcing at the joined times ``t`` (the refit's target), (n, n_dims).
+class _OwnForcing:
+    """Each part's own forcing at joined times (the refit's target), (n, n_dims).
 
     Part j's kernels sit on their own copy of normalised time, ``j * gap + t_local / T_j``,
     far enough apart that parts never meet: each is normalised alone, and all are
     evaluated together.
     """
-    durations = np.array([p.base_duration for p in items])
-    ends = np.cumsum(durations)
-    n_per = np.array([p.n_kernels for p in items])
-    own_widths = np.concatenate([p.widths for p in items])
-    gap = 2.0 + 2.0 * kernels.BAND * float(own_widths.max())
-    centres = np.repeat(np.arange(len(items)) * gap, n_per) + np.concatenate(
-        [p.centres for p in items]
-    )
-    steepness = np.array([p.config.gate_steepness for p in items])  # type: ignore[union-attr]
-    alpha_w = np.array([p.config.alpha_w for p in items])  # type: ignore[union-attr]
-    weights = np.concatenate([p.weights for p in items])
-    part = np.clip(np.searchsorted(ends, t, side="right"), 0, ends.shape[0] - 1)
-    local_t = np.clip(t - (ends - durations)[part], 0.0, durations[part])
-    x = part * gap + local_t / durations[part]
-    gate = alpha_w[part] * systems.sigmoid_gate(local_t, durations[part], steepness[part])
-    return kernels.kernel_sums(x, centres, own_widths, weights) * gate[:, None]
+
+    def __init__(self, items: list[Primitive]) -> None:
+        self.durations = np.array([p.base_duration for p in items])
+        self.ends = np.cumsum(self.durations)
+        n_per = np.array([p.n_kernels for p in items])
+        self.widths = np.concatenate([p.widths for p in items])
+        self.gap = 2.0 + 2.0 * kernels.BAND * float(self.widths.max())
+        self.centres = np.repeat(np.arange(len(items)) * self.gap, n_per) + np.concatenate(
+            [p.centres for p in items]
+        )
+        self.steepness = np.array([p.config.gate_steepness for p in items])  # type: ignore[union-attr]
+        self.alpha_w = np.array([p.config.alpha_w for p in items])  # type: ignore[union-attr]
+        self.weights = np.concatenate([p.weights for p in items])
+
+    def __call__(self, t: FloatArray) -> FloatArray:
+        part = np.clip(np.searchsorted(self.ends, t, side="right"), 0, self.ends.shape[0] - 1)
+        duration = self.durations[part]
+        local_t = np.clip(t - (self.ends - self.durations)[part], 0.0, duration)
+        x = part * self.gap + local_t / duration
+        gate = self.alpha_w[part] * systems.sigmoid_gate(local_t, duration, self.steepness[part])
+        return kernels.kernel_sums(x, self.centres, self.widths, self.weights) * gate[:, None]
 
 
 def _accumulate_normal_equations(
-    joined: Primitive,
-    t: FloatArray,
+    tiles: kernels.Tiles,
+    offset: int,
+    gate: FloatArray,
     target: FloatArray,
     bandwidth: int,
     banded: FloatArray,
     rhs: FloatArray,
 ) -> None:
-    """Add the samples ``t`` of the joined basis to the banded normal equations, in place.
+    """Add a chunk of samples of the joined basis to the banded normal equations, in place.
 
-    ``banded`` (bandwidth + 1, n_kernels) is the upper banded storage of ``B^T B`` and
-    ``rhs`` (n_kernels, n_dims) ``B^T target``; each tile's dense Gram goes into the band
+    ``tiles`` are the chunk's kernels from kernel ``offset`` on; ``banded``
+    (bandwidth + 1, n_kernels) is the upper banded storage of ``B^T B`` and ``rhs``
+    (n_kernels, n_dims) ``B^T target``; each tile's dense Gram goes into the band
     diagonal by diagonal.
     """
-    x = np.minimum(t / joined.base_duration, 1.0)
-    tiles = kernels.normalised_kernels(x, joined.centres, joined.widths)
     basis = tiles.normalised()
-    basis *= tiles.tiled(joined.gate(t, 1.0))[:, None, :]  # padding samples weigh 0
-    n_kernels = joined.n_kernels
-    columns = tiles.columns
-    size = n_kernels + basis.shape[1]
+    basis *= tiles.tiled(gate)[:, None, :]  # padding samples weigh 0
+    columns = tiles.columns  # kernels offset .. offset + n_local - 1 (and padding past them)
+    n_local = tiles.n_kernels
+    size = n_local + basis.shape[1]
+    local = slice(offset, offset + n_local)
     products = np.matmul(basis, tiles.tiled_rows(target))  # (n_tiles, width, n_dims)
     for d in range(rhs.shape[1]):
-        rhs[:, d] += np.bincount(
+        rhs[local, d] += np.bincount(
             columns.ravel(), weights=products[:, :, d].ravel(), minlength=size
-        )[:n_kernels]
+        )[:n_local]
     gram = np.matmul(basis, basis.transpose(0, 2, 1))  # (n_tiles, width, width)
     for d in range(min(basis.shape[1], bandwidth + 1)):  # diagonal d: N[i, i + d]
         values = np.diagonal(gram, offset=d, axis1=1, axis2=2)
-        banded[bandwidth - d] += np.bincount(
+        banded[bandwidth - d, local] += np.bincount(
             columns[:, d:].ravel(), weights=values.ravel(), minlength=size
-        )[:n_kernels]
+        )[:n_local]
 
 
 def join_simple(

@@ -10,6 +10,7 @@ with samples times kernels.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import NamedTuple
 
 import numpy as np
@@ -25,6 +26,7 @@ __all__ = [
     "REFERENCE_OVERLAP",
     "Tiles",
     "band_edges",
+    "chunks",
     "default_sigma",
     "kernel_matrix",
     "kernel_rows",
@@ -273,19 +275,40 @@ def _sorting(x: FloatArray) -> IntArray | None:
     return np.argsort(x, kind="stable")
 
 
+def chunks(x: FloatArray, centres: FloatArray, sigmas: FloatArray) -> Iterator[tuple[slice, slice]]:
+    """Consecutive chunks of ``CHUNK`` sorted samples and the kernels their bands reach.
+
+    Yields ``(samples, kernels)`` slices: evaluating ``x[samples]`` with only
+    ``centres[kernels]`` gives the same tiles (up to the kernel offset), so the work per
+    chunk does not grow with the total number of kernels.
+    """
+    left, right = band_edges(centres, sigmas)
+    ends_by = np.maximum.accumulate(right)
+    begins_by = np.minimum.accumulate(left[::-1])[::-1]
+    starts = x[::CHUNK]
+    lasts = x[CHUNK - 1 :: CHUNK]
+    if lasts.shape[0] < starts.shape[0]:
+        lasts = np.append(lasts, x[-1])
+    lows = np.maximum(np.searchsorted(ends_by, starts, side="left") - 1, 0)
+    highs = np.searchsorted(begins_by, lasts, side="right") + 1
+    for i, (low, high) in enumerate(zip(lows.tolist(), highs.tolist(), strict=True)):
+        yield slice(i * CHUNK, (i + 1) * CHUNK), slice(low, high)
+
+
 def kernel_sums(
     x: FloatArray, centres: FloatArray, sigmas: FloatArray, weights: FloatArray
 ) -> FloatArray:
     """``sum_i psi_i(x) w_i / sum_j psi_j(x)``, shape (n_samples, n_dims) (Eqs. 5, 9).
 
-    :func:`normalised_kernels` on ``x`` in any order, in chunks of ``CHUNK`` samples so
-    that no temporary is as long as a long sequence.
+    :func:`normalised_kernels` on ``x`` in any order, in :func:`chunks`, so that no
+    temporary is as long as a long sequence.
     """
     order = _sorting(x)
     xs = x if order is None else x[order]
     out = np.empty((x.shape[0], weights.shape[1]))
-    for a in range(0, x.shape[0], CHUNK):  # for a long x, a few tiles at a time
-        out[a : a + CHUNK] = normalised_kernels(xs[a : a + CHUNK], centres, sigmas).dot(weights)
+    for rows, near in chunks(xs, centres, sigmas):
+        tiles = normalised_kernels(xs[rows], centres[near], sigmas[near])
+        out[rows] = tiles.dot(weights[near])
     if order is not None:
         out[order] = out.copy()
     return out

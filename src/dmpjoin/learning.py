@@ -80,7 +80,7 @@ def fit(
     learning_rate : float, default=0.1
         Delta rule mu in its scale-free form
         ``Delta w_i = mu * alpha_z * beta_z * [gamma(k_i) - y(k_i)]``, ``k_i`` the sample
-        at kernel i's centre (READING-NOTES on Eq. 11): mu = 1 would cancel a static
+        at kernel i's centre (docs/paper-notes.md on Eq. 11): mu = 1 would cancel a static
         error in one iteration, so the paper's mu = 0.1 converges with any gains.
     n_iter : int, optional
         Delta rule iterations L; default 100 (modified) or 500 (original), the paper's.

@@ -603,13 +603,23 @@ class Primitive:
         disc = dynamics.discretise(
             cfg.alpha_z, beta_z, tau, float(t[1] - t[0]), integrator or cfg.integrator
         )
-        u = np.ascontiguousarray(self.system_input(t, tau, alpha_w).T)  # a row per dimension
-        y, z = engine.run_recurrence(disc, self.start, z0, u)
-        assert z is not None
-        ydd = dynamics.acceleration(u, y, z, cfg.alpha_z, beta_z, tau)
-        z *= 1.0 / tau
-        # made here and handed over read-only: time-first views of the rows, no copies
-        return Trajectory._trusted(t, y.T, z.T, ydd.T, self._junction_times(tau))
+        n_steps = t.shape[0]
+        y, yd, ydd = (np.empty((n_steps, self.n_dims)) for _ in range(3))
+        state = (self.start, z0)
+        a = 0
+        while True:  # chunks of samples sharing their end samples: temporaries stay small
+            b = min(n_steps, a + kernels.CHUNK + 1)
+            rows = slice(a, b)
+            u = np.ascontiguousarray(self.system_input(t[rows], tau, alpha_w).T)  # row per dim
+            y_rows, z_rows = engine.run_recurrence(disc, state[0], state[1], u)
+            assert z_rows is not None
+            ydd[rows] = dynamics.acceleration(u, y_rows, z_rows, cfg.alpha_z, beta_z, tau).T
+            y[rows], yd[rows] = y_rows.T, z_rows.T
+            if b == n_steps:
+                break
+            state, a = (y_rows[:, -1], z_rows[:, -1]), b - 1
+        yd *= 1.0 / tau
+        return Trajectory._trusted(t, y, yd, ydd, self._junction_times(tau))
 
     def _junction_times(self, tau: float) -> FloatArray:
         return np.asarray(tau * np.cumsum(self.segment_durations)[:-1])

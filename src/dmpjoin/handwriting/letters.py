@@ -14,7 +14,7 @@ final       (moving, rest)      the last letter of a run
 
 A moving end is what a letter *cut out of a word* looks like: it is already moving at
 its first sample and still moving at its last, and those boundary velocities are data
-for learning (READING-NOTES, last section); a rest end is where a stroke starts or stops.
+for learning (docs/paper-notes.md, "Initial state"); a rest end is where a stroke starts or stops.
 Glyphs that do not join (capitals, digits, punctuation) and the extra strokes (i and j
 dots, t and x crossings, second strokes of capitals) have the isolated form only.
 

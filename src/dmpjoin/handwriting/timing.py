@@ -21,7 +21,7 @@ writer would produce it:
    rounded up to whole samples by a tiny uniform slow-down); a stroke that stops rests
    ``hold`` seconds before the pen lifts. Boundary velocities are
    the exact velocities of the timed path: zero at a stop, the junction velocity at a
-   joining end (data, not zero: READING-NOTES, last section).
+   joining end (data, not zero: docs/paper-notes.md, "Initial state").
 
 Notes
 -----

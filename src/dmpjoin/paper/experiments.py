@@ -103,7 +103,7 @@ def fig1_signals(
         Rate of the delayed goal (Eq. 3), per sample.
     duration : float, default=75.0
         T in samples. The linear goal reaches g at ``T - Delta_t`` (Eq. 7, Delta_t one
-        sample, READING-NOTES); the sigmoid is centred at ``T`` (Eq. 8).
+        sample, docs/paper-notes.md); the sigmoid is centred at ``T`` (Eq. 8).
     alpha_v_e : float, default=0.1
         Exponential decay rate (Eq. 4), per sample.
     alpha_v_s : float, default=1.0

@@ -16,7 +16,7 @@ one continuous movement (Figs. 3, 4):
 sigma = 0.05, delta rule with mu = 0.1, L = 500 / 100, start at rest, weights
 concatenated as in Eq. 19). :func:`improved_methods` uses the project's best settings:
 exact least squares through the dynamics, 50 kernels, the demonstration's boundary
-velocities as data (READING-NOTES, last section) and the joined weights refitted so that
+velocities as data (docs/paper-notes.md, "Initial state") and the joined weights refitted so that
 each part keeps the forcing it learned. In simple joining, both settings hand the end
 velocity of one part over to the next.
 """
@@ -53,7 +53,7 @@ METHOD_KEYS = ("simple_steep", "simple_shallow", "overlap")
 SETTINGS = ("paper", "improved")
 
 #: alpha_v^e of the steep and shallow exponential decay, per sample (Section III-A;
-#: the text writes alpha_v^s, READING-NOTES: it means alpha_v^e).
+#: the text writes alpha_v^s, docs/paper-notes.md: it means alpha_v^e).
 STEEP_DECAY = 0.1
 SHALLOW_DECAY = 0.02
 #: Name, title and exponential decay rate (α_v^e) of each simple-joining method.
@@ -112,7 +112,7 @@ class JoinMethod:
     n_iter : int or None
         Delta-rule iterations L (None for least squares).
     learning_rate : float, default=0.1
-        Delta-rule mu (scale-free form, READING-NOTES on Eq. 11).
+        Delta-rule mu (scale-free form, docs/paper-notes.md on Eq. 11).
     error_lag : float or None, default=None
         Delta rule: seconds after a kernel's centre at which its error is read; None is
         :func:`dmpjoin.fit`'s default (the peak of the response to a push), 0 is Eq. 11
@@ -242,7 +242,7 @@ def paper_methods() -> tuple[JoinMethod, ...]:
     (Fig. 3 B), which a restart from rest would contradict, and with a restart the speed
     at the junction would be zero by construction, so claims 1 and 2 could not be told
     apart. alpha_z = 25, beta_z = alpha_z / 4 (not given
-    either, READING-NOTES). The delta rule (Eq. 11) is run in its scale-free form.
+    either, docs/paper-notes.md). The delta rule (Eq. 11) is run in its scale-free form.
     """
     simple = (
         JoinMethod(

@@ -15,7 +15,7 @@ from .methods import METHOD_KEYS, SETTINGS
 
 __all__ = ["CAPTIONS", "render_report", "write_report"]
 
-#: The paper's captions, verbatim from the text (slips kept; see READING-NOTES).
+#: The paper's captions, verbatim from the text (slips kept; see docs/paper-notes.md).
 CAPTIONS = {
     "fig1": (
         "Fig. 1. Modification of the original DMP system. A) Goal functions r and B) scaling "
@@ -366,7 +366,7 @@ def render_report(results: Mapping[str, Any], files: Mapping[str, str]) -> str:
         "(`dmpjoin.metrics.junction_deviation`); mean with a Student-t 95 % CI "
         "(`dmpjoin.metrics.summarize`).",
         "- **Not given by the paper:** α_z = 25/s, β_z = α_z/4; the sigmoid steepness of "
-        "Figs. 3–5 (100/s used); the delta rule is run in its scale-free form (READING-NOTES "
+        "Figs. 3–5 (100/s used); the delta rule is run in its scale-free form (docs/paper-notes.md "
         "on Eq. 11); per-sample rates are converted with the sample interval.",
         "",
         *_settings_table(results),
