@@ -113,27 +113,28 @@ def run_recurrence(
     ops = _operators(disc, length)
     n_blocks = -(-n_steps // length)
     full = n_steps // length
-    # a row per block and time series, blocks first: the block's inputs, then its first
-    # state (zero inputs past the end never reach an earlier sample)
-    rows = np.zeros((n_blocks, n_rows, length + 2))
-    rows[:full, :, :length] = u[:, : full * length].reshape(n_rows, full, length).transpose(1, 0, 2)
+    # a row per time series and block: the block's inputs, then its first state (zero
+    # inputs past the end never reach an earlier sample)
+    rows = np.zeros((n_rows, n_blocks, length + 2))
+    rows[:, :full, :length] = u[:, : full * length].reshape(n_rows, full, length)
     if full < n_blocks:
-        rows[full, :, : n_steps - full * length] = u[:, full * length :]
-    flat = rows.reshape(n_blocks * n_rows, length + 2)
-    # block b's own inputs, and the next block's first, carry into block b + 1's first state
+        rows[:, full, : n_steps - full * length] = u[:, full * length :]
+    flat = rows.reshape(n_rows * n_blocks, length + 2)
+    # block b's own inputs, and the next block's first, carry into block b + 1's first
+    # state; the scan runs blocks first (a small array: two numbers per block and row)
+    carried = (flat @ ops.to_next).reshape(n_rows, n_blocks, 2)
+    carried[:, :-1] += rows[:, 1:, :1] * ops.g1
     starts = np.empty((n_blocks, n_rows, 2))
     starts[0, :, 0], starts[0, :, 1] = y0, z0
-    if n_blocks > 1:
-        carried = (flat[:-n_rows] @ ops.to_next).reshape(n_blocks - 1, n_rows, 2)
-        np.add(carried, rows[1:, :, :1] * ops.g1, out=starts[1:])
-    distance = 1
+    starts[1:] = carried[:, :-1].transpose(1, 0, 2)
     flat_starts = starts.reshape(n_blocks * n_rows, 2)
+    distance = 1
     while distance < n_blocks:  # prefix scan over blocks: s_b += (Phi^length)^d s_(b-d)
         flat_starts[distance * n_rows :] += flat_starts[: -distance * n_rows] @ ops.carry(distance)
         distance *= 2
-    rows[:, :, length:] = starts
+    rows[:, :, length:] = starts.transpose(1, 0, 2)
     outputs: list[FloatArray | None] = []
     for component in (0, 1) if velocity else (0,):
-        x = (flat @ ops.outputs[component]).reshape(n_blocks, n_rows, length)
-        outputs.append(x.transpose(1, 0, 2).reshape(n_rows, n_blocks * length)[:, :n_steps])
+        x = flat @ ops.outputs[component]  # (n_rows * n_blocks, length): rows stay rows
+        outputs.append(x.reshape(n_rows, n_blocks * length)[:, :n_steps])
     return outputs[0], (outputs[1] if velocity else None)  # type: ignore[return-value]

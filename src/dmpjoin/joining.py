@@ -172,8 +172,9 @@ def _refit_weights(items: list[Primitive], joined: Primitive) -> FloatArray:
     x = np.minimum(t / total, 1.0)
     gate = joined.gate(t, 1.0)
     own = _OwnForcing(items)
-    for rows, near in kernels.chunks(x, joined.centres, joined.widths):
-        tiles = kernels.normalised_kernels(x[rows], joined.centres[near], joined.widths[near])
+    for rows, near, options in kernels.chunks(x, joined.centres, joined.widths):
+        centres, widths = joined.centres[near], joined.widths[near]
+        tiles = kernels.normalised_kernels(x[rows], centres, widths, **options)
         _accumulate_normal_equations(
             tiles, near.start, gate[rows], own(t[rows]), bandwidth, banded, rhs
         )

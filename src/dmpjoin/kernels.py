@@ -11,7 +11,7 @@ with samples times kernels.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,6 +26,7 @@ __all__ = [
     "REFERENCE_OVERLAP",
     "Tiles",
     "band_edges",
+    "band_reach",
     "chunks",
     "default_sigma",
     "kernel_matrix",
@@ -65,7 +66,9 @@ def modified_centres(n_kernels: int) -> FloatArray:
         raise InvalidParameterError(f"n_kernels must be >= 1, got {n_kernels}")
     if n_kernels == 1:
         return np.zeros(1)
-    return np.linspace(0.0, 1.0, n_kernels)
+    centres = np.arange(n_kernels, dtype=np.float64)
+    centres /= n_kernels - 1
+    return centres
 
 
 def default_sigma(n_kernels: int) -> float:
@@ -201,10 +204,11 @@ class Tiles(NamedTuple):
     def dense(self) -> FloatArray:
         """The normalised kernels as a full matrix, shape (n_kernels, n_samples)."""
         n_tiles, width, rows = self.psi.shape
-        out = np.zeros((self.n_kernels + width, n_tiles * rows))
-        sample = np.arange(n_tiles * rows).reshape(n_tiles, 1, rows)
-        out[self.columns[:, :, None], sample] = self.normalised()
-        return out[: self.n_kernels, : self.n_samples]
+        n_padded = n_tiles * rows
+        out = np.zeros((self.n_kernels + width) * n_padded)
+        sample = np.arange(n_padded).reshape(n_tiles, 1, rows)
+        out[((self.columns * n_padded)[:, :, None] + sample).ravel()] = self.normalised().ravel()
+        return out.reshape(-1, n_padded)[: self.n_kernels, : self.n_samples]
 
 
 def _needs_shift(x_low: float, x_high: float, centres: FloatArray, sigmas: FloatArray) -> bool:
@@ -217,7 +221,14 @@ def _needs_shift(x_low: float, x_high: float, centres: FloatArray, sigmas: Float
     return bool(far > UNDERFLOW_GUARD)
 
 
-def normalised_kernels(x: FloatArray, centres: FloatArray, sigmas: FloatArray) -> Tiles:
+def normalised_kernels(
+    x: FloatArray,
+    centres: FloatArray,
+    sigmas: FloatArray,
+    *,
+    reach: tuple[FloatArray, FloatArray] | None = None,
+    shift: bool | None = None,
+) -> Tiles:
     """Gaussian kernels ``psi_i(x) = exp(-(x - c_i)^2 / (2 sigma_i^2))`` in tiles (Eqs. 6, 10).
 
     Parameters
@@ -228,6 +239,10 @@ def normalised_kernels(x: FloatArray, centres: FloatArray, sigmas: FloatArray) -
         Non-decreasing centres ``c_i``.
     sigmas : array of shape (n_kernels,)
         Widths ``sigma_i`` (Eq. 6's ``h_i`` is ``1 / (2 sigma_i^2)``).
+    reach : tuple of arrays of shape (n_kernels,), optional
+        :func:`band_reach` of the kernels, when the caller has it.
+    shift : bool, optional
+        Whether samples must be shifted against underflow; default: decided here.
 
     Returns
     -------
@@ -242,9 +257,7 @@ def normalised_kernels(x: FloatArray, centres: FloatArray, sigmas: FloatArray) -
     divided by its largest one before normalisation, which leaves the ratios unchanged.
     """
     n_samples, n_kernels = x.shape[0], centres.shape[0]
-    left, right = band_edges(centres, sigmas)
-    ends_by = np.maximum.accumulate(right)  # first kernel whose band ends at or after x
-    begins_by = np.minimum.accumulate(left[::-1])[::-1]  # last one whose band begins by x
+    ends_by, begins_by = band_reach(centres, sigmas) if reach is None else reach
     span = np.searchsorted(begins_by, x[-1], side="right") - np.searchsorted(ends_by, x[0])
     rows = max(1, n_samples // max(1, int(span)))
     n_tiles = -(-n_samples // rows)
@@ -262,7 +275,7 @@ def normalised_kernels(x: FloatArray, centres: FloatArray, sigmas: FloatArray) -
     exponent = padded_x.reshape(n_tiles, 1, rows) - padded_c[:, :, None]
     exponent *= exponent
     exponent *= curvature[:, :, None]
-    if _needs_shift(float(x[0]), float(x[-1]), centres, sigmas):
+    if _needs_shift(float(x[0]), float(x[-1]), centres, sigmas) if shift is None else shift:
         exponent -= exponent.max(axis=1, keepdims=True)
     psi = np.exp(exponent, out=exponent)
     return Tiles(first, psi, n_samples, n_kernels)
@@ -275,16 +288,31 @@ def _sorting(x: FloatArray) -> IntArray | None:
     return np.argsort(x, kind="stable")
 
 
-def chunks(x: FloatArray, centres: FloatArray, sigmas: FloatArray) -> Iterator[tuple[slice, slice]]:
-    """Consecutive chunks of ``CHUNK`` sorted samples and the kernels their bands reach.
+def band_reach(centres: FloatArray, sigmas: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """For searching the kernels whose bands reach a point (:func:`band_edges`).
 
-    Yields ``(samples, kernels)`` slices: evaluating ``x[samples]`` with only
-    ``centres[kernels]`` gives the same tiles (up to the kernel offset), so the work per
-    chunk does not grow with the total number of kernels.
+    Returns ``(ends_by, begins_by)``: kernel k's band or an earlier one's ends at or
+    after ``ends_by[k]``; kernel k's or a later one's begins by ``begins_by[k]``. Both
+    are non-decreasing: the first kernel reaching ``x`` is
+    ``searchsorted(ends_by, x, "left")``, one past the last
+    ``searchsorted(begins_by, x, "right")``.
     """
     left, right = band_edges(centres, sigmas)
-    ends_by = np.maximum.accumulate(right)
-    begins_by = np.minimum.accumulate(left[::-1])[::-1]
+    return np.maximum.accumulate(right), np.minimum.accumulate(left[::-1])[::-1]
+
+
+def chunks(
+    x: FloatArray, centres: FloatArray, sigmas: FloatArray
+) -> Iterator[tuple[slice, slice, dict[str, Any]]]:
+    """Consecutive chunks of ``CHUNK`` sorted samples and the kernels their bands reach.
+
+    Yields ``(samples, kernels, options)``: ``normalised_kernels(x[samples],
+    centres[kernels], sigmas[kernels], **options)`` gives the chunk's tiles (kernel
+    indices from ``kernels.start``); the set-up is done once for all chunks, so the work
+    per chunk does not grow with the total number of kernels.
+    """
+    ends_by, begins_by = band_reach(centres, sigmas)
+    shift = _needs_shift(float(x[0]), float(x[-1]), centres, sigmas)
     starts = x[::CHUNK]
     lasts = x[CHUNK - 1 :: CHUNK]
     if lasts.shape[0] < starts.shape[0]:
@@ -292,7 +320,9 @@ def chunks(x: FloatArray, centres: FloatArray, sigmas: FloatArray) -> Iterator[t
     lows = np.maximum(np.searchsorted(ends_by, starts, side="left") - 1, 0)
     highs = np.searchsorted(begins_by, lasts, side="right") + 1
     for i, (low, high) in enumerate(zip(lows.tolist(), highs.tolist(), strict=True)):
-        yield slice(i * CHUNK, (i + 1) * CHUNK), slice(low, high)
+        near = slice(low, high)
+        options = {"reach": (ends_by[near], begins_by[near]), "shift": shift}
+        yield slice(i * CHUNK, (i + 1) * CHUNK), near, options
 
 
 def kernel_sums(
@@ -306,8 +336,8 @@ def kernel_sums(
     order = _sorting(x)
     xs = x if order is None else x[order]
     out = np.empty((x.shape[0], weights.shape[1]))
-    for rows, near in chunks(xs, centres, sigmas):
-        tiles = normalised_kernels(xs[rows], centres[near], sigmas[near])
+    for rows, near, options in chunks(xs, centres, sigmas):
+        tiles = normalised_kernels(xs[rows], centres[near], sigmas[near], **options)
         out[rows] = tiles.dot(weights[near])
     if order is not None:
         out[order] = out.copy()
