@@ -16,45 +16,38 @@ taus = st.floats(min_value=0.5, max_value=2.0)
 integrators = st.sampled_from(["exact", "euler"])
 
 
+def _random_primitive(seed, config, centres, widths, dims, duration) -> Primitive:
+    """Random weights, start, goal and start velocity around the given kernels."""
+    rng = np.random.default_rng(seed)
+    return Primitive(
+        config=config,
+        weights=rng.normal(scale=200.0, size=(centres.shape[0], dims)),
+        centres=centres,
+        widths=widths,
+        segment_durations=[duration],
+        segment_starts=rng.normal(size=(1, dims)),
+        segment_goals=rng.normal(size=(1, dims)),
+        start_velocity=rng.normal(size=dims),
+        end_velocity=np.zeros(dims),
+        dt=duration / 200,
+    )
+
+
 def modified_primitive(
     seed: int, n: int, dims: int, duration: float, sigma_ratio: float = 1.0
 ) -> Primitive:
     """A modified DMP with random weights, start, goal and start velocity."""
-    rng = np.random.default_rng(seed)
     sigma = default_sigma(n) * sigma_ratio
-    return Primitive(
-        config=ModifiedDMP(n_kernels=n, sigma=sigma),
-        weights=rng.normal(scale=200.0, size=(n, dims)),
-        centres=modified_centres(n),
-        widths=np.full(n, sigma),
-        segment_durations=[duration],
-        segment_starts=rng.normal(size=(1, dims)),
-        segment_goals=rng.normal(size=(1, dims)),
-        start_velocity=rng.normal(size=dims),
-        end_velocity=np.zeros(dims),
-        dt=duration / 200,
-    )
+    config = ModifiedDMP(n_kernels=n, sigma=sigma)
+    return _random_primitive(seed, config, modified_centres(n), np.full(n, sigma), dims, duration)
 
 
 def original_primitive(seed: int, n: int, dims: int, duration: float) -> Primitive:
     """An original DMP (phase kernels, delayed goal) with random weights."""
-    rng = np.random.default_rng(seed)
-    cfg = OriginalDMP(
-        n_kernels=n, alpha_v=4.6 / duration, alpha_g=4.6 / duration, rate_unit="second"
-    )
-    centres = phase_centres(n, cfg.alpha_v, duration)
-    return Primitive(
-        config=cfg,
-        weights=rng.normal(scale=200.0, size=(n, dims)),
-        centres=centres,
-        widths=phase_widths(centres, None),
-        segment_durations=[duration],
-        segment_starts=rng.normal(size=(1, dims)),
-        segment_goals=rng.normal(size=(1, dims)),
-        start_velocity=rng.normal(size=dims),
-        end_velocity=np.zeros(dims),
-        dt=duration / 200,
-    )
+    rate = 4.6 / duration
+    config = OriginalDMP(n_kernels=n, alpha_v=rate, alpha_g=rate, rate_unit="second")
+    centres = phase_centres(n, rate, duration)
+    return _random_primitive(seed, config, centres, phase_widths(centres, None), dims, duration)
 
 
 def scale(p: Primitive) -> float:

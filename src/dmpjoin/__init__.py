@@ -20,7 +20,8 @@ r (Eqs. 3, 7, 20)         ``Primitive.goal_function``
 v (Eqs. 4, 8)             ``Primitive.gate``
 α_v^s                     ``ModifiedDMP.gate_steepness``
 α_v^e, α_g                ``OriginalDMP.alpha_v``, ``OriginalDMP.alpha_g``
-ψ_i, c_i, σ_i, h_i        ``Primitive.kernel_matrix``, ``centres``, ``widths``
+ψ_i, c_i, σ_i, h_i        ``Primitive.kernel_matrix`` (``kernels.normalised_kernels``),
+                          ``centres``, ``widths``
 w_i                       ``Primitive.weights``
 α_w                       ``ModifiedDMP.alpha_w``
 n, m                      ``n_kernels``, ``Primitive.n_segments``
@@ -28,6 +29,9 @@ n, m                      ``n_kernels``, ``Primitive.n_segments``
 γ                         the demonstration (target)
 d_pos, d_vel (12–14)      ``junction_deviation``
 ========================  ======================================================
+
+docs/concepts.md indexes every equation to the one function that writes it; the
+recurrence of Eqs. 1–2 runs in ``dmpjoin.engine.run_recurrence``.
 """
 
 from __future__ import annotations

@@ -100,12 +100,14 @@ class ModifiedDMP:
     n_kernels : int, default=15
         n, Gaussian kernels evenly spaced in normalised time.
     sigma : float, optional
-        Kernel width in normalised time. Default 0.05 for n = 15 and ``0.7 / (n - 1)``
-        otherwise, so neighbouring kernels overlap as in the paper.
+        Kernel width in normalised time. None (kept as given) means 0.05 for n = 15 and
+        ``0.7 / (n - 1)`` otherwise, so neighbouring kernels overlap as in the paper;
+        :attr:`effective_sigma` is the value used.
     alpha_z : float, default=25.0
         Per second.
     beta_z : float, optional
-        Default ``alpha_z / 4`` (critically damped).
+        None (kept as given) means ``alpha_z / 4`` of the current ``alpha_z`` (critically
+        damped); :attr:`effective_beta_z` is the value used.
     tau : float, default=1.0
         Temporal scaling: a rollout lasts ``tau * T``.
     alpha_w : float, default=1.0
@@ -173,7 +175,7 @@ class OriginalDMP:
     alpha_z : float, default=25.0
         Per second.
     beta_z : float, optional
-        Default ``alpha_z / 4``.
+        None means ``alpha_z / 4`` (:attr:`effective_beta_z`).
     tau : float, default=1.0
     alpha_v : float, default=0.1
         ``alpha_v^e`` of the exponential decay (Eq. 4), in ``rate_unit``. The paper uses
