@@ -4,12 +4,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-$(shell cat pyproject.toml | cksum | cut -d' ' -f1)
 
-.PHONY: demo test lint bench reproduce clean sysdeps
+.PHONY: demo test lint bench bench-multi reproduce clean sysdeps
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[dev,robot,paper]"
+	$(BIN)/python -m pip install --quiet -e ".[dev,robot,paper,plotter]"
 	rm -f $(VENV)/.installed-*
 	touch $@
 
@@ -24,6 +24,8 @@ sysdeps:
 
 demo: $(STAMP) sysdeps
 	MPLBACKEND=Agg $(BIN)/dmpjoin demo -o out
+	$(BIN)/vpype dmpjoin "dmp demo" linemerge linesort layout a4 write out/vpype-dmp-demo.svg
+	@echo "out/vpype-dmp-demo.svg  (vpype dmpjoin plugin)"
 	MPLBACKEND=Agg MUJOCO_GL=egl $(BIN)/dmpjoin robot "dmp" -o out/robot \
 	  || MPLBACKEND=Agg $(BIN)/dmpjoin robot "dmp" -o out/robot --no-frames --no-gif
 
@@ -38,6 +40,11 @@ test: lint sysdeps
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e ".[bench]"
 	MPLBACKEND=Agg $(BIN)/python bench/run.py
+
+# several demonstrations on LASA against ProMP and mp DMP (bench/bench_multi.py)
+bench-multi: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[bench]"
+	MPLBACKEND=Agg $(BIN)/python bench/bench_multi.py
 
 reproduce: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/dmpjoin reproduce -o out/reproduce

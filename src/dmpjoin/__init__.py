@@ -37,6 +37,7 @@ recurrence of Eqs. 1–2 runs in ``dmpjoin.engine.run_recurrence``.
 from __future__ import annotations
 
 from .demonstration import Demonstration, read_demonstration
+from .distribution import Band, PrimitiveDistribution, fit_distribution
 from .errors import (
     DimensionMismatchError,
     DivergenceWarning,
@@ -66,6 +67,7 @@ from .trajectory import Trajectory
 __version__ = "0.1.0"
 
 __all__ = [
+    "Band",
     "Demonstration",
     "DimensionMismatchError",
     "DivergenceWarning",
@@ -79,6 +81,7 @@ __all__ = [
     "NonIncreasingTimeError",
     "OriginalDMP",
     "Primitive",
+    "PrimitiveDistribution",
     "ShapeMismatchError",
     "Stepper",
     "TooFewSamplesError",
@@ -90,6 +93,7 @@ __all__ = [
     "ZeroLengthMovementError",
     "__version__",
     "fit",
+    "fit_distribution",
     "join",
     "join_simple",
     "junction_deviation",
