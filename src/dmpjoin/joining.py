@@ -171,45 +171,50 @@ def _refit_weights(items: list[Primitive], joined: Primitive) -> FloatArray:
     t = np.linspace(0.0, total, n_steps)
     x = np.minimum(t / total, 1.0)
     gate = joined.gate(t, 1.0)
-    own = _OwnForcing(items)
-    for rows, near, options in kernels.chunks(x, joined.centres, joined.widths):
+    own = _OwnLayout(items, t)
+    # the same chunks of samples on both layouts (their samples are sorted alike)
+    chunked = zip(
+        kernels.chunks(x, joined.centres, joined.widths),
+        kernels.chunks(own.x, own.centres, own.widths),
+        strict=True,
+    )
+    for (rows, near, options), (_, own_near, own_options) in chunked:
+        own_tiles = kernels.normalised_kernels(
+            own.x[rows], own.centres[own_near], own.widths[own_near], **own_options
+        )
+        target = own_tiles.dot(own.weights[own_near]) * own.gate[rows, None]
         centres, widths = joined.centres[near], joined.widths[near]
         tiles = kernels.normalised_kernels(x[rows], centres, widths, **options)
-        _accumulate_normal_equations(
-            tiles, near.start, gate[rows], own(t[rows]), bandwidth, banded, rhs
-        )
+        _accumulate_normal_equations(tiles, near.start, gate[rows], target, bandwidth, banded, rhs)
     banded[bandwidth] += REFIT_RIDGE * float(banded[bandwidth].mean())
     return np.asarray(linalg.solveh_banded(banded, rhs)).reshape(joined.weights.shape)
 
 
-class _OwnForcing:
-    """Each part's own forcing at joined times (the refit's target), (n, n_dims).
+class _OwnLayout:
+    """Where each part's own forcing is evaluated at the joined times ``t`` (the target).
 
-    Part j's kernels sit on their own copy of normalised time, ``j * gap + t_local / T_j``,
-    far enough apart that parts never meet: each is normalised alone, and all are
-    evaluated together.
+    Part j's kernels sit on their own copy of normalised time, ``j * gap + t_local / T_j``
+    (``x``), far enough apart that parts never meet: each is normalised alone, and all
+    are evaluated together; ``gate`` is each part's own gate times its ``alpha_w``.
     """
 
-    def __init__(self, items: list[Primitive]) -> None:
-        self.durations = np.array([p.base_duration for p in items])
-        self.ends = np.cumsum(self.durations)
+    def __init__(self, items: list[Primitive], t: FloatArray) -> None:
+        durations = np.array([p.base_duration for p in items])
+        ends = np.cumsum(durations)
         n_per = np.array([p.n_kernels for p in items])
         self.widths = np.concatenate([p.widths for p in items])
-        self.gap = 2.0 + 2.0 * kernels.BAND * float(self.widths.max())
-        self.centres = np.repeat(np.arange(len(items)) * self.gap, n_per) + np.concatenate(
+        gap = 2.0 + 2.0 * kernels.BAND * float(self.widths.max())
+        self.centres = np.repeat(np.arange(len(items)) * gap, n_per) + np.concatenate(
             [p.centres for p in items]
         )
-        self.steepness = np.array([p.config.gate_steepness for p in items])  # type: ignore[union-attr]
-        self.alpha_w = np.array([p.config.alpha_w for p in items])  # type: ignore[union-attr]
         self.weights = np.concatenate([p.weights for p in items])
-
-    def __call__(self, t: FloatArray) -> FloatArray:
-        part = np.clip(np.searchsorted(self.ends, t, side="right"), 0, self.ends.shape[0] - 1)
-        duration = self.durations[part]
-        local_t = np.clip(t - (self.ends - self.durations)[part], 0.0, duration)
-        x = part * self.gap + local_t / duration
-        gate = self.alpha_w[part] * systems.sigmoid_gate(local_t, duration, self.steepness[part])
-        return kernels.kernel_sums(x, self.centres, self.widths, self.weights) * gate[:, None]
+        steepness = np.array([p.config.gate_steepness for p in items])  # type: ignore[union-attr]
+        alpha_w = np.array([p.config.alpha_w for p in items])  # type: ignore[union-attr]
+        part = np.clip(np.searchsorted(ends, t, side="right"), 0, ends.shape[0] - 1)
+        duration = durations[part]
+        local_t = np.clip(t - (ends - durations)[part], 0.0, duration)
+        self.x = part * gap + local_t / duration
+        self.gate = alpha_w[part] * systems.sigmoid_gate(local_t, duration, steepness[part])
 
 
 def _accumulate_normal_equations(

@@ -606,16 +606,17 @@ class Primitive:
             cfg.alpha_z, beta_z, tau, float(t[1] - t[0]), integrator or cfg.integrator
         )
         n_steps = t.shape[0]
+        u = self.system_input(t, tau, alpha_w)
         y, yd, ydd = (np.empty((n_steps, self.n_dims)) for _ in range(3))
         state = (self.start, z0)
         a = 0
         while True:  # chunks of samples sharing their end samples: temporaries stay small
             b = min(n_steps, a + kernels.CHUNK + 1)
             rows = slice(a, b)
-            u = np.ascontiguousarray(self.system_input(t[rows], tau, alpha_w).T)  # row per dim
-            y_rows, z_rows = engine.run_recurrence(disc, state[0], state[1], u)
+            u_rows = np.ascontiguousarray(u[rows].T)  # a row per dimension
+            y_rows, z_rows = engine.run_recurrence(disc, state[0], state[1], u_rows)
             assert z_rows is not None
-            ydd[rows] = dynamics.acceleration(u, y_rows, z_rows, cfg.alpha_z, beta_z, tau).T
+            ydd[rows] = dynamics.acceleration(u_rows, y_rows, z_rows, cfg.alpha_z, beta_z, tau).T
             y[rows], yd[rows] = y_rows.T, z_rows.T
             if b == n_steps:
                 break
