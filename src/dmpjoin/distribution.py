@@ -31,7 +31,6 @@ from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy import special
 
 from ._validation import FloatArray, as_float_array, as_vector, frozen, positive_float
 from .demonstration import Demonstration
@@ -442,6 +441,8 @@ class PrimitiveDistribution:
         """
         level = _check_level(level)
         dist = self.condition(start=start, goal=goal, duration=duration)
+        from scipy import special  # only the band needs it (import dmpjoin stays light)
+
         quantile = float(special.stdtrit(max(dist.n_demos - 1, 1), 0.5 + 0.5 * level))
         length = dist.duration
         t = dist._grid(length, dt)
