@@ -51,13 +51,13 @@ class _BlockOperators:
         self.to_next = np.zeros((length + 2, 2))
         self.to_next[:length] = full[length]
         self.g1 = disc.g1
-        self.step = powers[length]
         self.length = length
-
-    @functools.cache  # noqa: B019 - an explicit memo of an immutable value's powers
-    def carry(self, distance: int) -> FloatArray:
-        """``(Phi^length)^distance`` transposed, for the scan over blocks."""
-        return np.ascontiguousarray(np.linalg.matrix_power(self.step, distance).T)
+        #: ``(Phi^length)^(2^level)`` transposed, for the scan's levels (2^48 blocks is
+        #: more than any array holds)
+        carries = [np.ascontiguousarray(powers[length].T)]
+        for _ in range(48):
+            carries.append(carries[-1] @ carries[-1])
+        self.carries = tuple(carries)
 
 
 def _powers(phi: FloatArray, count: int) -> FloatArray:
@@ -128,10 +128,11 @@ def run_recurrence(
     starts[0, :, 0], starts[0, :, 1] = y0, z0
     starts[1:] = carried[:, :-1].transpose(1, 0, 2)
     flat_starts = starts.reshape(n_blocks * n_rows, 2)
-    distance = 1
+    distance, level = 1, 0
     while distance < n_blocks:  # prefix scan over blocks: s_b += (Phi^length)^d s_(b-d)
-        flat_starts[distance * n_rows :] += flat_starts[: -distance * n_rows] @ ops.carry(distance)
-        distance *= 2
+        shift = distance * n_rows
+        flat_starts[shift:] += flat_starts[:-shift] @ ops.carries[level]
+        distance, level = 2 * distance, level + 1
     rows[:, :, length:] = starts.transpose(1, 0, 2)
     outputs: list[FloatArray | None] = []
     for component in (0, 1) if velocity else (0,):
