@@ -7,12 +7,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import reference
-from dmpjoin.dynamics import discretise
+from dmpjoin.dynamics import discretise, euler_max_step
 from dmpjoin.engine import BLOCK, run_recurrence
 from strategies import integrators, seeds, taus
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=80, deadline=None, derandomize=True)
 @given(
     seed=seeds,
     n_rows=st.integers(min_value=1, max_value=7),
@@ -25,7 +25,7 @@ def test_engine_equals_the_loop(seed, n_rows, n_steps, dt, tau, integrator) -> N
     rng = np.random.default_rng(seed)
     alpha_z = 25.0
     if integrator == "euler":  # stay inside Euler's stability bound
-        dt = min(dt, 0.5 * 0.08 * tau)
+        dt = min(dt, 0.5 * euler_max_step(alpha_z, alpha_z / 4, tau))
     disc = discretise(alpha_z, alpha_z / 4, tau, dt, integrator)
     u = rng.normal(scale=100.0, size=(n_rows, n_steps))
     y0, z0 = rng.normal(size=n_rows), rng.normal(size=n_rows)

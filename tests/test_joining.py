@@ -347,7 +347,7 @@ import reference  # noqa: E402
 from strategies import modified_primitive, scale, seeds  # noqa: E402
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=20, deadline=None, derandomize=True)
 @given(
     seed=seeds,
     m=st.integers(min_value=1, max_value=6),

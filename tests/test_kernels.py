@@ -238,7 +238,7 @@ from hypothesis import strategies as st  # noqa: E402
 import reference  # noqa: E402
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(
     seed=st.integers(0, 2**31 - 1),
     m=st.integers(1, 6),

@@ -378,11 +378,12 @@ from hypothesis import given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 import reference  # noqa: E402
+from dmpjoin.dynamics import euler_max_step  # noqa: E402
 from dmpjoin.learning import design_matrix  # noqa: E402
 from strategies import integrators, seeds  # noqa: E402
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None, derandomize=True)
 @given(
     seed=seeds,
     n=st.integers(min_value=1, max_value=30),
@@ -396,7 +397,7 @@ def test_design_matrix_equals_the_reference(seed, n, dims, n_samples, tau, integ
     t = np.linspace(0.0, rng.uniform(0.3, 2.0), n_samples)
     demo = Demonstration(t, np.cumsum(rng.normal(size=(n_samples, dims)), axis=0))
     config = ModifiedDMP(n_kernels=n, tau=tau, integrator=integrator)
-    if integrator == "euler" and demo.dt >= 0.9 * 0.08 * tau:
+    if integrator == "euler" and demo.dt >= 0.9 * euler_max_step(25.0, 6.25, tau):
         config = ModifiedDMP(n_kernels=n, tau=tau)
     system = design_matrix(demo, config)
     expected = reference.design_matrix(system.template, t - t[0])

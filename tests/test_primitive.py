@@ -25,7 +25,7 @@ counts = st.integers(min_value=1, max_value=300)
 
 
 @pytest.mark.parametrize("factory", [ModifiedDMP, OriginalDMP])
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(alpha_z=gains, n_kernels=counts)
 def test_replace_agrees_with_a_fresh_constructor(factory, alpha_z: float, n_kernels: int) -> None:
     changes = {"alpha_z": alpha_z, "n_kernels": n_kernels}
@@ -116,7 +116,7 @@ def _check_rollout(p, tau, integrator, moved, seed) -> None:
     )
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40, deadline=None, derandomize=True)
 @given(
     seed=seeds,
     n=n_kernels,
@@ -134,7 +134,7 @@ def test_modified_rollout_equals_the_reference(
     _check_rollout(p, tau, integrator, moved, seed)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None, derandomize=True)
 @given(seed=seeds, n=n_kernels, dims=n_dims, duration=durations, tau=taus, moved=hst.booleans())
 def test_original_rollout_equals_the_reference(seed, n, dims, duration, tau, moved) -> None:
     p = original_primitive(seed, n, dims, duration)

@@ -209,7 +209,7 @@ import reference  # noqa: E402
 from strategies import durations, modified_primitive, n_dims, n_kernels, scale, seeds, taus  # noqa: E402
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None, derandomize=True)
 @given(seed=seeds, n=n_kernels, dims=n_dims, duration=durations, tau=taus)
 def test_stepper_equals_the_reference_rollout(seed, n, dims, duration, tau) -> None:
     p = modified_primitive(seed, n, dims, duration)

@@ -11,7 +11,7 @@ from dmpjoin import systems
 from strategies import seeds, taus
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(seed=seeds, m=st.integers(min_value=1, max_value=8), dims=st.integers(1, 3), tau=taus)
 def test_piecewise_linear_goal_equals_the_reference(seed, m, dims, tau) -> None:
     rng = np.random.default_rng(seed)
@@ -23,7 +23,7 @@ def test_piecewise_linear_goal_equals_the_reference(seed, m, dims, tau) -> None:
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(
     seed=seeds,
     duration=st.floats(0.1, 5.0),
