@@ -6,6 +6,7 @@ The built-in letter set is learned once per session into a temporary cache
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import numpy as np
@@ -165,7 +166,7 @@ def test_newline_starts_a_line(letters: LetterSet) -> None:
 
 
 def test_x_height_scales_positions_and_speed_scales_time(letters: LetterSet) -> None:
-    base = write("demo", letters)
+    base = write("demo", letters, speed=40.0)
     double = write("demo", letters, x_height=20.0, speed=80.0)
     slow = write("demo", letters, speed=20.0)
     a, b, c = base.strokes[0].trajectory, double.strokes[0].trajectory, slow.strokes[0].trajectory
@@ -179,12 +180,21 @@ def test_x_height_scales_positions_and_speed_scales_time(letters: LetterSet) -> 
     assert c.junction_times == pytest.approx(2.0 * a.junction_times)
 
 
-def test_default_speed_is_the_letter_sets(letters: LetterSet) -> None:
-    hw = write("minimum", letters)
+def _mean_speed(hw: Handwriting) -> float:
     stroke = hw.strokes[0].trajectory
     length = np.linalg.norm(np.diff(stroke.y, axis=0), axis=1).sum()
-    mean = length / (stroke.t[-1] - stroke.t[0])
-    assert mean == pytest.approx(letters.speed, rel=0.2)
+    return float(length / (stroke.t[-1] - stroke.t[0]))
+
+
+def test_default_speed_is_the_timing_models_writing_speed(letters: LetterSet) -> None:
+    writing = letters.timing.writing_speed
+    assert writing is not None and writing > letters.speed
+    assert _mean_speed(write("minimum", letters)) == pytest.approx(writing, rel=0.2)
+    # a set without a writing speed is written at the speed it was learned at
+    own = dataclasses.replace(
+        letters, timing=dataclasses.replace(letters.timing, writing_speed=None)
+    )
+    assert _mean_speed(write("minimum", own)) == pytest.approx(letters.speed, rel=0.2)
 
 
 # --------------------------------------------------------------------------- errors

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 from pathlib import Path
@@ -114,6 +115,9 @@ def test_moving_ends_move_at_the_junction_velocity(model: TimingModel) -> None:
 
 
 def test_speed_follows_the_two_thirds_power_law(model: TimingModel) -> None:
+    # the power-law part alone: without the bell of each up- and down-stroke, and far
+    # from the smooth speed limits
+    model = dataclasses.replace(model, stroke_depth=0.0, speed_range=(0.01, 100.0))
     spec = EndSpec(True)
     speeds = []
     for radius in (2.0, 16.0):

@@ -42,7 +42,9 @@ def letters(cache: Path) -> LetterSet:
 def _record(char: str, index: int = 0) -> np.ndarray:
     """A stroke "written alone" (at rest at both ends) from the font, as a t, x, y table
     in tablet units with a lead-in and lead-out, offset by 1 unit to the right."""
-    model = TimingModel(x_height=X_HEIGHT, speed=20.0)
+    # a brisk start and stop (80 ms ramps, 40 ms rest before the lift), so that the cuts
+    # 8 samples from the start and 8 before the rest at the end are moving
+    model = TimingModel(x_height=X_HEIGHT, speed=20.0, stop_time=0.08, hold=0.04)
     path = font_glyphs(char)[char].paths[index] * X_HEIGHT
     demo = time_path(path, model, 20.0, EndSpec(False), EndSpec(False)).demo
     y = demo.y + np.array([1.0, BASELINE])
@@ -76,7 +78,7 @@ def folder(tmp_path: Path) -> Path:
         "baseline": BASELINE,
         "space": 3.0,
         "glyphs": {
-            "a": {"left": 1.0, "entry": a[8].tolist(), "exit": a[-12].tolist()},
+            "a": {"left": 1.0, "entry": a[8].tolist(), "exit": a[-16].tolist()},
             "b": {"left": 1.0, "advance": 14 / 9 * X_HEIGHT},
             "i": {"left": 1.0},
         },

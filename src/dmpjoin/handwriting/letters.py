@@ -676,6 +676,7 @@ def cache_dir(directory: str | os.PathLike[str] | None = None) -> Path:
 
 def _builtin_key(timing: TimingModel, kernel_rate: float, characters: str) -> dict[str, Any]:
     from .. import __version__
+    from .timing import TIMING_REVISION
 
     return {
         "dmpjoin_version": __version__,
@@ -684,6 +685,7 @@ def _builtin_key(timing: TimingModel, kernel_rate: float, characters: str) -> di
         "font": f"hershey-fonts 2.1.0 {font.FONT_NAME}",
         "characters": characters,
         "timing": timing.as_dict(),
+        "timing_revision": TIMING_REVISION,
         "kernel_rate": kernel_rate,
         "kinds": list(KINDS),
     }

@@ -1,4 +1,4 @@
-"""From a polyline to a timed demonstration: smoothing spline, power-law speed, stops.
+"""From a polyline to a timed demonstration: spline path, human speed profile, stops.
 
 A glyph of the font is a polyline. :func:`time_path` turns it into a demonstration as a
 writer would produce it:
@@ -8,11 +8,28 @@ writer would produce it:
    each piece becomes an interpolating cubic spline through its vertices with
    centripetal parameters (no overshoot, no spurious loops). An end that joins a
    neighbour can be clamped to a given direction.
-2. **Speed.** Along the path the pen follows the two-thirds power law, speed
-   ``v = A (kappa h)^(-1/3)`` (curvature kappa, x-height h), with the factor
-   ``(kappa h)^(-1/3)`` clipped to ``TimingModel.speed_range``. Towards an end that
-   joins a neighbour the speed blends smoothly (over ``blend`` x-heights) into the
-   junction speed, so that two letters meeting there move at the same velocity.
+2. **Speed.** The speed along the path, as a multiple f of the gain ``A``, is
+
+   * the two-thirds power law ``f = (kappa h)^(-1/3)`` (curvature kappa, x-height h):
+     slow in tight bends, fast where the path is straight;
+   * bounded by a tangential-acceleration ceiling: ``f^2`` changes by at most
+     ``2 acceleration`` per x-height of path and falls to ``lo`` at every stop, so on a
+     straight stem the speed rises and falls (``v^2 = v_0^2 + 2 a d``) instead of
+     sitting at a limit;
+   * limited smoothly to ``speed_range = (lo, hi)``: ``(f^p + lo^p)^(1/p)`` and
+     ``(f^-p + hi^-p)^(-1/p)`` with ``p = LIMIT_SHARPNESS``, limits that are approached,
+     never reached (the former hard clip made every long stem a plateau);
+   * times a bell per *elementary stroke*, ``1 - stroke_depth cos^2(pi u)``, u running
+     from 0 to 1 between consecutive vertical turning points (local extrema of the
+     height: the up- and down-strokes of handwriting) or stops, so a round bowl, of
+     nearly constant curvature, still speeds up and slows down as a hand does;
+   * smoothed along the path (a Gaussian of ``smoothing`` x-heights on ``log f``: the
+     curvature of a spline through integer font points is noisy).
+
+   Towards an end that joins a neighbour the speed blends smoothly (over ``blend``
+   x-heights) into the junction speed, so that two letters meeting there move at the
+   same velocity (such an end lies in the middle of the connecting up-stroke, where the
+   stroke's bell is at its top).
 3. **Stops.** At a cusp and at an end that does not join (the first and last letter of
    a word) the pen stops: time runs through a window ``w(t)`` that falls to 0 and
    rises back like ``3x^2 - 2x^3`` over ``stop_time`` seconds, so speed and
@@ -23,10 +40,17 @@ writer would produce it:
    the exact velocities of the timed path: zero at a stop, the junction velocity at a
    joining end (data, not zero: READING-NOTES, last section).
 
+Letters are timed and learned at ``speed``; the writer plays them back at
+``writing_speed`` (a pure change of tau, exact for DMPs), so the DMPs' fixed time
+constants (alpha_z, the gate) stay slow compared with the letters' features.
+
 Notes
 -----
 The two-thirds power law (Lacquaniti, Terzuolo and Viviani 1983) relates angular
 velocity and curvature as ``A = K C^(2/3)``, that is tangential speed ``v = K kappa^(-1/3)``.
+Segmenting handwriting into strokes at the zeros of the vertical velocity is the usual
+practice of handwriting analysis (e.g. Teulings and Maarse 1984); each such stroke has
+a single-peaked speed profile.
 """
 
 from __future__ import annotations
@@ -44,7 +68,21 @@ from .._validation import FloatArray, positive_float
 from ..demonstration import Demonstration
 from ..errors import InvalidParameterError
 
-__all__ = ["JUNCTION_DIRECTION", "EndSpec", "TimedPath", "TimingModel", "time_path"]
+__all__ = [
+    "JUNCTION_DIRECTION",
+    "TIMING_REVISION",
+    "EndSpec",
+    "TimedPath",
+    "TimingModel",
+    "time_path",
+]
+
+#: Revision of the timing algorithm (part of the built-in letter cache's key): bump it
+#: whenever :func:`time_path` times a path differently for the same parameters.
+TIMING_REVISION = 2
+
+#: Exponent p of the smooth speed limits (:func:`_speed_factor`).
+LIMIT_SHARPNESS = 4.0
 
 #: Direction in which lower-case letters of the font cross the connecting line,
 #: up and to the right at atan(3/2) = 56.3 degrees (x, y up).
@@ -60,24 +98,37 @@ class TimingModel:
     x_height : float, default=10.0
         Height h of a lower-case x (mm) in which the paths are given.
     speed : float, default=40.0
-        Mean pen-down speed (mm/s) that the gain ``A`` of the power law is set to
-        give over the lower-case alphabet.
+        Mean pen-down speed (mm/s) at which the letters are timed and learned; the gain
+        ``A`` is set to give it over the lower-case alphabet.
+    writing_speed : float or None, default=150.0
+        Mean pen-down speed (mm/s) at which :func:`~dmpjoin.handwriting.write` writes by
+        default: 150 mm/s at the 10 mm x-height is about 1.8 letters/s on lower-case
+        text, an adult's copying tempo. None: ``speed``. Time-like parameters below
+        (``stop_time``, ``hold``) are at ``speed`` and shrink by
+        ``speed / writing_speed`` when written.
     speed_range : tuple of float, default=(0.35, 2.0)
-        Clip of the power-law factor ``(kappa h)^(-1/3)``: a bend of radius h has
-        factor 1; 0.35 is a radius of h / 23, 2.0 a radius of 8 h.
-    junction_speed : float, default=1.0
+        Smooth lower and upper limits (lo, hi) of the speed factor (module doc, step 2);
+        the power-law factor of a bend of radius h is 1, 0.35 that of a radius of h / 23,
+        2.0 that of 8 h.
+    junction_speed : float, default=0.65
         Speed where letters join, as a multiple of the gain ``A`` (so the speed of a
         bend of radius h).
     blend : float, default=0.3
         Length, in x-heights, over which the speed blends into the junction speed.
     smoothing : float, default=0.12
-        Width (x-heights) of the Gaussian that smooths the power-law speed along the
+        Width (x-heights) of the Gaussian that smooths the speed factor along the
         path (the curvature of a spline through integer font points is noisy).
-    stop_time : float, default=0.08
+    stop_time : float, default=0.2
         Seconds to come to rest, or to leave it, at a stop.
+    acceleration : float, default=2.0
+        Tangential-acceleration ceiling in units of ``A^2 / h``: ``f^2`` (f the speed
+        over ``A``) changes by at most twice this per x-height of path.
+    stroke_depth : float, default=0.5
+        Depth of the bell of each elementary stroke, in [0, 1): the speed factor is
+        ``1 - stroke_depth`` at a vertical turning point and 1 between two.
     cusp_angle : float, default=100.0
         Turning angle (degrees) at a vertex above which the pen stops (a cusp).
-    hold : float, default=0.04
+    hold : float, default=0.1
         Seconds the pen rests at the end of a stroke that stops, before it lifts.
     rate : float, default=200.0
         Sampling rate of the demonstrations (Hz), that of the paper's tablet.
@@ -85,13 +136,16 @@ class TimingModel:
 
     x_height: float = 10.0
     speed: float = 40.0
+    writing_speed: float | None = 150.0
     speed_range: tuple[float, float] = (0.35, 2.0)
-    junction_speed: float = 1.0
+    junction_speed: float = 0.65
     blend: float = 0.3
     smoothing: float = 0.12
-    stop_time: float = 0.08
+    stop_time: float = 0.2
+    acceleration: float = 2.0
+    stroke_depth: float = 0.5
     cusp_angle: float = 100.0
-    hold: float = 0.04
+    hold: float = 0.1
     rate: float = 200.0
 
     def __post_init__(self) -> None:
@@ -102,10 +156,15 @@ class TimingModel:
             "blend",
             "smoothing",
             "stop_time",
+            "acceleration",
             "rate",
         ):
             positive_float(getattr(self, name), name)
         positive_float(self.hold, "hold", allow_zero=True)
+        if self.writing_speed is not None:
+            positive_float(self.writing_speed, "writing_speed")
+        if not 0 <= self.stroke_depth < 1:
+            raise InvalidParameterError(f"stroke_depth must be in [0, 1), got {self.stroke_depth}")
         lo, hi = (float(v) for v in self.speed_range)
         if not 0 < lo < hi:
             raise InvalidParameterError(f"speed_range must be 0 < lo < hi, got {self.speed_range}")
@@ -256,6 +315,85 @@ def _smooth_along(
     return np.asarray(np.exp(out))
 
 
+def _acceleration_ceiling(
+    factor: FloatArray, x: FloatArray, stops: list[int], rate: float, floor: float
+) -> FloatArray:
+    """The power-law factor bounded so that its square changes by at most ``2 rate`` per
+    x-height of path, and falls to ``floor`` at every stop.
+
+    ``w = factor**2`` is the squared speed in units of ``A**2``; ``dw/dx <= 2 rate`` (x the
+    arc length in x-heights) bounds the tangential acceleration by ``rate A**2 / h``, as
+    ``d(v**2)/ds = 2 a``. The bound is ``w_i <= min_j (c_j + 2 rate |x_i - x_j|)`` over
+    every sample j (``c_j`` its own ``w``), one running minimum forward and one backward.
+    """
+    w = factor**2
+    w[stops] = np.minimum(w[stops], floor**2)
+    slope = 2.0 * rate * x
+    forward = slope + np.minimum.accumulate(w - slope)
+    backward = -slope + np.minimum.accumulate((w + slope)[::-1])[::-1]
+    return np.asarray(np.sqrt(np.minimum(forward, backward)))
+
+
+def _speed_factor(
+    kappa: FloatArray, s: FloatArray, stops: list[int], model: TimingModel
+) -> FloatArray:
+    """Speed over the gain ``A`` along the path, before smoothing (module doc, step 2).
+
+    The two-thirds power law ``(kappa h)^(-1/3)``, bounded by the acceleration ceiling
+    (:func:`_acceleration_ceiling`), then limited smoothly to ``speed_range``:
+    ``(f^p + lo^p)^(1/p)`` from below and ``(f^-p + hi^-p)^(-1/p)`` from above with
+    ``p = LIMIT_SHARPNESS``. Neither limit is ever reached, so the speed never stays
+    constant where the path is straight.
+    """
+    h = model.x_height
+    lo, hi = model.speed_range
+    factor = np.cbrt(1.0 / np.maximum(kappa * h, 1e-9))
+    factor = _acceleration_ceiling(factor, s / h, stops, model.acceleration, lo)
+    p = LIMIT_SHARPNESS
+    factor = (factor**p + lo**p) ** (1.0 / p)
+    return np.asarray((factor**-p + hi**-p) ** (-1.0 / p))
+
+
+def _stroke_modulation(
+    y: FloatArray,
+    s: FloatArray,
+    cusps: list[int],
+    open_start: bool,
+    open_end: bool,
+    model: TimingModel,
+) -> FloatArray:
+    """A bell per elementary stroke: ``1 - depth * cos^2(pi u)``, u in [0, 1] across it.
+
+    An elementary stroke runs between consecutive *vertical turning points* (where the
+    path's height has a local extremum, the usual segmentation of handwriting into up-
+    and down-strokes) or stops; the factor is ``1 - depth`` at its ends and 1 in its
+    middle, with zero slope at both. A stroke that ends at a moving end (a junction,
+    which lies in the middle of the connecting up-stroke) is half a bell: it rises to 1
+    at that end.
+    """
+    dy = np.diff(y)
+    sign = np.sign(dy)
+    # carry the last non-zero direction through flat runs, then find where it flips
+    nonzero = np.flatnonzero(sign)
+    if nonzero.size:
+        sign = sign[
+            nonzero[np.maximum(np.searchsorted(nonzero, np.arange(sign.size), "right") - 1, 0)]
+        ]
+    turns = (np.flatnonzero(sign[1:] * sign[:-1] < 0) + 1).tolist()
+    bounds = sorted({0, *cusps, *turns, len(s) - 1})
+    u = np.zeros_like(s)
+    last = len(bounds) - 2
+    for k, (a, b) in enumerate(itertools.pairwise(bounds)):
+        span = s[b] - s[a]
+        if span <= 0:
+            continue
+        # u runs 0 -> 1 across a stroke; an open (moving) end is the bell's top, u = 1/2
+        u0 = 0.5 if k == 0 and open_start else 0.0
+        u1 = 0.5 if k == last and open_end else 1.0
+        u[a : b + 1] = u0 + (u1 - u0) * (s[a : b + 1] - s[a]) / span
+    return np.asarray(1.0 - model.stroke_depth * np.cos(np.pi * u) ** 2)
+
+
 def _smoothstep_integral(x: FloatArray) -> FloatArray:
     """Integral of ``3u^2 - 2u^3`` from 0 to ``x`` (clipped to [0, 1]), plus x - 1 beyond."""
     c = np.clip(x, 0.0, 1.0)
@@ -351,8 +489,9 @@ def time_path(
         raise InvalidParameterError("a path needs at least two distinct (x, y) points")
     dense, s, kappa, cusps, tangents = _smooth(pts, start, end, model.cusp_angle)
     h = model.x_height
-    lo, hi = model.speed_range
-    factor = np.clip(np.cbrt(1.0 / np.maximum(kappa * h, 1e-12)), lo, hi)
+    stops = [*cusps, *([0] if not start.moving else []), *([len(s) - 1] if not end.moving else [])]
+    factor = _speed_factor(kappa, s, stops, model)
+    factor = factor * _stroke_modulation(dense[:, 1], s, cusps, start.moving, end.moving, model)
     v = gain * _smooth_along(np.log(factor), s, model.smoothing * h, cusps)
     length = float(s[-1])
     blend = model.blend * h
@@ -423,7 +562,7 @@ def power_law_gain(
     """
     spec = EndSpec(ends == "moving")
     gain = model.speed
-    for _ in range(6):
+    for _ in range(20):
         length = duration = 0.0
         for path in paths:
             timed = time_path(path, model, gain, spec, spec)

@@ -64,6 +64,16 @@ def resolve_letters(
     raise TypeError(f"letters must be a LetterSet, a path or None, got {type(letters).__name__}")
 
 
+def default_speed(letters: LetterSet) -> float:
+    """Mean pen-down speed (set units/s) at which ``letters`` are written by default.
+
+    The timing model's ``writing_speed`` (built-in: 120 mm/s at 10 mm, about 1.9
+    letters/s on lower-case text), else the speed the set was learned at.
+    """
+    writing = letters.timing.writing_speed
+    return float(letters.speed if writing is None else writing)
+
+
 @dataclass(frozen=True)
 class _Placed:
     """A character at its place: origin (letter-set units) on its line."""
@@ -272,7 +282,7 @@ def write(
     chosen = resolve_letters(letters, cache_dir)
     if kind not in chosen.kinds():
         raise InvalidParameterError(f"letter set {chosen.name!r} has no {kind!r} primitives")
-    speed_mm = chosen.speed * 1.0 if speed is None else positive_float(speed, "speed")
+    speed_mm = default_speed(chosen) if speed is None else positive_float(speed, "speed")
     text = _check_text(text, chosen, skip_unknown)
     k = x_height / chosen.x_height
     # seconds per second of the letter set: (x_height / speed) / (set x-height / set speed)

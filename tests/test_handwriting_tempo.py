@@ -1,0 +1,119 @@
+"""Tempo and speed profile of the built-in letters (issue 11, part 4).
+
+Each bound is the issue's, measured on "dmp demo" and a lower-case pangram written with
+the defaults: at least 1.5 letters/s, no speed plateau (within ±1 % of a constant,
+rest excepted) longer than 30 ms, junction speed at least 30 % of the stroke's median,
+mean distance from the font at most 3 % of the x-height.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from dmpjoin.errors import InvalidParameterError
+from dmpjoin.handwriting import Handwriting, LetterSet, quality, write
+from dmpjoin.handwriting.model import PenStroke
+from dmpjoin.handwriting.quality import longest_plateau
+from dmpjoin.handwriting.timing import TimingModel
+from dmpjoin.trajectory import Trajectory
+
+TEXTS = ("dmp demo", "the quick brown fox jumps over the lazy dog")
+MIN_TEMPO = 1.5  # letters/s
+MAX_PLATEAU = 0.030  # s
+MIN_JUNCTION_RATIO = 0.30
+MAX_PATH_ERROR = 0.03  # x-heights
+
+
+@pytest.fixture(scope="module")
+def written(letters: LetterSet) -> dict[str, Handwriting]:
+    return {text: write(text, letters) for text in TEXTS}
+
+
+def _letters(text: str) -> int:
+    return sum(not c.isspace() for c in text)
+
+
+@pytest.mark.parametrize("text", TEXTS)
+def test_default_tempo_is_human(written: dict[str, Handwriting], text: str) -> None:
+    hw = written[text]
+    # the whole time, pen-up travel and extra strokes included
+    assert _letters(text) / hw.duration >= MIN_TEMPO
+
+
+@pytest.mark.parametrize("text", TEXTS)
+def test_no_speed_plateau(written: dict[str, Handwriting], text: str) -> None:
+    assert quality(written[text]).longest_plateau <= MAX_PLATEAU
+
+
+@pytest.mark.parametrize("text", TEXTS)
+def test_junctions_keep_moving_and_path_follows_the_font(
+    written: dict[str, Handwriting], text: str
+) -> None:
+    q = quality(written[text])
+    assert q.n_junctions > 0
+    assert q.min_junction_ratio >= MIN_JUNCTION_RATIO
+    assert q.font_distance <= MAX_PATH_ERROR
+
+
+def test_speed_option_sets_the_tempo(letters: LetterSet, written: dict[str, Handwriting]) -> None:
+    text = TEXTS[0]
+    base = written[text]
+    writing = letters.timing.writing_speed
+    assert writing is not None
+    slow = write(text, letters, speed=writing / 2)
+    # tau is exact time scaling: half the speed, twice the time
+    assert slow.duration == pytest.approx(2 * base.duration, rel=0.01)
+
+
+def _stroke(speed: np.ndarray, dt: float = 0.005) -> PenStroke:
+    t = np.arange(speed.size) * dt
+    x = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * dt)])
+    y = np.column_stack([x, np.zeros_like(x)])
+    yd = np.column_stack([speed, np.zeros_like(speed)])
+    return PenStroke(Trajectory(t, y, yd, np.zeros_like(y)), "x", np.zeros((0, 2)))
+
+
+def _band(level: float, peak: float, duration: float) -> float:
+    """Time a sine bell of ``peak`` over ``duration`` spends above ``level``."""
+    return duration * (1.0 - 2.0 * np.arcsin(min(level / peak, 1.0)) / np.pi)
+
+
+def test_longest_plateau_of_a_bell_and_of_a_clipped_bell() -> None:
+    dt, duration = 0.001, 0.4
+    t = np.arange(round(duration / dt) + 1) * dt
+    bell = 100.0 * np.sin(np.pi * t / duration)
+    ratio = 0.99 / 1.01
+    # within ±1 % of a constant c: from 0.99 c to 1.01 c, the top of the bell
+    assert longest_plateau(_stroke(bell, dt)) == pytest.approx(
+        _band(100.0 * ratio, 100.0, duration), abs=2 * dt
+    )
+    clipped = np.minimum(bell, 80.0)  # a hard clip
+    assert longest_plateau(_stroke(clipped, dt)) == pytest.approx(
+        _band(80.0 * ratio, 100.0, duration), abs=2 * dt
+    )
+    # rest at both ends of a stroke is no plateau
+    rest = np.concatenate([np.zeros(100), bell, np.zeros(100)])
+    assert longest_plateau(_stroke(rest, dt)) == pytest.approx(
+        longest_plateau(_stroke(bell, dt)), abs=dt
+    )
+
+
+def test_stroke_depth_must_be_below_one() -> None:
+    with pytest.raises(InvalidParameterError, match="stroke_depth must be in"):
+        TimingModel(stroke_depth=1.0)
+    with pytest.raises(InvalidParameterError, match="writing_speed"):
+        TimingModel(writing_speed=-1.0)
+    with pytest.raises(InvalidParameterError, match="acceleration"):
+        TimingModel(acceleration=0.0)
+
+
+def test_cache_key_changes_with_the_timing() -> None:
+    from dmpjoin.handwriting.letters import _builtin_key
+
+    base = _builtin_key(TimingModel(), 30.0, "ab")
+    other = _builtin_key(dataclasses.replace(TimingModel(), stroke_depth=0.2), 30.0, "ab")
+    assert base != other
+    assert "timing_revision" in base
