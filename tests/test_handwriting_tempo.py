@@ -9,6 +9,8 @@ mean distance from the font at most 3 % of the x-height.
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -66,6 +68,52 @@ def test_speed_option_sets_the_tempo(letters: LetterSet, written: dict[str, Hand
     slow = write(text, letters, speed=writing / 2)
     # tau is exact time scaling: half the speed, twice the time
     assert slow.duration == pytest.approx(2 * base.duration, rel=0.01)
+
+
+@pytest.mark.parametrize("tempo", [1.0, 2.5])
+@pytest.mark.parametrize("text", [*TEXTS, "Hello, World! 12 o'clock"])
+def test_tempo_option_gives_letters_per_second(letters: LetterSet, text: str, tempo: float) -> None:
+    hw = write(text, letters, tempo=tempo)
+    # within a sample per stroke of rounding
+    assert _letters(text) / hw.duration == pytest.approx(tempo, rel=0.005)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"tempo": 0.0}, "tempo must be finite and > 0"),
+        ({"tempo": float("nan")}, "tempo must be finite and > 0"),
+        ({"tempo": 2.0, "speed": 100.0}, "speed or the tempo, not both"),
+    ],
+)
+def test_bad_tempo(letters: LetterSet, kwargs: dict, match: str) -> None:
+    with pytest.raises(InvalidParameterError, match=match):
+        write("dmp", letters, **kwargs)
+
+
+def test_cli_tempo(
+    letter_cache: Path,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from dmpjoin.cli import main
+
+    monkeypatch.setenv("DMPJOIN_CACHE_DIR", str(letter_cache))
+    out = tmp_path / "out"
+    assert main(["write", "dmp", "-o", str(out), "--format", "csv", "--tempo", "2"]) == 0
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert summary["duration_s"] == pytest.approx(3 / 2.0, rel=0.005)
+    assert "(2.00 letters/s)" in capsys.readouterr().out
+    assert main(["write", "dmp", "-o", str(out), "--tempo", "-2"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("dmpjoin: error: ") and err.count("\n") == 1
+    assert "tempo must be finite and > 0" in err
+    # argparse refuses both at once (usage error, exit status 2)
+    with pytest.raises(SystemExit) as exit_info:
+        main(["write", "dmp", "-o", str(out), "--tempo", "2", "--speed", "100"])
+    assert exit_info.value.code == 2
+    assert "not allowed with argument" in capsys.readouterr().err
 
 
 def _stroke(speed: np.ndarray, dt: float = 0.005) -> PenStroke:

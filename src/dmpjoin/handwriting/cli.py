@@ -30,10 +30,12 @@ def _figures(hw: Handwriting) -> str:
 
     q = quality(hw)
     ratio = "n/a" if q.n_junctions == 0 else f"{q.min_junction_ratio:.2f}"
+    tempo = sum(not c.isspace() for c in hw.text) / hw.duration
     return (
-        f"{hw.duration:.1f} s, {q.n_strokes} strokes, {q.n_junctions} junctions, "
-        f"min junction-speed ratio {ratio} (lowest within ±10 ms), "
-        f"font distance {100 * q.font_distance:.1f} % of the x-height"
+        f"{hw.duration:.1f} s ({tempo:.2f} letters/s), {q.n_strokes} strokes, "
+        f"{q.n_junctions} junctions, min junction-speed ratio {ratio} (lowest within ±10 ms), "
+        f"font distance {100 * q.font_distance:.1f} % of the x-height, "
+        f"longest speed plateau {1000 * q.longest_plateau:.0f} ms"
     )
 
 
@@ -56,6 +58,7 @@ def _write_one(
         kind=kw.pop("kind", getattr(args, "kind", "modified")),
         x_height=args.x_height,
         speed=args.speed,
+        tempo=getattr(args, "tempo", None),
         width=args.width,
         line_spacing=getattr(args, "line_spacing", None),
         skip_unknown=getattr(args, "skip_unknown", False),
@@ -117,8 +120,19 @@ def _common(p: argparse.ArgumentParser) -> None:
         help=f"comma-separated output formats (default {DEFAULT_FORMATS}); summary.json always",
     )
     p.add_argument("--x-height", type=float, default=10.0, help="x-height in mm (default 10)")
-    p.add_argument(
-        "--speed", type=float, default=None, help="writing speed in mm/s (default: the set's, 40)"
+    pace = p.add_mutually_exclusive_group()
+    pace.add_argument(
+        "--speed",
+        type=float,
+        default=None,
+        help="mean pen-down writing speed in mm/s (default: the set's writing speed, 150)",
+    )
+    pace.add_argument(
+        "--tempo",
+        type=float,
+        default=None,
+        metavar="LETTERS_PER_S",
+        help="writing tempo in letters per second, pen-up time included (instead of --speed)",
     )
     p.add_argument("--width", type=float, default=180.0, help="line width in mm (default 180)")
 

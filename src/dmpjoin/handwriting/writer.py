@@ -27,6 +27,7 @@ through tau; both are exact for DMPs (linear system; tau is exact time scaling).
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import os
 import warnings
 from dataclasses import dataclass
@@ -156,6 +157,71 @@ def _runs(word: list[_Placed], letters: LetterSet) -> list[list[_Placed]]:
     return runs
 
 
+@dataclass(frozen=True)
+class _Planned:
+    """A pen-down stroke before timing: its primitives (the first one placed; each next
+    one starts where the previous one ends), references and characters."""
+
+    prims: list[Primitive]
+    refs: list[FloatArray]
+    written: str
+    joined: bool  # a run of letters and connectors (False: one extra stroke)
+
+    @property
+    def end(self) -> FloatArray:
+        """Where the stroke ends (letter-set units)."""
+        return np.asarray(self.prims[0].start + sum(p.goal - p.start for p in self.prims))
+
+
+def _plan(lines: list[list[list[_Placed]]], letters: LetterSet, kind: str) -> list[_Planned]:
+    """Every pen-down stroke in writing order: each run, then the word's extra strokes."""
+    plan: list[_Planned] = []
+    for line in lines:
+        for word in line:
+            extras: list[_Planned] = []
+            for run in _runs(word, letters):
+                prims, refs = _run_primitives(run, letters, kind)
+                plan.append(_Planned(prims, refs, "".join(p.char for p in run), True))
+                for placed in run:
+                    letter = letters[placed.char]
+                    for j, extra in enumerate(letter.extras):
+                        ref = letter.reference[1 + j :][:1]
+                        extras.append(
+                            _Planned(
+                                [_translated(extra[kind], placed.origin)],
+                                [r + placed.origin for r in ref],
+                                placed.char,
+                                False,
+                            )
+                        )
+            plan.extend(extras)
+    return plan
+
+
+def _travel_time(distance: float, letters: LetterSet) -> float:
+    """Seconds of a pen-up move over ``distance`` (set units) at the set's own speed."""
+    return TRAVEL_BASE + distance / (TRAVEL_SPEED_FACTOR * letters.speed)
+
+
+def _count_letters(text: str) -> int:
+    """Letters of a text for its tempo: every character but white space."""
+    return sum(not c.isspace() for c in text)
+
+
+def _tempo_tau(plan: list[_Planned], letters: LetterSet, n_letters: int, tempo: float) -> float:
+    """The tau that writes ``plan`` (``n_letters`` letters) at ``tempo`` letters/s.
+
+    Every duration (primitives, pen-up travel) is proportional to tau, so the time at
+    tau = 1 fixes it: ``tau = n_letters / (tempo * T_1)``.
+    """
+    pen_down = sum(p.duration for item in plan for p in item.prims)
+    pen_up = sum(
+        _travel_time(float(np.linalg.norm(b.prims[0].start - a.end)), letters)
+        for a, b in itertools.pairwise(plan)
+    )
+    return n_letters / (tempo * (pen_down + pen_up))
+
+
 def _retimed(p: Primitive, tau: float) -> Primitive:
     """The primitive run ``tau`` times slower (velocities per second at the new tau)."""
     if tau == 1.0:
@@ -210,6 +276,7 @@ def write(
     kind: Literal["modified", "original"] = "modified",
     x_height: float = 10.0,
     speed: float | None = None,
+    tempo: float | None = None,
     width: float = 180.0,
     line_spacing: float | None = None,
     skip_unknown: bool = False,
@@ -232,8 +299,13 @@ def write(
     x_height : float, default=10.0
         Height of a lower-case x in mm.
     speed : float, optional
-        Mean pen-down writing speed in mm/s; default the letter set's (built-in:
-        40 mm/s), kept at any x-height.
+        Mean pen-down writing speed in mm/s, kept at any x-height; default
+        :func:`default_speed` (built-in set: 150 mm/s, about 1.8 letters/s on
+        lower-case text).
+    tempo : float, optional
+        Writing tempo in letters per second instead of ``speed``: the non-space
+        characters of ``text`` over the whole writing time, pen-up travel and extra
+        strokes included (to within a sample per stroke).
     width : float, default=180.0
         Line width in mm; words wrap beyond it (a longer word gets a line of its own).
     line_spacing : float, optional
@@ -256,7 +328,8 @@ def write(
     ------
     InvalidParameterError
         Empty text, an unknown method or kind, ``kind="original"`` with overlap
-        joining, or a non-positive size, speed, width or rate.
+        joining, a non-positive size, speed, tempo, width or rate, or both ``speed``
+        and ``tempo``.
     UnknownCharacterError
         Characters without a glyph (listed), unless ``skip_unknown``.
     FileFormatError, FileNotFoundError
@@ -282,6 +355,8 @@ def write(
     chosen = resolve_letters(letters, cache_dir)
     if kind not in chosen.kinds():
         raise InvalidParameterError(f"letter set {chosen.name!r} has no {kind!r} primitives")
+    if speed is not None and tempo is not None:
+        raise InvalidParameterError("give the writing speed or the tempo, not both")
     speed_mm = default_speed(chosen) if speed is None else positive_float(speed, "speed")
     text = _check_text(text, chosen, skip_unknown)
     k = x_height / chosen.x_height
@@ -289,6 +364,10 @@ def write(
     tau = (x_height / speed_mm) / (chosen.x_height / chosen.speed)
     dt = 1.0 / rate
     lines, line_texts, advances = _layout(text, chosen, width / k, spacing_mm / k)
+
+    plan = _plan(lines, chosen, kind)
+    if tempo is not None:
+        tau = _tempo_tau(plan, chosen, _count_letters(text), positive_float(tempo, "tempo"))
 
     strokes: list[PenStroke] = []
     travels: list[Trajectory] = []
@@ -299,8 +378,7 @@ def write(
         if strokes:
             start = strokes[-1].trajectory.y[-1]
             distance = float(np.linalg.norm(traj.y[0] * k - start)) / k
-            duration = tau * (TRAVEL_BASE + distance / (TRAVEL_SPEED_FACTOR * chosen.speed))
-            move = travel(start, traj.y[0] * k, clock, duration, rate)
+            move = travel(start, traj.y[0] * k, clock, tau * _travel_time(distance, chosen), rate)
             travels.append(move)
             clock = float(move.t[-1])
         placed = _scaled(traj, k, clock)
@@ -308,31 +386,15 @@ def write(
         strokes.append(PenStroke(placed, written, reference))
         clock = float(placed.t[-1])
 
-    for line in lines:
-        for word in line:
-            extras: list[tuple[Primitive, FloatArray, str, list[FloatArray]]] = []
-            for run in _runs(word, chosen):
-                prims, refs = _run_primitives(run, chosen, kind)
-                timed = [_retimed(p, tau) for p in prims]
-                if method == "overlap":
-                    traj = join(timed).rollout(dt=dt)
-                else:
-                    traj = join_simple(timed, dt=dt)
-                add(traj, "".join(p.char for p in run), refs)
-                for placed in run:
-                    letter = chosen[placed.char]
-                    for j, extra in enumerate(letter.extras):
-                        ref = letter.reference[1 + j :][:1]
-                        extras.append(
-                            (
-                                extra[kind],
-                                placed.origin,
-                                placed.char,
-                                [r + placed.origin for r in ref],
-                            )
-                        )
-            for p, origin, char, refs in extras:
-                add(_retimed(_translated(p, origin), tau).rollout(dt=dt), char, refs)
+    for item in plan:
+        timed = [_retimed(p, tau) for p in item.prims]
+        if not item.joined:
+            traj = timed[0].rollout(dt=dt)
+        elif method == "overlap":
+            traj = join(timed).rollout(dt=dt)
+        else:
+            traj = join_simple(timed, dt=dt)
+        add(traj, item.written, item.refs)
 
     layout = Layout(
         x_height=x_height,
