@@ -34,15 +34,12 @@ def written(letters: LetterSet) -> dict[str, Handwriting]:
     return {text: write(text, letters) for text in TEXTS}
 
 
-def _letters(text: str) -> int:
-    return sum(not c.isspace() for c in text)
-
-
 @pytest.mark.parametrize("text", TEXTS)
 def test_default_tempo_is_human(written: dict[str, Handwriting], text: str) -> None:
     hw = written[text]
     # the whole time, pen-up travel and extra strokes included
-    assert _letters(text) / hw.duration >= MIN_TEMPO
+    assert quality(hw).letters_per_second == pytest.approx(len(text.replace(" ", "")) / hw.duration)
+    assert quality(hw).letters_per_second >= MIN_TEMPO
 
 
 @pytest.mark.parametrize("text", TEXTS)
@@ -75,7 +72,7 @@ def test_speed_option_sets_the_tempo(letters: LetterSet, written: dict[str, Hand
 def test_tempo_option_gives_letters_per_second(letters: LetterSet, text: str, tempo: float) -> None:
     hw = write(text, letters, tempo=tempo)
     # within a sample per stroke of rounding
-    assert _letters(text) / hw.duration == pytest.approx(tempo, rel=0.005)
+    assert quality(hw).letters_per_second == pytest.approx(tempo, rel=0.005)
 
 
 @pytest.mark.parametrize(

@@ -11,6 +11,8 @@
   contain a sample slower than ``rest`` times the stroke's median speed). A hard speed
   limit shows up as a long plateau; a human speed profile has none longer than a few
   samples.
+* **Tempo.** Letters per second: the characters of the text but white space over the
+  whole writing time, pen-up travel included.
 * **Font distance.** The mean distance of the written path (every sample of every
   pen-down stroke) from the stroke's reference polyline (the font's path at the same
   placement, with the designed connector paths between letters), in x-heights.
@@ -28,6 +30,7 @@ from .model import Handwriting, PenStroke
 
 __all__ = [
     "Quality",
+    "count_letters",
     "font_distance",
     "junction_speed_ratios",
     "longest_plateau",
@@ -133,6 +136,11 @@ def longest_plateau(
     return (lo - 1) * step
 
 
+def count_letters(text: str) -> int:
+    """Letters of a text for its tempo: every character but white space."""
+    return sum(not c.isspace() for c in text)
+
+
 def polyline_distance(points: FloatArray, polyline: FloatArray, chunk: int = 2048) -> FloatArray:
     """Distance of each point to a polyline (vectorised in chunks).
 
@@ -184,6 +192,8 @@ class Quality:
         Largest distance, in x-heights.
     longest_plateau : float
         Longest speed plateau of any stroke (s), see :func:`longest_plateau`.
+    letters_per_second : float
+        Tempo: :func:`count_letters` of the text over the whole duration.
     """
 
     n_strokes: int
@@ -193,6 +203,7 @@ class Quality:
     font_distance: float
     max_font_distance: float
     longest_plateau: float = 0.0
+    letters_per_second: float = 0.0
 
     def as_dict(self) -> dict[str, float | int]:
         """Plain values."""
@@ -215,4 +226,7 @@ def quality(handwriting: Handwriting, window: float = JUNCTION_WINDOW) -> Qualit
         font_distance=float(dist.mean() / h) if dist.size else nan,
         max_font_distance=float(dist.max() / h) if dist.size else nan,
         longest_plateau=max((longest_plateau(s) for s in handwriting.strokes), default=0.0),
+        letters_per_second=count_letters(handwriting.text) / handwriting.duration
+        if handwriting.duration > 0
+        else nan,
     )

@@ -43,6 +43,7 @@ from ..trajectory import Trajectory
 from .connectors import TRAVEL_BASE, TRAVEL_SPEED_FACTOR, travel
 from .letters import KINDS, LetterSet, builtin_letters, form_of, load_letters
 from .model import Handwriting, Layout, PenStroke
+from .quality import count_letters
 
 __all__ = ["DEFAULT_LINE_SPACING", "METHODS", "resolve_letters", "write"]
 
@@ -201,11 +202,6 @@ def _plan(lines: list[list[list[_Placed]]], letters: LetterSet, kind: str) -> li
 def _travel_time(distance: float, letters: LetterSet) -> float:
     """Seconds of a pen-up move over ``distance`` (set units) at the set's own speed."""
     return TRAVEL_BASE + distance / (TRAVEL_SPEED_FACTOR * letters.speed)
-
-
-def _count_letters(text: str) -> int:
-    """Letters of a text for its tempo: every character but white space."""
-    return sum(not c.isspace() for c in text)
 
 
 def _tempo_tau(plan: list[_Planned], letters: LetterSet, n_letters: int, tempo: float) -> float:
@@ -367,7 +363,7 @@ def write(
 
     plan = _plan(lines, chosen, kind)
     if tempo is not None:
-        tau = _tempo_tau(plan, chosen, _count_letters(text), positive_float(tempo, "tempo"))
+        tau = _tempo_tau(plan, chosen, count_letters(text), positive_float(tempo, "tempo"))
 
     strokes: list[PenStroke] = []
     travels: list[Trajectory] = []
