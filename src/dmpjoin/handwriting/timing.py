@@ -14,8 +14,8 @@ writer would produce it:
      slow in tight bends, fast where the path is straight;
    * bounded by a tangential-acceleration ceiling: ``f^2`` changes by at most
      ``2 acceleration`` per x-height of path and falls to ``lo`` at every stop, so on a
-     straight stem the speed rises and falls (``v^2 = v_0^2 + 2 a d``) instead of
-     sitting at a limit;
+     straight stem the speed rises and falls (``v^2 = v_0^2 + 2 a d``, with a rounded
+     top) instead of sitting at a limit;
    * limited smoothly to ``speed_range = (lo, hi)``: ``(f^p + lo^p)^(1/p)`` and
      ``(f^-p + hi^-p)^(-1/p)`` with ``p = LIMIT_SHARPNESS``, limits that are approached,
      never reached (the former hard clip made every long stem a plateau);
@@ -83,6 +83,9 @@ TIMING_REVISION = 2
 
 #: Exponent p of the smooth speed limits (:func:`_speed_factor`).
 LIMIT_SHARPNESS = 4.0
+#: Exponent q of the smooth minimum of the forward and backward acceleration bounds
+#: (:func:`_acceleration_ceiling`).
+CEILING_SHARPNESS = 2.0
 
 #: Direction in which lower-case letters of the font cross the connecting line,
 #: up and to the right at atan(3/2) = 56.3 degrees (x, y up).
@@ -110,7 +113,7 @@ class TimingModel:
         Smooth lower and upper limits (lo, hi) of the speed factor (module doc, step 2);
         the power-law factor of a bend of radius h is 1, 0.35 that of a radius of h / 23,
         2.0 that of 8 h.
-    junction_speed : float, default=0.65
+    junction_speed : float, default=0.5
         Speed where letters join, as a multiple of the gain ``A`` (so the speed of a
         bend of radius h).
     blend : float, default=0.3
@@ -120,7 +123,7 @@ class TimingModel:
         path (the curvature of a spline through integer font points is noisy).
     stop_time : float, default=0.2
         Seconds to come to rest, or to leave it, at a stop.
-    acceleration : float, default=2.0
+    acceleration : float, default=0.7
         Tangential-acceleration ceiling in units of ``A^2 / h``: ``f^2`` (f the speed
         over ``A``) changes by at most twice this per x-height of path.
     stroke_depth : float, default=0.5
@@ -138,11 +141,11 @@ class TimingModel:
     speed: float = 40.0
     writing_speed: float | None = 150.0
     speed_range: tuple[float, float] = (0.35, 2.0)
-    junction_speed: float = 0.65
+    junction_speed: float = 0.5
     blend: float = 0.3
     smoothing: float = 0.12
     stop_time: float = 0.2
-    acceleration: float = 2.0
+    acceleration: float = 0.7
     stroke_depth: float = 0.5
     cusp_angle: float = 100.0
     hold: float = 0.1
@@ -323,15 +326,20 @@ def _acceleration_ceiling(
 
     ``w = factor**2`` is the squared speed in units of ``A**2``; ``dw/dx <= 2 rate`` (x the
     arc length in x-heights) bounds the tangential acceleration by ``rate A**2 / h``, as
-    ``d(v**2)/ds = 2 a``. The bound is ``w_i <= min_j (c_j + 2 rate |x_i - x_j|)`` over
-    every sample j (``c_j`` its own ``w``), one running minimum forward and one backward.
+    ``d(v**2)/ds = 2 a``. The bound is ``min_j (c_j + 2 rate |x_i - x_j|)`` over every
+    sample j (``c_j`` its own ``w``): one running minimum forward (how fast the pen can
+    be, having sped up since the last slow point) and one backward (how fast it may be,
+    to slow down in time for the next). The two are combined by the smooth minimum
+    ``(F^-q + B^-q)^(-1/q)``, ``q = CEILING_SHARPNESS``, so that where they cross, at the
+    top of a straight stroke, the speed has a rounded peak instead of a corner.
     """
     w = factor**2
     w[stops] = np.minimum(w[stops], floor**2)
     slope = 2.0 * rate * x
     forward = slope + np.minimum.accumulate(w - slope)
     backward = -slope + np.minimum.accumulate((w + slope)[::-1])[::-1]
-    return np.asarray(np.sqrt(np.minimum(forward, backward)))
+    q = CEILING_SHARPNESS
+    return np.asarray(np.sqrt((forward**-q + backward**-q) ** (-1.0 / q)))
 
 
 def _speed_factor(
