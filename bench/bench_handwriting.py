@@ -4,7 +4,8 @@ Measures ``dmpjoin.handwriting.write`` (loading the cached letter set from disk,
 out, joining every word by overlapping kernels and rolling it out at 200 Hz, pen-up
 travel) on a 1000-character paragraph, in a fresh letter cache that is built first and
 then read back (the in-memory copy is dropped before each timed run). The target is
-under 2 s. Also prints the quality figures of overlap and simple joining.
+under 2 s. Also prints the tempo, the longest speed plateau and the quality figures of
+overlap and simple joining.
 
 BLAS runs single-threaded (as in the CLI): the work is many small solves, on which
 threads only contend. ``--threads`` lets BLAS use its default.
@@ -86,6 +87,10 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"written: {hw.duration:.1f} s of writing, {len(hw.strokes)} strokes, "
         f"{q.n_junctions} junctions, {samples} pen-down samples at 200 Hz"
+    )
+    print(
+        f"tempo {q.letters_per_second:.2f} letters/s (target >= 1.5); longest speed plateau "
+        f"(within ±1 %, rest excepted) {1e3 * q.longest_plateau:.0f} ms (target <= 30 ms)"
     )
     print(
         f"overlap: min junction-speed ratio {q.min_junction_ratio:.3f}, "

@@ -93,6 +93,8 @@ def test_learn_a_folder_and_write_with_it(folder: Path, tmp_path: Path) -> None:
     assert learned.characters == ".Tabi"
     assert learned.x_height == X_HEIGHT and learned.space == 3.0
     assert len(learned["i"].extras) == 1 and not learned["T"].joins_left
+    # written by default at the speed it was recorded at
+    assert learned.timing.writing_speed is None
     # the origin is the glyph's left side on the baseline
     start = learned["b"].primitive("isolated", "modified").start
     assert start == pytest.approx(font_glyphs("b")["b"].paths[0][0] * X_HEIGHT, abs=1e-6)

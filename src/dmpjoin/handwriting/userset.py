@@ -388,7 +388,8 @@ def learn_letters(
             kernel_rate=kernel_rate,
             info=info,
         )
-    timing = TimingModel(x_height=x_height * scale, speed=speed)
+    # a recorded hand is written at its own speed unless told otherwise
+    timing = TimingModel(x_height=x_height * scale, speed=speed, writing_speed=None)
     return LetterSet(
         name=name,
         letters=letters,

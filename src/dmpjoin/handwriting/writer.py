@@ -20,8 +20,10 @@ each word as follows:
 * Between strokes the pen travels up along a minimum-jerk move.
 
 Letters are learned at the letter set's own size and speed (built-in: 10 mm x-height,
-40 mm/s). Writing at another x-height scales positions, and at another speed scales time
-through tau; both are exact for DMPs (linear system; tau is exact time scaling).
+40 mm/s) and written by default at its timing's ``writing_speed`` (built-in: 150 mm/s,
+about 1.8 letters/s). Writing at another x-height scales positions, and at another speed
+(or ``tempo``, letters per second) scales time through tau; both are exact for DMPs
+(linear system; tau is exact time scaling).
 """
 
 from __future__ import annotations
