@@ -88,7 +88,9 @@ def test_the_pangram_fits_a4_and_letter(pangram: Handwriting) -> None:
         assert parse_gcode(handwriting_to_gcode(pangram, page=page))
 
 
-def test_simplification_keeps_the_path_length(pangram: Handwriting) -> None:
+def test_simplification_keeps_the_path_length(letters: LetterSet) -> None:
+    # written slowly (40 mm/s), so densely sampled: most samples can be dropped
+    pangram = write(DEMO_SENTENCE, letters, speed=40.0)
     full = [s.trajectory.y[:, :2] for s in pangram.strokes]
     n_samples = sum(p.shape[0] - 1 for p in full)
     svg = read_svg_paths(handwriting_to_svg(pangram))  # default tolerance 0.01 mm
@@ -119,6 +121,7 @@ def test_write_cli_plotter_options(tmp_path: Path, capsys: pytest.CaptureFixture
     args = ["write", "dmp", "-o", str(out), "--format", "svg,gcode,csv", "--page", "a5"]
     args += ["--margin", "15", "--align", "center", "--origin", "upper-left", "--pen", "z"]
     args += ["--flavor", "marlin", "--start-gcode", "G28", "--end-gcode", "M84", "--dwell", "0.2"]
+    args += ["--speed", "40"]  # densely sampled, so that simplification drops most samples
     assert main(args) == 0
     program = (out / "handwriting.gcode").read_text()
     lines = [line.split(";")[0].strip() for line in program.splitlines()]
