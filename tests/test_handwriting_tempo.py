@@ -19,7 +19,7 @@ from dmpjoin.errors import InvalidParameterError
 from dmpjoin.handwriting import Handwriting, LetterSet, quality, write
 from dmpjoin.handwriting.model import PenStroke
 from dmpjoin.handwriting.quality import longest_plateau
-from dmpjoin.handwriting.timing import TimingModel
+from dmpjoin.handwriting.timing import TimingModel, time_path
 from dmpjoin.trajectory import Trajectory
 
 TEXTS = ("dmp demo", "the quick brown fox jumps over the lazy dog")
@@ -111,6 +111,30 @@ def test_cli_tempo(
         main(["write", "dmp", "-o", str(out), "--tempo", "2", "--speed", "100"])
     assert exit_info.value.code == 2
     assert "not allowed with argument" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("length", [1.0, 3.0, 6.0])
+def test_a_straight_stroke_speeds_up_and_slows_down(length: float) -> None:
+    """No plateau on a straight line (where the clipped power law was flat)."""
+    model = TimingModel()
+    assert model.writing_speed is not None
+    h = model.x_height
+    path = np.array([[0.0, 0.0], [0.3 * length * h, length * h]])
+    demo = time_path(path, model, 40.0).demo
+    speed = np.linalg.norm(demo.velocity, axis=1)
+    inside = speed[speed > 0.05 * speed.max()]
+    peak = int(np.argmax(inside))
+    # single-peaked: up to the top, then down (to the rounding of the samples)
+    noise = 1e-3 * inside.max()
+    assert np.all(np.diff(inside[: peak + 1]) > -noise)
+    assert np.all(np.diff(inside[peak:]) < noise)
+    assert 0.3 < peak / inside.size < 0.7
+    # below the smooth upper limit, never at it
+    assert inside.max() < model.speed_range[1] * 40.0
+    # and no plateau once written at the default speed (time shrinks by speed / writing)
+    k = model.speed / model.writing_speed
+    written = Trajectory(demo.t * k, demo.y, demo.velocity / k, np.zeros_like(demo.y))
+    assert longest_plateau(PenStroke(written, "l")) <= MAX_PLATEAU
 
 
 def _stroke(speed: np.ndarray, dt: float = 0.005) -> PenStroke:

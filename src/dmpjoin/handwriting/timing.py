@@ -62,7 +62,7 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import CubicSpline, PchipInterpolator
 
 from .._validation import FloatArray, positive_float
 from ..demonstration import Demonstration
@@ -526,7 +526,10 @@ def time_path(
     t = np.linspace(0.0, total, n)
     steady_t = _steady_time(t, durations, ramps, stops_at, steady)
     steady_t[-1] = tau[-1]
-    arc = np.interp(steady_t, tau, s)
+    # arc length at the sample times: a monotone cubic through (tau, s), so that the speed
+    # is continuous (linear interpolation would hold it constant between dense points)
+    step = np.concatenate([[True], np.diff(tau) > 0])
+    arc = PchipInterpolator(tau[step], s[step])(np.clip(steady_t, 0.0, tau[-1]))
     xy = np.column_stack([np.interp(arc, s, dense[:, 0]), np.interp(arc, s, dense[:, 1])])
 
     def velocity(spec: EndSpec, index: int) -> FloatArray:
