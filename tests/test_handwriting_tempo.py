@@ -186,3 +186,20 @@ def test_cache_key_changes_with_the_timing() -> None:
     other = _builtin_key(dataclasses.replace(TimingModel(), stroke_depth=0.2), 30.0, "ab")
     assert base != other
     assert "timing_revision" in base
+
+
+def test_a_letter_set_file_without_writing_speed_is_written_at_its_own_speed(
+    letters: LetterSet,
+) -> None:
+    from dmpjoin.handwriting.letters import letters_from_dict, letters_to_dict
+    from dmpjoin.handwriting.writer import default_speed
+
+    data = json.loads(json.dumps(letters_to_dict(letters)))
+    assert data["timing"]["writing_speed"] == letters.timing.writing_speed
+    loaded = letters_from_dict(data)
+    assert default_speed(loaded) == letters.timing.writing_speed
+    # a file written before the field existed
+    del data["timing"]["writing_speed"]
+    older = letters_from_dict(data)
+    assert older.timing.writing_speed is None
+    assert default_speed(older) == letters.speed

@@ -563,6 +563,8 @@ def letters_from_dict(data: Any, source: str = "<data>") -> LetterSet:
     try:
         timing_data = dict(_require(data, "timing", source, dict))
         timing_data["speed_range"] = tuple(timing_data.get("speed_range", (0.35, 2.0)))
+        # files from before writing_speed existed were written at their own speed
+        timing_data.setdefault("writing_speed", None)
         timing = TimingModel(**timing_data)
         entries = _require(data, "letters", source, dict)
         letters: dict[str, Letter] = {}

@@ -47,7 +47,7 @@ from .letters import KINDS, LetterSet, builtin_letters, form_of, load_letters
 from .model import Handwriting, Layout, PenStroke
 from .quality import count_letters
 
-__all__ = ["DEFAULT_LINE_SPACING", "METHODS", "resolve_letters", "write"]
+__all__ = ["DEFAULT_LINE_SPACING", "METHODS", "default_speed", "resolve_letters", "write"]
 
 METHODS = ("overlap", "simple")
 #: Baseline-to-baseline distance in x-heights (the font spans 3.7 x-heights).
