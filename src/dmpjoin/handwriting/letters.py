@@ -563,6 +563,8 @@ def letters_from_dict(data: Any, source: str = "<data>") -> LetterSet:
     try:
         timing_data = dict(_require(data, "timing", source, dict))
         timing_data["speed_range"] = tuple(timing_data.get("speed_range", (0.35, 2.0)))
+        # files from before writing_speed existed were written at their own speed
+        timing_data.setdefault("writing_speed", None)
         timing = TimingModel(**timing_data)
         entries = _require(data, "letters", source, dict)
         letters: dict[str, Letter] = {}
@@ -676,6 +678,7 @@ def cache_dir(directory: str | os.PathLike[str] | None = None) -> Path:
 
 def _builtin_key(timing: TimingModel, kernel_rate: float, characters: str) -> dict[str, Any]:
     from .. import __version__
+    from .timing import TIMING_REVISION
 
     return {
         "dmpjoin_version": __version__,
@@ -684,6 +687,7 @@ def _builtin_key(timing: TimingModel, kernel_rate: float, characters: str) -> di
         "font": f"hershey-fonts 2.1.0 {font.FONT_NAME}",
         "characters": characters,
         "timing": timing.as_dict(),
+        "timing_revision": TIMING_REVISION,
         "kernel_rate": kernel_rate,
         "kinds": list(KINDS),
     }
