@@ -14,7 +14,7 @@ final       (moving, rest)      the last letter of a run
 
 A moving end is what a letter *cut out of a word* looks like: it is already moving at
 its first sample and still moving at its last, and those boundary velocities are data
-for learning (READING-NOTES, last section); a rest end is where a stroke starts or stops.
+for learning (docs/paper-notes.md, "Initial state"); a rest end is where a stroke starts or stops.
 Glyphs that do not join (capitals, digits, punctuation) and the extra strokes (i and j
 dots, t and x crossings, second strokes of capitals) have the isolated form only.
 
@@ -597,6 +597,8 @@ def letters_from_dict(data: Any, source: str = "<data>") -> LetterSet:
     try:
         timing_data = dict(_require(data, "timing", source, dict))
         timing_data["speed_range"] = tuple(timing_data.get("speed_range", (0.35, 2.0)))
+        # files from before writing_speed existed were written at their own speed
+        timing_data.setdefault("writing_speed", None)
         timing = TimingModel(**timing_data)
         entries = _require(data, "letters", source, dict)
         letters: dict[str, Letter] = {}
@@ -725,6 +727,7 @@ def cache_dir(directory: str | os.PathLike[str] | None = None) -> Path:
 
 def _builtin_key(timing: TimingModel, kernel_rate: float, characters: str) -> dict[str, Any]:
     from .. import __version__
+    from .timing import TIMING_REVISION
 
     return {
         "dmpjoin_version": __version__,
@@ -733,6 +736,7 @@ def _builtin_key(timing: TimingModel, kernel_rate: float, characters: str) -> di
         "font": f"hershey-fonts 2.1.0 {font.FONT_NAME}",
         "characters": characters,
         "timing": timing.as_dict(),
+        "timing_revision": TIMING_REVISION,
         "kernel_rate": kernel_rate,
         "kinds": list(KINDS),
     }

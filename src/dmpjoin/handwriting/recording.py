@@ -43,6 +43,7 @@ __all__ = [
     "cut",
     "join_points",
     "moving_span",
+    "smooth_speed",
     "smoothed_velocity",
     "speed",
     "trim_rest",
@@ -91,22 +92,37 @@ def speed(demo: Demonstration) -> FloatArray:
     return np.asarray(np.linalg.norm(smoothed_velocity(demo), axis=1))
 
 
+def smooth_speed(demo: Demonstration) -> FloatArray:
+    """:func:`speed` averaged once more over ``SMOOTHING`` seconds: its peaks are the
+    movement's, not a jittery pen's (:func:`join_points` looks for them).
+
+    Returns
+    -------
+    array of shape (n_samples,)
+    """
+    return _moving_average(speed(demo)[:, None], max(1, round(SMOOTHING / demo.dt)))[:, 0]
+
+
 def _fraction(value: float, name: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float) or not 0 < value < 1:
         raise InvalidParameterError(f"{name} must be a number in (0, 1), got {value!r}")
     return float(value)
 
 
+def _moving_average(y: FloatArray, k: int) -> FloatArray:
+    """Centred moving average of the columns of ``y`` over ``k`` samples (ends held)."""
+    if k == 1:
+        return np.asarray(y)
+    kernel = np.ones(k) / k
+    padded = np.pad(y, ((k // 2, k - 1 - k // 2), (0, 0)), mode="edge")
+    return np.column_stack(
+        [np.convolve(padded[:, d], kernel, mode="valid") for d in range(y.shape[1])]
+    )
+
+
 def _averaged(demo: Demonstration) -> FloatArray:
     """Positions averaged over about ``SMOOTHING`` seconds (centred; ends held)."""
-    k = max(1, round(SMOOTHING / demo.dt))
-    if k == 1:
-        return np.asarray(demo.y)
-    kernel = np.ones(k) / k
-    padded = np.pad(demo.y, ((k // 2, k - 1 - k // 2), (0, 0)), mode="edge")
-    return np.column_stack(
-        [np.convolve(padded[:, d], kernel, mode="valid") for d in range(demo.n_dims)]
-    )
+    return _moving_average(demo.y, max(1, round(SMOOTHING / demo.dt)))
 
 
 def moving_span(demo: Demonstration, rest_radius: float = REST_RADIUS) -> tuple[int, int]:
@@ -224,7 +240,8 @@ def join_points(demo: Demonstration, join_speed: float = JOIN_SPEED) -> tuple[in
 
     Notes
     -----
-    With ``v`` the speed (:func:`speed`): the entry is the first sample where
+    With ``v`` the speed (:func:`speed`, averaged once more over ``SMOOTHING``
+    seconds): the entry is the first sample where
     ``v >= join_speed * median(v)``, moved on while ``v`` still rises (to the speed's
     first peak, where the pen stops accelerating along its path) but not beyond
     ``MAX_CLIMB`` of the stroke's length; the exit likewise from the end. Cut at a
@@ -234,7 +251,7 @@ def join_points(demo: Demonstration, join_speed: float = JOIN_SPEED) -> tuple[in
     the x-height from its recorded shape, against 2-3 % cut at the peak).
     """
     join_speed = _fraction(join_speed, "join_speed")
-    v = speed(demo)
+    v = smooth_speed(demo)
     fast = np.flatnonzero(v >= join_speed * float(np.median(v)))
     entry, exit_ = int(fast[0]), int(fast[-1])
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(demo.y, axis=0), axis=1))])

@@ -1,0 +1,149 @@
+"""Configs (parameters stored as given, derived values resolved when used) and Primitive."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from dmpjoin import Demonstration, ModifiedDMP, OriginalDMP, fit, load, save
+from dmpjoin.kernels import default_sigma
+
+#: Every value a config derives from its other fields when the field is None.
+DERIVED = {
+    ModifiedDMP: {"effective_beta_z": ("alpha_z",), "effective_sigma": ("n_kernels",)},
+    OriginalDMP: {"effective_beta_z": ("alpha_z",)},
+}
+
+gains = st.floats(min_value=0.5, max_value=200.0, allow_nan=False)
+counts = st.integers(min_value=1, max_value=300)
+
+
+@pytest.mark.parametrize("factory", [ModifiedDMP, OriginalDMP])
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(alpha_z=gains, n_kernels=counts)
+def test_replace_agrees_with_a_fresh_constructor(factory, alpha_z: float, n_kernels: int) -> None:
+    changes = {"alpha_z": alpha_z, "n_kernels": n_kernels}
+    replaced = dataclasses.replace(factory(), **changes)
+    fresh = factory(**changes)
+    assert replaced == fresh
+    for name in DERIVED[factory]:
+        assert getattr(replaced, name) == getattr(fresh, name)
+
+
+def test_the_issues_example_stays_critically_damped() -> None:
+    replaced = dataclasses.replace(ModifiedDMP(), n_kernels=50, alpha_z=40.0)
+    assert replaced.sigma is None and replaced.beta_z is None
+    assert replaced.effective_beta_z == 10.0
+    assert replaced.effective_sigma == pytest.approx(0.7 / 49, rel=1e-12)
+
+
+def test_derived_values_follow_their_sources_and_explicit_values_win() -> None:
+    assert ModifiedDMP(alpha_z=40.0).effective_beta_z == 10.0
+    assert ModifiedDMP(beta_z=3.0).effective_beta_z == 3.0
+    assert OriginalDMP().effective_beta_z == 25.0 / 4
+    assert ModifiedDMP(n_kernels=15).effective_sigma == pytest.approx(0.05, rel=1e-12)
+    assert ModifiedDMP(n_kernels=30).effective_sigma == default_sigma(30)
+    assert ModifiedDMP(sigma=0.2, n_kernels=30).effective_sigma == 0.2
+
+
+def test_rates_per_second() -> None:
+    per_second = ModifiedDMP()
+    assert per_second.per_second(0.005) is per_second
+    converted = OriginalDMP(alpha_v=0.1, alpha_g=0.2).per_second(0.01)
+    assert converted.rate_unit == "second"
+    assert converted.alpha_v == pytest.approx(10.0, rel=1e-12)
+    assert converted.alpha_g == pytest.approx(20.0, rel=1e-12)
+    assert converted.beta_z is None
+
+
+def test_a_fitted_primitive_keeps_the_parameters_as_given(demo: Demonstration) -> None:
+    primitive = fit(demo, ModifiedDMP(n_kernels=20))
+    assert primitive.config.sigma is None and primitive.config.beta_z is None
+    np.testing.assert_allclose(primitive.widths, default_sigma(20))
+
+
+def test_old_files_with_resolved_parameters_still_load(demo: Demonstration, tmp_path: Path) -> None:
+    # files written before the configs kept None held the resolved sigma and beta_z
+    primitive = fit(demo, ModifiedDMP())
+    path = tmp_path / "new.json"
+    save(primitive, path)
+    data = json.loads(path.read_text())
+    data["config"].update(sigma=0.05, beta_z=6.25)
+    old = tmp_path / "old.json"
+    old.write_text(json.dumps(data))
+    loaded = load(old)
+    assert loaded.config.beta_z == 6.25 and loaded.config.sigma == 0.05
+    np.testing.assert_allclose(loaded.rollout().y, primitive.rollout().y, rtol=0, atol=1e-12)
+    assert load(path) == primitive
+
+
+# ---------------------------------------------------------------------------- rollout vs reference
+from hypothesis import strategies as hst  # noqa: E402
+
+import reference  # noqa: E402
+from strategies import (  # noqa: E402
+    durations,
+    integrators,
+    modified_primitive,
+    n_dims,
+    n_kernels,
+    original_primitive,
+    scale,
+    seeds,
+    taus,
+)
+
+
+def _check_rollout(p, tau, integrator, moved, seed) -> None:
+    rng = np.random.default_rng(seed + 1)
+    start = rng.normal(size=p.n_dims) if moved else None
+    goal = rng.normal(size=p.n_dims) if moved else None
+    trajectory = p.rollout(tau=tau, start=start, goal=goal, extra_time=0.1, integrator=integrator)
+    z0 = p.config.tau * p.start_velocity
+    y, yd, ydd = reference.rollout(p, trajectory.t, tau, z0, start, goal, integrator)
+    # the kernels' band leaves out < 1e-9 of the forcing; the rest is rounding
+    size = scale(p)
+    np.testing.assert_allclose(trajectory.y, y, rtol=0, atol=1e-8 * size)
+    np.testing.assert_allclose(trajectory.yd, yd, rtol=0, atol=1e-8 * size * p.config.alpha_z / tau)
+    np.testing.assert_allclose(
+        trajectory.ydd, ydd, rtol=0, atol=1e-8 * size * (p.config.alpha_z / tau) ** 2
+    )
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(
+    seed=seeds,
+    n=n_kernels,
+    dims=n_dims,
+    duration=durations,
+    tau=taus,
+    integrator=integrators,
+    moved=hst.booleans(),
+    sigma_ratio=hst.sampled_from([1.0, 0.05, 3.0]),
+)
+def test_modified_rollout_equals_the_reference(
+    seed, n, dims, duration, tau, integrator, moved, sigma_ratio
+) -> None:
+    p = modified_primitive(seed, n, dims, duration, sigma_ratio)
+    _check_rollout(p, tau, integrator, moved, seed)
+
+
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(seed=seeds, n=n_kernels, dims=n_dims, duration=durations, tau=taus, moved=hst.booleans())
+def test_original_rollout_equals_the_reference(seed, n, dims, duration, tau, moved) -> None:
+    p = original_primitive(seed, n, dims, duration)
+    _check_rollout(p, tau, "exact", moved, seed)
+
+
+def test_repr_is_short(demo: Demonstration) -> None:
+    primitive = fit(demo, ModifiedDMP(n_kernels=20))
+    text = repr(primitive)
+    assert text.startswith("Primitive(kind='modified', n_dims=2, n_kernels=20, n_segments=1")
+    assert "duration=1 s" in text and len(text) < 200
+    assert "array" not in repr(primitive.rollout()) and "array" not in repr(demo)
