@@ -14,11 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
+from dmpjoin import Demonstration
 from dmpjoin.handwriting.font import font_glyphs
 from dmpjoin.handwriting.timing import EndSpec, TimingModel, time_path
 
 X_HEIGHT = 4.0
 BASELINE = 2.0
+#: Mean pen speed while moving (units/s): 6 x-heights per second, an adult's tempo.
+PEN_SPEED = 6.0 * X_HEIGHT
 
 
 def record(
@@ -51,6 +54,11 @@ def record(
     shear = np.array([[1.0 + variation * rng.normal(), variation * rng.normal()], [0.0, 1.0]])
     path = path @ shear.T
     demo = time_path(path, model, model.speed, EndSpec(False), EndSpec(False)).demo
+    # a person's tempo: the pen moves at PEN_SPEED on average (about 0.6 s for an n)
+    length = float(np.linalg.norm(np.diff(demo.y, axis=0), axis=1).sum())
+    demo = Demonstration(
+        demo.t * (length / demo.duration) / (PEN_SPEED * model.speed / 20.0), demo.y
+    )
     steps = rng.uniform(1.0 - jitter, 1.0 + jitter, int(4 * (demo.duration + 2 * rest) * rate))
     stamps = np.cumsum(steps / rate)
     t = stamps[stamps < demo.duration + 2 * rest]

@@ -95,8 +95,9 @@ def test_learn_a_folder_and_write_with_it(folder: Path, tmp_path: Path) -> None:
     assert learned.characters == ".Tabi"
     assert learned.x_height == X_HEIGHT and learned.space == 3.0
     assert len(learned["i"].extras) == 1 and not learned["T"].joins_left
-    # written by default at the speed it was recorded at
-    assert learned.timing.writing_speed is None
+    # written by default at the speed it was recorded at (learned slower: userset "Tempo")
+    stretch = (learned.timing.writing_speed or learned.speed) / learned.speed
+    assert stretch >= 1.0
     # the origin is the glyph's left side on the baseline
     # (after the at-rest start is trimmed: the first sample where the pen moves)
     start = learned["b"].primitive("isolated", "modified").start

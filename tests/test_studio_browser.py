@@ -191,10 +191,17 @@ def test_saved_samples_equal_the_replayed_ones(recorded_project, studio) -> None
             np.testing.assert_allclose(table[:, 2], BASELINE_PX - stroke[:, 2], atol=0.1)
 
 
-def test_learn_reproduces_the_samples(recorded_project, page, studio) -> None:
+def _learn(page) -> None:
     page.click("#tab-learn")
     page.click("#learn")
-    page.wait_for_selector("#cards .card[data-glyph='u']")
+    try:
+        page.wait_for_selector("#cards .card[data-glyph='u']", timeout=60_000)
+    except Exception:
+        raise AssertionError(page.inner_text("#status")) from None
+
+
+def test_learn_reproduces_the_samples(recorded_project, page, studio) -> None:
+    _learn(page)
     assert page.locator("#cards .card").count() == len(GLYPHS)
     fit = page.locator("#cards .card[data-glyph='n'] .fit").inner_text()
     assert float(fit.split()[0]) < 5.0
@@ -214,9 +221,7 @@ def test_learn_reproduces_the_samples(recorded_project, page, studio) -> None:
 
 
 def test_write_animates_and_offers_downloads(recorded_project, page, studio, tmp_path) -> None:
-    page.click("#tab-learn")
-    page.click("#learn")
-    page.wait_for_selector("#cards .card[data-glyph='u']")
+    _learn(page)
     page.click("#tab-write")
     page.fill("#text", "nun in")
     page.check("#compare")

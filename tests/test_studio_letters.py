@@ -112,7 +112,8 @@ def test_a_tapped_dot_is_kept_as_recorded(tmp_path: Path) -> None:
     _write_table(root / "i.1.csv", t, y)
     letters = learn_letters(root)
     dot = letters["i"].extras[0]["modified"]
-    assert dot.duration == pytest.approx(0.06, abs=1e-9)
+    stretch = (letters.timing.writing_speed or letters.speed) / letters.speed
+    assert dot.duration == pytest.approx(0.06 * stretch, rel=1e-3)
     assert [s.letters for s in write("ini", letters).strokes] == ["ini", "i", "i"]
 
 
@@ -236,7 +237,7 @@ def test_the_studio_letter_set_is_the_cli_one(run, rest_folder: Path, tmp_path: 
 def test_jittery_recordings_still_join(tmp_path: Path) -> None:
     """Pen jitter of 0.25 % of the x-height (standard deviation, 0.25 px at the studio's
     100 px guide) on every sample, at rest too: the rest is still found and the letters
-    still join at speed. (At 0.75 % "minimum" falls to 0.38.)"""
+    still join at speed. (At 0.75 % they do not: 0.02-0.23.)"""
     import recorded
 
     def jittery(*args, **kwargs):
@@ -254,3 +255,22 @@ def test_jittery_recordings_still_join(tmp_path: Path) -> None:
     letters = learn_letters(root)
     for text in WORDS:
         assert quality(write(text, letters)).min_junction_ratio >= 0.5, text
+
+
+def test_learned_slowly_written_at_the_recorded_tempo(rest_folder: Path) -> None:
+    """A person's letters are learned at LEARN_SPEED x-heights/s and written by default at
+    the tempo they were recorded at (userset "Tempo")."""
+    from dmpjoin.handwriting.userset import LEARN_SPEED
+    from dmpjoin.handwriting.writer import default_speed
+
+    letters = learn_letters(rest_folder)
+    assert letters.speed / letters.x_height == pytest.approx(LEARN_SPEED, rel=0.1)
+    recorded = []
+    for char in "nimua":
+        demo = recording.trim_rest(read_demonstration(rest_folder / f"{char}.0.csv"))
+        recorded.append((np.linalg.norm(np.diff(demo.y, axis=0), axis=1).sum(), demo.duration))
+    length, duration = np.sum(recorded, axis=0)
+    assert default_speed(letters) == pytest.approx(length / duration, rel=0.1)
+    hw = write("nun", letters, x_height=letters.x_height)
+    n = letters["n"].primitive("initial", "modified").duration
+    assert hw.strokes[0].trajectory.t[-1] < 0.6 * 3 * n  # faster than learned

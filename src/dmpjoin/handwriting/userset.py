@@ -78,6 +78,17 @@ once it has reached three quarters of the stroke's median speed
 without a jump in acceleration; ``null`` means no cut (the letter joins from rest on
 that side).
 
+Tempo
+-----
+A person writes a letter in about half a second. Learned at that pace, a letter that
+joins its neighbour at a slightly different velocity would carry the transient of the
+transformation system (its time constant is fixed in seconds) several percent of the
+x-height into the next letter. So the strokes are learned played slower, at a mean pen
+speed of ``LEARN_SPEED`` x-heights per second (never faster than recorded), and the set
+is written at the recorded tempo (its timing's ``writing_speed``) by tau, which scales
+time exactly for DMPs: the writing keeps the person's timing and the slow learning's
+small junction transients.
+
 Advance
 -------
 Default: for a glyph that joins on the right, the x of the main stroke's last point
@@ -145,6 +156,8 @@ _FILE = re.compile(
 )
 #: Version of the folder layout this module reads (``"version"`` in letters.json).
 LAYOUT_VERSION = 2
+#: Mean pen speed (x-heights per second) at which recorded strokes are learned.
+LEARN_SPEED = 2.0
 _SUFFIXES = (".csv", ".npy", ".npz", ".json")
 
 
@@ -291,6 +304,29 @@ def _trimmed(demo: Demonstration) -> Demonstration:
         return demo
 
 
+def _slowed(demo: Demonstration, stretch: float) -> Demonstration:
+    """The stroke played ``stretch`` times slower (see "Tempo" in the module doc)."""
+    if stretch == 1.0:
+        return demo
+    return Demonstration(
+        demo.t * stretch,
+        demo.y,
+        demo.velocity[0] / stretch,
+        demo.velocity[-1] / stretch,
+        demo.names,
+    )
+
+
+def _recorded_speed(files: dict[str, list[list[Path]]], baseline: float) -> float:
+    """Mean pen speed (units/s) of the main strokes as recorded (sample 0, rest trimmed)."""
+    length = duration = 0.0
+    for strokes in files.values():
+        demo = _trimmed(_read_stroke(strokes[0][0], np.array([0.0, baseline])))
+        length += float(np.linalg.norm(np.diff(demo.y, axis=0), axis=1).sum())
+        duration += demo.duration
+    return length / duration
+
+
 def _cut(demo: Demonstration, start: int, stop: int, path: Path) -> Demonstration:
     """The piece ``[start, stop]`` (inclusive) with the velocities at the cuts."""
     try:
@@ -358,6 +394,7 @@ def _learn_glyph(
     origin: tuple[float, float],
     scale: float,
     kernel_rate: float,
+    stretch: float = 1.0,
 ) -> Letter:
     where = f"glyph {char!r} in {METADATA}"
     if not isinstance(meta, dict):
@@ -367,7 +404,10 @@ def _learn_glyph(
         raise FileFormatError(f"{where}: unknown field(s) {', '.join(unknown)}")
     baseline_offset = np.array([0.0, origin[1]])
     # raw[stroke][sample]
-    raw = [[_trimmed(_read_stroke(path, baseline_offset)) for path in samples] for samples in files]
+    raw = [
+        [_slowed(_trimmed(_read_stroke(path, baseline_offset)), stretch) for path in samples]
+        for samples in files
+    ]
     all_x = np.concatenate([d.y[:, 0] for samples in raw for d in samples])
     left = _number(meta["left"], f"{where}: left") if "left" in meta else float(all_x.min())
     shift = np.array([left, 0.0])
@@ -501,6 +541,8 @@ def learn_letters(
             f"{folder / METADATA}: metadata for glyph(s) without stroke files: {', '.join(orphans)}"
         )
     letters: dict[str, Letter] = {}
+    # learned slowly, written at the recorded tempo through tau (module doc, "Tempo")
+    stretch = max(1.0, _recorded_speed(files, baseline) / (LEARN_SPEED * x_height))
     with single_threaded_blas():
         for name, paths in files.items():
             letters[chars[name]] = _learn_glyph(
@@ -511,6 +553,7 @@ def learn_letters(
                 (0.0, baseline),
                 scale,
                 kernel_rate,
+                stretch,
             )
     mains = [letter.forms["isolated"]["modified"] for letter in letters.values()]
     lengths = []
@@ -537,8 +580,12 @@ def learn_letters(
             kernel_rate=kernel_rate,
             info=info,
         )
-    # a recorded hand is written at its own speed unless told otherwise
-    timing = TimingModel(x_height=x_height * scale, speed=speed, writing_speed=None)
+    # a recorded hand is written at its own tempo unless told otherwise
+    timing = TimingModel(
+        x_height=x_height * scale,
+        speed=speed,
+        writing_speed=speed * stretch if stretch > 1.0 else None,
+    )
     return LetterSet(
         name=name,
         letters=letters,

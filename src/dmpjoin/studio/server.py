@@ -35,6 +35,7 @@ from ..handwriting import write
 from ..handwriting.letters import letters_to_dict
 from ..handwriting.model import Handwriting
 from ..handwriting.quality import junction_speed_ratios
+from ..handwriting.writer import default_speed
 from .project import LIMITS, Project, ProjectError
 
 __all__ = ["MAX_ARCHIVE", "MAX_BODY", "Guard", "create_app"]
@@ -271,7 +272,7 @@ def create_app(project: Project, token: str, port: int) -> Any:
         letters = letters_of()
         x_height = 10.0
         # the person's own tempo: as many x-heights per second as recorded
-        speed = letters.speed / letters.x_height * x_height
+        speed = default_speed(letters) / letters.x_height * x_height
         return {
             "text": text,
             "letters": letters,
