@@ -500,6 +500,45 @@ def _prim_dict(p: Primitive) -> dict[str, Any]:
     return data
 
 
+def _spread_to_dict(dist: PrimitiveDistribution) -> dict[str, Any]:
+    """A distribution as in its own JSON (:func:`dmpjoin.distribution.distribution_to_dict`),
+    the covariance stored compactly: ``Sigma = (1 - lambda) F^T F`` with its diagonal
+    replaced by ``covariance_diagonal`` (how :func:`dmpjoin.fit_distribution` shrinks the
+    sample covariance ``F^T F`` of rank ``n_demos - 1``); ``F`` is ``covariance_factor``
+    (r, p). A glyph's 4 forms so take kilobytes, not megabytes."""
+    data = distribution_to_dict(dist)
+    cov = np.asarray(dist.covariance)
+    lam = float(dist.shrinkage)
+    diagonal = np.diag(cov).copy()
+    factor = np.zeros((0, cov.shape[0]))
+    if lam < 1.0:
+        sample = (cov - lam * np.diag(diagonal)) / (1.0 - lam)
+        values, vectors = np.linalg.eigh(sample)
+        keep = values > 1e-12 * max(float(values.max()), 0.0)
+        factor = (vectors[:, keep] * np.sqrt(values[keep])).T
+    del data["covariance"]
+    data["covariance_factor"] = factor.tolist()
+    data["covariance_diagonal"] = diagonal.tolist()
+    return data
+
+
+def _spread_from_dict(data: Any, source: str) -> PrimitiveDistribution:
+    """Rebuild a distribution written by :func:`_spread_to_dict` (or in full)."""
+    if isinstance(data, dict) and "covariance_factor" in data:
+        try:
+            factor = np.asarray(data["covariance_factor"], dtype=float)
+            diagonal = np.asarray(data["covariance_diagonal"], dtype=float)
+            lam = float(data.get("shrinkage", 0.0))
+            factor = factor.reshape(-1, diagonal.size)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise FileFormatError(f"{source}: invalid covariance factor ({exc})") from None
+        cov = (1.0 - lam) * factor.T @ factor
+        cov[np.diag_indices_from(cov)] = diagonal
+        data = {k: v for k, v in data.items() if not k.startswith("covariance_")}
+        data["covariance"] = cov.tolist()
+    return distribution_from_dict(data, source)
+
+
 def letters_to_dict(letters: LetterSet, key: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The JSON-ready dictionary of a letter set (format version 1)."""
     from .. import __version__
@@ -535,8 +574,7 @@ def letters_to_dict(letters: LetterSet, key: Mapping[str, Any] | None = None) ->
                 **(
                     {
                         "distributions": {
-                            form: distribution_to_dict(d)
-                            for form, d in letter.distributions.items()
+                            form: _spread_to_dict(d) for form, d in letter.distributions.items()
                         }
                     }
                     if letter.distributions
@@ -632,7 +670,7 @@ def letters_from_dict(data: Any, source: str = "<data>") -> LetterSet:
             if not isinstance(spreads, dict) or not set(spreads) <= set(forms):
                 raise FileFormatError(f"{where}: 'distributions' must be an object by form")
             distributions = {
-                form: distribution_from_dict(d, f"{where}.distributions.{form}")
+                form: _spread_from_dict(d, f"{where}.distributions.{form}")
                 for form, d in spreads.items()
             }
             letters[char] = Letter(
