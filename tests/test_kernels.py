@@ -175,7 +175,9 @@ def test_tiles_hold_every_kernel_of_their_rows_exactly() -> None:
         columns = tiles.first[j] + np.arange(width)
         real = columns < n
         exact = np.exp(-0.5 * ((samples[None, :] - centres[columns[real], None]) / widths[0]) ** 2)
-        np.testing.assert_allclose(tiles.psi[j, real, : samples.shape[0]], exact, rtol=1e-13)
+        # psi is the kernels times a factor per sample (which normalisation divides out)
+        psi = tiles.psi[j, real, : samples.shape[0]]
+        np.testing.assert_allclose(psi / psi.sum(axis=0), exact / exact.sum(axis=0), rtol=1e-12)
         np.testing.assert_array_equal(tiles.psi[j, ~real], 0.0)
         # every kernel whose band reaches a sample of the tile is in it
         reached = np.flatnonzero((left <= samples[-1]) & (right >= samples[0]))
@@ -275,3 +277,49 @@ def test_evaluator_equals_the_dense_reference(seed, m, n_samples, ratio) -> None
         rtol=0,
         atol=3 * tolerance,
     )
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(
+    n_kernels=st.integers(2, 80),
+    n_samples=st.integers(2, 3000),
+    ratio=st.floats(0.3, 3.0),
+    low=st.floats(0.0, 0.9),
+    length=st.floats(0.05, 1.0),
+)
+def test_even_grid_branch_equals_the_dense_reference(
+    n_kernels, n_samples, ratio, low, length
+) -> None:
+    # evenly spaced centres of one width on an even grid: the separable branch
+    centres = modified_centres(n_kernels)
+    sigmas = np.full(n_kernels, ratio / (n_kernels - 1))
+    # within the centres' span, where normalised time lies (the band's contract)
+    x = np.linspace(low, min(low + length, 1.0), n_samples)
+    weights = np.random.default_rng(n_kernels).normal(size=(n_kernels, 3))
+    dense = reference.normalised_kernels(x, centres, sigmas)
+    tolerance = 40 * truncation_bound(n_kernels, sigmas[0])
+    np.testing.assert_allclose(kernel_matrix(x, centres, sigmas), dense, rtol=0, atol=tolerance)
+    np.testing.assert_allclose(
+        kernels.kernel_sums(x, centres, sigmas, weights), dense @ weights, rtol=0, atol=tolerance
+    )
+
+
+def test_even_grid_branch_is_taken_only_where_it_holds() -> None:
+    def branch(x: np.ndarray, centres: np.ndarray, sigmas: np.ndarray) -> bool:
+        tiles = normalised_kernels(x, centres, sigmas, shift=False)
+        rows = tiles.psi.shape[2]
+        found = kernels._even_grid_kernels(x, centres, sigmas, tiles.first, tiles.columns, rows)
+        return found is not None
+
+    centres, sigmas = modified_centres(50), np.full(50, default_sigma(50))
+    x = np.linspace(0.0, 1.0, 1000)
+    assert branch(x, centres, sigmas)  # a rollout's grid
+    uneven = x.copy()
+    uneven[500] += 1e-9
+    assert not branch(uneven, centres, sigmas)
+    assert not branch(x, centres, sigmas * np.linspace(1.0, 1.1, 50))  # widths differ
+    assert not branch(x, centres, np.full(50, 0.1 / 49))  # narrow: rounding would grow
+    assert not branch(np.linspace(3.0, 4.0, 1000), centres, sigmas)  # far from every centre
+    for case in (uneven, np.linspace(3.0, 4.0, 1000)):
+        expected = reference.normalised_kernels(case, centres, sigmas)
+        np.testing.assert_allclose(kernel_matrix(case, centres, sigmas), expected, atol=1e-9)

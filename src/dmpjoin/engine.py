@@ -115,10 +115,12 @@ def run_recurrence(
     full = n_steps // length
     # a row per time series and block: the block's inputs, then its first state (zero
     # inputs past the end never reach an earlier sample)
-    rows = np.zeros((n_rows, n_blocks, length + 2))
+    rows = np.empty((n_rows, n_blocks, length + 2))
+    rows[:, :, length:] = 0.0  # the first states, found below (zero for the carries)
     rows[:, :full, :length] = u[:, : full * length].reshape(n_rows, full, length)
     if full < n_blocks:
         rows[:, full, : n_steps - full * length] = u[:, full * length :]
+        rows[:, full, n_steps - full * length : length] = 0.0
     flat = rows.reshape(n_rows * n_blocks, length + 2)
     # block b's own inputs, and the next block's first, carry into block b + 1's first
     # state; the scan runs blocks first (a small array: two numbers per block and row)

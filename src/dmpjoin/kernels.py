@@ -266,10 +266,13 @@ def normalised_kernels(
     if last.shape[0] < n_tiles:
         last = np.append(last, np.searchsorted(begins_by, x[-1], side="right"))
     width = max(1, int((last - first).max()))
+    columns = first[:, None] + np.arange(width)
+    psi = _even_grid_kernels(x, centres, sigmas, first, columns, rows)
+    if psi is not None:
+        return Tiles(first, psi, n_samples, n_kernels)
     padded_x = np.empty(n_tiles * rows)
     padded_x[:n_samples] = x
     padded_x[n_samples:] = x[-1]
-    columns = first[:, None] + np.arange(width)
     curvature = np.concatenate([-0.5 / (sigmas * sigmas), np.full(width, -1.0)])[columns]
     padded_c = np.concatenate([centres, np.full(width, np.inf)])[columns]
     exponent = padded_x.reshape(n_tiles, 1, rows) - padded_c[:, :, None]
@@ -279,6 +282,80 @@ def normalised_kernels(
         exponent -= exponent.max(axis=1, keepdims=True)
     psi = np.exp(exponent, out=exponent)
     return Tiles(first, psi, n_samples, n_kernels)
+
+
+#: Largest relative error of a kernel's value that the even-grid branch of
+#: :func:`normalised_kernels` may add by treating a rounded grid as exactly even. The
+#: entry-by-entry evaluation itself carries about 1e-13 (the rounding of ``x - c_i``
+#: times ``2 a |x - c_i|``), so this is the same order.
+EVEN_GRID_TOLERANCE = 1e-12
+#: Largest ``|2 a dx dc i r|`` of the even-grid branch: its rounding (eps times the
+#: exponent) stays near that of the entry-by-entry evaluation. Kernels much narrower
+#: than their spacing exceed it and are evaluated entry by entry.
+ROW_EXPONENT_BOUND = 32.0
+
+
+def _even_grid_kernels(
+    x: FloatArray,
+    centres: FloatArray,
+    sigmas: FloatArray,
+    first: IntArray,
+    columns: IntArray,
+    rows: int,
+) -> FloatArray | None:
+    """The tiles' ``psi`` by the separable form of the exponent, or None where it does not hold.
+
+    On an even grid ``x_k = x_0 + k dx`` with evenly spaced centres ``c_i = c_0 + i dc``
+    and one width ``sigma`` (``a = 1 / (2 sigma^2)``), sample ``r`` of tile ``j`` and the
+    tile's column ``i`` (both counted from the tile's middle) are ``D_j + r dx - i dc``
+    apart, ``D_j`` the distance from the tile's middle sample to its middle column's
+    centre. Expanding the square,
+
+    ``-a (D_j + r dx - i dc)^2 = -a (D_j - i dc)^2 + 2 a dx dc r i + (terms in j and r)``,
+
+    and the terms in ``j`` and ``r`` alone are a factor per sample, which normalisation
+    (Eqs. 5, 10) divides out. So ``psi[j, i, r] = exp(-a (D_j - i dc)^2) exp(2 a dx dc r i)``:
+    ``n_tiles * width + width * rows`` exponentials instead of one per entry, and fewer
+    numpy operations. None (the caller then evaluates every entry) when the widths or
+    the spacings are not equal (within ``EVEN_GRID_TOLERANCE`` of the kernels' relative
+    values), when ``|2 a dx dc r i|`` could exceed ``ROW_EXPONENT_BOUND`` (its rounding
+    would then exceed the entry-by-entry evaluation's), or when a tile lies so far from
+    every centre that its entries could underflow.
+    """
+    n_samples, n_kernels = x.shape[0], centres.shape[0]
+    if n_samples < 2 or n_kernels < 2 or not (sigmas == sigmas[0]).all():
+        return None
+    width = columns.shape[1]
+    a = 0.5 / float(sigmas[0]) ** 2
+    x0, c0 = float(x[0]), float(centres[0])
+    dx = (float(x[-1]) - x0) / (n_samples - 1)
+    dc = (float(centres[-1]) - c0) / (n_kernels - 1)
+    if dx <= 0.0 or dc <= 0.0:
+        return None
+    # a grid (or a set of centres) off the even one by e changes the kernels' values
+    # relative to each other, within a tile, by 2 a e times the tile's span at most
+    ramp = np.arange(max(n_samples, n_kernels), dtype=np.float64)
+    x_off = np.abs(x - (x0 + dx * ramp[:n_samples])).max()
+    c_off = np.abs(centres - (c0 + dc * ramp[:n_kernels])).max()
+    span = max(width * dc, rows * dx) + dx + dc
+    if 2.0 * a * float(x_off + c_off) * span > EVEN_GRID_TOLERANCE:
+        return None
+    middle, centre = 0.5 * (rows - 1), 0.5 * (width - 1)
+    coupling = 2.0 * a * dx * dc
+    if coupling * middle * centre > ROW_EXPONENT_BOUND:
+        return None
+    mids = ramp[: first.shape[0]] * (rows * dx) + (x0 + middle * dx - c0)
+    tile_part = mids[:, None] - dc * columns
+    tile_part *= tile_part
+    tile_part *= -a  # -a (D_j - i dc)^2, shape (n_tiles, width)
+    tile_part[columns >= n_kernels] = -np.inf  # columns past the last kernel: 0
+    if float(tile_part.max(axis=1).min()) < ROW_EXPONENT_BOUND - UNDERFLOW_GUARD:
+        return None  # a tile far from every centre: the entries could underflow
+    np.exp(tile_part, out=tile_part)
+    row_part = np.multiply.outer(ramp[:width] - centre, ramp[:rows] - middle)
+    row_part *= coupling  # 2 a dx dc i r, shape (width, rows), |.| <= ROW_EXPONENT_BOUND
+    np.exp(row_part, out=row_part)
+    return np.asarray(tile_part[:, :, None] * row_part)
 
 
 def _sorting(x: FloatArray) -> IntArray | None:
@@ -312,6 +389,9 @@ def chunks(
     per chunk does not grow with the total number of kernels.
     """
     ends_by, begins_by = band_reach(centres, sigmas)
+    if x.shape[0] <= CHUNK:  # one chunk: every kernel, the shift decided if needed
+        yield slice(0, x.shape[0]), slice(0, centres.shape[0]), {"reach": (ends_by, begins_by)}
+        return
     shift = _needs_shift(float(x[0]), float(x[-1]), centres, sigmas)
     starts = x[::CHUNK]
     lasts = x[CHUNK - 1 :: CHUNK]

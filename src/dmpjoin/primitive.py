@@ -607,6 +607,13 @@ class Primitive:
         )
         n_steps = t.shape[0]
         u = self.system_input(t, tau, alpha_w)
+        if n_steps <= kernels.CHUNK + 1:  # one chunk: the engine's rows, transposed
+            u_rows = np.ascontiguousarray(u.T)
+            y_rows, z_rows = engine.run_recurrence(disc, self.start, z0, u_rows)
+            assert z_rows is not None
+            ydd_rows = dynamics.acceleration(u_rows, y_rows, z_rows, cfg.alpha_z, beta_z, tau)
+            z_rows *= 1.0 / tau
+            return Trajectory._trusted(t, y_rows.T, z_rows.T, ydd_rows.T, self._junction_times(tau))
         y, yd, ydd = (np.empty((n_steps, self.n_dims)) for _ in range(3))
         state = (self.start, z0)
         a = 0

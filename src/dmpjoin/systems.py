@@ -44,6 +44,12 @@ def piecewise_linear_goal(
     array of shape (n_steps, n_dims)
     """
     s = np.asarray(t, dtype=np.float64) / tau
+    if segment_durations.shape[0] == 1:  # one segment: no search for the segment
+        fraction = s * (1.0 / segment_durations[0])
+        np.clip(fraction, 0.0, 1.0, out=fraction)
+        r = fraction[:, None] * (segment_goals - segment_starts)
+        r += segment_starts
+        return np.asarray(r)
     ends = np.cumsum(segment_durations)
     j = np.searchsorted(ends[:-1], s, side="left")  # the segment of each sample
     fraction = s - np.take(ends - segment_durations, j)
