@@ -306,9 +306,14 @@ def main() -> int:
     if args.quick:
         shapes = shapes[:5]
     repeats = 2 if args.quick else 5
-    from threadpoolctl import threadpool_limits
+    import scipy.linalg  # noqa: F401  (dmpjoin loads it lazily: its BLAS must be limited too)
+    from threadpoolctl import threadpool_info, threadpool_limits
 
-    threadpool_limits(limits=1, user_api="blas")  # for every library alike: small solves
+    # for every library alike: small solves. threadpoolctl limits only the BLAS libraries
+    # already loaded; scipy's own OpenBLAS, left at its default threads, made the banded
+    # solve of the 10000-primitive join 700x slower on this loaded machine (6.6 s, 9 ms).
+    threadpool_limits(limits=1, user_api="blas")
+    assert all(pool["num_threads"] == 1 for pool in threadpool_info() if pool["user_api"] == "blas")
     started = time.perf_counter()
     results: dict[str, Any] = {
         "machine": f"{platform.machine()}, {platform.processor() or 'cpu'}, "
