@@ -311,7 +311,7 @@ def main() -> int:
 
     # for every library alike: small solves. threadpoolctl limits only the BLAS libraries
     # already loaded; scipy's own OpenBLAS, left at its default threads, made the banded
-    # solve of the 10000-primitive join 700x slower on this loaded machine (6.6 s, 9 ms).
+    # solve of a 1000-primitive join take 5.5-6.6 s instead of 8-9 ms on this loaded machine.
     threadpool_limits(limits=1, user_api="blas")
     assert all(pool["num_threads"] == 1 for pool in threadpool_info() if pool["user_api"] == "blas")
     started = time.perf_counter()
