@@ -184,15 +184,15 @@ class Tiles(NamedTuple):
         out[: self.n_samples] = per_sample
         return out.reshape(n_tiles, rows, per_sample.shape[1])
 
-    def windows(self, weights: FloatArray) -> FloatArray:
-        """Each tile's rows of ``weights`` (n_kernels, k), shape (n_tiles, width, k)."""
-        padded = np.concatenate([weights, np.zeros((self.psi.shape[1], weights.shape[1]))])
-        return np.asarray(padded[self.columns])
-
     def dot(self, weights: FloatArray) -> FloatArray:
         """``sum_i psi_i w_i / sum_j psi_j`` per sample, shape (n_samples, n_dims)."""
-        with_ones = np.concatenate([weights, np.ones((weights.shape[0], 1))], axis=1)
-        products = np.matmul(self.windows(with_ones).transpose(0, 2, 1), self.psi)
+        n_kernels, n_dims = weights.shape
+        # the weights and a column of ones (for the sums), zero rows past the last kernel
+        padded = np.zeros((n_kernels + self.psi.shape[1], n_dims + 1))
+        padded[:n_kernels, :n_dims] = weights
+        padded[:n_kernels, n_dims] = 1.0
+        windows = padded[self.columns]  # each tile's rows, (n_tiles, width, n_dims + 1)
+        products = np.matmul(windows.transpose(0, 2, 1), self.psi)
         sums = products[:, -1:, :]
         products /= sums  # the last row becomes 1
         return self.per_sample(products[:, :-1, :])

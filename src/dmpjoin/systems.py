@@ -46,7 +46,8 @@ def piecewise_linear_goal(
     s = np.asarray(t, dtype=np.float64) / tau
     if segment_durations.shape[0] == 1:  # one segment: no search for the segment
         fraction = s * (1.0 / segment_durations[0])
-        np.clip(fraction, 0.0, 1.0, out=fraction)
+        np.maximum(fraction, 0.0, out=fraction)
+        np.minimum(fraction, 1.0, out=fraction)
         r = fraction[:, None] * (segment_goals - segment_starts)
         r += segment_starts
         return np.asarray(r)
