@@ -21,7 +21,7 @@ from .dynamics import Discretisation
 __all__ = ["BLOCK", "run_recurrence"]
 
 #: Samples per block (see docs/concepts.md for how it was chosen).
-BLOCK = 16
+BLOCK = 32
 
 
 class _BlockOperators:
