@@ -10,7 +10,8 @@ interpolation). Medians over the 182 cases. In the same run:
   ``rollout(start, goal, duration)``;
 - dmpjoin ``fit_distribution(demos)``: the mean of ``band(0.95, start, goal, duration)``,
   the fraction of the held-out samples inside the band (both dimensions) and its mean
-  width (mean over time and dimensions of ``upper - lower``);
+  width (mean over time and dimensions of ``upper - lower``); the same with
+  ``shrinkage_target="banded"``;
 - the same fit after aligning the 6 demonstrations in time by dynamic time warping
   (``dtaidistance``, if installed) to the one closest to their mean duration, each
   warped demonstration resampled to its own duration;
@@ -88,6 +89,16 @@ def dtw_aligned(train: list[Demonstration]) -> list[Demonstration] | None:
     return aligned
 
 
+def band_case(dist: Any, held: Demonstration) -> tuple[float, float, float]:
+    """RMSE of the conditioned band's mean, the held-out samples inside it, its width."""
+    band = dist.band(0.95, start=held.y[0], goal=held.y[-1], duration=held.duration, dt=held.dt)
+    error = rmse(on_grid(band.t, band.mean), on_grid(held.t, held.y))
+    lower = on_grid(band.t, band.lower, (held.t - held.t[0]) / held.duration)
+    upper = on_grid(band.t, band.upper, (held.t - held.t[0]) / held.duration)
+    inside = np.all((held.y >= lower) & (held.y <= upper), axis=1)
+    return error, float(np.mean(inside)), float(np.mean(band.upper - band.lower))
+
+
 def promp_case(train: list[Demonstration], held: Demonstration) -> tuple[float, float]:
     """movement_primitives ProMP: RMSE and band coverage of the held-out demonstration."""
     from movement_primitives.promp import ProMP
@@ -133,6 +144,9 @@ def loo(shapes: list[list[Demonstration]], names: list[str]) -> dict[str, Any]:
             "dist_mean",
             "coverage",
             "width",
+            "banded_mean",
+            "banded_coverage",
+            "banded_width",
             "dtw",
             "promp",
             "promp_coverage",
@@ -144,17 +158,12 @@ def loo(shapes: list[list[Demonstration]], names: list[str]) -> dict[str, Any]:
         for k, held in enumerate(demos):
             train = [d for i, d in enumerate(demos) if i != k]
             rows["joint"].append(dmpjoin_rollout_rmse(fit(train, cfg), held))
-            dist = fit_distribution(train, cfg)
-            band = dist.band(
-                0.95, start=held.y[0], goal=held.y[-1], duration=held.duration, dt=held.dt
-            )
-            target = on_grid(held.t, held.y)
-            rows["dist_mean"].append(rmse(on_grid(band.t, band.mean), target))
-            lower = on_grid(band.t, band.lower, (held.t - held.t[0]) / held.duration)
-            upper = on_grid(band.t, band.upper, (held.t - held.t[0]) / held.duration)
-            inside = np.all((held.y >= lower) & (held.y <= upper), axis=1)
-            rows["coverage"].append(float(np.mean(inside)))
-            rows["width"].append(float(np.mean(band.upper - band.lower)))
+            for prefix, target_kind in (("", "diagonal"), ("banded_", "banded")):
+                dist = fit_distribution(train, cfg, shrinkage_target=target_kind)  # type: ignore[arg-type]
+                error, coverage, width = band_case(dist, held)
+                rows["dist_mean" if not prefix else "banded_mean"].append(error)
+                rows[prefix + "coverage"].append(coverage)
+                rows[prefix + "width"].append(width)
             aligned = dtw_aligned(train)
             if aligned is not None:
                 rows["dtw"].append(dmpjoin_rollout_rmse(fit(aligned, cfg), held))
@@ -205,6 +214,7 @@ def table(results: dict[str, Any]) -> str:
     labels = {
         "joint": "dmpjoin fit(6 demos), 50 kernels",
         "dist_mean": "dmpjoin fit_distribution, conditioned band mean",
+        "banded_mean": "dmpjoin fit_distribution(shrinkage_target='banded'), same",
         "dtw": "dmpjoin fit(6 demos) after DTW alignment",
         "promp": "movement_primitives ProMP, 20 weights/dim, conditioned",
         "mp_mean": "movement_primitives DMP, 50 weights, on the mean",
@@ -227,6 +237,12 @@ def table(results: dict[str, Any]) -> str:
             else "."
         )
     )
+    if "banded_coverage" in loo_stats:
+        lines.append(
+            f"With shrinkage_target='banded': median "
+            f"{100 * loo_stats['banded_coverage']['median']:.0f} % "
+            f"(mean width {loo_stats['banded_width']['mean']:.2f} mm)."
+        )
     cost = results["fit_cost"]
     lines.append(
         f"fit of 7 demonstrations x 1000 samples, 50 kernels: {cost['several_ms']:.1f} ms, "
