@@ -28,6 +28,7 @@ from dmpjoin import (
     load,
     save,
 )
+from dmpjoin.distribution import banded_target, shrinkage_intensity
 from dmpjoin.learning import _LinearResponse
 from dmpjoin.learning_multi import multi_response
 
@@ -261,6 +262,79 @@ def test_distribution_errors(dist: PrimitiveDistribution) -> None:
         fit_distribution([demo, demo], CFG, shrinkage=1.5)
     with pytest.raises(DimensionMismatchError, match="different dimension"):
         fit_distribution([demo, Demonstration(demo.t, demo.y[:, 0])], CFG)
+    with pytest.raises(InvalidParameterError, match="shrinkage_target must be 'diagonal' or"):
+        fit_distribution([demo, demo], CFG, shrinkage_target="smooth")  # type: ignore[arg-type]
+
+
+# ---------------------------------------------------------------------------- banded target
+def varied_shapes(n: int, rng: np.random.Generator) -> list[Demonstration]:
+    """Resting strokes whose bumps vary smoothly from one demonstration to the next."""
+    t = np.linspace(0.0, 1.0, 300)
+    s = 10 * t**3 - 15 * t**4 + 6 * t**5
+    demos = []
+    for _ in range(n):
+        a, b, c = rng.normal(0.0, 1.0, 3)
+        bump = a * np.sin(np.pi * s) ** 2 + b * np.sin(2 * np.pi * s) * np.sin(np.pi * s)
+        y = np.c_[20 * s + 2 * bump, 10 * np.sin(np.pi * s) + 2 * c * bump]
+        y[1:-1] += rng.normal(0.0, 0.002, y[1:-1].shape)  # inner samples: ends at rest
+        demos.append(Demonstration(t, y, start_velocity=np.zeros(2), end_velocity=np.zeros(2)))
+    return demos
+
+
+def test_banded_target_recovers_an_autoregressive_structure() -> None:
+    rng = np.random.default_rng(1)
+    k, n_dims, rho = 12, 2, 0.8
+    # weights of each dimension an AR(1) along the kernels, then start, goal, log duration
+    w = np.empty((4000, k, n_dims))
+    w[:, 0] = rng.normal(size=(4000, n_dims))
+    for j in range(1, k):
+        w[:, j] = rho * w[:, j - 1] + np.sqrt(1 - rho**2) * rng.normal(size=(4000, n_dims))
+    samples = np.c_[w.reshape(4000, -1), rng.normal(size=(4000, 2 * n_dims + 1))]
+    target = banded_target(samples, k, n_dims)
+    lag = np.abs(np.arange(k)[:, None] - np.arange(k)[None, :])
+    for d in range(n_dims):
+        index = np.arange(k) * n_dims + d
+        np.testing.assert_allclose(target[np.ix_(index, index)], rho**lag, atol=0.03)
+    across = np.arange(k) * n_dims
+    assert np.all(target[np.ix_(across, across + 1)] == 0)  # no target across dimensions
+    tail = np.arange(k * n_dims, samples.shape[1])
+    np.testing.assert_array_equal(target[np.ix_(tail, tail)], np.eye(tail.size))
+    assert np.all(target[: k * n_dims, k * n_dims :] == 0)
+
+
+def test_shrinkage_intensity_towards_a_target() -> None:
+    samples = np.random.default_rng(2).normal(size=(6, 8))
+    assert shrinkage_intensity(samples, np.eye(8)) == shrinkage_intensity(samples)
+    itself = np.corrcoef(samples, rowvar=False)
+    assert shrinkage_intensity(samples, itself) == 1.0  # the target is the data: all the way
+
+
+def test_banded_shrinkage_gives_smoother_samples_and_a_wider_band() -> None:
+    demos = varied_shapes(6, np.random.default_rng(4))
+    cfg = ModifiedDMP(n_kernels=30)
+    diagonal = fit_distribution(demos, cfg)
+    banded = fit_distribution(demos, cfg, shrinkage_target="banded")
+    assert banded.info["shrinkage_target"] == "banded"
+    np.testing.assert_array_equal(banded.mean_vector, diagonal.mean_vector)
+    np.testing.assert_array_equal(np.diag(banded.covariance), np.diag(diagonal.covariance))
+
+    def roughness(d: PrimitiveDistribution) -> float:
+        """Mean squared second difference of the sampled weights' deviations along kernels."""
+        rng = np.random.default_rng(0)
+        mean = d.mean().weights
+        draws = [d.sample(rng).weights - mean for _ in range(300)]
+        return float(np.mean([np.mean(np.diff(w, 2, axis=0) ** 2) for w in draws]))
+
+    assert roughness(banded) < 0.7 * roughness(diagonal)
+    wide, narrow = banded.band(0.95), diagonal.band(0.95)
+    assert np.mean(wide.upper - wide.lower) > np.mean(narrow.upper - narrow.lower)
+
+
+def test_banded_distribution_of_identical_demonstrations_has_no_spread() -> None:
+    demo = resting_shape()
+    d = fit_distribution([demo, demo, demo], CFG, shrinkage_target="banded")
+    assert np.all(d.covariance == 0)
+    assert d.sample(1) == d.mean()
 
 
 # ---------------------------------------------------------------------------- JSON
