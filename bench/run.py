@@ -108,8 +108,7 @@ def speed(
     primitive = fit(demo, ModifiedDMP(n_kernels=50))
     step = primitive.duration / 999
 
-    def cold() -> None:
-        primitive._forcing_cache.clear()  # type: ignore[attr-defined]
+    def cold() -> None:  # nothing is cached between calls: every call is a first call
         primitive.rollout(dt=step)
 
     goals = iter(np.random.default_rng(0).normal(size=(100_000, 2)))
@@ -243,7 +242,7 @@ def table(results: dict[str, Any]) -> str:
             ">= 100x",
         ),
         (
-            "  same, each call a new goal (forcing reused) (ms)",
+            "  same, each call a new goal (ms)",
             s["rollout_new_goal_ms"],
             s["mp_rollout_fastest_ms"],
             f"{s['mp_rollout_fastest_ms'] / s['rollout_new_goal_ms']:.0f}x faster",
@@ -301,7 +300,7 @@ def table(results: dict[str, Any]) -> str:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="5 shapes, fewer repeats")
-    parser.add_argument("--json", type=Path, default=Path("bench/results.json"))
+    parser.add_argument("--json", type=Path, default=Path("out/bench/results.json"))
     args = parser.parse_args()
     shapes = lasa_shapes()
     if args.quick:
@@ -330,7 +329,9 @@ def main() -> int:
     print(f"{results['n_shapes']} LASA shapes; {results['machine']}")
     print(text)
     print(f"benchmark ran in {results['seconds']:.1f} s")
+    args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(results, indent=1) + "\n", encoding="utf-8")
+    print(f"results in {args.json}")
     return 0
 
 

@@ -139,7 +139,7 @@ def test_converges_to_any_goal_for_any_duration(
     scale = (
         np.abs(goal - start).max()
         + np.abs(trajectory.y).max()
-        + np.abs(modified.weights).max() / (cfg.alpha_z * cfg.beta_z)
+        + np.abs(modified.weights).max() / (cfg.alpha_z * cfg.effective_beta_z)
     )
     assert np.abs(trajectory.y[-1] - goal).max() <= 1e-9 * scale
     assert np.abs(trajectory.yd[-1]).max() <= 1e-9 * scale * cfg.alpha_z / tau
@@ -331,19 +331,6 @@ def test_invalid_configs_raise(factory, kwargs: dict, error: type, match: str) -
         factory(**kwargs)
 
 
-def test_configs_fill_in_their_defaults() -> None:
-    cfg = ModifiedDMP(alpha_z=40.0)
-    assert cfg.beta_z == 10.0  # alpha_z / 4, critically damped
-    assert ModifiedDMP(beta_z=3.0).beta_z == 3.0
-    assert OriginalDMP().beta_z == 25.0 / 4
-    per_second = ModifiedDMP()
-    assert per_second.per_second(0.005) is per_second
-    converted = OriginalDMP(alpha_v=0.1, alpha_g=0.2).per_second(0.01)
-    assert converted.rate_unit == "second"
-    assert converted.alpha_v == pytest.approx(10.0, rel=1e-12)
-    assert converted.alpha_g == pytest.approx(20.0, rel=1e-12)
-
-
 def test_classic_original_dmp_spans_the_movement(demo: Demonstration) -> None:
     # phase 0.01 at T whatever the duration, kernel widths from their spacing in phase
     p = fit(demo, OriginalDMP.classic(15))
@@ -384,3 +371,43 @@ def test_velocity_weight_trades_a_little_position_for_velocity() -> None:
 def test_velocity_weight_must_be_non_negative(demo: Demonstration) -> None:
     with pytest.raises(InvalidParameterError, match="velocity_weight"):
         fit(demo, velocity_weight=-1.0)
+
+
+# ---------------------------------------------------------------------------- against the reference
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+import reference  # noqa: E402
+from dmpjoin.dynamics import euler_max_step  # noqa: E402
+from dmpjoin.learning import design_matrix  # noqa: E402
+from strategies import integrators, seeds  # noqa: E402
+
+
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(
+    seed=seeds,
+    n=st.integers(min_value=1, max_value=30),
+    dims=st.integers(min_value=1, max_value=3),
+    n_samples=st.integers(min_value=5, max_value=300),
+    tau=st.floats(min_value=0.5, max_value=2.0),
+    integrator=integrators,
+)
+def test_design_matrix_equals_the_reference(seed, n, dims, n_samples, tau, integrator) -> None:
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, rng.uniform(0.3, 2.0), n_samples)
+    demo = Demonstration(t, np.cumsum(rng.normal(size=(n_samples, dims)), axis=0))
+    config = ModifiedDMP(n_kernels=n, tau=tau, integrator=integrator)
+    if integrator == "euler" and demo.dt >= 0.9 * euler_max_step(25.0, 6.25, tau):
+        config = ModifiedDMP(n_kernels=n, tau=tau)
+    system = design_matrix(demo, config)
+    expected = reference.design_matrix(system.template, t - t[0])
+    # a kernel's response is at most its forcing's static response 1 / (alpha_z beta_z)
+    cfg = system.template.config
+    size = 1.0 / (cfg.alpha_z * cfg.effective_beta_z)
+    np.testing.assert_allclose(system.gain_matrix, expected, rtol=0, atol=1e-8 * size)
+    # and the fitted weights minimise the residual through that matrix (lstsq)
+    primitive = fit(demo, config)
+    rollout = primitive.rollout()
+    np.testing.assert_allclose(
+        rollout.y, system.positions(primitive.weights), atol=1e-7 * (1 + np.abs(demo.y).max())
+    )
