@@ -24,7 +24,7 @@ for k in range(LASA_N_DEMOS):
 train, held = demos[:6], demos[6]
 
 config = dmpjoin.ModifiedDMP(n_kernels=50)
-dist = dmpjoin.fit_distribution(train, config)
+dist = dmpjoin.fit_distribution(train, config, shrinkage_target="banded")  # smooth samples
 band = dist.band(0.95, start=held.y[0], goal=held.y[-1], duration=held.duration)
 x = (held.t - held.t[0]) / held.duration
 lower = np.stack([np.interp(x, band.t / band.t[-1], band.lower[:, j]) for j in range(2)], 1)
