@@ -76,6 +76,8 @@ def studio(tmp_path_factory: pytest.TempPathFactory):
 @pytest.fixture(scope="module")
 def page(browser, studio):
     page = browser.new_page(viewport={"width": 1280, "height": 900})
+    # generous: the machine running the tests may be busy (learning waits on the CPU)
+    page.set_default_timeout(120_000)
     errors: list[str] = []
     page.on("pageerror", lambda e: errors.append(str(e)))
     page.goto(studio.url)
@@ -195,7 +197,7 @@ def _learn(page) -> None:
     page.click("#tab-learn")
     page.click("#learn")
     try:
-        page.wait_for_selector("#cards .card[data-glyph='u']", timeout=60_000)
+        page.wait_for_selector("#cards .card[data-glyph='u']")
     except Exception:
         raise AssertionError(page.inner_text("#status")) from None
 
