@@ -89,6 +89,9 @@ def test_recording_errors() -> None:
     y[25, 0] = 1e-3  # one blip: no movement to speak of
     with pytest.raises(InvalidDemonstrationError, match="barely moves"):
         recording.trim_rest(Demonstration(t, y))
+    # not strict: kept as it is (a tapped dot)
+    blip = Demonstration(t, y)
+    assert recording.trim_rest(blip, strict=False) is blip
     demo = _demo(record("n"))
     with pytest.raises(InvalidParameterError, match=r"rest_radius must be a number in \(0, 1\)"):
         recording.trim_rest(demo, rest_radius=1.5)

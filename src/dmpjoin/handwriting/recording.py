@@ -180,7 +180,9 @@ def cut(demo: Demonstration, first: int, last: int) -> Demonstration:
     )
 
 
-def trim_rest(demo: Demonstration, rest_radius: float = REST_RADIUS) -> Demonstration:
+def trim_rest(
+    demo: Demonstration, rest_radius: float = REST_RADIUS, *, strict: bool = True
+) -> Demonstration:
     """The stroke without the at-rest parts at its start and end.
 
     Parameters
@@ -190,6 +192,9 @@ def trim_rest(demo: Demonstration, rest_radius: float = REST_RADIUS) -> Demonstr
         The pen is at rest while it stays within this fraction of the stroke's extent
         (the diagonal of its bounding box) of where it touched down (lifted), its
         positions averaged over ``SMOOTHING`` seconds.
+    strict : bool, default=True
+        False returns a stroke that barely moves (a dot tapped with the pen: too little
+        motion to tell from rest) as it is, instead of raising.
 
     Returns
     -------
@@ -202,9 +207,14 @@ def trim_rest(demo: Demonstration, rest_radius: float = REST_RADIUS) -> Demonstr
     InvalidParameterError
         ``rest_radius`` outside (0, 1).
     InvalidDemonstrationError
-        A stroke that barely moves.
+        A stroke that barely moves (with ``strict``).
     """
-    first, last = moving_span(demo, rest_radius)
+    try:
+        first, last = moving_span(demo, rest_radius)
+    except InvalidDemonstrationError:
+        if strict:
+            raise
+        return demo
     return cut(demo, first, last)
 
 

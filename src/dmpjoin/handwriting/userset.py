@@ -109,12 +109,7 @@ import numpy as np
 from .._threads import single_threaded_blas
 from ..demonstration import Demonstration, read_demonstration
 from ..distribution import PrimitiveDistribution, fit_distribution
-from ..errors import (
-    DmpjoinError,
-    FileFormatError,
-    InvalidDemonstrationError,
-    UnsupportedVersionError,
-)
+from ..errors import DmpjoinError, FileFormatError, UnsupportedVersionError
 from ..primitive import ModifiedDMP, Primitive
 from . import recording
 from .letters import (
@@ -298,10 +293,7 @@ def _read_stroke(path: Path, offset: np.ndarray) -> Demonstration:
 def _trimmed(demo: Demonstration) -> Demonstration:
     """The stroke without its at-rest ends (:func:`~dmpjoin.handwriting.recording.trim_rest`);
     a stroke that barely moves (a dot tapped with the pen) is kept as recorded."""
-    try:
-        return recording.trim_rest(demo)
-    except InvalidDemonstrationError:
-        return demo
+    return recording.trim_rest(demo, strict=False)
 
 
 def _slowed(demo: Demonstration, stretch: float) -> Demonstration:

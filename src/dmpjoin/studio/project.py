@@ -653,14 +653,20 @@ def review(root: Path, letters: LetterSet, meta: dict[str, Any]) -> dict[str, An
         letter = letters.letters.get(char)
         if letter is None:
             continue
-        demos = [recording.trim_rest(read_demonstration(samples[k])) for k in sorted(samples)]
+        demos = [
+            recording.trim_rest(read_demonstration(samples[k]), strict=False)
+            for k in sorted(samples)
+        ]
         isolated = letter.primitive("isolated", "modified")
         rollout = isolated.rollout().y  # the studio's sets are in the recording's units
         # the glyph's origin as the loader places it: leftmost point of every stroke
         left = float(
             given_left
             if (given_left := meta.get("glyphs", {}).get(name, {}).get("left")) is not None
-            else min(recording.trim_rest(read_demonstration(p)).y[:, 0].min() for p in every[name])
+            else min(
+                recording.trim_rest(read_demonstration(p), strict=False).y[:, 0].min()
+                for p in every[name]
+            )
         )
         origin = np.array([left, baseline])
         # how far the samples are from the learned stroke, along the path (not in time:
