@@ -28,10 +28,9 @@ Several samples (layout version 2)
 ----------------------------------
 A person writes a glyph several times (3 is a good number). Each sample is a complete
 writing of the glyph: sample ``k`` of every stroke. Every form of the main stroke is then
-learned from all samples at once: its primitive is their mean (:func:`dmpjoin.fit` of
-the sequence of pieces), and its variability a
-:class:`~dmpjoin.PrimitiveDistribution` (:func:`dmpjoin.fit_distribution`) kept in the
-letter set, from which ``write(..., variation=v, seed=s)`` draws each letter instance
+learned from all samples: their :class:`~dmpjoin.PrimitiveDistribution`
+(:func:`dmpjoin.fit_distribution`, each sample fitted alone), whose mean is the form's
+primitive (for both kinds of DMP) and which is kept in the letter set (modified DMPs), from which ``write(..., variation=v, seed=s)`` draws each letter instance
 (``v`` scales the spread, 0 is the mean). Extra strokes are the mean of their samples.
 The reference path (for quality figures) is sample 0. A folder with one sample per
 stroke reads as before; ``"version": 2`` in letters.json marks the multi-sample layout
@@ -110,7 +109,7 @@ from .._threads import single_threaded_blas
 from ..demonstration import Demonstration, read_demonstration
 from ..distribution import PrimitiveDistribution, fit_distribution
 from ..errors import DmpjoinError, FileFormatError, UnsupportedVersionError
-from ..primitive import ModifiedDMP, Primitive
+from ..primitive import Primitive
 from . import recording
 from .letters import (
     FORM_ENDS,
@@ -309,6 +308,23 @@ def _slowed(demo: Demonstration, stretch: float) -> Demonstration:
     )
 
 
+def _learn_samples(
+    demos: list[Demonstration], kernel_rate: float
+) -> tuple[dict[str, Primitive], PrimitiveDistribution | None]:
+    """Every kind of primitive of one stroke, and its modified DMP's distribution.
+
+    One sample: :func:`~dmpjoin.handwriting.letters.learn_primitives`. Several: the same
+    configurations (from sample 0), each kind's :func:`dmpjoin.fit_distribution` over
+    the samples, and its mean (each sample fitted alone, then averaged in parameter
+    space: every sample is reproduced to the fit's accuracy, and so is their mean shape).
+    """
+    single = learn_primitives(demos[0], KINDS, kernel_rate)
+    if len(demos) == 1:
+        return single, None
+    spread = {kind: fit_distribution(demos, p.config) for kind, p in single.items()}
+    return {kind: d.mean() for kind, d in spread.items()}, spread.get("modified")
+
+
 def _recorded_speed(files: dict[str, list[list[Path]]], baseline: float) -> float:
     """Mean pen speed (units/s) of the main strokes as recorded (sample 0, rest trimmed)."""
     length = duration = 0.0
@@ -438,21 +454,18 @@ def _learn_glyph(
     forms: dict[str, dict[str, Primitive]] = {}
     distributions: dict[str, PrimitiveDistribution] = {}
     learned: dict[tuple[int, ...], dict[str, Primitive]] = {}
+    spreads: dict[tuple[int, ...], PrimitiveDistribution] = {}
     for form in pieces[0]:
         demos = [p[form] for p in pieces]
         key = tuple(id(d) for d in demos)
         if key not in learned:
-            learned[key] = learn_primitives(
-                demos[0] if len(demos) == 1 else demos, KINDS, kernel_rate
-            )
+            learned[key], spread = _learn_samples(demos, kernel_rate)
+            if spread is not None:
+                spreads[key] = spread
         forms[form] = learned[key]
-        if len(demos) > 1:
-            config = forms[form]["modified"].config
-            distributions[form] = fit_distribution(demos, ModifiedDMP(n_kernels=config.n_kernels))
-    extras = tuple(
-        learn_primitives(samples[0] if len(samples) == 1 else samples, KINDS, kernel_rate)
-        for samples in strokes[1:]
-    )
+        if key in spreads:
+            distributions[form] = spreads[key]
+    extras = tuple(_learn_samples(samples, kernel_rate)[0] for samples in strokes[1:])
     first = pieces[0]
     # written joined on the left, the letter runs from its entry to its end (or its exit)
     joined_ref = (
