@@ -30,8 +30,9 @@ A person writes a glyph several times (3 is a good number). Each sample is a com
 writing of the glyph: sample ``k`` of every stroke. Every form of the main stroke is then
 learned from all samples: their :class:`~dmpjoin.PrimitiveDistribution`
 (:func:`dmpjoin.fit_distribution`, each sample fitted alone), whose mean is the form's
-primitive (for both kinds of DMP) and which is kept in the letter set (modified DMPs), from which ``write(..., variation=v, seed=s)`` draws each letter instance
-(``v`` scales the spread, 0 is the mean). Extra strokes are the mean of their samples.
+primitive (for both kinds of DMP) and which is kept in the letter set (modified DMPs);
+``write(..., variation=v, seed=s)`` draws each letter instance from it (``v`` scales
+the spread, 0 is the mean). Extra strokes are the mean of their samples.
 The reference path (for quality figures) is sample 0. A folder with one sample per
 stroke reads as before; ``"version": 2`` in letters.json marks the multi-sample layout
 (optional; a version newer than this module reads is refused).
