@@ -124,7 +124,7 @@ def band_edges(centres: FloatArray, sigmas: FloatArray) -> tuple[FloatArray, Flo
     (equal widths, and the modified DMP's normalised time never leaves the span).
     """
     reach = BAND * sigmas
-    gaps = np.diff(centres)
+    gaps = centres[1:] - centres[:-1]
     half_left, half_right = reach.copy(), reach.copy()
     np.maximum(half_left[1:], gaps, out=half_left[1:])
     np.maximum(half_right[:-1], gaps, out=half_right[:-1])
@@ -152,19 +152,38 @@ class Tiles(NamedTuple):
     Attributes
     ----------
     first : array of shape (n_tiles,)
-    psi : array of shape (n_tiles, width, rows)
+    factor : array of shape (n_tiles, width, rows), or (n_tiles, width) with ``row_factor``
+        ``psi`` itself, or its factor per tile and column when ``psi`` is separable.
     n_samples, n_kernels : int
+    row_factor : array of shape (width, rows) or None
+        When given, ``psi[j, i, r] = factor[j, i] * row_factor[i, r]`` (the even-grid
+        form of :func:`normalised_kernels`); products with ``psi`` then use the two
+        factors and never form it.
     """
 
     first: IntArray
-    psi: FloatArray
+    factor: FloatArray
     n_samples: int
     n_kernels: int
+    row_factor: FloatArray | None = None
+
+    @property
+    def psi(self) -> FloatArray:
+        """The kernels of every tile, shape (n_tiles, width, rows)."""
+        if self.row_factor is None:
+            return self.factor
+        return np.asarray(self.factor[:, :, None] * self.row_factor)
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """``(n_tiles, width, rows)``."""
+        rows = (self.factor if self.row_factor is None else self.row_factor).shape[-1]
+        return self.factor.shape[0], self.factor.shape[1], rows
 
     @property
     def columns(self) -> IntArray:
         """Kernel index of every column of every tile, shape (n_tiles, width)."""
-        return np.asarray(self.first[:, None] + np.arange(self.psi.shape[1]))
+        return np.asarray(self.first[:, None] + np.arange(self.factor.shape[1]))
 
     def per_sample(self, tiled: FloatArray) -> FloatArray:
         """Values of shape (n_tiles, k, rows) back on the samples: shape (n_samples, k)."""
@@ -172,14 +191,14 @@ class Tiles(NamedTuple):
 
     def tiled(self, per_sample: FloatArray) -> FloatArray:
         """Values of shape (n_samples,) as (n_tiles, rows), zero padded."""
-        n_tiles, _, rows = self.psi.shape
+        n_tiles, _, rows = self.shape
         out = np.zeros(n_tiles * rows)
         out[: self.n_samples] = per_sample
         return out.reshape(n_tiles, rows)
 
     def tiled_rows(self, per_sample: FloatArray) -> FloatArray:
         """Values of shape (n_samples, k) as (n_tiles, rows, k), zero padded."""
-        n_tiles, _, rows = self.psi.shape
+        n_tiles, _, rows = self.shape
         out = np.zeros((n_tiles * rows, per_sample.shape[1]))
         out[: self.n_samples] = per_sample
         return out.reshape(n_tiles, rows, per_sample.shape[1])
@@ -187,23 +206,30 @@ class Tiles(NamedTuple):
     def dot(self, weights: FloatArray) -> FloatArray:
         """``sum_i psi_i w_i / sum_j psi_j`` per sample, shape (n_samples, n_dims)."""
         n_kernels, n_dims = weights.shape
+        width = self.factor.shape[1]
         # the weights and a column of ones (for the sums), zero rows past the last kernel
-        padded = np.zeros((n_kernels + self.psi.shape[1], n_dims + 1))
+        padded = np.zeros((n_kernels + width, n_dims + 1))
         padded[:n_kernels, :n_dims] = weights
         padded[:n_kernels, n_dims] = 1.0
-        windows = padded[self.columns]  # each tile's rows, (n_tiles, width, n_dims + 1)
-        products = np.matmul(windows.transpose(0, 2, 1), self.psi)
+        # each tile's rows, (n_tiles, width, n_dims + 1)
+        windows = np.take(padded, self.first[:, None] + np.arange(width), axis=0)
+        if self.row_factor is None:
+            products = np.matmul(windows.transpose(0, 2, 1), self.factor)
+        else:  # sum_i w_i factor[j, i] row_factor[i, r]: psi is never formed
+            windows *= self.factor[:, :, None]
+            products = np.matmul(windows.transpose(0, 2, 1), self.row_factor)
         sums = products[:, -1:, :]
         products /= sums  # the last row becomes 1
         return self.per_sample(products[:, :-1, :])
 
     def normalised(self) -> FloatArray:
         """``psi_i / sum_j psi_j``, shape (n_tiles, width, rows)."""
-        return np.asarray(self.psi / self.psi.sum(axis=1, keepdims=True))
+        psi = self.psi
+        return np.asarray(psi / psi.sum(axis=1, keepdims=True))
 
     def dense(self) -> FloatArray:
         """The normalised kernels as a full matrix, shape (n_kernels, n_samples)."""
-        n_tiles, width, rows = self.psi.shape
+        n_tiles, width, rows = self.shape
         n_padded = n_tiles * rows
         out = np.zeros((self.n_kernels + width) * n_padded)
         sample = np.arange(n_padded).reshape(n_tiles, 1, rows)
@@ -258,18 +284,18 @@ def normalised_kernels(
     """
     n_samples, n_kernels = x.shape[0], centres.shape[0]
     ends_by, begins_by = band_reach(centres, sigmas) if reach is None else reach
-    span = np.searchsorted(begins_by, x[-1], side="right") - np.searchsorted(ends_by, x[0])
+    span = begins_by.searchsorted(x[-1], side="right") - ends_by.searchsorted(x[0])
     rows = max(1, n_samples // max(1, int(span)))
     n_tiles = -(-n_samples // rows)
-    first = np.searchsorted(ends_by, x[::rows], side="left")
-    last = np.searchsorted(begins_by, x[rows - 1 :: rows], side="right")
+    first = ends_by.searchsorted(x[::rows], side="left")
+    last = begins_by.searchsorted(x[rows - 1 :: rows], side="right")
     if last.shape[0] < n_tiles:
         last = np.append(last, np.searchsorted(begins_by, x[-1], side="right"))
     width = max(1, int((last - first).max()))
     columns = first[:, None] + np.arange(width)
-    psi = _even_grid_kernels(x, centres, sigmas, first, columns, rows)
-    if psi is not None:
-        return Tiles(first, psi, n_samples, n_kernels)
+    factors = _even_grid_kernels(x, centres, sigmas, first, columns, rows)
+    if factors is not None:
+        return Tiles(first, factors[0], n_samples, n_kernels, factors[1])
     padded_x = np.empty(n_tiles * rows)
     padded_x[:n_samples] = x
     padded_x[n_samples:] = x[-1]
@@ -302,8 +328,8 @@ def _even_grid_kernels(
     first: IntArray,
     columns: IntArray,
     rows: int,
-) -> FloatArray | None:
-    """The tiles' ``psi`` by the separable form of the exponent, or None where it does not hold.
+) -> tuple[FloatArray, FloatArray] | None:
+    """The tiles' ``psi`` as two factors (the separable exponent), or None where it does not hold.
 
     On an even grid ``x_k = x_0 + k dx`` with evenly spaced centres ``c_i = c_0 + i dc``
     and one width ``sigma`` (``a = 1 / (2 sigma^2)``), sample ``r`` of tile ``j`` and the
@@ -314,9 +340,10 @@ def _even_grid_kernels(
     ``-a (D_j + r dx - i dc)^2 = -a (D_j - i dc)^2 + 2 a dx dc r i + (terms in j and r)``,
 
     and the terms in ``j`` and ``r`` alone are a factor per sample, which normalisation
-    (Eqs. 5, 10) divides out. So ``psi[j, i, r] = exp(-a (D_j - i dc)^2) exp(2 a dx dc r i)``:
-    ``n_tiles * width + width * rows`` exponentials instead of one per entry, and fewer
-    numpy operations. None (the caller then evaluates every entry) when the widths or
+    (Eqs. 5, 10) divides out. So ``psi[j, i, r] = exp(-a (D_j - i dc)^2) exp(2 a dx dc r i)``,
+    returned as those two factors, shapes (n_tiles, width) and (width, rows)
+    (:class:`Tiles` keeps them apart): ``n_tiles * width + width * rows`` exponentials
+    instead of one per entry, and fewer numpy operations. None (the caller then evaluates every entry) when the widths or
     the spacings are not equal (within ``EVEN_GRID_TOLERANCE`` of the kernels' relative
     values), when ``|2 a dx dc r i|`` could exceed ``ROW_EXPONENT_BOUND`` (its rounding
     would then exceed the entry-by-entry evaluation's), or when a tile lies so far from
@@ -355,12 +382,12 @@ def _even_grid_kernels(
     row_part = np.multiply.outer(ramp[:width] - centre, ramp[:rows] - middle)
     row_part *= coupling  # 2 a dx dc i r, shape (width, rows), |.| <= ROW_EXPONENT_BOUND
     np.exp(row_part, out=row_part)
-    return np.asarray(tile_part[:, :, None] * row_part)
+    return tile_part, row_part
 
 
 def _sorting(x: FloatArray) -> IntArray | None:
     """None when ``x`` is non-decreasing, else the permutation that sorts it."""
-    if x.shape[0] < 2 or bool(np.all(x[1:] >= x[:-1])):
+    if x.shape[0] < 2 or bool((x[1:] >= x[:-1]).all()):
         return None
     return np.argsort(x, kind="stable")
 
