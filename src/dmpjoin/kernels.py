@@ -343,10 +343,11 @@ def _even_grid_kernels(
     (Eqs. 5, 10) divides out. So ``psi[j, i, r] = exp(-a (D_j - i dc)^2) exp(2 a dx dc r i)``,
     returned as those two factors, shapes (n_tiles, width) and (width, rows)
     (:class:`Tiles` keeps them apart): ``n_tiles * width + width * rows`` exponentials
-    instead of one per entry, and fewer numpy operations. None (the caller then evaluates every entry) when the widths or
-    the spacings are not equal (within ``EVEN_GRID_TOLERANCE`` of the kernels' relative
-    values), when ``|2 a dx dc r i|`` could exceed ``ROW_EXPONENT_BOUND`` (its rounding
-    would then exceed the entry-by-entry evaluation's), or when a tile lies so far from
+    instead of one per entry, and fewer numpy operations. None (the caller then
+    evaluates every entry) when the widths or the spacings are not equal (within
+    ``EVEN_GRID_TOLERANCE`` of the kernels' relative values), when ``|2 a dx dc r i|``
+    could exceed ``ROW_EXPONENT_BOUND`` (its rounding would then exceed the
+    entry-by-entry evaluation's), or when a tile lies so far from
     every centre that its entries could underflow.
     """
     n_samples, n_kernels = x.shape[0], centres.shape[0]
