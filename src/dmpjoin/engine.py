@@ -27,27 +27,29 @@ BLOCK = 32
 class _BlockOperators:
     """The matrices that advance the recurrence a block of ``length`` samples at a time.
 
-    A block's row ``a = (u[0], ..., u[length - 1], s)`` holds its inputs and the state
-    ``s`` at its first sample. Then ``x[j] = Phi^j s + sum_m R[j, m] u[m]`` for y (0)
-    and z (1) is ``a @ outputs[component]``, and the next block starts at
-    ``Phi^length s + a @ to_next + G1 u_next``; only ``s`` is unknown, found by the
-    scan of :func:`run_recurrence`.
+    With ``w[k] = x[k] - G1 u[k]`` the recurrence has one input term,
+    ``w[k+1] = Phi w[k] + H u[k]`` with ``H = Phi G1 + G0``, and ``x[k] = w[k] + G1 u[k]``.
+    A block's row ``a = (u[0], ..., u[length - 1], s)`` holds its inputs and ``s = w`` at
+    its first sample. Then ``x[j] = Phi^j s + sum_(m<j) Phi^(j-1-m) H u[m] + G1 u[j]`` for
+    y (0) and z (1) is ``a @ outputs[component]``, and the next block starts at
+    ``a @ to_next = Phi^length s + sum_m Phi^(length-1-m) H u[m]`` (no input of the next
+    block enters it); only ``s`` is unknown, found by the scan of :func:`run_recurrence`.
     """
 
     def __init__(self, disc: Discretisation, length: int) -> None:
         powers = _powers(disc.phi, length + 1)  # Phi^0 .. Phi^length, (length + 1, 2, 2)
-        through_g0 = powers @ disc.g0  # Phi^d G0, (length + 1, 2)
-        through_g1 = powers @ disc.g1
-        # coefficient of u[m] in x[j]: Phi^(j-1-m) G0 (m < j) + Phi^(j-m) G1 (0 < m <= j)
+        through_h = powers @ (disc.phi @ disc.g1 + disc.g0)  # Phi^d H, (length + 1, 2)
+        # coefficient of u[m] in x[j]: Phi^(j-1-m) H (m < j) + G1 (m = j)
         j, m = np.meshgrid(np.arange(length + 1), np.arange(length), indexing="ij")
         lag = j - m
-        full = np.where((lag >= 1)[..., None], through_g0[np.maximum(lag - 1, 0)], 0.0)
-        full += np.where(((m >= 1) & (lag >= 0))[..., None], through_g1[np.maximum(lag, 0)], 0.0)
+        full = np.where((lag >= 1)[..., None], through_h[np.maximum(lag - 1, 0)], 0.0)
+        full += np.where((lag == 0)[..., None], disc.g1, 0.0)
         #: (2, length + 2, length): rows of ``a`` to y (0) and z (1) at every sample
         self.outputs = np.empty((2, length + 2, length))
         self.outputs[:, :length] = full[:length].transpose(2, 1, 0)
         self.outputs[:, length:] = powers[:length].transpose(1, 2, 0)
-        #: (length + 2, 2): the inputs' share of the next block's first state
+        #: (length + 2, 2): the inputs' share of the next block's first ``w`` (no G1 term:
+        #: every lag is >= 1)
         self.to_next = np.zeros((length + 2, 2))
         self.to_next[:length] = full[length]
         self.g1 = disc.g1
@@ -113,22 +115,21 @@ def run_recurrence(
     ops = _operators(disc, length)
     n_blocks = -(-n_steps // length)
     full = n_steps // length
-    # a row per time series and block: the block's inputs, then its first state (zero
+    # a row per time series and block: the block's inputs, then its first w (zero
     # inputs past the end never reach an earlier sample)
     rows = np.empty((n_rows, n_blocks, length + 2))
-    rows[:, :, length:] = 0.0  # the first states, found below (zero for the carries)
     rows[:, :full, :length] = u[:, : full * length].reshape(n_rows, full, length)
     if full < n_blocks:
         rows[:, full, : n_steps - full * length] = u[:, full * length :]
         rows[:, full, n_steps - full * length : length] = 0.0
-    flat = rows.reshape(n_rows * n_blocks, length + 2)
-    # block b's own inputs, and the next block's first, carry into block b + 1's first
-    # state; the scan runs blocks first (a small array: two numbers per block and row)
-    carried = (flat @ ops.to_next).reshape(n_rows, n_blocks, 2)
-    carried[:, :-1] += rows[:, 1:, :1] * ops.g1
+    # the first w of every block: w_0 = x_0 - G1 u[0], then a prefix scan over blocks of
+    # w_(b+1) = Phi^length w_b + (block b's inputs), blocks first (two numbers per row)
     starts = np.empty((n_blocks, n_rows, 2))
     starts[0, :, 0], starts[0, :, 1] = y0, z0
-    starts[1:] = carried[:, :-1].transpose(1, 0, 2)
+    starts[0] -= u[:, :1] * ops.g1
+    rows[:, :, length:] = 0.0  # block b's inputs alone carry into block b + 1
+    flat = rows.reshape(n_rows * n_blocks, length + 2)
+    starts[1:] = (flat @ ops.to_next).reshape(n_rows, n_blocks, 2)[:, :-1].transpose(1, 0, 2)
     flat_starts = starts.reshape(n_blocks * n_rows, 2)
     distance, level = 1, 0
     while distance < n_blocks:  # prefix scan over blocks: s_b += (Phi^length)^d s_(b-d)
