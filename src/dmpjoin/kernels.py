@@ -227,14 +227,27 @@ class Tiles(NamedTuple):
         psi = self.psi
         return np.asarray(psi / psi.sum(axis=1, keepdims=True))
 
-    def dense(self) -> FloatArray:
-        """The normalised kernels as a full matrix, shape (n_kernels, n_samples)."""
+    def dense(self, out: FloatArray | None = None) -> FloatArray:
+        """The normalised kernels as a full matrix, shape (n_kernels, n_samples).
+
+        ``out``, an array of that shape (any strides), receives them instead of a new
+        array (learning writes the basis straight into the recurrence's input).
+        """
         n_tiles, width, rows = self.shape
         n_padded = n_tiles * rows
-        out = np.zeros((self.n_kernels + width) * n_padded)
         sample = np.arange(n_padded).reshape(n_tiles, 1, rows)
-        out[((self.columns * n_padded)[:, :, None] + sample).ravel()] = self.normalised().ravel()
-        return out.reshape(-1, n_padded)[: self.n_kernels, : self.n_samples]
+        if out is not None:  # only the entries of real kernels and samples
+            columns = self.columns[:, :, None]
+            keep = (columns < self.n_kernels) & (sample < self.n_samples)
+            out[...] = 0.0
+            out[
+                np.broadcast_to(columns, keep.shape)[keep],
+                np.broadcast_to(sample, keep.shape)[keep],
+            ] = self.normalised()[keep]
+            return out
+        flat = np.zeros((self.n_kernels + width) * n_padded)
+        flat[((self.columns * n_padded)[:, :, None] + sample).ravel()] = self.normalised().ravel()
+        return flat.reshape(-1, n_padded)[: self.n_kernels, : self.n_samples]
 
 
 def _needs_shift(x_low: float, x_high: float, centres: FloatArray, sigmas: FloatArray) -> bool:
@@ -452,12 +465,18 @@ def kernel_sums(
     return out
 
 
-def kernel_rows(x: FloatArray, centres: FloatArray, sigmas: FloatArray) -> FloatArray:
-    """The normalised kernels on ``x`` in any order, a row per kernel: (n_kernels, n_samples)."""
+def kernel_rows(
+    x: FloatArray, centres: FloatArray, sigmas: FloatArray, out: FloatArray | None = None
+) -> FloatArray:
+    """The normalised kernels on ``x`` in any order, a row per kernel: (n_kernels, n_samples).
+
+    ``out``, an array of that shape (any strides), receives them instead of a new array.
+    """
     order = _sorting(x)
     if order is None:
-        return normalised_kernels(x, centres, sigmas).dense()
-    out = np.empty((centres.shape[0], x.shape[0]))
+        return normalised_kernels(x, centres, sigmas).dense(out)
+    if out is None:
+        out = np.empty((centres.shape[0], x.shape[0]))
     out[:, order] = normalised_kernels(x[order], centres, sigmas).dense()
     return out
 

@@ -234,10 +234,12 @@ class LinearResponse:
         n_dims = template.n_dims
         # one pass of the recurrence for the free response (first n_dims rows) and every
         # kernel's response, a row each
-        r = template.goal_function(t)
-        free_input = dynamics.system_input(r, np.zeros_like(r), cfg.alpha_z, beta_z)
-        u = np.concatenate([free_input.T, template.basis(t).T])
         k = template.n_kernels
+        # the recurrence's input, written in place: the goal's share, then the basis
+        u = np.empty((n_dims + k, t.shape[0]))
+        r = template.goal_function(t)
+        u[:n_dims] = dynamics.system_input(r, np.zeros(1), cfg.alpha_z, beta_z).T
+        template.basis_rows(t, out=u[n_dims:])
         y0 = np.concatenate([template.start, np.zeros(k)])
         z0 = np.concatenate([cfg.tau * template.start_velocity, np.zeros(k)])
         y, z = run_recurrence(disc, y0, z0, u, velocity=velocity)

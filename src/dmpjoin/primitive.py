@@ -449,12 +449,24 @@ class Primitive:
 
         The forcing term is ``alpha_w * basis @ weights`` (Eqs. 5, 9).
         """
+        return self.basis_rows(t, tau).T
+
+    def basis_rows(
+        self, t: ArrayLike, tau: float | None = None, out: FloatArray | None = None
+    ) -> FloatArray:
+        """:meth:`basis` transposed, a row per kernel: shape (n_kernels, n_steps).
+
+        ``out``, an array of that shape (any strides), receives it instead of a new array.
+        """
         times = np.asarray(t, dtype=float).reshape(-1)
         tau = self.config.tau if tau is None else tau
         x, centres, sigmas = self._kernel_axis(times, tau)
-        rows = kernels.kernel_rows(x, centres, sigmas)  # (n_kernels, n_steps)
+        reverse = isinstance(self.config, OriginalDMP)  # centres in increasing phase
+        rows = kernels.kernel_rows(
+            x, centres, sigmas, None if out is None else (out[::-1] if reverse else out)
+        )
         rows *= self.gate(times, tau)
-        return rows[::-1].T if isinstance(self.config, OriginalDMP) else rows.T
+        return rows[::-1] if reverse else rows
 
     def forcing(
         self, t: ArrayLike, tau: float | None = None, alpha_w: float | None = None
