@@ -323,3 +323,40 @@ def test_even_grid_branch_is_taken_only_where_it_holds() -> None:
     for case in (uneven, np.linspace(3.0, 4.0, 1000)):
         expected = reference.normalised_kernels(case, centres, sigmas)
         np.testing.assert_allclose(kernel_matrix(case, centres, sigmas), expected, atol=1e-9)
+
+
+def test_factored_tiles_equal_their_materialised_psi() -> None:
+    # the even-grid branch keeps psi as two factors; the dot through them equals the dot
+    # through psi formed entry by entry, and both equal the dense reference
+    centres, sigmas = modified_centres(50), np.full(50, default_sigma(50))
+    x = np.linspace(0.0, 1.0, 1000)
+    tiles = normalised_kernels(x, centres, sigmas)
+    assert tiles.row_factor is not None  # a rollout's grid takes the branch
+    assert tiles.psi.shape == tiles.shape == (*tiles.factor.shape, tiles.row_factor.shape[1])
+    formed = kernels.Tiles(tiles.first, tiles.psi, tiles.n_samples, tiles.n_kernels)
+    assert formed.row_factor is None
+    weights = np.random.default_rng(7).normal(size=(50, 2))
+    np.testing.assert_allclose(tiles.dot(weights), formed.dot(weights), rtol=1e-13, atol=1e-15)
+    dense = reference.normalised_kernels(x, centres, sigmas)
+    tolerance = 40 * truncation_bound(50, sigmas[0])
+    np.testing.assert_allclose(tiles.dot(weights), dense @ weights, rtol=0, atol=tolerance)
+    np.testing.assert_allclose(tiles.dense(), formed.dense(), rtol=1e-13, atol=1e-15)
+
+
+@pytest.mark.parametrize("uneven", [False, True])
+def test_kernel_rows_into_a_strided_out_equal_a_new_array(uneven: bool) -> None:
+    rng = np.random.default_rng(11)
+    centres, sigmas = modified_centres(30), np.full(30, default_sigma(30))
+    x = rng.uniform(0.0, 1.0, 700) if uneven else np.linspace(0.0, 1.0, 700)
+    expected = kernels.kernel_rows(x, centres, sigmas)
+    # a view with a row stride wider than its rows, garbage everywhere before
+    buffer = np.full((35, 750), np.nan)
+    view = buffer[3:33, :700]
+    returned = kernels.kernel_rows(x, centres, sigmas, out=view)
+    assert np.shares_memory(returned, buffer)
+    np.testing.assert_array_equal(view, expected)
+    assert np.isnan(buffer[:3]).all() and np.isnan(buffer[33:]).all()
+    assert np.isnan(buffer[:, 700:]).all()
+    np.testing.assert_allclose(
+        expected.T, reference.normalised_kernels(x, centres, sigmas), atol=1e-9
+    )

@@ -147,3 +147,20 @@ def test_repr_is_short(demo: Demonstration) -> None:
     assert text.startswith("Primitive(kind='modified', n_dims=2, n_kernels=20, n_segments=1")
     assert "duration=1 s" in text and len(text) < 200
     assert "array" not in repr(primitive.rollout()) and "array" not in repr(demo)
+
+
+@pytest.mark.parametrize("config", [ModifiedDMP(n_kernels=20), OriginalDMP.classic(12)])
+def test_basis_rows_into_out_equal_the_basis(config) -> None:
+    t = np.linspace(0.0, 1.0, 300)
+    demo = Demonstration(t, np.stack([np.sin(3 * t), t**2], axis=1))
+    p = fit(demo, config)
+    expected = p.basis(t)
+    buffer = np.full((p.n_kernels + 4, 310), np.nan)
+    rows = p.basis_rows(t, out=buffer[2 : 2 + p.n_kernels, :300])
+    assert np.shares_memory(rows, buffer)
+    np.testing.assert_array_equal(rows, expected.T)
+    np.testing.assert_array_equal(buffer[2 : 2 + p.n_kernels, :300], expected.T)
+    assert np.isnan(buffer[:2]).all() and np.isnan(buffer[2 + p.n_kernels :]).all()
+    # the forcing term is alpha_w * basis @ weights (Eqs. 5, 9)
+    scale = config.alpha_w if isinstance(config, ModifiedDMP) else 1.0
+    np.testing.assert_allclose(scale * expected @ p.weights, p.forcing(t), rtol=1e-10, atol=1e-9)
