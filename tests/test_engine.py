@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import reference
 from dmpjoin.dynamics import discretise, euler_max_step
-from dmpjoin.engine import BLOCK, run_recurrence
+from dmpjoin.engine import BLOCK, padded_steps, run_recurrence
+from dmpjoin.errors import ShapeMismatchError
 from strategies import integrators, seeds, taus
 
 
@@ -40,6 +42,13 @@ def test_engine_equals_the_loop(seed, n_rows, n_steps, dt, tau, integrator) -> N
     y_only, none = run_recurrence(disc, y0, z0, u, velocity=False)
     assert none is None
     np.testing.assert_array_equal(y_only, y)
+    # the inputs in the first columns of out, the positions written over them
+    buffer = np.full((n_rows, padded_steps(n_steps)), np.nan)
+    buffer[:, :n_steps] = u
+    y_in, z_in = run_recurrence(disc, y0, z0, buffer[:, :n_steps], out=buffer)
+    assert np.shares_memory(y_in, buffer)
+    np.testing.assert_array_equal(y_in, y)
+    np.testing.assert_array_equal(z_in, z)
 
 
 def test_discretisation_matches_scipy_expm() -> None:
@@ -51,3 +60,12 @@ def test_discretisation_matches_scipy_expm() -> None:
         size = float(np.abs(ref.g0).max() + np.abs(ref.g1).max())
         np.testing.assert_allclose(ours.g0, ref.g0, rtol=0, atol=1e-12 * size)
         np.testing.assert_allclose(ours.g1, ref.g1, rtol=0, atol=1e-12 * size)
+
+
+def test_out_of_the_wrong_shape_or_layout_raises() -> None:
+    disc = discretise(25.0, 6.25, 1.0, 0.01, "exact")
+    u = np.zeros((3, 40))
+    with pytest.raises(ShapeMismatchError, match=r"out must be C-contiguous of shape \(3, 64\)"):
+        run_recurrence(disc, np.zeros(3), np.zeros(3), u, out=np.empty((3, 40)))
+    with pytest.raises(ShapeMismatchError, match="out must be C-contiguous"):
+        run_recurrence(disc, np.zeros(3), np.zeros(3), u, out=np.empty((64, 3)).T)

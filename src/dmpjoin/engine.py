@@ -17,8 +17,9 @@ import numpy as np
 
 from ._validation import FloatArray
 from .dynamics import Discretisation
+from .errors import ShapeMismatchError
 
-__all__ = ["BLOCK", "run_recurrence"]
+__all__ = ["BLOCK", "padded_steps", "run_recurrence"]
 
 #: Samples per block (see docs/concepts.md for how it was chosen).
 BLOCK = 32
@@ -79,6 +80,11 @@ def _operators(disc: Discretisation, length: int) -> _BlockOperators:
     return _BlockOperators(disc, length)
 
 
+def padded_steps(n_steps: int) -> int:
+    """``n_steps`` rounded up to whole blocks: the columns of :func:`run_recurrence`'s ``out``."""
+    return -(-n_steps // BLOCK) * BLOCK
+
+
 def run_recurrence(
     disc: Discretisation,
     y0: FloatArray,
@@ -86,6 +92,7 @@ def run_recurrence(
     u: FloatArray,
     *,
     velocity: bool = True,
+    out: FloatArray | None = None,
 ) -> tuple[FloatArray, FloatArray | None]:
     """Run ``x[k+1] = Phi x[k] + G0 u[k] + G1 u[k+1]`` along every row at once.
 
@@ -99,6 +106,10 @@ def run_recurrence(
         Input ``alpha_z beta_z r + f`` on the grid, a row per time series.
     velocity : bool, default=True
         False skips ``z`` (learning needs positions only) and returns None for it.
+    out : array of shape (n_rows, padded_steps(n_steps)), optional
+        C-contiguous; receives ``y`` (the returned ``y`` is its first ``n_steps``
+        columns) instead of a new array. It may hold ``u`` itself (``u`` a view of its
+        first columns): the inputs are read before it is written.
 
     Returns
     -------
@@ -114,6 +125,10 @@ def run_recurrence(
     length = BLOCK
     ops = _operators(disc, length)
     n_blocks = -(-n_steps // length)
+    if out is not None and (out.shape != (n_rows, n_blocks * length) or not out.flags.c_contiguous):
+        raise ShapeMismatchError(
+            f"out must be C-contiguous of shape {(n_rows, n_blocks * length)}, got {out.shape}"
+        )
     full = n_steps // length
     # a row per time series and block: the block's inputs, then its first w (zero
     # inputs past the end never reach an earlier sample)
@@ -139,6 +154,10 @@ def run_recurrence(
     rows[:, :, length:] = starts.transpose(1, 0, 2)
     outputs: list[FloatArray | None] = []
     for component in (0, 1) if velocity else (0,):
-        x = flat @ ops.outputs[component]  # (n_rows * n_blocks, length): rows stay rows
+        # (n_rows * n_blocks, length): rows stay rows
+        into = (
+            out.reshape(n_rows * n_blocks, length) if component == 0 and out is not None else None
+        )
+        x = np.matmul(flat, ops.outputs[component], out=into)
         outputs.append(x.reshape(n_rows, n_blocks * length)[:, :n_steps])
     return outputs[0], (outputs[1] if velocity else None)  # type: ignore[return-value]

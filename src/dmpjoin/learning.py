@@ -23,7 +23,7 @@ from . import dynamics, kernels
 from ._validation import FloatArray, positive_float
 from .demonstration import Demonstration
 from .dynamics import discretise, response_peak_time
-from .engine import run_recurrence
+from .engine import padded_steps, run_recurrence
 from .errors import DivergenceWarning, InvalidParameterError
 from .primitive import Config, ModifiedDMP, OriginalDMP, Primitive
 
@@ -235,14 +235,16 @@ class LinearResponse:
         # one pass of the recurrence for the free response (first n_dims rows) and every
         # kernel's response, a row each
         k = template.n_kernels
-        # the recurrence's input, written in place: the goal's share, then the basis
-        u = np.empty((n_dims + k, t.shape[0]))
+        # the recurrence's input, written in place: the goal's share, then the basis; the
+        # positions come back in the same array (the inputs are read first)
+        buffer = np.empty((n_dims + k, padded_steps(t.shape[0])))
+        u = buffer[:, : t.shape[0]]
         r = template.goal_function(t)
         u[:n_dims] = dynamics.system_input(r, np.zeros(1), cfg.alpha_z, beta_z).T
         template.basis_rows(t, out=u[n_dims:])
         y0 = np.concatenate([template.start, np.zeros(k)])
         z0 = np.concatenate([cfg.tau * template.start_velocity, np.zeros(k)])
-        y, z = run_recurrence(disc, y0, z0, u, velocity=velocity)
+        y, z = run_recurrence(disc, y0, z0, u, velocity=velocity, out=buffer)
         self.template = template
         self.y_free, self.gain_matrix = y[:n_dims].T, y[n_dims:].T
         self.yd_free: FloatArray | None = None
