@@ -387,7 +387,7 @@ def test_npy_with_and_without_dt(tmp_path, samples) -> None:
 def test_npy_object_array_is_refused(tmp_path) -> None:
     path = tmp_path / "obj.npy"
     np.save(path, np.array([{"a": 1}, None], dtype=object), allow_pickle=True)
-    with pytest.raises(FileFormatError, match="cannot read demonstration"):
+    with pytest.raises(FileFormatError, match="must hold real numbers, not object data"):
         read_demonstration(path)
 
 
@@ -438,12 +438,12 @@ def test_json_with_t_or_dt(tmp_path, samples) -> None:
 @pytest.mark.parametrize(
     ("text", "match"),
     [
-        ('{"t": [0, 0.1, 0.2, 0.3], "y": [1, 2, 3', "cannot read demonstration"),
+        ('{"t": [0, 0.1, 0.2, 0.3], "y": [1, 2, 3', "malformed or truncated JSON"),
         ("[1, 2, 3]", "expected a JSON object"),
         ('{"t": [0, 0.1, 0.2, 0.3]}', "missing 'y'"),
         ('{"y": [1, 2, 3, 4]}', "needs 't' or 'dt'"),
-        ('{"t": [0, 0.1, 0.2, 0.3], "y": [[1, 2], [3], [4, 5], [6, 7]]}', "cannot read"),
-        ('{"t": [0, 0.1, 0.2, 0.3], "y": [1, "two", 3, 4]}', "cannot read"),
+        ('{"t": [0, 0.1, 0.2, 0.3], "y": [[1, 2], [3], [4, 5], [6, 7]]}', "ragged rows"),
+        ('{"t": [0, 0.1, 0.2, 0.3], "y": [1, "two", 3, 4]}', "array of numbers, found str"),
     ],
 )
 def test_malformed_json_raises(tmp_path, text: str, match: str) -> None:

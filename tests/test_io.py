@@ -181,18 +181,18 @@ def test_missing_field_raises(tmp_path: Path, saved, field: str) -> None:
         (lambda d: d.update(weights=[[1.0, 2.0]] * 3), r"centres must have shape \(3,\)"),
         (lambda d: d.update(segment_starts=[[0.0, 0.0, 0.0]]), "segment_starts must have shape"),
         (lambda d: d.update(start_velocity=[1.0]), "start_velocity must have shape"),
-        (lambda d: d.update(weights="many"), "invalid primitive"),
-        (lambda d: d.update(dt=None), "invalid primitive"),
-        (lambda d: d.update(dt=-1.0), "dt must be finite and > 0"),
-        (lambda d: d.update(widths=[-1.0] * 15), "kernel widths must be positive"),
-        (lambda d: d.update(segment_durations=[0.0]), "segment durations must be positive"),
-        (lambda d: d["config"].update(speed=2), "invalid primitive"),
-        (lambda d: d["config"].update(rate_unit="sample"), "rates per second"),
-        (lambda d: d["config"].update(n_kernels=0), "n_kernels must be >= 1"),
-        (lambda d: d.update(config=[1, 2]), "invalid primitive"),
-        (lambda d: d.update(kind="original"), "invalid primitive"),  # modified config fields
+        (lambda d: d.update(weights="many"), "weights must be a rectangular array of numbers"),
+        (lambda d: d.update(dt=None), "dt must be a number, got None"),
+        (lambda d: d.update(dt=-1.0), r"dt must lie in \[1e-06, 1e\+06\]"),
+        (lambda d: d.update(widths=[-1.0] * 15), r"widths must lie in \[1e-06"),
+        (lambda d: d.update(segment_durations=[0.0]), "segment_durations must lie in"),
+        (lambda d: d["config"].update(speed=2), "unknown config field"),
+        (lambda d: d["config"].update(rate_unit="sample"), "rate_unit must be one of"),
+        (lambda d: d["config"].update(n_kernels=0), "n_kernels must lie in"),
+        (lambda d: d.update(config=[1, 2]), "config must be an object"),
+        (lambda d: d.update(kind="original"), "unknown config field"),  # modified config fields
         (lambda d: d.update(names=["a", "b", "c"]), r"3 names for 2 dimension\(s\)"),
-        (lambda d: d["weights"][0].__setitem__(0, float("nan")), "NaN or infinite"),
+        (lambda d: d["weights"][0].__setitem__(0, float("nan")), "NaN is not a finite number"),
     ],
 )
 def test_invalid_content_raises(tmp_path: Path, saved, change, match: str) -> None:
@@ -209,7 +209,7 @@ def test_unreadable_files(tmp_path: Path) -> None:
         load(tmp_path / "absent.json")
     binary = tmp_path / "binary.json"
     binary.write_bytes(b"\xff\xfe\x00garbage")
-    with pytest.raises(FileFormatError, match="cannot read"):
+    with pytest.raises(FileFormatError, match="not UTF-8 text"):
         load(binary)
     directory = tmp_path / "dir.json"
     directory.mkdir()

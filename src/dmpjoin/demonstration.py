@@ -12,10 +12,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import limits
+from ._strict import TIME_RANGE, brief, numbers, parse_json, read_bytes, reading, real
 from ._validation import FloatArray, as_float_array, as_vector, fields_equal, frozen, positive_float
 from .errors import (
     DmpjoinError,
     FileFormatError,
+    InvalidDemonstrationError,
+    NonFiniteError,
     NonIncreasingTimeError,
     ShapeMismatchError,
     TooFewSamplesError,
@@ -28,6 +32,9 @@ __all__ = ["MIN_SAMPLES", "Demonstration", "read_demonstration"]
 MIN_SAMPLES = 4
 #: Relative spread of the sample intervals below which time stamps count as uniform.
 UNIFORM_TOLERANCE = 1e-6
+#: Resampling never makes more than this many times the samples it was given, so a
+#: few clustered stamps (a tiny median interval) cannot drive the rate.
+RESAMPLE_FACTOR = 4
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,8 +46,9 @@ class Demonstration:
     t : array of shape (n_samples,)
         Time stamps in seconds, strictly increasing; need not start at 0 (learning
         uses ``t - t[0]``). Non-uniform stamps are resampled onto a uniform grid
-        with the same first and last time and the median interval, by a cubic spline
-        through the samples (``scipy.interpolate.CubicSpline``, not-a-knot ends).
+        with the same first and last time and the median interval (but at most
+        ``RESAMPLE_FACTOR`` times as many samples as given), by a cubic spline through
+        the samples (``scipy.interpolate.CubicSpline``, not-a-knot ends).
     y : array of shape (n_samples,) or (n_samples, n_dims)
         Positions in the data's own units (for handwriting: mm). Any real dtype; it is
         converted to float64.
@@ -59,6 +67,11 @@ class Demonstration:
         Fewer than ``MIN_SAMPLES`` samples.
     NonIncreasingTimeError
         Time stamps that do not strictly increase.
+    InvalidDemonstrationError
+        A time span outside ``TIME_RANGE`` (1e-6 s to 1e6 s per sample interval and in
+        total) or one that overflows.
+    ResourceLimitError
+        Resampling would make more than ``limits.max_samples`` samples.
     ShapeMismatchError
         ``t`` and ``y`` of different lengths, or a velocity of the wrong size.
     ZeroLengthMovementError
@@ -103,6 +116,7 @@ class Demonstration:
                 f"time stamps must strictly increase; t[{first + 1}] = {float(t[first + 1])!r} "
                 f"follows t[{first}] = {float(t[first])!r}"
             )
+        _check_time_span(t)
         if float(np.ptp(y, axis=0).max()) == 0.0:
             raise ZeroLengthMovementError(
                 "the demonstration does not move: every sample has the same position"
@@ -204,11 +218,31 @@ def _default_names(n_dims: int) -> tuple[str, ...]:
     return tuple(f"x{i}" for i in range(n_dims))
 
 
+def _check_time_span(t: FloatArray) -> None:
+    """Refuse a span that overflows or a mean interval or duration outside ``TIME_RANGE``."""
+    with np.errstate(over="ignore"):
+        span = float(t[-1] - t[0])
+    if not np.isfinite(span):
+        raise NonFiniteError(f"the time span t[-1] - t[0] overflows (t from {t[0]:g} to {t[-1]:g})")
+    interval = span / (t.shape[0] - 1)
+    if not (interval >= TIME_RANGE[0] and span <= TIME_RANGE[1]):
+        raise InvalidDemonstrationError(
+            f"a demonstration of {span:g} s in {t.shape[0]} samples: the mean sample interval "
+            f"must be at least {TIME_RANGE[0]:g} s and the duration at most {TIME_RANGE[1]:g} s"
+        )
+
+
 def _resample_uniform(t: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Cubic-spline resampling onto ``linspace(t[0], t[-1], n)``, n from the median interval."""
+    """Cubic-spline resampling onto ``linspace(t[0], t[-1], n)``, n from the median interval.
+
+    ``n`` is capped at ``RESAMPLE_FACTOR`` times the given samples (and by
+    ``limits.max_samples``), so one burst of tiny intervals cannot set the rate.
+    """
     from scipy.interpolate import CubicSpline
 
-    n = max(MIN_SAMPLES, round((t[-1] - t[0]) / float(np.median(np.diff(t)))) + 1)
+    wanted = (t[-1] - t[0]) / float(np.median(np.diff(t))) + 1
+    n = max(MIN_SAMPLES, round(min(wanted, RESAMPLE_FACTOR * t.shape[0])))
+    limits.check_samples(n, f"resampling {t.shape[0]} non-uniform samples")
     grid = np.linspace(t[0], t[-1], n)
     return grid, np.asarray(CubicSpline(t, y, axis=0)(grid))
 
@@ -226,15 +260,24 @@ def read_demonstration(path: str | os.PathLike[str], *, dt: float | None = None)
         A 2-D array. With ``dt`` every column is a dimension; without, column 0 is ``t``.
     ``.npz``
         Arrays ``t`` (or a scalar ``dt``) and ``y``; optional ``start_velocity``,
-        ``end_velocity``.
+        ``end_velocity``, ``names``.
     JSON
         An object ``{"t": [...], "y": [[...], ...]}`` (or ``"dt"`` instead of ``"t"``),
         optional ``"names"``, ``"start_velocity"``, ``"end_velocity"``.
 
+    Every value must be a real number (integer or float dtype; no bool, complex, string
+    or object arrays), finite and of magnitude at most ``_strict.MAX_MAGNITUDE``.
+
     Raises
     ------
     FileFormatError
-        Unreadable, malformed or truncated content, or an unknown extension.
+        Unreadable, malformed or truncated content (whatever the library underneath
+        raised, on one line naming the file), or an unknown extension.
+    InvalidDemonstrationError
+        Valid content that is not a usable demonstration (its subclasses; the message
+        starts with the file name).
+    ResourceLimitError
+        A file above ``limits.max_file_bytes``, or resampling above ``max_samples``.
     FileNotFoundError
         No such file.
     """
@@ -242,18 +285,19 @@ def read_demonstration(path: str | os.PathLike[str], *, dt: float | None = None)
     suffix = source.suffix.lower()
     if not source.exists():
         raise FileNotFoundError(f"no such demonstration file: {source}")
+    if suffix not in (".csv", ".npy", ".npz", ".json"):
+        raise FileFormatError(
+            f"{source}: unknown demonstration format {brief(suffix)} (csv, npy, npz, json)"
+        )
     try:
-        if suffix == ".csv":
-            return _read_csv(source, dt)
-        if suffix == ".npy":
-            array = np.load(source, allow_pickle=False)
-            return _from_table(np.asarray(array), dt, (), source)
-        if suffix == ".npz":
-            with np.load(source, allow_pickle=False) as archive:
-                return _from_mapping({k: archive[k] for k in archive.files}, dt, source)
-        if suffix == ".json":
-            with source.open(encoding="utf-8") as handle:
-                data = json.load(handle)
+        with reading(source, "demonstration"):
+            if suffix == ".csv":
+                return _read_csv(source, dt)
+            if suffix == ".npy":
+                return _from_table(_read_npy(source), dt, (), source)
+            if suffix == ".npz":
+                return _from_mapping(_read_npz(source), dt, source)
+            data = parse_json(read_bytes(source, "demonstration file"), source)
             if not isinstance(data, dict):
                 raise FileFormatError(f"{source}: expected a JSON object with 't' and 'y'")
             return _from_mapping(data, dt, source)
@@ -262,19 +306,12 @@ def read_demonstration(path: str | os.PathLike[str], *, dt: float | None = None)
         if message.startswith(str(source)):
             raise
         raise type(exc)(f"{source}: {message}") from None
-    except (OSError, EOFError, ValueError, KeyError, TypeError) as exc:
-        raise FileFormatError(f"{source}: cannot read demonstration ({exc})") from None
-    raise FileFormatError(
-        f"{source}: unknown demonstration format {suffix!r} (csv, npy, npz, json)"
-    )
 
 
 def _read_csv(source: Path, dt: float | None) -> Demonstration:
-    with source.open(newline="", encoding="utf-8") as handle:
-        reader = csv.reader(handle)
-        numbered = [
-            (reader.line_num, row) for row in reader if row and any(cell.strip() for cell in row)
-        ]
+    text = read_bytes(source, "demonstration file").decode("utf-8")
+    reader = csv.reader(text.splitlines())
+    numbered = [(reader.line_num, row) for row in reader if row and any(c.strip() for c in row)]
     rows = [row for _, row in numbered]
     if len(rows) < 2:
         raise FileFormatError(f"{source}: a CSV demonstration needs a header and data rows")
@@ -298,6 +335,59 @@ def _read_csv(source: Path, dt: float | None) -> Demonstration:
     return _from_table(table, dt, tuple(header), source)
 
 
+def _npy_array(handle: Any, available: int, source: Path) -> np.ndarray:
+    """One ``.npy`` array from ``handle``, its header checked before the data is read.
+
+    The header must declare a real dtype and no more bytes than ``available``, so a
+    forged shape cannot make the reader allocate more than the file holds.
+    """
+    fmt = np.lib.format
+    version = fmt.read_magic(handle)
+    if version == (1, 0):
+        shape, _, dtype = fmt.read_array_header_1_0(handle)
+    elif version == (2, 0):
+        shape, _, dtype = fmt.read_array_header_2_0(handle)
+    else:
+        raise FileFormatError(f"{source}: unsupported .npy format version {version}")
+    if dtype.kind not in "iuf":
+        raise FileFormatError(f"{source}: arrays must hold real numbers, not {dtype} data")
+    declared = float(np.prod(shape, dtype=float)) * dtype.itemsize
+    if declared > available:
+        raise FileFormatError(
+            f"{source}: truncated: the .npy header declares {declared:,.0f} bytes, "
+            f"{available:,} are there"
+        )
+    handle.seek(0)
+    return np.asarray(fmt.read_array(handle, allow_pickle=False))
+
+
+def _read_npy(source: Path) -> np.ndarray:
+    size = limits.check_file_size(source)
+    with source.open("rb") as handle:
+        return _npy_array(handle, size, source)
+
+
+def _read_npz(source: Path) -> dict[str, Any]:
+    import zipfile
+
+    bound = limits.current().max_file_bytes
+    limits.check_file_size(source)
+    out: dict[str, Any] = {}
+    with zipfile.ZipFile(source) as archive:
+        members = archive.infolist()
+        total = sum(info.file_size for info in members)
+        if total > bound:  # a zip bomb: the sizes are checked before anything is inflated
+            raise FileFormatError(
+                f"{source}: the archive unpacks to {total:,} bytes, above the limit "
+                f"max_file_bytes = {bound:,}"
+            )
+        for info in members:
+            name = info.filename.removesuffix(".npy")
+            with archive.open(info) as handle:
+                out[name] = _npy_array(handle, info.file_size, source)
+    return out
+
+
 def _from_table(
     table: np.ndarray, dt: float | None, names: tuple[str, ...], source: Path
 ) -> Demonstration:
@@ -312,23 +402,40 @@ def _from_table(
     return Demonstration(table[:, 0], table[:, 1:], names=names)
 
 
+def _names(value: Any, source: Path) -> tuple[str, ...]:
+    items = value.tolist() if isinstance(value, np.ndarray) else value
+    if isinstance(items, str):
+        items = [items]
+    if not isinstance(items, list) or not all(isinstance(n, str) and n for n in items):
+        raise FileFormatError(f"{source}: names must be a list of non-empty strings")
+    return tuple(items)
+
+
 def _from_mapping(data: Any, dt: float | None, source: Path) -> Demonstration:
     if "y" not in data:
         raise FileFormatError(f"{source}: missing 'y'")
-    y = np.asarray(data["y"], dtype=float)
+    y = numbers(data["y"], f"{source}: y")
     kwargs: dict[str, Any] = {}
     for key in ("start_velocity", "end_velocity"):
         if key in data and data[key] is not None:
-            kwargs[key] = np.asarray(data[key], dtype=float)
+            kwargs[key] = numbers(data[key], f"{source}: {key}")
     if "names" in data:
-        kwargs["names"] = tuple(str(n) for n in np.atleast_1d(data["names"]))
+        kwargs["names"] = _names(data["names"], source)
     if "t" in data:
         if dt is not None or "dt" in data:
             raise FileFormatError(f"{source}: has 't'; do not also give dt")
-        return Demonstration(np.asarray(data["t"], dtype=float), y, **kwargs)
-    if dt is not None and "dt" in data and float(np.asarray(data["dt"])) != float(dt):
-        raise FileFormatError(f"{source}: stores dt = {data['dt']}; do not also give dt = {dt}")
-    step = data.get("dt", dt)
+        return Demonstration(numbers(data["t"], f"{source}: t", ndim=1), y, **kwargs)
+    stored = data.get("dt")
+    if stored is not None:
+        if isinstance(stored, np.ndarray):
+            stored = numbers(stored, f"{source}: dt").reshape(-1)
+            if stored.shape != (1,):
+                raise FileFormatError(f"{source}: dt must be one number")
+            stored = float(stored[0])
+        stored = real(stored, f"{source}: dt", low=TIME_RANGE[0], high=TIME_RANGE[1])
+        if dt is not None and stored != float(dt):
+            raise FileFormatError(f"{source}: stores dt = {stored}; do not also give dt = {dt}")
+    step = stored if stored is not None else dt
     if step is None:
         raise FileFormatError(f"{source}: needs 't' or 'dt'")
-    return Demonstration.from_samples(y, float(np.asarray(step)), **kwargs)
+    return Demonstration.from_samples(y, step, **kwargs)

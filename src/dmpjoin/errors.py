@@ -17,6 +17,7 @@ __all__ = [
     "MissingDependencyError",
     "NonFiniteError",
     "NonIncreasingTimeError",
+    "ResourceLimitError",
     "ShapeMismatchError",
     "TooFewSamplesError",
     "UnknownCharacterError",
@@ -27,8 +28,35 @@ __all__ = [
 ]
 
 
+#: Longest message an error carries; longer ones keep their start and end.
+MAX_MESSAGE_CHARS = 600
+
+
+def one_line(message: str, limit: int = MAX_MESSAGE_CHARS) -> str:
+    """``message`` on one line (control characters escaped) of at most ``limit`` characters.
+
+    Values echoed from hostile input (a 500 kB string, a path with newlines) cannot make
+    an error message long or multi-line: the middle is cut, marked with ``...``.
+    """
+    if len(message) > 4 * limit:  # escape only what can be shown
+        message = message[: 2 * limit] + message[-2 * limit :]
+    text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in message)
+    if len(text) <= limit:
+        return text
+    half = (limit - 5) // 2
+    return f"{text[:half]} ... {text[-half:]}"
+
+
 class DmpjoinError(Exception):
-    """Base class of every error dmpjoin raises on purpose."""
+    """Base class of every error dmpjoin raises on purpose.
+
+    A single string argument is made one line of bounded length (:func:`one_line`).
+    """
+
+    def __init__(self, *args: object) -> None:
+        if len(args) == 1 and isinstance(args[0], str):
+            args = (one_line(args[0]),)
+        super().__init__(*args)
 
 
 class InvalidParameterError(DmpjoinError, ValueError):
@@ -51,7 +79,7 @@ class NonIncreasingTimeError(InvalidDemonstrationError):
     """Time stamps are not strictly increasing."""
 
 
-class ShapeMismatchError(DmpjoinError, ValueError):
+class ShapeMismatchError(InvalidDemonstrationError):
     """Arrays that must agree in shape do not (a demonstration, a start or goal, ...)."""
 
 
@@ -69,6 +97,14 @@ class UnstableStepError(DmpjoinError, ValueError):
 
 class FileFormatError(DmpjoinError, ValueError):
     """A file is malformed, truncated or not of the expected kind."""
+
+
+class ResourceLimitError(DmpjoinError, ValueError):
+    """Work would exceed a documented resource limit (:mod:`dmpjoin.limits`).
+
+    Raised before anything is allocated; the message names the limit, the amount asked
+    for and how to raise the limit (:func:`dmpjoin.limits.override`).
+    """
 
 
 class UnsupportedVersionError(FileFormatError):

@@ -31,7 +31,10 @@ from typing import Any
 
 import numpy as np
 
+from . import limits
 from ._atomic import atomic_write_text
+from ._strict import TIME_RANGE, brief, numbers, parse_json, read_bytes, real
+from .dynamics import INTEGRATORS
 from .errors import DmpjoinError, FileFormatError, UnsupportedVersionError
 from .primitive import ModifiedDMP, OriginalDMP, Primitive
 
@@ -89,23 +92,86 @@ def primitive_to_dict(primitive: Primitive) -> dict[str, Any]:
     return data
 
 
+#: Smallest kernel width a file may hold (normalised time or phase): narrower kernels
+#: cannot be told apart from a gap between samples and make the forcing term 0 / 0.
+MIN_WIDTH = 1e-6
+#: Ranges of the configuration fields a file may hold (rates and gains per second).
+_CONFIG_RANGES: dict[str, dict[str, Any]] = {
+    "sigma": {"low": MIN_WIDTH, "high": 1e3},
+    "h": {"low": MIN_WIDTH, "high": 1e12},
+    "alpha_z": {"low": 0.0, "high": 1e6, "open_low": True},
+    "beta_z": {"low": 0.0, "high": 1e6, "open_low": True},
+    "tau": {"low": 1e-6, "high": 1e6},
+    "alpha_w": {"low": -1e6, "high": 1e6},
+    "gate_steepness": {"low": 0.0, "high": 1e9, "open_low": True},
+    "alpha_v": {"low": 0.0, "high": 1e6, "open_low": True},
+    "alpha_g": {"low": 0.0, "high": 1e6, "open_low": True},
+}
+_OPTIONAL = ("sigma", "beta_z", "h")
+_ARRAY_SPECS: dict[str, dict[str, Any]] = {
+    "weights": {"ndim": 2},
+    "centres": {"ndim": 1, "low": -10.0, "high": 10.0},
+    "widths": {"ndim": 1, "low": MIN_WIDTH, "high": 1e12},
+    "segment_durations": {"ndim": 1, "low": TIME_RANGE[0], "high": TIME_RANGE[1]},
+    "segment_starts": {"ndim": 2},
+    "segment_goals": {"ndim": 2},
+    "start_velocity": {"ndim": 1},
+    "end_velocity": {"ndim": 1},
+}
+#: Longest dimension name a file may hold.
+MAX_NAME_CHARS = 200
+
+
+def _config_from_dict(kind: str, data: Any, source: str) -> ModifiedDMP | OriginalDMP:
+    """The configuration of ``kind`` from untrusted ``data``: known fields, strict types."""
+    cls = _CONFIGS[kind]
+    if not isinstance(data, dict):
+        raise FileFormatError(f"{source}: config must be an object, got {brief(data)}")
+    known = {item.name for item in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise FileFormatError(f"{source}: unknown config field(s) {brief(unknown)}")
+    values: dict[str, Any] = {}
+    for name, value in data.items():
+        where = f"{source}: config.{name}"
+        if name in ("rate_unit", "integrator"):
+            allowed = ("second",) if name == "rate_unit" else INTEGRATORS
+            if not isinstance(value, str) or value not in allowed:
+                raise FileFormatError(f"{where} must be one of {allowed}, got {brief(value)}")
+            values[name] = value
+        elif name == "n_kernels":
+            high = limits.current().max_kernels
+            values[name] = int(real(value, where, low=1, high=high, integer=True))
+        elif value is None and name in _OPTIONAL:
+            values[name] = None
+        else:
+            values[name] = real(value, where, **_CONFIG_RANGES[name])
+    if values.get("rate_unit") != "second":
+        raise FileFormatError(f"{source}: config.rate_unit must be 'second'")
+    return cls(**values)
+
+
 def primitive_from_dict(data: Any, source: str = "<data>") -> Primitive:
     """Rebuild a primitive from :func:`primitive_to_dict` output, validating everything.
+
+    Every number must be an ``int`` or ``float`` (not a bool or string), finite and in
+    the documented range (``MIN_WIDTH``, ``TIME_RANGE``, ``_strict.MAX_MAGNITUDE``,
+    ``_CONFIG_RANGES``), so that every rollout of an accepted primitive is finite.
 
     Raises
     ------
     FileFormatError
-        Not a dmpjoin primitive, a missing or malformed field.
+        Not a dmpjoin primitive, a missing, malformed or out-of-range field.
     UnsupportedVersionError
         Written by a newer version of the format.
     """
     if not isinstance(data, dict):
         raise FileFormatError(f"{source}: expected a JSON object, got {type(data).__name__}")
     if data.get("format") != FORMAT:
-        raise FileFormatError(f"{source}: not a dmpjoin primitive (format {data.get('format')!r})")
+        raise FileFormatError(f"{source}: not a dmpjoin primitive (format {brief(data.get('format'))})")
     version = data.get("version")
     if not isinstance(version, int) or isinstance(version, bool) or version < 1:
-        raise FileFormatError(f"{source}: invalid format version {version!r}")
+        raise FileFormatError(f"{source}: invalid format version {brief(version)}")
     if version > VERSION:
         raise UnsupportedVersionError(
             f"{source}: format version {version} is newer than this dmpjoin reads ({VERSION}); "
@@ -115,18 +181,26 @@ def primitive_from_dict(data: Any, source: str = "<data>") -> Primitive:
     if missing:
         raise FileFormatError(f"{source}: missing field(s) {', '.join(missing)}")
     kind = data["kind"]
-    if kind not in _CONFIGS:
-        raise FileFormatError(f"{source}: unknown primitive kind {kind!r}")
-    try:
-        config = _CONFIGS[kind](**data["config"])
-        arrays = {name: np.asarray(data[name], dtype=float) for name in _ARRAYS}
-        return Primitive(
-            config=config,
-            dt=float(data["dt"]),
-            names=tuple(str(n) for n in data.get("names", ())),
-            info=dict(data.get("info") or {}),
-            **arrays,
+    if not isinstance(kind, str) or kind not in _CONFIGS:
+        raise FileFormatError(f"{source}: unknown primitive kind {brief(kind)}")
+    names = data.get("names", [])
+    if not isinstance(names, list) or not all(
+        isinstance(n, str) and 0 < len(n) <= MAX_NAME_CHARS for n in names
+    ):
+        raise FileFormatError(
+            f"{source}: names must be a list of strings of 1 to {MAX_NAME_CHARS} characters"
         )
+    info = data.get("info")
+    if info is not None and not isinstance(info, dict):
+        raise FileFormatError(f"{source}: info must be an object, got {brief(info)}")
+    config = _config_from_dict(kind, data["config"], source)
+    arrays = {name: numbers(data[name], f"{source}: {name}", **_ARRAY_SPECS[name]) for name in _ARRAYS}
+    total = float(arrays["segment_durations"].sum())
+    if total > TIME_RANGE[1]:
+        raise FileFormatError(f"{source}: the segments last {total:g} s, above {TIME_RANGE[1]:g} s")
+    dt = real(data["dt"], f"{source}: dt", low=TIME_RANGE[0], high=TIME_RANGE[1])
+    try:
+        return Primitive(config=config, dt=dt, names=tuple(names), info=dict(info or {}), **arrays)
     except (DmpjoinError, TypeError, ValueError) as exc:
         raise FileFormatError(f"{source}: invalid primitive ({exc})") from None
 
@@ -153,19 +227,12 @@ def load(path: str | os.PathLike[str]) -> Primitive:
     FileNotFoundError
         No such file.
     FileFormatError
-        Malformed or truncated JSON, or not a valid primitive.
+        Malformed or truncated JSON, or not a valid primitive (see
+        :func:`primitive_from_dict`).
+    ResourceLimitError
+        A file larger than ``limits.max_file_bytes``.
     UnsupportedVersionError
         A newer format version.
     """
     source = Path(path)
-    try:
-        text = source.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise FileNotFoundError(f"no such model file: {source}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise FileFormatError(f"{source}: cannot read ({exc})") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise FileFormatError(f"{source}: malformed or truncated JSON ({exc})") from None
-    return primitive_from_dict(data, str(source))
+    return primitive_from_dict(parse_json(read_bytes(source, "model file"), source), str(source))
