@@ -9,7 +9,7 @@ import numpy as np
 from scipy import linalg
 from scipy.special import expit
 
-from . import kernels
+from . import kernels, limits
 from ._validation import FloatArray, as_vector, positive_float
 from .errors import DimensionMismatchError, InvalidParameterError
 from .primitive import ModifiedDMP, Primitive
@@ -22,6 +22,8 @@ WEIGHT_MODES = ("refit", "concatenate")
 REFIT_RIDGE = 1e-10
 #: Samples per chunk of the refit (its temporaries stay a few MB however long the sequence).
 REFIT_CHUNK = 1 << 17
+#: Fewest refit samples per kernel of a part (keeps each part's kernels determined).
+REFIT_SAMPLES_PER_KERNEL = 4
 
 
 def _check_sequence(primitives: Sequence[Primitive]) -> list[Primitive]:
@@ -87,6 +89,9 @@ def join(
     InvalidParameterError
         No primitives, an original DMP (kernels in phase cannot be overlapped; use
         :func:`join_simple`), or different gains.
+    ResourceLimitError
+        The refit would use more than ``limits.max_samples`` samples (the sum over the
+        parts of their own samples, see :func:`_refit_grid`).
     """
     items = _check_sequence(primitives)
     if weights not in WEIGHT_MODES:
@@ -158,11 +163,10 @@ def _refit_weights(items: list[Primitive], joined: Primitive) -> FloatArray:
     sit on its own copy of normalised time, ``j * gap + t_local / T_j``, with gaps wide
     enough that kernels of different parts never meet (each part normalised alone).
     """
-    step = joined.dt
     total = joined.base_duration
-    n_steps = max(2, round(total / step) + 1)
-    spacing = total / (n_steps - 1)
     durations = np.array([p.base_duration for p in items])
+    grid = _refit_grid(items, durations, total)
+    n_steps = grid.shape[0]
     ends = np.cumsum(durations)
     n_per = np.array([p.n_kernels for p in items])
     own_widths = np.concatenate([p.widths for p in items])
@@ -184,13 +188,31 @@ def _refit_weights(items: list[Primitive], joined: Primitive) -> FloatArray:
     banded = np.zeros((bandwidth + 1, n_kernels))
     # chunks of samples, so that no temporary is as long as the whole sequence
     for c0 in range(0, n_steps, REFIT_CHUNK):
-        t = np.arange(c0, min(n_steps, c0 + REFIT_CHUNK), dtype=np.float64) * spacing
-        if c0 + t.shape[0] == n_steps:
-            t[-1] = total
+        t = grid[c0 : c0 + REFIT_CHUNK]
         target = _own_forcing(t, ends, durations, gap, steepness, alpha_w, own_layout, own_weights)
         _accumulate_normal_equations(joined, t, target, bandwidth, banded, rhs)
     banded[bandwidth] += REFIT_RIDGE * float(banded[bandwidth].mean())
     return np.asarray(linalg.solveh_banded(banded, rhs)).reshape(joined.weights.shape)
+
+
+def _refit_grid(items: list[Primitive], durations: FloatArray, total: float) -> FloatArray:
+    """The refit's sample times: each part on its own grid, so cost follows the parts' samples.
+
+    Part j gets ``max(round(T_j / dt_j), REFIT_SAMPLES_PER_KERNEL * n_kernels_j)`` even
+    intervals: its own sample rate, and enough rows to pin each of its kernels. (One grid
+    at the smallest ``dt`` over the whole duration would let one finely sampled part make
+    every other part's refit arbitrarily expensive.)
+    """
+    steps = np.array([p.dt for p in items])
+    kernels_per = np.array([p.n_kernels for p in items], dtype=float)
+    wanted = np.maximum(durations / steps, REFIT_SAMPLES_PER_KERNEL * kernels_per)
+    limits.check_samples(float(wanted.sum()) + 1.0, f"the join refit of {len(items)} primitives")
+    counts = np.maximum(1, np.round(wanted)).astype(np.int64)
+    first = np.cumsum(counts) - counts
+    local = np.arange(int(counts.sum()), dtype=np.float64) - np.repeat(first, counts)
+    offsets = np.cumsum(durations) - durations
+    grid = np.repeat(offsets, counts) + local * np.repeat(durations / counts, counts)
+    return np.append(grid, total)
 
 
 def _own_forcing(
