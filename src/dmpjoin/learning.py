@@ -17,6 +17,7 @@ from typing import Any, Literal
 import numpy as np
 from scipy import linalg
 
+from . import limits
 from ._validation import FloatArray, positive_float
 from ._workspace import scratch
 from .demonstration import Demonstration
@@ -112,6 +113,9 @@ def fit(
     ------
     InvalidParameterError
         Unknown method, or invalid learning parameters.
+    ResourceLimitError
+        More kernels than ``limits.max_kernels``, or a response matrix above
+        ``limits.max_fit_cells`` (:func:`dmpjoin.limits.check_fit`).
     TypeError
         ``demo`` is not a Demonstration.
     """
@@ -120,6 +124,7 @@ def fit(
     config = ModifiedDMP() if config is None else config
     if not isinstance(config, ModifiedDMP | OriginalDMP):
         raise TypeError(f"config must be ModifiedDMP or OriginalDMP, got {config!r}")
+    limits.check_fit(demo.n_samples, demo.n_dims, config.n_kernels)
     if method not in METHODS:
         raise InvalidParameterError(f"unknown method {method!r}; use one of {METHODS}")
     if start_velocity not in ("data", "zero"):

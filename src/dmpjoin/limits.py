@@ -141,7 +141,12 @@ def check_samples(n_samples: float, what: str, *, limit: int | None = None) -> i
 
 
 def check_rollout(
-    total_time: float, step: float, movement_time: float, *, limit: int | None = None
+    total_time: float,
+    step: float,
+    movement_time: float,
+    *,
+    alpha_w: float | None = None,
+    limit: int | None = None,
 ) -> None:
     """Size a rollout of ``total_time`` seconds at ``step`` before its grid is allocated.
 
@@ -153,17 +158,25 @@ def check_rollout(
         Time step in seconds.
     movement_time : float
         ``tau T`` in seconds.
+    alpha_w : float, optional
+        A forcing scale given for this rollout: it must be finite.
     limit : int, optional
         Default ``current().max_samples``.
 
     Raises
     ------
     InvalidParameterError
-        A movement time below ``MIN_MOVEMENT_TIME`` (tau so small that time underflows)
-        or a total time that is not finite.
+        A movement time below ``MIN_MOVEMENT_TIME`` (tau so small that time underflows),
+        a total time that is not finite, or a non-finite ``alpha_w``.
     ResourceLimitError
         More than ``max_samples`` samples.
     """
+    try:
+        finite = alpha_w is None or (not isinstance(alpha_w, bool) and math.isfinite(alpha_w))
+    except TypeError:
+        finite = False
+    if not finite:
+        raise InvalidParameterError(f"alpha_w must be a finite number, got {alpha_w!r}")
     if not math.isfinite(total_time) or not math.isfinite(movement_time):
         raise InvalidParameterError(
             f"the rollout's duration is not finite (tau T = {movement_time:g} s, "

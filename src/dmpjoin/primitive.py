@@ -12,7 +12,7 @@ from typing import Any, ClassVar, Literal, TypeVar
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import kernels, systems
+from . import kernels, limits, systems
 from ._validation import FloatArray, as_float_array, as_vector, fields_equal, frozen, positive_float
 from ._workspace import output_array, scratch
 from .dynamics import INTEGRATORS, Discretisation, FilterStream, discretise, simulate_rows
@@ -671,6 +671,8 @@ class Primitive:
         ------
         UnstableStepError
             Euler with a step that is too large; the message gives the safe bound.
+        ResourceLimitError
+            More samples than ``limits.max_samples`` (:func:`dmpjoin.limits.check_rollout`).
         InvalidParameterError, ShapeMismatchError
             Invalid arguments.
         """
@@ -678,6 +680,7 @@ class Primitive:
         step = self.dt if dt is None else positive_float(dt, "dt")
         extra = positive_float(extra_time, "extra_time", allow_zero=True)
         total = tau_run * self.base_duration + extra
+        limits.check_rollout(total, step, tau_run * self.base_duration, alpha_w=alpha_w)
         # the whole number of steps that keeps every step <= dt (1e-9: rounding slack)
         n_steps = max(2, math.ceil(total / step - 1e-9) + 1)
         t = _even_grid(n_steps, total)
