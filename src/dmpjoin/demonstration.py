@@ -35,6 +35,9 @@ UNIFORM_TOLERANCE = 1e-6
 #: Resampling never makes more than this many times the samples it was given, so a
 #: few clustered stamps (a tiny median interval) cannot drive the rate.
 RESAMPLE_FACTOR = 4
+#: A resampling spline may leave the data's range by this fraction of its extent (per
+#: dimension); beyond, the stamps are too irregular and the demonstration is refused.
+RESAMPLE_OVERSHOOT = 0.5
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,7 +71,8 @@ class Demonstration:
     NonIncreasingTimeError
         Time stamps that do not strictly increase.
     InvalidDemonstrationError
-        A time span outside ``TIME_RANGE`` (1e-6 s to 1e6 s per sample interval and in
+        Stamps so irregular that the resampling spline overshoots (``RESAMPLE_OVERSHOOT``),
+        or a time span outside ``TIME_RANGE`` (1e-6 s to 1e6 s per sample interval and in
         total) or one that overflows.
     ResourceLimitError
         Resampling would make more than ``limits.max_samples`` samples.
@@ -244,7 +248,17 @@ def _resample_uniform(t: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatAr
     n = max(MIN_SAMPLES, round(min(wanted, RESAMPLE_FACTOR * t.shape[0])))
     limits.check_samples(n, f"resampling {t.shape[0]} non-uniform samples")
     grid = np.linspace(t[0], t[-1], n)
-    return grid, np.asarray(CubicSpline(t, y, axis=0)(grid))
+    resampled = np.asarray(CubicSpline(t, y, axis=0)(grid))
+    low, high = y.min(axis=0), y.max(axis=0)
+    margin = RESAMPLE_OVERSHOOT * (high - low)
+    if np.any(resampled < low - margin) or np.any(resampled > high + margin):
+        raise InvalidDemonstrationError(
+            f"the time stamps are too irregular to resample (intervals from "
+            f"{float(np.diff(t).min()):g} s to {float(np.diff(t).max()):g} s): the spline "
+            f"through them leaves the data's range by more than {RESAMPLE_OVERSHOOT:g} times "
+            "its extent; resample the data yourself or give uniform stamps"
+        )
+    return grid, resampled
 
 
 def read_demonstration(path: str | os.PathLike[str], *, dt: float | None = None) -> Demonstration:

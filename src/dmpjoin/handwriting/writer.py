@@ -34,6 +34,7 @@ from typing import Literal
 
 import numpy as np
 
+from .. import limits
 from .._validation import FloatArray, positive_float
 from ..errors import InvalidParameterError, UnknownCharacterError
 from ..joining import join, join_simple
@@ -192,6 +193,12 @@ def _run_primitives(
     return prims, refs
 
 
+def _pen_down_seconds(text: str, letters: LetterSet, kind: str) -> float:
+    """Pen-down time of ``text`` at the letter set's own speed: a lower bound for sizing."""
+    times = {c: letters[c].primitive("isolated", kind).duration for c in set(text) if not c.isspace()}
+    return float(sum(times[c] for c in text if not c.isspace()))
+
+
 def write(
     text: str,
     letters: LetterSet | str | os.PathLike[str] | None = None,
@@ -247,6 +254,11 @@ def write(
     InvalidParameterError
         Empty text, an unknown method or kind, ``kind="original"`` with overlap
         joining, or a non-positive size, speed, width or rate.
+    ResourceLimitError
+        More than ``limits.max_characters`` characters, or a pen-down time (at the
+        chosen size, speed and rate) of more than ``limits.max_samples`` samples. Long
+        documents are written in parts (e.g. paragraph by paragraph): memory then stays
+        bounded by one part.
     UnknownCharacterError
         Characters without a glyph (listed), unless ``skip_unknown``.
     FileFormatError, FileNotFoundError
@@ -269,6 +281,7 @@ def write(
         raise TypeError(f"text must be a str, got {type(text).__name__}")
     if not text.strip():
         raise InvalidParameterError("nothing to write: the text is empty")
+    limits.check_characters(len(text))
     chosen = resolve_letters(letters, cache_dir)
     if kind not in chosen.kinds():
         raise InvalidParameterError(f"letter set {chosen.name!r} has no {kind!r} primitives")
@@ -278,6 +291,7 @@ def write(
     # seconds per second of the letter set: (x_height / speed) / (set x-height / set speed)
     tau = (x_height / speed_mm) / (chosen.x_height / chosen.speed)
     dt = 1.0 / rate
+    limits.check_samples(_pen_down_seconds(text, chosen, kind) * tau * rate, "writing the text")
     lines, line_texts, advances = _layout(text, chosen, width / k, spacing_mm / k)
 
     strokes: list[PenStroke] = []
