@@ -233,7 +233,7 @@ def _set_dict(letters: LetterSet) -> dict:
         (lambda d: d.update(version=99), UnsupportedVersionError, "version 99 is newer"),
         (lambda d: d.update(version="1"), FileFormatError, "invalid format version"),
         (lambda d: d.pop("letters"), FileFormatError, "missing field 'letters'"),
-        (lambda d: d.update(x_height=-1), FileFormatError, "invalid x_height"),
+        (lambda d: d.update(x_height=-1), FileFormatError, r"x_height must lie in \(0"),
         (lambda d: d["letters"]["a"].update(joins=[True]), FileFormatError, "two booleans"),
         (lambda d: d["letters"]["a"].pop("forms"), FileFormatError, "missing field 'forms'"),
         (
@@ -244,10 +244,10 @@ def _set_dict(letters: LetterSet) -> dict:
         (
             lambda d: d["letters"]["a"]["forms"]["medial"]["modified"].update(weights="x"),
             FileFormatError,
-            "invalid primitive",
+            "weights must be a rectangular array of numbers",
         ),
         (lambda d: d["letters"].update(ab=d["letters"]["a"]), FileFormatError, "character key"),
-        (lambda d: d["letters"]["a"].update(advance=-2), FileFormatError, "invalid advance"),
+        (lambda d: d["letters"]["a"].update(advance=-2), FileFormatError, "advance must lie in"),
     ],
 )
 def test_malformed_letter_sets(
@@ -264,7 +264,7 @@ def test_load_letters_errors(tmp_path: Path) -> None:
         load_letters(tmp_path / "missing.json")
     bad = tmp_path / "bad.json"
     bad.write_text("{not json", encoding="utf-8")
-    with pytest.raises(FileFormatError, match="not valid JSON"):
+    with pytest.raises(FileFormatError, match="malformed or truncated JSON"):
         load_letters(bad)
     write_target = tmp_path / "list.json"
     write_target.write_text("[]", encoding="utf-8")

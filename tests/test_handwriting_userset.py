@@ -154,10 +154,10 @@ def _meta(folder: Path, change: object) -> None:
     ("damage", "message"),
     [
         (lambda f: (f / "letters.json").unlink(), "no letters.json"),
-        (lambda f: (f / "letters.json").write_text("{oops"), "not valid JSON"),
+        (lambda f: (f / "letters.json").write_text("{oops"), "malformed or truncated JSON"),
         (lambda f: (f / "letters.json").write_text("[1]"), "expected a JSON object"),
         (lambda f: _meta(f, lambda d: d.pop("x_height")), "missing 'x_height'"),
-        (lambda f: _meta(f, lambda d: d.update(x_height=-2)), "x_height must be positive"),
+        (lambda f: _meta(f, lambda d: d.update(x_height=-2)), r"x_height must lie in \(0, "),
         (lambda f: _meta(f, lambda d: d.update(colour="red")), r"unknown field\(s\) colour"),
         (lambda f: _meta(f, lambda d: d.update(extends="mine")), "'extends' must be"),
         (lambda f: _meta(f, lambda d: d.update(glyphs=[])), "'glyphs' must be an object"),

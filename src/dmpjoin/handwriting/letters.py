@@ -56,6 +56,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._atomic import atomic_write_text
+from .._strict import brief, numbers, parse_json, read_bytes, real
 from .._threads import single_threaded_blas
 from .._validation import FloatArray, frozen
 from ..demonstration import Demonstration
@@ -559,51 +560,63 @@ def letters_from_dict(data: Any, source: str = "<data>") -> LetterSet:
             f"{source}: letter-set format version {version} is newer than this dmpjoin reads "
             f"({VERSION}); upgrade dmpjoin"
         )
-    number = (int, float)
     try:
-        timing_data = dict(_require(data, "timing", source, dict))
-        timing_data["speed_range"] = tuple(timing_data.get("speed_range", (0.35, 2.0)))
-        timing = TimingModel(**timing_data)
+        values = {
+            name: real(_require(data, name, source, (int, float)), f"{source}: {name}", **spec)
+            for name, spec in _SCALAR_RANGES.items()
+        }
+        timing = _timing(_require(data, "timing", source, dict), source)
         entries = _require(data, "letters", source, dict)
+        if len(entries) > MAX_GLYPHS:
+            raise FileFormatError(f"{source}: {len(entries):,} letters, above {MAX_GLYPHS:,}")
+        max_advance = MAX_ADVANCE * values["x_height"]
+        if values["space"] > max_advance:
+            raise FileFormatError(f"{source}: space {values['space']:g} above {max_advance:g}")
         letters: dict[str, Letter] = {}
         for char, item in entries.items():
+            if len(char) != 1 or not char.isprintable() or char.isspace():
+                raise FileFormatError(f"{source}: invalid character key {brief(char)}")
             where = f"{source}: letter {char!r}"
-            if not isinstance(char, str) or len(char) != 1 or char.isspace():
-                raise FileFormatError(f"{source}: invalid character key {char!r}")
             if not isinstance(item, dict):
                 raise FileFormatError(f"{where}: expected an object")
             joins = _require(item, "joins", where, list)
             if len(joins) != 2 or not all(isinstance(j, bool) for j in joins):
                 raise FileFormatError(f"{where}: 'joins' must be two booleans")
             forms_data = _require(item, "forms", where, dict)
+            unknown = sorted(set(forms_data) - set(FORMS))
+            if unknown or "isolated" not in forms_data:
+                raise FileFormatError(
+                    f"{where}: forms must include 'isolated' and be among {FORMS}, "
+                    f"got {brief(sorted(forms_data))}"
+                )
             forms = {form: _prims(p, f"{where}.{form}") for form, p in forms_data.items()}
-            extras = tuple(
-                _prims(p, f"{where}.extra{i}")
-                for i, p in enumerate(_require(item, "extras", where, list))
-            )
+            extras_data = _require(item, "extras", where, list)
+            extras = tuple(_prims(p, f"{where}.extra{i}") for i, p in enumerate(extras_data))
             reference = tuple(
-                np.asarray(r, dtype=float).reshape(-1, 2)
-                for r in _require(item, "reference", where, list)
+                _points(r, f"{where}: reference {i}")
+                for i, r in enumerate(_require(item, "reference", where, list))
             )
             joined_ref = item.get("joined_reference")
             joined_reference = (
-                None if joined_ref is None else np.asarray(joined_ref, dtype=float).reshape(-1, 2)
+                None if joined_ref is None else _points(joined_ref, f"{where}: joined_reference")
             )
-            advance = float(_require(item, "advance", where, number))
-            if not np.isfinite(advance) or advance < 0:
-                raise FileFormatError(f"{where}: invalid advance {advance!r}")
+            advance = real(
+                _require(item, "advance", where, (int, float)),
+                f"{where}: advance",
+                low=0.0,
+                high=max_advance,
+            )
             letters[char] = Letter(
                 char, advance, joins[0], joins[1], forms, extras, reference, joined_reference
             )
-        values = {
-            name: float(_require(data, name, source, number))
-            for name in ("x_height", "speed", "space", "gain", "kernel_rate")
-        }
-        for name, value in values.items():
-            if not np.isfinite(value) or (value <= 0 and name != "space"):
-                raise FileFormatError(f"{source}: invalid {name} {value!r}")
+        name = data.get("name", "letters")
+        if not isinstance(name, str) or len(name) > 200:
+            raise FileFormatError(f"{source}: name must be a string of at most 200 characters")
+        info = data.get("info")
+        if info is not None and not isinstance(info, dict):
+            raise FileFormatError(f"{source}: info must be an object")
         return LetterSet(
-            name=str(data.get("name", "letters")),
+            name=name,
             letters=letters,
             x_height=values["x_height"],
             speed=values["speed"],
@@ -611,12 +624,50 @@ def letters_from_dict(data: Any, source: str = "<data>") -> LetterSet:
             timing=timing,
             gain=values["gain"],
             kernel_rate=values["kernel_rate"],
-            info=dict(data.get("info") or {}),
+            info=dict(info or {}),
         )
     except FileFormatError:
         raise
     except (DmpjoinError, TypeError, ValueError, KeyError) as exc:
         raise FileFormatError(f"{source}: invalid letter set ({exc})") from None
+
+
+#: Ranges of a letter set's scalars (mm, mm/s, gains, kernels per second).
+_SCALAR_RANGES: dict[str, dict[str, Any]] = {
+    "x_height": {"low": 0.0, "high": 1e6, "open_low": True},
+    "speed": {"low": 0.0, "high": 1e6, "open_low": True},
+    "space": {"low": 0.0, "high": 1e7},
+    "gain": {"low": 0.0, "high": 1e6, "open_low": True},
+    "kernel_rate": {"low": 0.0, "high": 1e4, "open_low": True},
+}
+#: Largest advance (and space) of a glyph, in x-heights.
+MAX_ADVANCE = 50.0
+#: Most glyphs a letter set may hold.
+MAX_GLYPHS = 10_000
+
+
+def _timing(data: dict[str, Any], source: str) -> TimingModel:
+    """A timing model from untrusted JSON: every field a real number (two for the range)."""
+    values: dict[str, Any] = {}
+    for name, value in data.items():
+        where = f"{source}: timing.{name}"
+        if name == "speed_range":
+            if not isinstance(value, list) or len(value) != 2:
+                raise FileFormatError(f"{where} must be two numbers")
+            values[name] = tuple(real(v, where) for v in value)
+        else:
+            values[name] = real(value, where)
+    return TimingModel(**values)
+
+
+def _points(value: Any, where: str) -> FloatArray:
+    """An (n, 2) array of finite points from untrusted JSON."""
+    points = numbers(value, where)
+    if points.size == 0:
+        return points.reshape(0, 2)
+    if points.ndim != 2 or points.shape[1] != 2:
+        raise FileFormatError(f"{where} must be a list of [x, y] points")
+    return points
 
 
 def save_letters(
@@ -635,11 +686,7 @@ def save_letters(
 
 
 def _read_json(path: Path) -> Any:
-    try:
-        with path.open(encoding="utf-8") as handle:
-            return json.load(handle)
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise FileFormatError(f"{path}: not valid JSON ({exc})") from None
+    return parse_json(read_bytes(path, "letter set"), path)
 
 
 def load_letters(path: str | os.PathLike[str]) -> LetterSet:
@@ -690,6 +737,8 @@ def _builtin_key(timing: TimingModel, kernel_rate: float, characters: str) -> di
 
 
 _MEMORY: dict[tuple[str, str], LetterSet] = {}
+#: Field of a cache file holding the SHA-256 of the rest of its content.
+CACHE_DIGEST = "content_sha256"
 
 
 def builtin_letters(
@@ -702,9 +751,10 @@ def builtin_letters(
     """The built-in letter set, learned once and cached on disk and in memory.
 
     The cache file ``letters-<hash>.json`` in :func:`cache_dir` is keyed by a hash of
-    every parameter and the package version. A missing, stale (other key) or corrupt
-    file is rebuilt (with a :class:`LetterCacheWarning` and a log message for the
-    latter two); a file is only used after full validation.
+    every parameter and the package version, and stores that key and the SHA-256 digest
+    of its content. A missing, stale (other key), modified (digest mismatch) or invalid
+    file is rebuilt (with a :class:`LetterCacheWarning` and a log message for all but a
+    missing one); a file is only used after its digest and full validation pass.
 
     Parameters
     ----------
@@ -734,22 +784,46 @@ def builtin_letters(
         with single_threaded_blas():
             letters = build_builtin(model, kernel_rate)
         try:
-            save_letters(letters, path, key)
+            _save_cache(letters, path, key)
         except OSError as exc:
             logger.warning("cannot write the letter cache %s: %s", path, exc)
     _MEMORY[memo] = letters
     return letters
 
 
+def _content_digest(data: Mapping[str, Any]) -> str:
+    """SHA-256 of a letter set's canonical JSON (sorted keys, no spaces, repr floats)."""
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _save_cache(letters: LetterSet, path: Path, key: Mapping[str, Any]) -> None:
+    """Write the cache file: the letter set with its key and the digest of both."""
+    data = letters_to_dict(letters, key)
+    data[CACHE_DIGEST] = _content_digest(data)
+    text = json.dumps(data, separators=(",", ":"), allow_nan=False)
+    atomic_write_text(path, text + "\n")
+
+
 def _load_cached(path: Path, key: Mapping[str, Any]) -> LetterSet | None:
+    """The cached set if the file's digest, key and content all check out, else None.
+
+    The digest (``CACHE_DIGEST``, SHA-256 of the canonical JSON of everything else,
+    the key included) catches any edit or corruption that still parses; the content then
+    passes the same validation as any letter-set file. Anything else is rebuilt with a
+    :class:`LetterCacheWarning`, never used.
+    """
     if not path.exists():
         logger.info("no letter cache at %s: learning the built-in letters", path)
         return None
     problem: str
     try:
         data = _read_json(path)
+        stored = data.pop(CACHE_DIGEST, None) if isinstance(data, dict) else None
         if not isinstance(data, dict) or data.get("key") != json.loads(json.dumps(key)):
             problem = "stale (built with other parameters or another version)"
+        elif stored != _content_digest(data):
+            problem = f"modified or corrupt (its content does not match its digest {brief(stored)})"
         else:
             letters = letters_from_dict(data, str(path))
             missing = set(font.BUILTIN_CHARACTERS) - set(letters.letters)

@@ -55,11 +55,13 @@ from __future__ import annotations
 import json
 import os
 import re
+import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .._strict import MAX_MAGNITUDE, brief, parse_json, read_bytes, real
 from .._threads import single_threaded_blas
 from ..demonstration import Demonstration, read_demonstration
 from ..errors import DmpjoinError, FileFormatError
@@ -112,9 +114,11 @@ def glyph_char(name: str) -> str:
     if name in GLYPH_NAMES:
         return GLYPH_NAMES[name]
     match = re.fullmatch(r"[uU]\+?([0-9a-fA-F]{4,6})", name)
-    if match:
-        return chr(int(match.group(1), 16))
-    if len(name) == 1 and not name.isspace():
+    code = int(match.group(1), 16) if match else None
+    if code is not None and code <= sys.maxunicode and chr(code).isprintable():
+        if not chr(code).isspace():
+            return chr(code)
+    if code is None and len(name) == 1 and name.isprintable() and not name.isspace():
         return name
     raise FileFormatError(
         f"unknown glyph name {name!r}: use the character itself, one of "
@@ -126,10 +130,7 @@ def _metadata(directory: Path) -> dict[str, Any]:
     path = directory / METADATA
     if not path.is_file():
         raise FileFormatError(f"{directory}: no {METADATA} (see dmpjoin.handwriting.userset)")
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise FileFormatError(f"{path}: not valid JSON ({exc})") from None
+    data = parse_json(read_bytes(path, "letter-set metadata"), path)
     if not isinstance(data, dict):
         raise FileFormatError(f"{path}: expected a JSON object")
     known = {"name", "x_height", "baseline", "space", "extends", "glyphs", "units", "info"}
@@ -140,17 +141,12 @@ def _metadata(directory: Path) -> dict[str, Any]:
 
 
 def _number(value: Any, where: str, *, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise FileFormatError(f"{where} must be a number, got {value!r}")
-    number = float(value)
-    if not np.isfinite(number) or (positive and number <= 0):
-        raise FileFormatError(f"{where} must be {'positive' if positive else 'finite'}")
-    return number
+    return real(value, where, low=0.0 if positive else -MAX_MAGNITUDE, open_low=positive)
 
 
 def _point(value: Any, where: str) -> np.ndarray:
     if not isinstance(value, list) or len(value) != 2:
-        raise FileFormatError(f"{where} must be a point [x, y], got {value!r}")
+        raise FileFormatError(f"{where} must be a point [x, y], got {brief(value)}")
     return np.array([_number(v, where) for v in value])
 
 
@@ -247,7 +243,7 @@ def _learn_glyph(
         or len(joins) != 2
         or not all(isinstance(j, bool) for j in joins)
     ):
-        raise FileFormatError(f"{where}: 'joins' must be two booleans, got {joins!r}")
+        raise FileFormatError(f"{where}: 'joins' must be two booleans, got {brief(joins)}")
     if "advance" in meta:
         advance = _number(meta["advance"], f"{where}: advance", positive=True) * scale
     else:
@@ -373,7 +369,9 @@ def learn_letters(
     speed = sum(lengths) / sum(durations)
     space_default = 0.8 * x_height
     space = _number(meta.get("space", space_default), "space", positive=True) * scale
-    name = str(meta.get("name", folder.name))
+    name = meta.get("name", folder.name)
+    if not isinstance(name, str) or len(name) > 200:
+        raise FileFormatError(f"{folder / METADATA}: name must be a string of at most 200 characters")
     info = {"source": str(folder), "extends": "builtin" if base else None}
     if base is not None:
         merged = {**base.letters, **letters}
