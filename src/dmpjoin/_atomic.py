@@ -1,15 +1,76 @@
-"""Atomic file writes: write to a temporary file beside the target, then rename."""
+"""Atomic file writes: write to a temporary file beside the target, then rename.
+
+Temporary files are named ``.<name>.dmpjoin-<pid>-<random>.tmp`` (``<name>`` cut to
+``TEMP_NAME_CHARS`` characters, so a target whose name has the file system's maximum
+length can still be written). A process killed mid-write (SIGKILL, power loss) cannot
+remove its temporary file; the next atomic write to the same target removes such
+leftovers once their process is gone and they are older than ``STALE_SECONDS``.
+"""
 
 from __future__ import annotations
 
 import contextlib
+import glob
 import os
+import re
 import tempfile
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
 
-__all__ = ["atomic_open", "atomic_write_bytes", "atomic_write_text"]
+__all__ = ["atomic_open", "atomic_write_bytes", "atomic_write_text", "remove_stale_temporaries"]
+
+#: Characters of the target's name kept in its temporary file's name.
+TEMP_NAME_CHARS = 100
+#: Age in seconds after which a dead process's temporary file counts as a leftover.
+STALE_SECONDS = 60.0
+_TEMP = re.compile(r"^\.(?P<stem>.*)\.dmpjoin-(?P<pid>\d+)-[A-Za-z0-9_]+\.tmp$")
+
+
+def _temp_prefix(name: str) -> str:
+    return f".{name[:TEMP_NAME_CHARS]}.dmpjoin-{os.getpid()}-"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except (ProcessLookupError, OverflowError):  # no such process / not a pid
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
+def remove_stale_temporaries(target: str | os.PathLike[str]) -> list[Path]:
+    """Remove leftover temporary files of earlier, killed writes to ``target``.
+
+    A temporary file is removed when its name is that of a write to ``target``, the
+    process that made it no longer runs and it is older than ``STALE_SECONDS``.
+
+    Returns
+    -------
+    list of Path
+        The files removed.
+    """
+    path = Path(target)
+    directory = path.parent if str(path.parent) else Path(".")
+    removed: list[Path] = []
+    stem = path.name[:TEMP_NAME_CHARS]
+    try:
+        candidates = list(directory.glob(f".{glob.escape(stem)}.dmpjoin-*.tmp"))
+    except OSError:
+        return removed
+    now = time.time()
+    for candidate in candidates:
+        match = _TEMP.match(candidate.name)
+        if not match or match.group("stem") != stem or _alive(int(match.group("pid"))):
+            continue
+        with contextlib.suppress(OSError):
+            if now - candidate.lstat().st_mtime > STALE_SECONDS and candidate.is_file():
+                candidate.unlink()
+                removed.append(candidate)
+    return removed
 
 
 @contextlib.contextmanager
@@ -33,7 +94,8 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w", **kwargs: Any) ->
     target = Path(path)
     directory = target.parent if str(target.parent) else Path(".")
     directory.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
+    remove_stale_temporaries(target)
+    fd, tmp_name = tempfile.mkstemp(prefix=_temp_prefix(target.name), suffix=".tmp", dir=directory)
     # mkstemp creates the file 0600; give it the mode an ordinary open() would
     umask = os.umask(0)
     os.umask(umask)

@@ -41,8 +41,8 @@ __all__ = [
     "numbers",
     "parse_json",
     "read_bytes",
-    "real",
     "reading",
+    "real",
 ]
 
 #: Range of time values in seconds: a sample interval, a segment, a whole movement.
@@ -164,7 +164,9 @@ def parse_json(data: bytes, source: str | os.PathLike[str]) -> Any:
         try:
             text = data.decode("utf-8")
         except UnicodeDecodeError as exc:
-            raise FileFormatError(f"{name}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+            raise FileFormatError(
+                f"{name}: not UTF-8 text ({exc.reason} at byte {exc.start})"
+            ) from None
         try:
             return json.loads(
                 text,
@@ -250,11 +252,13 @@ def real(
     FileFormatError
         A bool, string, None, complex or other type, a non-finite value or out of range.
     """
-    kinds: tuple[type, ...] = (int, np.integer) if integer else (int, float, np.integer, np.floating)
+    kinds: tuple[type, ...] = (
+        (int, np.integer) if integer else (int, float, np.integer, np.floating)
+    )
     if isinstance(value, bool | np.bool_) or not isinstance(value, kinds):
         wanted = "an integer" if integer else "a number"
         raise FileFormatError(f"{what} must be {wanted}, got {brief(value)}")
-    number = float(value)
+    number = float(value)  # type: ignore[arg-type]
     below = number <= low if open_low else number < low
     if not np.isfinite(number) or below or number > high:
         bound = "(" if open_low else "["

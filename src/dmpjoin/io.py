@@ -168,7 +168,9 @@ def primitive_from_dict(data: Any, source: str = "<data>") -> Primitive:
     if not isinstance(data, dict):
         raise FileFormatError(f"{source}: expected a JSON object, got {type(data).__name__}")
     if data.get("format") != FORMAT:
-        raise FileFormatError(f"{source}: not a dmpjoin primitive (format {brief(data.get('format'))})")
+        raise FileFormatError(
+            f"{source}: not a dmpjoin primitive (format {brief(data.get('format'))})"
+        )
     version = data.get("version")
     if not isinstance(version, int) or isinstance(version, bool) or version < 1:
         raise FileFormatError(f"{source}: invalid format version {brief(version)}")
@@ -194,7 +196,9 @@ def primitive_from_dict(data: Any, source: str = "<data>") -> Primitive:
     if info is not None and not isinstance(info, dict):
         raise FileFormatError(f"{source}: info must be an object, got {brief(info)}")
     config = _config_from_dict(kind, data["config"], source)
-    arrays = {name: numbers(data[name], f"{source}: {name}", **_ARRAY_SPECS[name]) for name in _ARRAYS}
+    arrays = {
+        name: numbers(data[name], f"{source}: {name}", **_ARRAY_SPECS[name]) for name in _ARRAYS
+    }
     total = float(arrays["segment_durations"].sum())
     if total > TIME_RANGE[1]:
         raise FileFormatError(f"{source}: the segments last {total:g} s, above {TIME_RANGE[1]:g} s")

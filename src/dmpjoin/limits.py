@@ -82,15 +82,20 @@ class Limits:
         for item in dataclasses.fields(self):
             value = getattr(self, item.name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise InvalidParameterError(f"{item.name} must be a positive integer, got {value!r}")
+                raise InvalidParameterError(
+                    f"{item.name} must be a positive integer, got {value!r}"
+                )
 
 
-_ACTIVE: contextvars.ContextVar[Limits] = contextvars.ContextVar("dmpjoin_limits", default=Limits())
+DEFAULTS = Limits()
+_ACTIVE: contextvars.ContextVar[Limits | None] = contextvars.ContextVar(
+    "dmpjoin_limits", default=None
+)
 
 
 def current() -> Limits:
     """The limits in force in this context (the defaults unless :func:`override` is active)."""
-    return _ACTIVE.get()
+    return _ACTIVE.get() or DEFAULTS
 
 
 @contextlib.contextmanager
@@ -186,7 +191,9 @@ def check_rollout(
         raise InvalidParameterError(
             f"the movement time tau T = {movement_time:g} s is below {MIN_MOVEMENT_TIME:g} s"
         )
-    check_samples(total_time / step + 1.0, f"a rollout of {total_time:g} s at dt = {step:g} s", limit=limit)
+    check_samples(
+        total_time / step + 1.0, f"a rollout of {total_time:g} s at dt = {step:g} s", limit=limit
+    )
 
 
 def check_fit(n_samples: int, n_dims: int, n_kernels: int, *, limits: Limits | None = None) -> None:
@@ -199,9 +206,7 @@ def check_fit(n_samples: int, n_dims: int, n_kernels: int, *, limits: Limits | N
     """
     active = current() if limits is None else limits
     if n_kernels > active.max_kernels:
-        raise _refuse(
-            "the primitive", n_kernels, "max_kernels", active.max_kernels, "kernels"
-        )
+        raise _refuse("the primitive", n_kernels, "max_kernels", active.max_kernels, "kernels")
     cells = float(n_kernels + n_dims) * float(n_samples)
     if cells > active.max_fit_cells:
         raise _refuse(
@@ -243,4 +248,3 @@ def check_file_size(path: str | os.PathLike[str], *, limit: int | None = None) -
     if size > bound:
         raise _refuse(f"reading {os.fspath(path)}", size, "max_file_bytes", bound, "bytes")
     return size
-

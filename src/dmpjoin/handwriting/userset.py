@@ -52,7 +52,6 @@ them every form is the whole stroke.
 
 from __future__ import annotations
 
-import json
 import os
 import re
 import sys
@@ -371,7 +370,9 @@ def learn_letters(
     space = _number(meta.get("space", space_default), "space", positive=True) * scale
     name = meta.get("name", folder.name)
     if not isinstance(name, str) or len(name) > 200:
-        raise FileFormatError(f"{folder / METADATA}: name must be a string of at most 200 characters")
+        raise FileFormatError(
+            f"{folder / METADATA}: name must be a string of at most 200 characters"
+        )
     info = {"source": str(folder), "extends": "builtin" if base else None}
     if base is not None:
         merged = {**base.letters, **letters}

@@ -195,7 +195,9 @@ def _run_primitives(
 
 def _pen_down_seconds(text: str, letters: LetterSet, kind: str) -> float:
     """Pen-down time of ``text`` at the letter set's own speed: a lower bound for sizing."""
-    times = {c: letters[c].primitive("isolated", kind).duration for c in set(text) if not c.isspace()}
+    times = {
+        c: letters[c].primitive("isolated", kind).duration for c in set(text) if not c.isspace()
+    }
     return float(sum(times[c] for c in text if not c.isspace()))
 
 
