@@ -60,6 +60,7 @@ LIBRARY_ERRORS: tuple[type[BaseException], ...] = (
     OverflowError,
     RecursionError,
     MemoryError,
+    NotImplementedError,
     SyntaxError,
     UnicodeError,
     csv.Error,

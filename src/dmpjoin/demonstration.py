@@ -12,7 +12,16 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import limits
-from ._strict import TIME_RANGE, brief, numbers, parse_json, read_bytes, reading, real
+from ._strict import (
+    MAX_MAGNITUDE,
+    TIME_RANGE,
+    brief,
+    numbers,
+    parse_json,
+    read_bytes,
+    reading,
+    real,
+)
 from ._validation import FloatArray, as_float_array, as_vector, fields_equal, frozen, positive_float
 from .errors import (
     DmpjoinError,
@@ -404,6 +413,11 @@ def _read_npz(source: Path) -> dict[str, Any]:
 def _from_table(
     table: np.ndarray, dt: float | None, names: tuple[str, ...], source: Path
 ) -> Demonstration:
+    finite = table[np.isfinite(table)]  # NaN and inf are the Demonstration's to report
+    if finite.size and float(np.abs(finite).max()) > MAX_MAGNITUDE:
+        raise FileFormatError(
+            f"{source}: values must lie in [-{MAX_MAGNITUDE:g}, {MAX_MAGNITUDE:g}]"
+        )
     if table.ndim == 1 and dt is not None:
         table = table[:, None]
     if table.ndim != 2:

@@ -1,0 +1,618 @@
+"""Fuzz campaign: mutated files through every loader and the CLI, counting what goes wrong.
+
+Each loader gets ``--n`` mutated inputs (default 10,000) made from a valid seed file by
+byte-level mutations (bit flips, hostile bytes, deleted, repeated or truncated ranges,
+spliced tokens such as ``1e999``, ``[[[[``, ``true``) and structure-aware ones (a value
+in the JSON replaced by a bool, a string, ``1e300``, ``-1``, ``1e-300``, a deep list, a
+5,000-digit integer; arrays of another dtype or shape; hostile glyph file names). One
+worker process per loader runs the inputs in order under ``RLIMIT_AS`` = 4 GiB; the
+parent kills a worker that spends more than 10 s on one input (a *hang*) and restarts it
+at the next input.
+
+An outcome is one of
+
+``accepted``      loaded, and its use is finite (a primitive's rollout, a demonstration's
+                  fitted rollout, every primitive of a letter set rolled out);
+``refused``       a documented error: ``FileFormatError``, ``InvalidDemonstrationError``
+                  (and subclasses), ``ResourceLimitError``, ``UnstableStepError``;
+                  for the CLI, exit status 2 with one ``dmpjoin: error:`` line;
+``undocumented``  any other exception (the count that must be 0);
+``absurd``        accepted, but with non-finite output, or (cache) a modified cache
+                  used without a warning;
+``hang``          more than 10 s on one input; ``crash``: the worker died.
+
+Run (one core, about an hour for all loaders at the default size)::
+
+    .venv/bin/python bench/fuzz_loaders.py [--n 10000] [--loaders a,b] [--seed 0]
+        [--out bench/fuzz_results.json]
+
+``--worker`` is internal (the parent starts the workers with it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import json
+import os
+import resource
+import selectors
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from collections import Counter
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ADDRESS_SPACE = 4 << 30
+TIMEOUT = 10.0
+TOKENS = (
+    b"1e999",
+    b"-1e308",
+    b"1e-320",
+    b"NaN",
+    b"Infinity",
+    b"true",
+    b"null",
+    b'"1"',
+    b"[[[[[[[[",
+    b"]]]]",
+    b"{",
+    b"}",
+    b",",
+    b":",
+    b'"',
+    b"\\",
+    b"9" * 400,
+    b"0" * 5000,
+    b"-0",
+    b"1j",
+    b"\x00",
+    b"\xff\xfe",
+    b"\n",
+    b"\r",
+)
+HOSTILE_VALUES: tuple[Any, ...] = (
+    True,
+    False,
+    None,
+    "1",
+    "",
+    [],
+    {},
+    0,
+    -1,
+    1e300,
+    -1e300,
+    1e-300,
+    5e-324,
+    2**70,
+    1.0000001,
+    [1e300] * 3,
+    [[1, 2], [3]],
+    [[[[[[[[[[1]]]]]]]]]],
+)
+
+
+# ----------------------------------------------------------------------------- seeds
+def _demo() -> tuple[np.ndarray, np.ndarray]:
+    t = np.linspace(0.0, 0.5, 101)
+    y = np.stack([40 * t, 5 * np.sin(2 * np.pi * t)], axis=1)
+    return t, y
+
+
+def seed_primitive(directory: Path) -> Path:
+    from dmpjoin import Demonstration, ModifiedDMP, fit, save
+
+    t, y = _demo()
+    return save(fit(Demonstration(t, y), ModifiedDMP(n_kernels=8)), directory / "seed.json")
+
+
+def seed_csv(directory: Path) -> Path:
+    t, y = _demo()
+    path = directory / "seed.csv"
+    rows = "\n".join(
+        f"{float(a)!r},{float(b)!r},{float(c)!r}" for a, (b, c) in zip(t, y, strict=True)
+    )
+    path.write_text("t,x,y\n" + rows + "\n", encoding="utf-8")
+    return path
+
+
+def seed_npy(directory: Path) -> Path:
+    t, y = _demo()
+    np.save(directory / "seed.npy", np.column_stack([t, y]))
+    return directory / "seed.npy"
+
+
+def seed_npz(directory: Path) -> Path:
+    t, y = _demo()
+    np.savez_compressed(directory / "seed.npz", t=t, y=y, start_velocity=np.zeros(2))
+    return directory / "seed.npz"
+
+
+def seed_demo_json(directory: Path) -> Path:
+    t, y = _demo()
+    path = directory / "seed.json"
+    path.write_text(json.dumps({"t": t.tolist(), "y": y.tolist(), "names": ["x", "y"]}))
+    return path
+
+
+def _small_letters() -> Any:
+    from dmpjoin.handwriting.letters import build_builtin
+
+    return build_builtin(characters="ai", kinds=("modified",))
+
+
+def seed_letters(directory: Path) -> Path:
+    from dmpjoin.handwriting.letters import save_letters
+
+    return save_letters(_small_letters(), directory / "seed.json")
+
+
+def seed_folder(directory: Path) -> Path:
+    folder = directory / "seed"
+    folder.mkdir()
+    t = np.linspace(0.0, 0.4, 81)
+    a = np.stack([4 + 3 * np.cos(2 * np.pi * t / 0.4), 4 + 4 * np.sin(2 * np.pi * t / 0.4)], 1)
+    np.savetxt(
+        folder / "a.0.csv", np.column_stack([t, a]), delimiter=",", header="t,x,y", comments=""
+    )
+    dot = np.stack([np.full(5, 2.0), np.linspace(12, 12.5, 5)], 1)
+    (folder / "i.1.json").write_text(
+        json.dumps({"t": np.linspace(0, 0.04, 5).tolist(), "y": dot.tolist()})
+    )
+    stem = np.stack([np.full(41, 2.0), np.linspace(8, 0, 41)], 1)
+    np.save(folder / "i.0.npy", np.column_stack([np.linspace(0, 0.2, 41), stem]))
+    meta = {"name": "fuzz", "x_height": 8.0, "glyphs": {"a": {"joins": [True, True]}}}
+    (folder / "letters.json").write_text(json.dumps(meta))
+    return folder
+
+
+# ----------------------------------------------------------------------------- mutations
+def mutate_bytes(data: bytes, rng: np.random.Generator) -> bytes:
+    """One to four byte-level edits of ``data``."""
+    buf = bytearray(data)
+    for _ in range(int(rng.integers(1, 5))):
+        n = len(buf)
+        op = int(rng.integers(0, 7))
+        i = int(rng.integers(0, max(1, n)))
+        if op == 0 and n:
+            buf[i] ^= 1 << int(rng.integers(0, 8))
+        elif op == 1 and n:
+            buf[i] = int(rng.choice(list(b'\x00\xff"[]{},:-.e0123456789')))
+        elif op == 2:
+            token = TOKENS[int(rng.integers(0, len(TOKENS)))]
+            buf[i:i] = token
+        elif op == 3 and n:
+            del buf[i : i + int(rng.integers(1, 64))]
+        elif op == 4 and n:
+            chunk = buf[i : i + int(rng.integers(1, 256))]
+            buf[i:i] = chunk * int(rng.integers(1, 20))
+        elif op == 5 and n:
+            del buf[i:]
+        elif n:
+            j = int(rng.integers(0, n))
+            buf[i], buf[j] = buf[j], buf[i]
+    return bytes(buf)
+
+
+def _paths(value: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
+    out = [prefix]
+    if isinstance(value, dict):
+        for key, item in value.items():
+            out += _paths(item, (*prefix, key))
+    elif isinstance(value, list) and value:
+        for index in {0, len(value) - 1}:
+            out += _paths(value[index], (*prefix, index))
+    return out
+
+
+def mutate_json(data: bytes, rng: np.random.Generator) -> bytes:
+    """A value somewhere in the JSON document replaced by a hostile one (or scaled)."""
+    doc = json.loads(data)
+    for _ in range(int(rng.integers(1, 3))):
+        paths = _paths(doc)[1:]
+        if not paths:
+            break
+        path = paths[int(rng.integers(0, len(paths)))]
+        parent = doc
+        for key in path[:-1]:
+            parent = parent[key]
+        current = parent[path[-1]]
+        choice = int(rng.integers(0, 4))
+        if choice == 0 and isinstance(current, int | float) and not isinstance(current, bool):
+            new: Any = current * float(10.0 ** rng.integers(-300, 300))
+        elif choice == 1 and isinstance(parent, dict):
+            del parent[path[-1]]
+            continue
+        elif choice == 2 and isinstance(current, list):
+            new = current[: int(rng.integers(0, len(current) + 1))]
+        else:
+            new = HOSTILE_VALUES[int(rng.integers(0, len(HOSTILE_VALUES)))]
+        parent[path[-1]] = new
+    return json.dumps(doc).encode()
+
+
+def mutate_array_file(data: bytes, rng: np.random.Generator, kind: str) -> bytes:
+    """A ``.npy``/``.npz`` with arrays of another dtype, shape or value range."""
+    t, y = _demo()
+    arrays = {"t": t, "y": y}
+    for _ in range(int(rng.integers(1, 3))):
+        key = "t" if rng.random() < 0.4 else "y"
+        array = arrays[key]
+        op = int(rng.integers(0, 6))
+        if op == 0:
+            array = array.astype(
+                [np.complex128, np.bool_, np.float16, np.int8, np.uint64, "U3"][
+                    int(rng.integers(0, 6))
+                ]
+            )
+        elif op == 1:
+            array = array.reshape(-1)[: int(rng.integers(0, array.size + 1))]
+        elif op == 2:
+            with np.errstate(all="ignore"):
+                array = array * np.float64(10.0) ** int(rng.integers(-320, 320))
+        elif op == 3:
+            array = array.copy()
+            array.reshape(-1)[int(rng.integers(0, array.size))] = [np.nan, np.inf, -1e308][
+                int(rng.integers(0, 3))
+            ]
+        elif op == 4:
+            array = np.sort(rng.uniform(-1.0, 1.0, size=array.shape[0])) * 1e308
+        else:
+            array = np.tile(array, (int(rng.integers(1, 4)),) + (1,) * (array.ndim - 1))
+        arrays[key] = array
+    buffer = io.BytesIO()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        if kind == "npy":
+            try:
+                np.save(buffer, np.column_stack([arrays["t"], arrays["y"]]))
+            except (ValueError, TypeError):
+                np.save(buffer, arrays["y"])
+        else:
+            np.savez(buffer, **arrays)
+    out = buffer.getvalue()
+    return mutate_bytes(out, rng) if rng.random() < 0.3 else out
+
+
+def mutate_csv(data: bytes, rng: np.random.Generator) -> bytes:
+    lines = data.decode().splitlines()
+    for _ in range(int(rng.integers(1, 4))):
+        i = int(rng.integers(0, len(lines)))
+        cells = lines[i].split(",")
+        j = int(rng.integers(0, len(cells)))
+        cells[j] = [
+            "1e999",
+            "nan",
+            "-inf",
+            "1j",
+            "",
+            "1_0",
+            "0x10",
+            "9" * 5000,
+            "1e-300",
+            "true",
+            '"3"',
+            cells[j] * 3,
+        ][int(rng.integers(0, 12))]
+        lines[i] = ",".join(cells)
+    return ("\n".join(lines) + "\n").encode()
+
+
+def mutation(data: bytes, rng: np.random.Generator, kind: str) -> bytes:
+    """Byte-level half of the time, structure-aware otherwise."""
+    if rng.random() < 0.5:
+        return mutate_bytes(data, rng)
+    if kind in ("npy", "npz"):
+        return mutate_array_file(data, rng, kind)
+    if kind == "csv":
+        return mutate_csv(data, rng)
+    return mutate_json(data, rng)
+
+
+# ----------------------------------------------------------------------------- oracles
+def documented() -> tuple[type[BaseException], ...]:
+    from dmpjoin.errors import (
+        FileFormatError,
+        InvalidDemonstrationError,
+        ResourceLimitError,
+        UnstableStepError,
+    )
+
+    return (FileFormatError, InvalidDemonstrationError, ResourceLimitError, UnstableStepError)
+
+
+def finite_rollout(primitive: Any) -> bool:
+    """Every rollout value finite (a documented refusal of the rollout is fine)."""
+    try:
+        trajectory = primitive.rollout()
+    except documented():
+        return True
+    return bool(
+        np.isfinite(trajectory.y).all()
+        and np.isfinite(trajectory.yd).all()
+        and np.isfinite(trajectory.ydd).all()
+    )
+
+
+def check_primitive(path: Path) -> str:
+    from dmpjoin import load
+
+    return "accepted" if finite_rollout(load(path)) else "absurd"
+
+
+def check_demo(path: Path) -> str:
+    from dmpjoin import ModifiedDMP, fit, read_demonstration
+
+    demo = read_demonstration(path)
+    if not (np.isfinite(demo.y).all() and np.isfinite(demo.t).all()):
+        return "absurd"
+    try:
+        primitive = fit(demo, ModifiedDMP(n_kernels=8))
+    except documented():
+        return "accepted"
+    return "accepted" if finite_rollout(primitive) else "absurd"
+
+
+def _set_finite(letters: Any) -> bool:
+    for letter in letters.letters.values():
+        for kinds in (*letter.forms.values(), *letter.extras):
+            if not all(finite_rollout(p) for p in kinds.values()):
+                return False
+    return True
+
+
+def check_letters(path: Path) -> str:
+    from dmpjoin.handwriting import load_letters
+
+    return "accepted" if _set_finite(load_letters(path)) else "absurd"
+
+
+def check_folder(path: Path) -> str:
+    from dmpjoin.handwriting.userset import learn_letters
+
+    return "accepted" if _set_finite(learn_letters(path, extend=False)) else "absurd"
+
+
+class CacheHarness:
+    """The letter cache with a fast builder: a 2-glyph set stands in for the built-in one."""
+
+    def __init__(self, directory: Path) -> None:
+        from dmpjoin.handwriting import font
+        from dmpjoin.handwriting import letters as module
+
+        self.module = module
+        self.reference = _small_letters()
+        font.BUILTIN_CHARACTERS = "ai"
+        module.build_builtin = lambda *args, **kwargs: self.reference
+        self.directory = directory / "cache"
+        module.clear_memory_cache()
+        module.builtin_letters(cache=self.directory)
+        self.file = next(self.directory.glob("letters-*.json"))
+        self.canonical = module.letters_to_dict(self.reference)
+
+    def check(self, data: bytes) -> str:
+        self.file.write_bytes(data)
+        self.module.clear_memory_cache()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            letters = self.module.builtin_letters(cache=self.directory)
+        rebuilt = any(issubclass(w.category, self.module.LetterCacheWarning) for w in caught)
+        if rebuilt:
+            return "refused" if letters is self.reference else "absurd"
+        same = self.module.letters_to_dict(letters) == self.canonical
+        return "accepted" if same else "absurd"
+
+
+def check_cli(path: Path, kind: str) -> str:
+    """``dmpjoin fit``/``rollout`` on the file: exit 0, or 2 with one error line."""
+    from dmpjoin.cli import main
+
+    out = path.parent / ("out.json" if kind == "fit" else "out.csv")
+    stderr = io.StringIO()
+    with contextlib.redirect_stderr(stderr), contextlib.redirect_stdout(io.StringIO()):
+        status = main([kind, str(path), "-o", str(out)])
+    lines = [line for line in stderr.getvalue().splitlines() if line.startswith("dmpjoin: error")]
+    if status == 0:
+        return "accepted"
+    return "refused" if status == 2 and len(lines) == 1 else "undocumented"
+
+
+# ----------------------------------------------------------------------------- loaders
+LOADERS: dict[str, tuple[Callable[[Path], Path], str, str]] = {
+    # name: (seed maker, mutation kind, suffix)
+    "primitive-json": (seed_primitive, "json", ".json"),
+    "demo-csv": (seed_csv, "csv", ".csv"),
+    "demo-npy": (seed_npy, "npy", ".npy"),
+    "demo-npz": (seed_npz, "npz", ".npz"),
+    "demo-json": (seed_demo_json, "json", ".json"),
+    "letters-json": (seed_letters, "json", ".json"),
+    "letter-cache": (seed_letters, "json", ".json"),
+    "user-folder": (seed_folder, "folder", ""),
+    "cli-fit": (seed_csv, "csv", ".csv"),
+    "cli-rollout": (seed_primitive, "json", ".json"),
+}
+GLYPH_NAMES = (
+    "u110000",
+    "uD800",
+    "u0000",
+    "u0020",
+    "..",
+    "a b",
+    "ab",
+    "u00e9",
+    "U+0041",
+    "period",
+    "\u2028",
+    "x" * 300,
+)
+
+
+def _folder_input(seed: Path, work: Path, rng: np.random.Generator) -> Path:
+    folder = work / "in"
+    shutil.rmtree(folder, ignore_errors=True)
+    shutil.copytree(seed, folder)
+    files = sorted(folder.iterdir())
+    target = files[int(rng.integers(0, len(files)))]
+    if rng.random() < 0.15 and target.name != "letters.json":
+        name = GLYPH_NAMES[int(rng.integers(0, len(GLYPH_NAMES)))]
+        with contextlib.suppress(OSError):
+            target.rename(folder / f"{name}.0{target.suffix}")
+        return folder
+    kind = {".csv": "csv", ".npy": "npy", ".json": "json"}[target.suffix]
+    target.write_bytes(mutation(target.read_bytes(), rng, kind))
+    return folder
+
+
+def worker(name: str, start: int, count: int, seed: int, work: Path) -> None:
+    """Run inputs ``start .. count - 1`` of one loader, a result line per input."""
+    resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE, ADDRESS_SPACE))
+    warnings.simplefilter("ignore")
+    import logging
+
+    logging.disable(logging.CRITICAL)
+    make_seed, kind, suffix = LOADERS[name]
+    work.mkdir(parents=True, exist_ok=True)
+    seed_path = make_seed(work)
+    cache = CacheHarness(work) if name == "letter-cache" else None
+    source = cache.file if cache is not None else seed_path
+    seed_bytes = b"" if source.is_dir() else source.read_bytes()
+    errors = documented()
+    for index in range(start, count):
+        rng = np.random.default_rng([seed, index])
+        if kind == "folder":
+            folder = _folder_input(seed_path, work, rng)
+        else:
+            data = mutation(seed_bytes, rng, kind)
+        started = time.perf_counter()
+        try:
+            if kind == "folder":
+                outcome = check_folder(folder)
+            else:
+                if cache is not None:
+                    outcome = cache.check(data)
+                else:
+                    path = work / f"input{suffix}"
+                    path.write_bytes(data)
+                    if name.startswith("cli-"):
+                        outcome = check_cli(path, name[4:])
+                    elif name == "primitive-json":
+                        outcome = check_primitive(path)
+                    elif name == "letters-json":
+                        outcome = check_letters(path)
+                    else:
+                        outcome = check_demo(path)
+            detail = ""
+        except errors as exc:
+            outcome, detail = "refused", type(exc).__name__
+        except BaseException as exc:  # noqa: BLE001 - counting every escape is the point
+            outcome, detail = "undocumented", f"{type(exc).__name__}: {str(exc)[:200]}"
+        seconds = time.perf_counter() - started
+        print(json.dumps([index, outcome, detail, round(seconds, 4)]), flush=True)
+
+
+def run_loader(name: str, n: int, seed: int, work: Path) -> dict[str, Any]:
+    """Drive workers for one loader, restarting after hangs and crashes."""
+    counts: Counter[str] = Counter()
+    examples: dict[str, list[str]] = {}
+    slowest = 0.0
+    index = 0
+    started = time.perf_counter()
+    while index < n:
+        command = [
+            sys.executable,
+            __file__,
+            "--worker",
+            name,
+            "--start",
+            str(index),
+            "--n",
+            str(n),
+            "--seed",
+            str(seed),
+            "--work",
+            str(work / name),
+        ]
+        process = subprocess.Popen(
+            command, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True
+        )
+        assert process.stdout is not None
+        selector = selectors.DefaultSelector()
+        selector.register(process.stdout, selectors.EVENT_READ)
+        while index < n:
+            if not selector.select(timeout=TIMEOUT + 20.0):  # seeds build before input 0
+                process.kill()
+                counts["hang"] += 1
+                examples.setdefault("hang", []).append(str(index))
+                index += 1
+                break
+            line = process.stdout.readline()
+            if not line:
+                process.wait()
+                counts["crash"] += 1
+                examples.setdefault("crash", []).append(f"{index}: exit {process.returncode}")
+                index += 1
+                break
+            number, outcome, detail, seconds = json.loads(line)
+            slowest = max(slowest, seconds)
+            if seconds > TIMEOUT:
+                outcome = "hang"
+            counts[outcome] += 1
+            if (
+                outcome in ("undocumented", "absurd", "hang")
+                and len(examples.get(outcome, [])) < 10
+            ):
+                examples.setdefault(outcome, []).append(f"{number}: {detail}")
+            index = number + 1
+        process.kill()
+        process.wait()
+    return {
+        "inputs": n,
+        "counts": dict(sorted(counts.items())),
+        "examples": examples,
+        "slowest_input_s": round(slowest, 3),
+        "wall_s": round(time.perf_counter() - started, 1),
+    }
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=10_000, help="inputs per loader")
+    parser.add_argument("--loaders", default=",".join(LOADERS), help="comma-separated")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default=None, help="write the results as JSON here")
+    parser.add_argument("--worker", help=argparse.SUPPRESS)
+    parser.add_argument("--start", type=int, default=0, help=argparse.SUPPRESS)
+    parser.add_argument("--work", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    if args.worker:
+        worker(args.worker, args.start, args.n, args.seed, Path(args.work))
+        return 0
+    results: dict[str, Any] = {"n_per_loader": args.n, "seed": args.seed, "loaders": {}}
+    with tempfile.TemporaryDirectory(prefix="dmpjoin-fuzz-") as tmp:
+        for name in args.loaders.split(","):
+            result = run_loader(name, args.n, args.seed, Path(tmp))
+            results["loaders"][name] = result
+            print(
+                f"{name:15s} {json.dumps(result['counts'])} slowest "
+                f"{result['slowest_input_s']} s, {result['wall_s']} s",
+                flush=True,
+            )
+            for outcome, items in result["examples"].items():
+                print(f"    {outcome}: {items}", flush=True)
+    if args.out:
+        Path(args.out).write_text(json.dumps(results, indent=1) + "\n", encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
