@@ -513,7 +513,7 @@ def worker(name: str, start: int, count: int, seed: int, work: Path) -> None:
             detail = ""
         except errors as exc:
             outcome, detail = "refused", type(exc).__name__
-        except BaseException as exc:  # noqa: BLE001 - counting every escape is the point
+        except BaseException as exc:
             outcome, detail = "undocumented", f"{type(exc).__name__}: {str(exc)[:200]}"
         seconds = time.perf_counter() - started
         print(json.dumps([index, outcome, detail, round(seconds, 4)]), flush=True)
