@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import copy
 import io
 import json
 import os
@@ -235,7 +236,7 @@ def mutate_json(data: bytes, rng: np.random.Generator) -> bytes:
         elif choice == 2 and isinstance(current, list):
             new = current[: int(rng.integers(0, len(current) + 1))]
         else:
-            new = HOSTILE_VALUES[int(rng.integers(0, len(HOSTILE_VALUES)))]
+            new = copy.deepcopy(HOSTILE_VALUES[int(rng.integers(0, len(HOSTILE_VALUES)))])
         parent[path[-1]] = new
     return json.dumps(doc).encode()
 
