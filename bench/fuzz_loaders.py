@@ -260,7 +260,7 @@ def mutate_array_file(data: bytes, rng: np.random.Generator, kind: str) -> bytes
         elif op == 2:
             with np.errstate(all="ignore"):
                 array = array * np.float64(10.0) ** int(rng.integers(-320, 320))
-        elif op == 3:
+        elif op == 3 and array.size:
             array = array.copy()
             array.reshape(-1)[int(rng.integers(0, array.size))] = [np.nan, np.inf, -1e308][
                 int(rng.integers(0, 3))
@@ -469,7 +469,11 @@ def _folder_input(seed: Path, work: Path, rng: np.random.Generator) -> Path:
             target.rename(folder / f"{name}.0{target.suffix}")
         return folder
     kind = {".csv": "csv", ".npy": "npy", ".json": "json"}[target.suffix]
-    target.write_bytes(mutation(target.read_bytes(), rng, kind))
+    try:
+        data = mutation(target.read_bytes(), rng, kind)
+    except Exception:  # a structure-aware mutator that cannot apply: bytes instead
+        data = mutate_bytes(target.read_bytes(), rng)
+    target.write_bytes(data)
     return folder
 
 
@@ -492,7 +496,10 @@ def worker(name: str, start: int, count: int, seed: int, work: Path) -> None:
         if kind == "folder":
             folder = _folder_input(seed_path, work, rng)
         else:
-            data = mutation(seed_bytes, rng, kind)
+            try:
+                data = mutation(seed_bytes, rng, kind)
+            except Exception:  # a structure-aware mutator that cannot apply: bytes instead
+                data = mutate_bytes(seed_bytes, rng)
         started = time.perf_counter()
         try:
             if kind == "folder":
@@ -542,9 +549,9 @@ def run_loader(name: str, n: int, seed: int, work: Path) -> dict[str, Any]:
             "--work",
             str(work / name),
         ]
-        process = subprocess.Popen(
-            command, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True
-        )
+        (work / name).mkdir(parents=True, exist_ok=True)
+        log = (work / name / "stderr.log").open("a")
+        process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=log, text=True)
         assert process.stdout is not None
         selector = selectors.DefaultSelector()
         selector.register(process.stdout, selectors.EVENT_READ)
@@ -559,7 +566,10 @@ def run_loader(name: str, n: int, seed: int, work: Path) -> dict[str, Any]:
             if not line:
                 process.wait()
                 counts["crash"] += 1
-                examples.setdefault("crash", []).append(f"{index}: exit {process.returncode}")
+                last = (work / name / "stderr.log").read_text().strip().splitlines()[-1:]
+                examples.setdefault("crash", []).append(
+                    f"{index}: exit {process.returncode} {' '.join(last)[:200]}"
+                )
                 index += 1
                 break
             number, outcome, detail, seconds = json.loads(line)
@@ -575,6 +585,7 @@ def run_loader(name: str, n: int, seed: int, work: Path) -> dict[str, Any]:
             index = number + 1
         process.kill()
         process.wait()
+        log.close()
     return {
         "inputs": n,
         "counts": dict(sorted(counts.items())),

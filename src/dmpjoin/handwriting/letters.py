@@ -822,6 +822,8 @@ def _load_cached(path: Path, key: Mapping[str, Any]) -> LetterSet | None:
         stored = data.pop(CACHE_DIGEST, None) if isinstance(data, dict) else None
         if not isinstance(data, dict) or data.get("key") != json.loads(json.dumps(key)):
             problem = "stale (built with other parameters or another version)"
+        elif stored is None:
+            problem = "without a content digest (written by an older dmpjoin)"
         elif stored != _content_digest(data):
             problem = f"modified or corrupt (its content does not match its digest {brief(stored)})"
         else:
