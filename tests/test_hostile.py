@@ -47,6 +47,8 @@ from dmpjoin.handwriting import letters as letters_module
 from dmpjoin.handwriting.letters import LetterCacheWarning, builtin_letters, clear_memory_cache
 from dmpjoin.handwriting.userset import glyph_char, learn_letters
 
+#: The issue's gap.csv: three stamps 1 ns apart, then one a second later.
+GAP_CSV = "t,x,y\n0,0,0\n1e-9,1,1\n2e-9,2,1\n3e-9,3,2\n1,4,2\n"
 BENCH = Path(__file__).resolve().parent.parent / "bench" / "fuzz_loaders.py"
 
 
@@ -118,7 +120,7 @@ def test_fit_kernels_and_response_size_are_limited(demo: Demonstration) -> None:
 
 def test_resampling_is_not_driven_by_one_tiny_interval(tmp_path: Path) -> None:
     gap = tmp_path / "gap.csv"
-    gap.write_text("t,x,y\n0,0,0\n1e-9,1,1\n2e-9,2,1\n3e-9,3,2\n1,4,2\n")
+    gap.write_text(GAP_CSV)
     with pytest.raises(InvalidDemonstrationError, match="too irregular to resample"):
         read_demonstration(gap)
     # a burst of close stamps: at most RESAMPLE_FACTOR times the samples given
@@ -377,7 +379,7 @@ def test_cli_refuses_hostile_input_in_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     gap = tmp_path / "gap.csv"
-    gap.write_text("t,x,y\n0,0,0\n1e-9,1,1\n2e-9,2,1\n3e-9,3,2\n1,4,2\n")
+    gap.write_text(GAP_CSV)
     assert main(["fit", str(gap), "-o", str(tmp_path / "x.json")]) == 2
     assert not (tmp_path / "x.json").exists()
     deep = tmp_path / "deep.json"
