@@ -11,8 +11,9 @@ at the next input.
 
 An outcome is one of
 
-``accepted``      loaded, and its use is finite (a primitive's rollout, a demonstration's
-                  fitted rollout, every primitive of a letter set rolled out);
+``accepted``      loaded, and its use is finite (a primitive's rollout, a distribution's
+                  mean and a sample rolled out, a demonstration's fitted rollout, every
+                  primitive of a letter set rolled out);
 ``refused``       a documented error: ``FileFormatError``, ``InvalidDemonstrationError``
                   (and subclasses), ``ResourceLimitError``, ``UnstableStepError``;
                   for the CLI, exit status 2 with one ``dmpjoin: error:`` line;
@@ -114,6 +115,14 @@ def seed_primitive(directory: Path) -> Path:
 
     t, y = _demo()
     return save(fit(Demonstration(t, y), ModifiedDMP(n_kernels=8)), directory / "seed.json")
+
+
+def seed_distribution(directory: Path) -> Path:
+    from dmpjoin import Demonstration, ModifiedDMP, fit_distribution, save
+
+    t, y = _demo()
+    demos = [Demonstration(t * (1 + 0.1 * k), y * (1 + 0.05 * k) + k) for k in range(3)]
+    return save(fit_distribution(demos, ModifiedDMP(n_kernels=6)), directory / "seed.json")
 
 
 def seed_csv(directory: Path) -> Path:
@@ -345,9 +354,17 @@ def finite_rollout(primitive: Any) -> bool:
 
 
 def check_primitive(path: Path) -> str:
-    from dmpjoin import load
+    """A primitive file (or a distribution: its mean and one sample) rolls out finite."""
+    from dmpjoin import PrimitiveDistribution, load
 
-    return "accepted" if finite_rollout(load(path)) else "absurd"
+    loaded = load(path)
+    if isinstance(loaded, PrimitiveDistribution):
+        try:
+            rolled = [loaded.mean(), loaded.sample(np.random.default_rng(0))]
+        except documented():
+            return "accepted"
+        return "accepted" if all(finite_rollout(p) for p in rolled) else "absurd"
+    return "accepted" if finite_rollout(loaded) else "absurd"
 
 
 def check_demo(path: Path) -> str:
@@ -413,14 +430,30 @@ class CacheHarness:
         return "accepted" if same else "absurd"
 
 
-def check_cli(path: Path, kind: str) -> str:
-    """``dmpjoin fit``/``rollout`` on the file: exit 0, or 2 with one error line."""
+CLI_COMMANDS: dict[str, Callable[[str, Path], list[str]]] = {
+    "fit": lambda path, out: ["fit", path, "-o", str(out / "m.json")],
+    "rollout": lambda path, out: ["rollout", path, "-o", str(out / "r.csv")],
+    "write": lambda path, out: [
+        "write",
+        "ai",
+        "--letters",
+        path,
+        "-o",
+        str(out / "w"),
+        "--format",
+        "csv",
+    ],
+    "learn": lambda path, out: ["letters", "learn", path, "-o", str(out / "l.json"), "--no-extend"],
+}
+
+
+def check_cli(path: Path, command: str) -> str:
+    """``dmpjoin <command>`` on the input: exit 0, or 2 with exactly one error line."""
     from dmpjoin.cli import main
 
-    out = path.parent / ("out.json" if kind == "fit" else "out.csv")
     stderr = io.StringIO()
     with contextlib.redirect_stderr(stderr), contextlib.redirect_stdout(io.StringIO()):
-        status = main([kind, str(path), "-o", str(out)])
+        status = main(CLI_COMMANDS[command](str(path), path.parent))
     lines = [line for line in stderr.getvalue().splitlines() if line.startswith("dmpjoin: error")]
     if status == 0:
         return "accepted"
@@ -431,6 +464,7 @@ def check_cli(path: Path, kind: str) -> str:
 LOADERS: dict[str, tuple[Callable[[Path], Path], str, str]] = {
     # name: (seed maker, mutation kind, suffix)
     "primitive-json": (seed_primitive, "json", ".json"),
+    "distribution-json": (seed_distribution, "json", ".json"),
     "demo-csv": (seed_csv, "csv", ".csv"),
     "demo-npy": (seed_npy, "npy", ".npy"),
     "demo-npz": (seed_npz, "npz", ".npz"),
@@ -440,6 +474,8 @@ LOADERS: dict[str, tuple[Callable[[Path], Path], str, str]] = {
     "user-folder": (seed_folder, "folder", ""),
     "cli-fit": (seed_csv, "csv", ".csv"),
     "cli-rollout": (seed_primitive, "json", ".json"),
+    "cli-write": (seed_letters, "json", ".json"),
+    "cli-learn": (seed_folder, "folder", ""),
 }
 GLYPH_NAMES = (
     "u110000",
@@ -503,7 +539,8 @@ def worker(name: str, start: int, count: int, seed: int, work: Path) -> None:
         started = time.perf_counter()
         try:
             if kind == "folder":
-                outcome = check_folder(folder)
+                cli = name == "cli-learn"
+                outcome = check_cli(folder, "learn") if cli else check_folder(folder)
             else:
                 if cache is not None:
                     outcome = cache.check(data)
@@ -512,7 +549,7 @@ def worker(name: str, start: int, count: int, seed: int, work: Path) -> None:
                     path.write_bytes(data)
                     if name.startswith("cli-"):
                         outcome = check_cli(path, name[4:])
-                    elif name == "primitive-json":
+                    elif name in ("primitive-json", "distribution-json"):
                         outcome = check_primitive(path)
                     elif name == "letters-json":
                         outcome = check_letters(path)

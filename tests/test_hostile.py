@@ -396,9 +396,18 @@ FUZZ = settings(
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
     database=None,
 )
-FILE_LOADERS = ("primitive-json", "demo-csv", "demo-npy", "demo-npz", "demo-json", "letters-json")
+FILE_LOADERS = (
+    "primitive-json",
+    "distribution-json",
+    "demo-csv",
+    "demo-npy",
+    "demo-npz",
+    "demo-json",
+    "letters-json",
+)
 CHECKS = {
     "primitive-json": fuzz.check_primitive,
+    "distribution-json": fuzz.check_primitive,
     "letters-json": fuzz.check_letters,
 }
 
@@ -406,7 +415,7 @@ CHECKS = {
 @pytest.fixture(scope="module")
 def seeds(tmp_path_factory: pytest.TempPathFactory) -> dict[str, bytes]:
     out = {}
-    for name in (*FILE_LOADERS, "cli-fit", "cli-rollout"):
+    for name in (*FILE_LOADERS, "cli-fit", "cli-rollout", "cli-write"):
         directory = tmp_path_factory.mktemp(name)
         out[name] = fuzz.LOADERS[name][0](directory).read_bytes()
     return out
@@ -431,7 +440,7 @@ def test_fuzz_loaders_raise_only_documented_errors(
     assert _outcome(CHECKS.get(name, fuzz.check_demo), path) in ("accepted", "refused")
 
 
-@pytest.mark.parametrize("command", ["fit", "rollout"])
+@pytest.mark.parametrize("command", ["fit", "rollout", "write"])
 @FUZZ
 @given(seed=st.integers(0, 2**32 - 1))
 def test_fuzz_cli_exits_cleanly(
