@@ -297,6 +297,17 @@ def test_glyph_names_outside_unicode_are_refused(tmp_path: Path) -> None:
         learn_letters(folder, extend=False)
 
 
+def test_a_stroke_stretched_in_time_is_refused_before_learning(tmp_path: Path) -> None:
+    folder = tmp_path / "slow"
+    folder.mkdir()
+    (folder / "letters.json").write_text('{"x_height": 1}')
+    t = np.linspace(0.0, 0.4e4, 81)  # a 0.4 s stroke stretched 10^4 times: 1.2e5 kernels
+    rows = "\n".join(f"{a!r},{np.cos(a / 1e4):.6f},{np.sin(a / 1e4):.6f}" for a in t.tolist())
+    (folder / "o.0.csv").write_text("t,x,y\n" + rows + "\n")
+    with pytest.raises(ResourceLimitError, match="max_kernels = 2,000"):
+        learn_letters(folder, extend=False)
+
+
 # ----------------------------------------------------------------------- verified cache
 @pytest.fixture
 def fast_cache(letters: LetterSet, monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Path:

@@ -314,7 +314,11 @@ def learn_letters(
     ------
     FileFormatError
         A missing or malformed letters.json, badly named or unreadable stroke files,
-        metadata for glyphs without strokes.
+        metadata for glyphs without strokes; values of the wrong type or out of range.
+    ResourceLimitError
+        A file above ``limits.max_file_bytes``, or a stroke so long that learning it
+        needs more than ``limits.max_kernels`` kernels (30 per second) or
+        ``limits.max_fit_cells``.
     FileNotFoundError, NotADirectoryError
         No such folder.
     """
