@@ -169,7 +169,6 @@ def test_file_size_is_checked_before_reading(tmp_path: Path, modified: Primitive
         ("[" * 100_000 + "]" * 100_000, "nested 100000 deep"),
         ('{"t": [' + "9" * 400 + "]}", "a number of 400 characters"),
         ('{"t": [' + "1" * 5000 + "]}", "a number of 5,000 characters"),
-        ('{"t": [1e400]}', "overflows a float"),
         ('{"t": [NaN]}', "NaN is not a finite number"),
         ('{"t": "\\u', "malformed or truncated JSON"),
     ],
@@ -252,6 +251,9 @@ def test_demonstration_files_are_strict(tmp_path: Path) -> None:
         read_demonstration(
             _write_json(tmp_path / "n.json", {"dt": 0.1, "y": [0, 1, 2, 3], "names": [3]})
         )
+    (tmp_path / "o.json").write_text('{"t": [0, 1e400, 2, 3], "y": [0, 1, 2, 3]}')
+    with pytest.raises(FileFormatError, match="t holds NaN or infinite values"):
+        read_demonstration(tmp_path / "o.json")
     csv = tmp_path / "big.csv"
     csv.write_text("t,x\n0,0\n1,1e13\n2,2\n3,3\n")
     with pytest.raises(FileFormatError, match=r"values must lie in \[-1e\+12"):
@@ -337,16 +339,17 @@ def test_cache_edit_that_still_parses_is_rebuilt(fast_cache: Path, letters: Lett
 
 
 def test_cache_with_swapped_letters_or_recomputed_digest_is_rebuilt(fast_cache: Path) -> None:
-    data = json.loads(fast_cache.read_text())
+    stored, body = letters_module._split_digest(fast_cache.read_bytes())
+    data = json.loads(body)
     data["letters"]["a"], data["letters"]["b"] = data["letters"]["b"], data["letters"]["a"]
-    fast_cache.write_text(json.dumps(data))
+    swapped = json.dumps(data, separators=(",", ":"))
+    fast_cache.write_text(f'{{"{letters_module.CACHE_DIGEST}":"{stored}",' + swapped[1:])
     _rebuilt_with_warning(fast_cache.parent, "does not match its digest")
     # a consistent digest does not make invalid content usable: it is validated too
     data = json.loads(fast_cache.read_text())
     data["letters"]["a"]["advance"] = 1e300
     del data[letters_module.CACHE_DIGEST]
-    data[letters_module.CACHE_DIGEST] = letters_module._content_digest(data)
-    fast_cache.write_text(json.dumps(data))
+    fast_cache.write_bytes(letters_module._with_digest(json.dumps(data)))
     _rebuilt_with_warning(fast_cache.parent, "advance must lie in")
     clear_memory_cache()
     with warnings.catch_warnings():

@@ -18,7 +18,9 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import itertools
 import json
+import math
 import os
 import tokenize
 import zipfile
@@ -70,8 +72,11 @@ LIBRARY_ERRORS: tuple[type[BaseException], ...] = (
     tokenize.TokenError,
 )
 _QUOTE, _BACKSLASH = ord('"'), ord("\\")
-_OPEN = np.array([ord("["), ord("{")], dtype=np.uint8)
-_CLOSE = np.array([ord("]"), ord("}")], dtype=np.uint8)
+_STEP = np.zeros(256, dtype=np.int8)  # +1 opens an array or object, -1 closes one
+_STEP[[ord("["), ord("{")]] = 1
+_STEP[[ord("]"), ord("}")]] = -1
+_NUMERIC = np.zeros(256, dtype=bool)  # characters of a JSON number literal
+_NUMERIC[list(b"0123456789+-.eE")] = True
 
 
 def brief(value: Any, limit: int = 60) -> str:
@@ -107,56 +112,62 @@ def read_bytes(path: Path, what: str) -> bytes:
         return path.read_bytes()
 
 
-def _nesting_depth(data: bytes) -> int:
-    """Deepest ``[``/``{`` nesting outside JSON strings, vectorised (no parse, no recursion)."""
+def _json_scan(data: bytes) -> tuple[int, int]:
+    """Deepest nesting and longest number literal outside JSON strings, vectorised.
+
+    No parse and no recursion: byte lookups, a running parity of the unescaped quotes
+    and sums over the brackets only, so even a 100,000-deep document is sized in
+    milliseconds.
+    """
     if not data:
-        return 0
+        return 0, 0
     b = np.frombuffer(data, dtype=np.uint8)
-    index = np.arange(b.shape[0])
-    # a quote is escaped when an odd run of backslashes precedes it
-    last_plain = np.maximum.accumulate(np.where(b != _BACKSLASH, index, -1))
-    run_before = np.empty(b.shape[0], dtype=np.int64)
-    run_before[0] = 0
-    run_before[1:] = index[:-1] - last_plain[:-1]
-    quotes = (b == _QUOTE) & (run_before % 2 == 0)
-    inside = (np.cumsum(quotes) - quotes) % 2 == 1  # after an odd number of opening quotes
-    step = np.isin(b, _OPEN).astype(np.int64) - np.isin(b, _CLOSE)
-    step[inside | quotes] = 0
-    return int(np.cumsum(step).max(initial=0))
+    quotes = b == _QUOTE
+    after_backslash = np.flatnonzero(quotes[1:] & (b[:-1] == _BACKSLASH)) + 1
+    if after_backslash.size:  # escaped when an odd run of backslashes precedes the quote
+        backslash = b == _BACKSLASH
+        run_starts = np.flatnonzero(backslash[1:] & ~backslash[:-1]) + 1
+        if backslash[0]:
+            run_starts = np.concatenate([[0], run_starts])
+        start = run_starts[np.searchsorted(run_starts, after_backslash - 1, side="right") - 1]
+        quotes[after_backslash[(after_backslash - start) % 2 == 1]] = False
+    # a string runs from an opening quote (odd running count) to its closing quote
+    in_string = np.bitwise_xor.accumulate(quotes.view(np.uint8)).view(bool) | quotes
+    brackets = np.flatnonzero(np.take(_STEP, b))
+    brackets = brackets[~in_string[brackets]]
+    depth = int(np.cumsum(_STEP[b[brackets]], dtype=np.int64).max(initial=0))
+    numeric = np.take(_NUMERIC, b) & ~in_string
+    bounds = np.concatenate([[0], np.flatnonzero(numeric[1:] != numeric[:-1]) + 1, [b.size]])
+    lengths = np.diff(bounds)[numeric[bounds[:-1]]]
+    return depth, int(lengths.max(initial=0))
 
 
 def parse_json(data: bytes, source: str | os.PathLike[str]) -> Any:
-    """Decode untrusted JSON with bounded nesting and number length, finite numbers only.
+    """Decode untrusted JSON with bounded nesting and number length.
+
+    Non-finite values (``NaN``, ``Infinity``) are refused here; a number that overflows a
+    float (``1e400``) decodes to inf, which every numeric field refuses
+    (:func:`numbers`, :func:`real`).
 
     Raises
     ------
     FileFormatError
         Not UTF-8, malformed JSON, nesting deeper than ``limits.max_json_depth``, a number
-        literal longer than ``limits.max_number_chars``, ``NaN``/``Infinity`` or a number
-        that overflows a float.
+        literal longer than ``limits.max_number_chars``, ``NaN`` or ``Infinity``.
     """
     active = limits.current()
     name = os.fspath(source)
-    depth = _nesting_depth(data)
+    depth, longest = _json_scan(data)
     if depth > active.max_json_depth:
         raise FileFormatError(
             f"{name}: JSON nested {depth} deep, above the limit max_json_depth = "
             f"{active.max_json_depth}"
         )
-
-    def literal(text: str) -> str:
-        if len(text) > active.max_number_chars:
-            raise FileFormatError(
-                f"{name}: a number of {len(text):,} characters, above the limit "
-                f"max_number_chars = {active.max_number_chars}"
-            )
-        return text
-
-    def as_float(text: str) -> float:
-        value = float(literal(text))
-        if not np.isfinite(value):
-            raise FileFormatError(f"{name}: number {brief(text)} overflows a float")
-        return value
+    if longest > active.max_number_chars:
+        raise FileFormatError(
+            f"{name}: a number of {longest:,} characters, above the limit "
+            f"max_number_chars = {active.max_number_chars}"
+        )
 
     def constant(text: str) -> Any:
         raise FileFormatError(f"{name}: {text} is not a finite number")
@@ -169,12 +180,7 @@ def parse_json(data: bytes, source: str | os.PathLike[str]) -> Any:
                 f"{name}: not UTF-8 text ({exc.reason} at byte {exc.start})"
             ) from None
         try:
-            return json.loads(
-                text,
-                parse_int=lambda s: int(literal(s)),
-                parse_float=as_float,
-                parse_constant=constant,
-            )
+            return json.loads(text, parse_constant=constant)
         except json.JSONDecodeError as exc:
             raise FileFormatError(f"{name}: malformed or truncated JSON ({exc})") from None
 
@@ -211,28 +217,41 @@ def numbers(
             raise FileFormatError(f"{what} must hold real numbers, not {value.dtype} data")
         array = value.astype(np.float64)
     else:
-        try:
-            leaves = np.array(value, dtype=object)
-        except (ValueError, TypeError, RecursionError):
-            raise FileFormatError(f"{what} must be a rectangular array of numbers") from None
-        kinds = set(map(type, leaves.ravel().tolist()))
-        wrong = kinds - {int, float}
+        wrong = _leaf_types(value) - {int, float}
         if wrong & {list, tuple}:
             raise FileFormatError(f"{what} must be a rectangular array of numbers (ragged rows)")
         if wrong:
             names = ", ".join(sorted(k.__name__ for k in wrong))
             raise FileFormatError(f"{what} must be a rectangular array of numbers, found {names}")
         try:
-            array = leaves.astype(np.float64)
+            array = np.array(value, dtype=np.float64)
+        except ValueError:  # inhomogeneous nesting
+            raise FileFormatError(
+                f"{what} must be a rectangular array of numbers (ragged rows)"
+            ) from None
         except OverflowError:
             raise FileFormatError(f"{what} holds a number too large for a float") from None
     if ndim is not None and array.ndim != ndim:
         raise FileFormatError(f"{what} must be {ndim}-D, got shape {array.shape}")
-    if not np.all(np.isfinite(array)):
-        raise FileFormatError(f"{what} holds NaN or infinite values")
-    if array.size and not (float(array.min()) >= low and float(array.max()) <= high):
-        raise FileFormatError(f"{what} must lie in [{low:g}, {high:g}]")
+    if array.size:
+        lowest, highest = float(array.min()), float(array.max())  # NaN propagates
+        if not (math.isfinite(lowest) and math.isfinite(highest)):
+            raise FileFormatError(f"{what} holds NaN or infinite values")
+        if lowest < low or highest > high:
+            raise FileFormatError(f"{what} must lie in [{low:g}, {high:g}]")
     return array
+
+
+def _leaf_types(value: Any) -> set[type]:
+    """Types of the non-list elements of nested lists (a list among scalars: ragged)."""
+    items = [value]
+    for _ in range(limits.current().max_json_depth + 1):
+        kinds = set(map(type, items))
+        nested = kinds & {list, tuple}
+        if not nested or kinds - nested:
+            return kinds
+        items = list(itertools.chain.from_iterable(items))
+    return {list}
 
 
 def real(

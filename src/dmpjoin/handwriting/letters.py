@@ -55,7 +55,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._atomic import atomic_write_text
+from .._atomic import atomic_write_bytes, atomic_write_text
 from .._strict import brief, numbers, parse_json, read_bytes, real
 from .._threads import single_threaded_blas
 from .._validation import FloatArray, frozen
@@ -737,7 +737,7 @@ def _builtin_key(timing: TimingModel, kernel_rate: float, characters: str) -> di
 
 
 _MEMORY: dict[tuple[str, str], LetterSet] = {}
-#: Field of a cache file holding the SHA-256 of the rest of its content.
+#: First field of a cache file: the SHA-256 of the bytes that follow it.
 CACHE_DIGEST = "content_sha256"
 
 
@@ -791,24 +791,37 @@ def builtin_letters(
     return letters
 
 
-def _content_digest(data: Mapping[str, Any]) -> str:
-    """SHA-256 of a letter set's canonical JSON (sorted keys, no spaces, repr floats)."""
-    text = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+def _with_digest(body: str) -> bytes:
+    """A cache file's bytes: ``body`` (a JSON object) led by the SHA-256 of its bytes.
+
+    The file starts ``{"content_sha256":"<64 hex digits>",`` followed by the body without
+    its opening brace, so the digest is checked over the bytes as read, without
+    serialising anything again.
+    """
+    full = body.encode("utf-8")
+    digest = hashlib.sha256(full).hexdigest()
+    return f'{{"{CACHE_DIGEST}":"{digest}",'.encode("ascii") + full[1:]
+
+
+def _split_digest(raw: bytes) -> tuple[str | None, bytes]:
+    """The stored digest (None if there is no digest header) and the body it covers."""
+    head = f'{{"{CACHE_DIGEST}":"'.encode("ascii")
+    end = len(head) + 64
+    if not raw.startswith(head) or raw[end : end + 2] != b'",':
+        return None, raw
+    return raw[len(head) : end].decode("ascii", "replace"), b"{" + raw[end + 2 :]
 
 
 def _save_cache(letters: LetterSet, path: Path, key: Mapping[str, Any]) -> None:
-    """Write the cache file: the letter set with its key and the digest of both."""
-    data = letters_to_dict(letters, key)
-    data[CACHE_DIGEST] = _content_digest(data)
-    text = json.dumps(data, separators=(",", ":"), allow_nan=False)
-    atomic_write_text(path, text + "\n")
+    """Write the cache file: the letter set with its key, led by the digest of both."""
+    body = json.dumps(letters_to_dict(letters, key), separators=(",", ":"), allow_nan=False)
+    atomic_write_bytes(path, _with_digest(body + "\n"))
 
 
 def _load_cached(path: Path, key: Mapping[str, Any]) -> LetterSet | None:
-    """The cached set if the file's digest, key and content all check out, else None.
+    """The cached set if the file's key, digest and content all check out, else None.
 
-    The digest (``CACHE_DIGEST``, SHA-256 of the canonical JSON of everything else,
+    The digest (``CACHE_DIGEST``: SHA-256 of the file's bytes after the digest itself,
     the key included) catches any edit or corruption that still parses; the content then
     passes the same validation as any letter-set file. Anything else is rebuilt with a
     :class:`LetterCacheWarning`, never used.
@@ -818,14 +831,14 @@ def _load_cached(path: Path, key: Mapping[str, Any]) -> LetterSet | None:
         return None
     problem: str
     try:
-        data = _read_json(path)
-        stored = data.pop(CACHE_DIGEST, None) if isinstance(data, dict) else None
+        stored, body = _split_digest(read_bytes(path, "letter cache"))
+        data = parse_json(body, path)
         if not isinstance(data, dict) or data.get("key") != json.loads(json.dumps(key)):
             problem = "stale (built with other parameters or another version)"
         elif stored is None:
             problem = "without a content digest (written by an older dmpjoin)"
-        elif stored != _content_digest(data):
-            problem = f"modified or corrupt (its content does not match its digest {brief(stored)})"
+        elif stored != hashlib.sha256(body).hexdigest():
+            problem = f"modified or corrupt (its content does not match its digest {stored!r})"
         else:
             letters = letters_from_dict(data, str(path))
             missing = set(font.BUILTIN_CHARACTERS) - set(letters.letters)
