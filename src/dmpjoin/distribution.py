@@ -579,6 +579,11 @@ def distribution_to_dict(dist: PrimitiveDistribution) -> dict[str, Any]:
     }
 
 
+#: Largest variance of log(duration) a distribution file may hold (a standard deviation of
+#: 2: durations spread by a factor e^2 per standard deviation).
+MAX_LOG_DURATION_VARIANCE = 4.0
+
+
 def distribution_from_dict(data: Any, source: str = "<data>") -> PrimitiveDistribution:
     """Rebuild a distribution from :func:`distribution_to_dict` output, validating it.
 
@@ -589,7 +594,7 @@ def distribution_from_dict(data: Any, source: str = "<data>") -> PrimitiveDistri
     UnsupportedVersionError
         A newer format version.
     """
-    from ._strict import MAX_MAGNITUDE, brief, numbers, real
+    from ._strict import MAX_MAGNITUDE, TIME_RANGE, brief, numbers, real
     from .errors import DmpjoinError, FileFormatError, UnsupportedVersionError
     from .io import primitive_from_dict
 
@@ -619,7 +624,7 @@ def distribution_from_dict(data: Any, source: str = "<data>") -> PrimitiveDistri
     n_demos = int(real(data["n_demos"], f"{source}: n_demos", low=1, high=1e9, integer=True))
     shrinkage = real(data.get("shrinkage", 0.0), f"{source}: shrinkage", low=0.0, high=1.0)
     try:
-        return PrimitiveDistribution(
+        dist = PrimitiveDistribution(
             template=template,
             mean_vector=mean,
             covariance=covariance,
@@ -630,3 +635,13 @@ def distribution_from_dict(data: Any, source: str = "<data>") -> PrimitiveDistri
         )
     except (DmpjoinError, TypeError, ValueError) as exc:
         raise FileFormatError(f"{source}: invalid distribution ({exc})") from None
+    # theta's last entry is log(duration): a duration in TIME_RANGE, spread at most
+    # MAX_LOG_DURATION_VARIANCE (so a sample's exp() cannot overflow or vanish)
+    low, high = (float(np.log(v)) for v in TIME_RANGE)
+    if not low <= float(dist.mean_vector[-1]) <= high:
+        raise FileFormatError(f"{source}: the mean duration exp(mean[-1]) must lie in {TIME_RANGE}")
+    if not 0.0 <= float(dist.covariance[-1, -1]) <= MAX_LOG_DURATION_VARIANCE:
+        raise FileFormatError(
+            f"{source}: the variance of log(duration) must lie in [0, {MAX_LOG_DURATION_VARIANCE}]"
+        )
+    return dist
