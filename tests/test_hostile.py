@@ -26,6 +26,7 @@ from dmpjoin import (
     Primitive,
     fit,
     join,
+    join_simple,
     limits,
     load,
     read_demonstration,
@@ -141,6 +142,14 @@ def test_join_refit_cost_follows_the_parts_samples(demo: Demonstration) -> None:
     assert np.isfinite(joined.weights).all()
     with limits.override(max_samples=300), pytest.raises(ResourceLimitError, match="join refit"):
         join([slow, fast])
+
+
+def test_join_simple_total_is_limited(modified: Primitive) -> None:
+    n = modified.rollout().n_steps
+    with limits.override(max_samples=3 * n), pytest.raises(ResourceLimitError, match="join_simple"):
+        join_simple([modified] * 4)
+    with limits.override(max_samples=3 * n):
+        assert join_simple([modified] * 2).n_steps < 3 * n
 
 
 def test_write_limits(letters: LetterSet) -> None:

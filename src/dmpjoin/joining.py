@@ -310,10 +310,16 @@ def join_simple(
     -------
     Trajectory
         Concatenated in time, ``junction_times`` at the hand-overs.
+
+    Raises
+    ------
+    ResourceLimitError
+        The concatenated trajectory would exceed ``limits.max_samples``.
     """
     items = _check_sequence(primitives)
     step = min(p.dt for p in items) if dt is None else positive_float(dt, "dt")
     extra = positive_float(extra_time, "extra_time", allow_zero=True)
+    limits.check_samples((sum(p.duration for p in items) + extra) / step, "join_simple")
     result: Trajectory | None = None
     junctions: list[float] = []
     for index, p in enumerate(items):
