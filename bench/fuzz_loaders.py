@@ -252,6 +252,11 @@ def mutate_json(data: bytes, rng: np.random.Generator) -> bytes:
 
 def mutate_array_file(data: bytes, rng: np.random.Generator, kind: str) -> bytes:
     """A ``.npy``/``.npz`` with arrays of another dtype, shape or value range."""
+    with np.errstate(all="ignore"):
+        return _mutated_arrays(rng, kind)
+
+
+def _mutated_arrays(rng: np.random.Generator, kind: str) -> bytes:
     t, y = _demo()
     arrays = {"t": t, "y": y}
     for _ in range(int(rng.integers(1, 3))):
