@@ -476,6 +476,14 @@ def test_fuzz_cli_exits_cleanly(
 
 
 @FUZZ
+@given(seed=st.integers(0, 2**32 - 1))
+def test_fuzz_user_folders(seed: int, tmp_path_factory: pytest.TempPathFactory) -> None:
+    work = tmp_path_factory.mktemp("folder")
+    folder = fuzz._folder_input(fuzz.seed_folder(work), work, np.random.default_rng(seed))
+    assert _outcome(fuzz.check_folder, folder) in ("accepted", "refused")
+
+
+@FUZZ
 @given(
     value=st.recursive(
         st.none() | st.booleans() | st.floats() | st.integers() | st.text(max_size=5),
