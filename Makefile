@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed-$(shell cat pyproject.toml | cksum | cut -d' ' -f1)
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[dev,robot,paper]"
+	$(BIN)/python -m pip install --quiet -e ".[dev,robot,paper,plotter]"
 	rm -f $(VENV)/.installed-*
 	touch $@
 
@@ -24,6 +24,8 @@ sysdeps:
 
 demo: $(STAMP) sysdeps
 	MPLBACKEND=Agg $(BIN)/dmpjoin demo -o out
+	$(BIN)/vpype dmpjoin "dmp demo" linemerge linesort layout a4 write out/vpype-dmp-demo.svg
+	@echo "out/vpype-dmp-demo.svg  (vpype dmpjoin plugin)"
 	MPLBACKEND=Agg MUJOCO_GL=egl $(BIN)/dmpjoin robot "dmp" -o out/robot \
 	  || MPLBACKEND=Agg $(BIN)/dmpjoin robot "dmp" -o out/robot --no-frames --no-gif
 
