@@ -408,8 +408,11 @@ def test_cli_refuses_hostile_input_in_one_line(
     deep = tmp_path / "deep.json"
     deep.write_text("[" * 100_000)
     assert main(["rollout", str(deep), "-o", str(tmp_path / "x.csv")]) == 2
+    long_name = tmp_path / ("\n" + "x" * 5000 + ".json")
+    assert main(["info", str(long_name)]) == 2  # an OSError's message is bounded too
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 2 and all(line.startswith("dmpjoin: error: ") for line in err)
+    assert len(err) == 3 and all(line.startswith("dmpjoin: error: ") for line in err)
+    assert max(map(len, err)) <= len("dmpjoin: error: ") + MAX_MESSAGE_CHARS
 
 
 # ----------------------------------------------------------------------- fuzz (hypothesis)

@@ -21,7 +21,7 @@ import numpy as np
 from . import __version__
 from ._atomic import atomic_write_text
 from ._threads import single_threaded_blas
-from .errors import DmpjoinError
+from .errors import DmpjoinError, one_line
 
 __all__ = ["build_parser", "main"]
 
@@ -298,7 +298,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         message = str(exc) or type(exc).__name__
         if isinstance(exc, FileNotFoundError) and exc.filename and str(exc.filename) not in message:
             message = f"{message}: {exc.filename}"
-        print(f"dmpjoin: error: {message}", file=sys.stderr)
+        print(f"dmpjoin: error: {one_line(message)}", file=sys.stderr)
         return 2
 
 

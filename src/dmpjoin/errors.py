@@ -8,6 +8,7 @@ builtin one.
 from __future__ import annotations
 
 __all__ = [
+    "MAX_MESSAGE_CHARS",
     "DimensionMismatchError",
     "DivergenceWarning",
     "DmpjoinError",
@@ -25,6 +26,7 @@ __all__ = [
     "UnstableStepError",
     "UnsupportedVersionError",
     "ZeroLengthMovementError",
+    "one_line",
 ]
 
 
