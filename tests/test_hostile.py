@@ -10,6 +10,8 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
+import signal
+import subprocess
 import sys
 import warnings
 from pathlib import Path
@@ -25,6 +27,7 @@ from dmpjoin import (
     ModifiedDMP,
     Primitive,
     fit,
+    fit_distribution,
     join,
     join_simple,
     limits,
@@ -396,6 +399,38 @@ def test_long_output_names_and_stale_temporaries(tmp_path: Path) -> None:
     os.utime(young, (1.0, 1.0))
     atomic_write_text(target, "[]")  # every write cleans up first
     assert not young.exists() and STALE_SECONDS > 0
+
+
+def test_temporary_file_of_a_killed_writer_is_cleaned(tmp_path: Path) -> None:
+    target = tmp_path / "out.json"
+    code = (
+        "import sys, time\n"
+        "from dmpjoin._atomic import atomic_open\n"
+        "with atomic_open(sys.argv[1]) as handle:\n"
+        "    handle.write('partial'); handle.flush(); print('open', flush=True); time.sleep(60)\n"
+    )
+    child = subprocess.Popen(
+        [sys.executable, "-c", code, str(target)], stdout=subprocess.PIPE, text=True
+    )
+    assert child.stdout is not None and child.stdout.readline().strip() == "open"
+    child.send_signal(signal.SIGKILL)
+    child.wait()
+    (leftover,) = tmp_path.glob(f".out.json.dmpjoin-{child.pid}-*.tmp")
+    assert not target.exists()
+    os.utime(leftover, (1.0, 1.0))  # older than STALE_SECONDS
+    atomic_write_text(target, "{}")
+    assert sorted(os.listdir(tmp_path)) == ["out.json"]
+
+
+def test_several_demonstration_fits_are_sized(demo: Demonstration) -> None:
+    cells = (15 + 2) * 2 * demo.n_samples
+    with limits.override(max_fit_cells=cells - 1):
+        with pytest.raises(ResourceLimitError, match="max_fit_cells"):
+            fit([demo, demo], ModifiedDMP(n_kernels=15))
+        with pytest.raises(ResourceLimitError, match="max_fit_cells"):
+            fit_distribution([demo, demo], ModifiedDMP(n_kernels=15))
+    with limits.override(max_fit_cells=cells):
+        assert np.isfinite(fit([demo, demo], ModifiedDMP(n_kernels=15)).weights).all()
 
 
 def test_cli_refuses_hostile_input_in_one_line(
