@@ -176,13 +176,14 @@ def check_rollout(
     ResourceLimitError
         More than ``max_samples`` samples.
     """
-    try:
-        finite = alpha_w is None or (not isinstance(alpha_w, bool) and math.isfinite(alpha_w))
-    except TypeError:
-        finite = False
-    if not finite:
-        raise InvalidParameterError(f"alpha_w must be a finite number, got {alpha_w!r}")
-    if not math.isfinite(total_time) or not math.isfinite(movement_time):
+    if alpha_w is not None:
+        try:
+            finite = not isinstance(alpha_w, bool) and math.isfinite(alpha_w)
+        except TypeError:
+            finite = False
+        if not finite:
+            raise InvalidParameterError(f"alpha_w must be a finite number, got {alpha_w!r}")
+    if not (math.isfinite(total_time) and math.isfinite(movement_time)):
         raise InvalidParameterError(
             f"the rollout's duration is not finite (tau T = {movement_time:g} s, "
             f"total {total_time:g} s): tau or extra_time is too large"
@@ -191,9 +192,11 @@ def check_rollout(
         raise InvalidParameterError(
             f"the movement time tau T = {movement_time:g} s is below {MIN_MOVEMENT_TIME:g} s"
         )
-    check_samples(
-        total_time / step + 1.0, f"a rollout of {total_time:g} s at dt = {step:g} s", limit=limit
-    )
+    bound = current().max_samples if limit is None else limit
+    n_samples = total_time / step + 1.0
+    if not n_samples <= bound:  # the message is formatted only when it is needed
+        what = f"a rollout of {total_time:g} s at dt = {step:g} s"
+        raise _refuse(what, n_samples, "max_samples", bound, "samples")
 
 
 def check_fit(n_samples: int, n_dims: int, n_kernels: int, *, limits: Limits | None = None) -> None:
