@@ -323,14 +323,21 @@ def mutate_csv(data: bytes, rng: np.random.Generator) -> bytes:
 
 
 def mutation(data: bytes, rng: np.random.Generator, kind: str) -> bytes:
-    """Byte-level half of the time, structure-aware otherwise."""
+    """Byte-level half of the time, structure-aware otherwise.
+
+    A structure-aware mutator that cannot apply (a string array cast to int, a seed that
+    is no longer JSON) falls back to byte-level edits.
+    """
     if rng.random() < 0.5:
         return mutate_bytes(data, rng)
-    if kind in ("npy", "npz"):
-        return mutate_array_file(data, rng, kind)
-    if kind == "csv":
-        return mutate_csv(data, rng)
-    return mutate_json(data, rng)
+    try:
+        if kind in ("npy", "npz"):
+            return mutate_array_file(data, rng, kind)
+        if kind == "csv":
+            return mutate_csv(data, rng)
+        return mutate_json(data, rng)
+    except Exception:  # the mutator's own failure, not the loader's
+        return mutate_bytes(data, rng)
 
 
 # ----------------------------------------------------------------------------- oracles
@@ -510,11 +517,7 @@ def _folder_input(seed: Path, work: Path, rng: np.random.Generator) -> Path:
             target.rename(folder / f"{name}.0{target.suffix}")
         return folder
     kind = {".csv": "csv", ".npy": "npy", ".json": "json"}[target.suffix]
-    try:
-        data = mutation(target.read_bytes(), rng, kind)
-    except Exception:  # a structure-aware mutator that cannot apply: bytes instead
-        data = mutate_bytes(target.read_bytes(), rng)
-    target.write_bytes(data)
+    target.write_bytes(mutation(target.read_bytes(), rng, kind))
     return folder
 
 
@@ -537,10 +540,7 @@ def worker(name: str, start: int, count: int, seed: int, work: Path) -> None:
         if kind == "folder":
             folder = _folder_input(seed_path, work, rng)
         else:
-            try:
-                data = mutation(seed_bytes, rng, kind)
-            except Exception:  # a structure-aware mutator that cannot apply: bytes instead
-                data = mutate_bytes(seed_bytes, rng)
+            data = mutation(seed_bytes, rng, kind)
         started = time.perf_counter()
         try:
             if kind == "folder":
