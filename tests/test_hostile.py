@@ -456,6 +456,7 @@ FUZZ = settings(
     deadline=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
     database=None,
+    derandomize=True,  # the same examples in every run (CI); the campaign explores widely
 )
 FILE_LOADERS = (
     "primitive-json",
