@@ -309,7 +309,7 @@ def test_joint_fit_equals_the_stacked_least_squares_with_velocities(truth: Primi
     cfg = response.template.config
     from dmpjoin.dynamics import response_peak_time
 
-    s = 0.5 * response_peak_time(cfg.alpha_z, cfg.beta_z or 0.0, cfg.tau)
+    s = 0.5 * response_peak_time(cfg.alpha_z, cfg.effective_beta_z, cfg.tau)
     rows, rhs = [], []
     for i, d in enumerate(demos):
         c = 1.0 / np.sqrt(d.n_samples)

@@ -274,8 +274,7 @@ def fit_several(
     stacked = _Stacked(response, items)
     cfg = response.template.config
     if weight > 0:
-        assert cfg.beta_z is not None
-        scale = weight * response_peak_time(cfg.alpha_z, cfg.beta_z, cfg.tau)
+        scale = weight * response_peak_time(cfg.alpha_z, cfg.effective_beta_z, cfg.tau)
         weights = _lstsq(stacked, stacked.target, ridge, stacked.target_velocity, scale)  # type: ignore[arg-type]
     else:
         weights = _lstsq(stacked, stacked.target, ridge)  # type: ignore[arg-type]

@@ -14,7 +14,7 @@ final       (moving, rest)      the last letter of a run
 
 A moving end is what a letter *cut out of a word* looks like: it is already moving at
 its first sample and still moving at its last, and those boundary velocities are data
-for learning (READING-NOTES, last section); a rest end is where a stroke starts or stops.
+for learning (docs/paper-notes.md, "Initial state"); a rest end is where a stroke starts or stops.
 Glyphs that do not join (capitals, digits, punctuation) and the extra strokes (i and j
 dots, t and x crossings, second strokes of capitals) have the isolated form only.
 
@@ -647,14 +647,20 @@ MAX_GLYPHS = 10_000
 
 
 def _timing(data: dict[str, Any], source: str) -> TimingModel:
-    """A timing model from untrusted JSON: every field a real number (two for the range)."""
-    values: dict[str, Any] = {}
+    """A timing model from untrusted JSON: every field a real number (two for the range).
+
+    ``writing_speed`` may be null; files from before it existed were written at their own
+    speed, so a missing one is null too.
+    """
+    values: dict[str, Any] = {"writing_speed": None}
     for name, value in data.items():
         where = f"{source}: timing.{name}"
         if name == "speed_range":
             if not isinstance(value, list) or len(value) != 2:
                 raise FileFormatError(f"{where} must be two numbers")
             values[name] = tuple(real(v, where) for v in value)
+        elif name == "writing_speed" and value is None:
+            values[name] = None
         else:
             values[name] = real(value, where)
     return TimingModel(**values)
@@ -723,6 +729,7 @@ def cache_dir(directory: str | os.PathLike[str] | None = None) -> Path:
 
 def _builtin_key(timing: TimingModel, kernel_rate: float, characters: str) -> dict[str, Any]:
     from .. import __version__
+    from .timing import TIMING_REVISION
 
     return {
         "dmpjoin_version": __version__,
@@ -731,6 +738,7 @@ def _builtin_key(timing: TimingModel, kernel_rate: float, characters: str) -> di
         "font": f"hershey-fonts 2.1.0 {font.FONT_NAME}",
         "characters": characters,
         "timing": timing.as_dict(),
+        "timing_revision": TIMING_REVISION,
         "kernel_rate": kernel_rate,
         "kinds": list(KINDS),
     }
