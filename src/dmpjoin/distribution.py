@@ -35,6 +35,7 @@ from typing import Any, Literal, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import limits
 from ._validation import FloatArray, as_float_array, as_vector, frozen, positive_float
 from .demonstration import Demonstration
 from .errors import InvalidParameterError, ShapeMismatchError
@@ -565,6 +566,7 @@ def fit_distribution(
     config = ModifiedDMP() if config is None else config
     if not isinstance(config, ModifiedDMP | OriginalDMP):
         raise TypeError(f"config must be ModifiedDMP or OriginalDMP, got {config!r}")
+    limits.check_fit(sum(d.n_samples for d in items), items[0].n_dims, config.n_kernels)
     if start_velocity not in ("data", "zero"):
         raise InvalidParameterError("start_velocity must be 'data' or 'zero'")
     ridge = positive_float(ridge, "ridge", allow_zero=True)
@@ -649,6 +651,11 @@ def distribution_to_dict(dist: PrimitiveDistribution) -> dict[str, Any]:
     }
 
 
+#: Largest variance of log(duration) a distribution file may hold (a standard deviation of
+#: 2: durations spread by a factor e^2 per standard deviation).
+MAX_LOG_DURATION_VARIANCE = 4.0
+
+
 def distribution_from_dict(data: Any, source: str = "<data>") -> PrimitiveDistribution:
     """Rebuild a distribution from :func:`distribution_to_dict` output, validating it.
 
@@ -659,6 +666,7 @@ def distribution_from_dict(data: Any, source: str = "<data>") -> PrimitiveDistri
     UnsupportedVersionError
         A newer format version.
     """
+    from ._strict import MAX_MAGNITUDE, TIME_RANGE, brief, numbers, real
     from .errors import DmpjoinError, FileFormatError, UnsupportedVersionError
     from .io import primitive_from_dict
 
@@ -666,7 +674,7 @@ def distribution_from_dict(data: Any, source: str = "<data>") -> PrimitiveDistri
         raise FileFormatError(f"{source}: not a dmpjoin distribution")
     version = data.get("version")
     if not isinstance(version, int) or isinstance(version, bool) or version < 1:
-        raise FileFormatError(f"{source}: invalid format version {version!r}")
+        raise FileFormatError(f"{source}: invalid format version {brief(version)}")
     if version > VERSION:
         raise UnsupportedVersionError(
             f"{source}: distribution format version {version} is newer than this dmpjoin "
@@ -677,15 +685,35 @@ def distribution_from_dict(data: Any, source: str = "<data>") -> PrimitiveDistri
     if missing:
         raise FileFormatError(f"{source}: missing field(s) {', '.join(missing)}")
     template = primitive_from_dict(data["template"], f"{source} (template)")
+    info = data.get("info")
+    if info is not None and not isinstance(info, dict):
+        raise FileFormatError(f"{source}: info must be an object")
+    # strict values (_strict): numbers that are numbers, finite, in range
+    variance = {"low": -(MAX_MAGNITUDE**2), "high": MAX_MAGNITUDE**2}
+    mean = numbers(data["mean"], f"{source}: mean", ndim=1)
+    covariance = numbers(data["covariance"], f"{source}: covariance", ndim=2, **variance)
+    residual = numbers(data["residual_variance"], f"{source}: residual_variance", low=0.0)
+    n_demos = int(real(data["n_demos"], f"{source}: n_demos", low=1, high=1e9, integer=True))
+    shrinkage = real(data.get("shrinkage", 0.0), f"{source}: shrinkage", low=0.0, high=1.0)
     try:
-        return PrimitiveDistribution(
+        dist = PrimitiveDistribution(
             template=template,
-            mean_vector=np.asarray(data["mean"], dtype=float),
-            covariance=np.asarray(data["covariance"], dtype=float),
-            residual_variance=np.asarray(data["residual_variance"], dtype=float),
-            n_demos=data["n_demos"],
-            shrinkage=float(data.get("shrinkage", 0.0)),
-            info=dict(data.get("info") or {}),
+            mean_vector=mean,
+            covariance=covariance,
+            residual_variance=residual,
+            n_demos=n_demos,
+            shrinkage=shrinkage,
+            info=dict(info or {}),
         )
     except (DmpjoinError, TypeError, ValueError) as exc:
         raise FileFormatError(f"{source}: invalid distribution ({exc})") from None
+    # theta's last entry is log(duration): a duration in TIME_RANGE, spread at most
+    # MAX_LOG_DURATION_VARIANCE (so a sample's exp() cannot overflow or vanish)
+    low, high = (float(np.log(v)) for v in TIME_RANGE)
+    if not low <= float(dist.mean_vector[-1]) <= high:
+        raise FileFormatError(f"{source}: the mean duration exp(mean[-1]) must lie in {TIME_RANGE}")
+    if not 0.0 <= float(dist.covariance[-1, -1]) <= MAX_LOG_DURATION_VARIANCE:
+        raise FileFormatError(
+            f"{source}: the variance of log(duration) must lie in [0, {MAX_LOG_DURATION_VARIANCE}]"
+        )
+    return dist
