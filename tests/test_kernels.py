@@ -360,3 +360,18 @@ def test_kernel_rows_into_a_strided_out_equal_a_new_array(uneven: bool) -> None:
     np.testing.assert_allclose(
         expected.T, reference.normalised_kernels(x, centres, sigmas), atol=1e-9
     )
+
+
+@pytest.mark.parametrize("uneven", [False, True])
+def test_kernel_rows_with_a_scale_equal_the_rows_times_it(uneven: bool) -> None:
+    rng = np.random.default_rng(5)
+    centres, sigmas = modified_centres(25), np.full(25, default_sigma(25))
+    x = rng.uniform(0.0, 1.0, 400) if uneven else np.linspace(0.0, 1.0, 400)
+    scale = rng.uniform(0.0, 2.0, 400)
+    expected = kernels.kernel_rows(x, centres, sigmas) * scale
+    np.testing.assert_allclose(
+        kernels.kernel_rows(x, centres, sigmas, scale=scale), expected, rtol=1e-15, atol=0
+    )
+    out = np.full((25, 400), np.nan)
+    kernels.kernel_rows(x, centres, sigmas, out=out, scale=scale)
+    np.testing.assert_allclose(out, expected, rtol=1e-15, atol=0)

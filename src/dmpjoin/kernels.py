@@ -227,15 +227,20 @@ class Tiles(NamedTuple):
         psi = self.psi
         return np.asarray(psi / psi.sum(axis=1, keepdims=True))
 
-    def dense(self, out: FloatArray | None = None) -> FloatArray:
+    def dense(self, out: FloatArray | None = None, scale: FloatArray | None = None) -> FloatArray:
         """The normalised kernels as a full matrix, shape (n_kernels, n_samples).
 
         ``out``, an array of that shape (any strides), receives them instead of a new
         array (learning writes the basis straight into the recurrence's input).
+        ``scale``, shape (n_samples,), multiplies every kernel at each sample (the gate
+        of Eqs. 5, 9), applied inside the band only.
         """
         n_tiles, width, rows = self.shape
         n_padded = n_tiles * rows
         sample = np.arange(n_padded).reshape(n_tiles, 1, rows)
+        values = self.normalised()
+        if scale is not None:
+            values *= self.tiled(scale)[:, None, :]
         if out is not None:  # only the entries of real kernels and samples
             columns = self.columns[:, :, None]
             keep = (columns < self.n_kernels) & (sample < self.n_samples)
@@ -243,10 +248,10 @@ class Tiles(NamedTuple):
             out[
                 np.broadcast_to(columns, keep.shape)[keep],
                 np.broadcast_to(sample, keep.shape)[keep],
-            ] = self.normalised()[keep]
+            ] = values[keep]
             return out
         flat = np.zeros((self.n_kernels + width) * n_padded)
-        flat[((self.columns * n_padded)[:, :, None] + sample).ravel()] = self.normalised().ravel()
+        flat[((self.columns * n_padded)[:, :, None] + sample).ravel()] = values.ravel()
         return flat.reshape(-1, n_padded)[: self.n_kernels, : self.n_samples]
 
 
@@ -466,18 +471,25 @@ def kernel_sums(
 
 
 def kernel_rows(
-    x: FloatArray, centres: FloatArray, sigmas: FloatArray, out: FloatArray | None = None
+    x: FloatArray,
+    centres: FloatArray,
+    sigmas: FloatArray,
+    out: FloatArray | None = None,
+    scale: FloatArray | None = None,
 ) -> FloatArray:
     """The normalised kernels on ``x`` in any order, a row per kernel: (n_kernels, n_samples).
 
-    ``out``, an array of that shape (any strides), receives them instead of a new array.
+    ``out``, an array of that shape (any strides), receives them instead of a new array;
+    ``scale``, shape (n_samples,), multiplies every kernel at each sample
+    (:meth:`Tiles.dense`).
     """
     order = _sorting(x)
     if order is None:
-        return normalised_kernels(x, centres, sigmas).dense(out)
+        return normalised_kernels(x, centres, sigmas).dense(out, scale)
     if out is None:
         out = np.empty((centres.shape[0], x.shape[0]))
-    out[:, order] = normalised_kernels(x[order], centres, sigmas).dense()
+    sorted_scale = None if scale is None else scale[order]
+    out[:, order] = normalised_kernels(x[order], centres, sigmas).dense(scale=sorted_scale)
     return out
 
 

@@ -173,7 +173,7 @@ def fit(
     residual = system.positions(weights) - demo.y
     info.update(
         method=method,
-        rmse=float(np.sqrt(np.mean(np.sum(residual**2, axis=1)))),
+        rmse=float(np.sqrt(np.vdot(residual, residual) / residual.shape[0])),
         start_velocity=start_velocity,
     )
     if not np.all(np.isfinite(weights)):

@@ -462,10 +462,8 @@ class Primitive:
         tau = self.config.tau if tau is None else tau
         x, centres, sigmas = self._kernel_axis(times, tau)
         reverse = isinstance(self.config, OriginalDMP)  # centres in increasing phase
-        rows = kernels.kernel_rows(
-            x, centres, sigmas, None if out is None else (out[::-1] if reverse else out)
-        )
-        rows *= self.gate(times, tau)
+        into = None if out is None else (out[::-1] if reverse else out)
+        rows = kernels.kernel_rows(x, centres, sigmas, into, scale=self.gate(times, tau))
         return rows[::-1] if reverse else rows
 
     def forcing(
