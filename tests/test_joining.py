@@ -18,6 +18,7 @@ from dmpjoin import (
     fit,
     join,
     join_simple,
+    joining,
 )
 from dmpjoin.metrics import junction_deviation, rmse
 
@@ -374,7 +375,8 @@ def test_join_equals_eqs_15_to_20(seed, m, n, dims) -> None:
     np.testing.assert_allclose(trajectory.y, y, rtol=0, atol=1e-8 * size)
     # the refit restores each part's own forcing (least squares on the joined basis)
     refit = join(parts)
-    t = np.linspace(0.0, refit.base_duration, round(refit.base_duration / refit.dt) + 1)
+    # the refit's samples: each part on its own grid (cost follows the parts' samples)
+    t = joining._refit_grid(parts, refit.base_duration)
     own = reference.own_forcing(parts, t)
     basis = refit.basis(t)
     # dense normal equations with the refit's relative ridge (1e-10 of the mean diagonal)

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import kernels, systems
+from . import kernels, limits, systems
 from ._validation import FloatArray, as_vector, positive_float
 from .errors import DimensionMismatchError, InvalidParameterError
 from .primitive import ModifiedDMP, Primitive
@@ -20,6 +20,8 @@ WEIGHT_MODES = ("refit", "concatenate")
 REFIT_RIDGE = 1e-10
 #: Samples per chunk of the refit (its temporaries stay a few MB however long the sequence).
 REFIT_CHUNK = 1 << 17
+#: Fewest refit samples per kernel of a part (keeps each part's kernels determined).
+REFIT_SAMPLES_PER_KERNEL = 4
 
 
 def _check_sequence(primitives: Sequence[Primitive]) -> list[Primitive]:
@@ -85,6 +87,9 @@ def join(
     InvalidParameterError
         No primitives, an original DMP (kernels in phase cannot be overlapped; use
         :func:`join_simple`), or different gains.
+    ResourceLimitError
+        The refit would use more than ``limits.max_samples`` samples (the sum over the
+        parts of their own samples, see :func:`_refit_grid`).
     """
     items = _check_sequence(primitives)
     if weights not in WEIGHT_MODES:
@@ -157,9 +162,7 @@ def _refit_weights(items: list[Primitive], joined: Primitive) -> FloatArray:
     """
     from scipy import linalg  # only the refit needs it (import dmpjoin stays light)
 
-    step = joined.dt
     total = joined.base_duration
-    n_steps = max(2, round(total / step) + 1)
     n_kernels = joined.n_kernels
     # two kernels share samples only when their bands overlap: the bandwidth of N
     left, right = kernels.band_edges(joined.centres, joined.widths)
@@ -168,7 +171,7 @@ def _refit_weights(items: list[Primitive], joined: Primitive) -> FloatArray:
     rhs = np.zeros((n_kernels, joined.n_dims))
     # upper banded storage of the symmetric normal matrix: banded[u + i - j, j] = N[i, j]
     banded = np.zeros((bandwidth + 1, n_kernels))
-    t = np.linspace(0.0, total, n_steps)
+    t = _refit_grid(items, total)
     x = np.minimum(t / total, 1.0)
     gate = joined.gate(t, 1.0)
     own = _OwnLayout(items, t)
@@ -188,6 +191,27 @@ def _refit_weights(items: list[Primitive], joined: Primitive) -> FloatArray:
         _accumulate_normal_equations(tiles, near.start, gate[rows], target, bandwidth, banded, rhs)
     banded[bandwidth] += REFIT_RIDGE * float(banded[bandwidth].mean())
     return np.asarray(linalg.solveh_banded(banded, rhs)).reshape(joined.weights.shape)
+
+
+def _refit_grid(items: list[Primitive], total: float) -> FloatArray:
+    """The refit's sample times: each part on its own grid, so cost follows the parts' samples.
+
+    Part j gets ``max(round(T_j / dt_j), REFIT_SAMPLES_PER_KERNEL * n_kernels_j)`` even
+    intervals: its own sample rate, and enough rows to pin each of its kernels. (One grid
+    at the smallest ``dt`` over the whole duration would let one finely sampled part make
+    every other part's refit arbitrarily expensive.) Sorted, ending exactly at ``total``.
+    """
+    durations = np.array([p.base_duration for p in items])
+    steps = np.array([p.dt for p in items])
+    kernels_per = np.array([p.n_kernels for p in items], dtype=float)
+    wanted = np.maximum(durations / steps, REFIT_SAMPLES_PER_KERNEL * kernels_per)
+    limits.check_samples(float(wanted.sum()) + 1.0, f"the join refit of {len(items)} primitives")
+    counts = np.maximum(1, np.round(wanted)).astype(np.int64)
+    first = np.cumsum(counts) - counts
+    local = np.arange(int(counts.sum()), dtype=np.float64) - np.repeat(first, counts)
+    offsets = np.cumsum(durations) - durations
+    grid = np.repeat(offsets, counts) + local * np.repeat(durations / counts, counts)
+    return np.append(grid, total)
 
 
 class _OwnLayout:
@@ -282,10 +306,16 @@ def join_simple(
     -------
     Trajectory
         Concatenated in time, ``junction_times`` at the hand-overs.
+
+    Raises
+    ------
+    ResourceLimitError
+        The concatenated trajectory would exceed ``limits.max_samples``.
     """
     items = _check_sequence(primitives)
     step = min(p.dt for p in items) if dt is None else positive_float(dt, "dt")
     extra = positive_float(extra_time, "extra_time", allow_zero=True)
+    limits.check_samples((sum(p.duration for p in items) + extra) / step, "join_simple")
     result: Trajectory | None = None
     junctions: list[float] = []
     for index, p in enumerate(items):

@@ -19,11 +19,11 @@ from typing import Any, Literal
 
 import numpy as np
 
-from . import dynamics, kernels
+from . import dynamics, kernels, limits
 from ._validation import FloatArray, positive_float
 from .demonstration import Demonstration
 from .dynamics import discretise, response_peak_time
-from .engine import run_recurrence
+from .engine import padded_steps, run_recurrence
 from .errors import DivergenceWarning, InvalidParameterError
 from .primitive import Config, ModifiedDMP, OriginalDMP, Primitive
 
@@ -114,6 +114,9 @@ def fit(
     ------
     InvalidParameterError
         Unknown method, or invalid learning parameters.
+    ResourceLimitError
+        More kernels than ``limits.max_kernels``, or a response matrix above
+        ``limits.max_fit_cells`` (:func:`dmpjoin.limits.check_fit`).
     TypeError
         ``demo`` is not a Demonstration.
     """
@@ -136,6 +139,7 @@ def fit(
     config = ModifiedDMP() if config is None else config
     if not isinstance(config, ModifiedDMP | OriginalDMP):
         raise TypeError(f"config must be ModifiedDMP or OriginalDMP, got {config!r}")
+    limits.check_fit(demo.n_samples, demo.n_dims, config.n_kernels)
     if method not in METHODS:
         raise InvalidParameterError(f"unknown method {method!r}; use one of {METHODS}")
     if start_velocity not in ("data", "zero"):
@@ -169,7 +173,7 @@ def fit(
     residual = system.positions(weights) - demo.y
     info.update(
         method=method,
-        rmse=float(np.sqrt(np.mean(np.sum(residual**2, axis=1)))),
+        rmse=float(np.sqrt(np.vdot(residual, residual) / residual.shape[0])),
         start_velocity=start_velocity,
     )
     if not np.all(np.isfinite(weights)):
@@ -234,13 +238,17 @@ class LinearResponse:
         n_dims = template.n_dims
         # one pass of the recurrence for the free response (first n_dims rows) and every
         # kernel's response, a row each
-        r = template.goal_function(t)
-        free_input = dynamics.system_input(r, np.zeros_like(r), cfg.alpha_z, beta_z)
-        u = np.concatenate([free_input.T, template.basis(t).T])
         k = template.n_kernels
+        # the recurrence's input, written in place: the goal's share, then the basis; the
+        # positions come back in the same array (the inputs are read first)
+        buffer = np.empty((n_dims + k, padded_steps(t.shape[0])))
+        u = buffer[:, : t.shape[0]]
+        r = template.goal_function(t)
+        u[:n_dims] = dynamics.system_input(r, np.zeros(1), cfg.alpha_z, beta_z).T
+        template.basis_rows(t, out=u[n_dims:])
         y0 = np.concatenate([template.start, np.zeros(k)])
         z0 = np.concatenate([cfg.tau * template.start_velocity, np.zeros(k)])
-        y, z = run_recurrence(disc, y0, z0, u, velocity=velocity)
+        y, z = run_recurrence(disc, y0, z0, u, velocity=velocity, out=buffer)
         self.template = template
         self.y_free, self.gain_matrix = y[:n_dims].T, y[n_dims:].T
         self.yd_free: FloatArray | None = None

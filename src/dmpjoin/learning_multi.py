@@ -20,6 +20,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from . import limits
 from ._validation import FloatArray, positive_float
 from .demonstration import Demonstration
 from .dynamics import response_peak_time
@@ -259,6 +260,7 @@ def fit_several(
     config = ModifiedDMP() if config is None else config
     if not isinstance(config, ModifiedDMP | OriginalDMP):
         raise TypeError(f"config must be ModifiedDMP or OriginalDMP, got {config!r}")
+    limits.check_fit(sum(d.n_samples for d in items), items[0].n_dims, config.n_kernels)
     if method != "lstsq":
         raise InvalidParameterError(
             f"several demonstrations are learned jointly by least squares: method must be "

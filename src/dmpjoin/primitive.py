@@ -17,7 +17,7 @@ from typing import Any, ClassVar, Literal, TypeVar
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import dynamics, engine, kernels, systems
+from . import dynamics, engine, kernels, limits, systems
 from ._validation import FloatArray, as_float_array, as_vector, fields_equal, frozen, positive_float
 from .dynamics import INTEGRATORS
 from .errors import InvalidParameterError, ShapeMismatchError
@@ -449,12 +449,22 @@ class Primitive:
 
         The forcing term is ``alpha_w * basis @ weights`` (Eqs. 5, 9).
         """
+        return self.basis_rows(t, tau).T
+
+    def basis_rows(
+        self, t: ArrayLike, tau: float | None = None, out: FloatArray | None = None
+    ) -> FloatArray:
+        """:meth:`basis` transposed, a row per kernel: shape (n_kernels, n_steps).
+
+        ``out``, an array of that shape (any strides), receives it instead of a new array.
+        """
         times = np.asarray(t, dtype=float).reshape(-1)
         tau = self.config.tau if tau is None else tau
         x, centres, sigmas = self._kernel_axis(times, tau)
-        rows = kernels.kernel_rows(x, centres, sigmas)  # (n_kernels, n_steps)
-        rows *= self.gate(times, tau)
-        return rows[::-1].T if isinstance(self.config, OriginalDMP) else rows.T
+        reverse = isinstance(self.config, OriginalDMP)  # centres in increasing phase
+        into = None if out is None else (out[::-1] if reverse else out)
+        rows = kernels.kernel_rows(x, centres, sigmas, into, scale=self.gate(times, tau))
+        return rows[::-1] if reverse else rows
 
     def forcing(
         self, t: ArrayLike, tau: float | None = None, alpha_w: float | None = None
@@ -568,6 +578,8 @@ class Primitive:
         ------
         UnstableStepError
             Euler with a step that is too large; the message gives the safe bound.
+        ResourceLimitError
+            More samples than ``limits.max_samples`` (:func:`dmpjoin.limits.check_rollout`).
         InvalidParameterError, ShapeMismatchError
             Invalid arguments.
         """
@@ -575,6 +587,7 @@ class Primitive:
         step = self.dt if dt is None else positive_float(dt, "dt")
         extra = positive_float(extra_time, "extra_time", allow_zero=True)
         total = tau_run * self.base_duration + extra
+        limits.check_rollout(total, step, tau_run * self.base_duration, alpha_w=alpha_w)
         # the whole number of steps that keeps every step <= dt (1e-9: rounding slack)
         n_steps = max(2, math.ceil(total / step - 1e-9) + 1)
         t = np.linspace(0.0, total, n_steps)
