@@ -205,7 +205,7 @@ def test_delete_renumbers_and_points(server) -> None:
 
 def test_corrupt_or_newer_metadata_is_never_overwritten(tmp_path: Path) -> None:
     for content, message in (
-        ("{broken", "not valid JSON"),
+        ("{broken", "malformed or truncated JSON"),
         (json.dumps({"x_height": 100, "version": 9}), "newer"),
     ):
         root = tmp_path / message.replace(" ", "_")
