@@ -195,9 +195,12 @@ def test_travel_is_a_minimum_jerk_move() -> None:
 
 
 def test_letters_share_connectors(letters: LetterSet) -> None:
-    write("oa oa", letters)
-    before = len(letters._connectors)
+    # "aoa" holds every pair of "oa oa": the second text learns no connector (on its own
+    # as well as after other tests, which share the session's letter set)
     write("aoa", letters)
+    before = len(letters._connectors)
+    assert before > 0
+    write("oa oa", letters)
     assert len(letters._connectors) == before
 
 
