@@ -33,13 +33,14 @@ import numpy as np
 
 from . import limits
 from ._validation import FloatArray
-from .errors import DmpjoinError, FileFormatError
+from .errors import DmpjoinError, FileFormatError, UnsupportedVersionError
 
 __all__ = [
     "LIBRARY_ERRORS",
     "MAX_MAGNITUDE",
     "TIME_RANGE",
     "brief",
+    "format_version",
     "numbers",
     "parse_json",
     "read_bytes",
@@ -83,6 +84,50 @@ def brief(value: Any, limit: int = 60) -> str:
     """``repr(value)`` cut to ``limit`` characters (values echoed in error messages)."""
     text = repr(value) if not isinstance(value, np.ndarray) else f"array{value.shape}"
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def format_version(data: Any, source: str, *, format: str, current: int, what: str) -> int:
+    """The ``version`` of a dmpjoin JSON document whose ``format`` must be ``format``.
+
+    Parameters
+    ----------
+    data : Any
+        The parsed JSON document.
+    source : str
+        Where it came from, for the messages.
+    format : str
+        The expected ``"format"`` field, e.g. ``"dmpjoin-primitive"``.
+    current : int
+        The newest version this dmpjoin reads.
+    what : str
+        The document's name in messages ("primitive", "letter set", ...).
+
+    Returns
+    -------
+    int
+        The document's version, 1..``current``.
+
+    Raises
+    ------
+    FileFormatError
+        Not a JSON object, another ``format``, or a version that is not a positive integer.
+    UnsupportedVersionError
+        A version newer than ``current``.
+    """
+    if not isinstance(data, dict):
+        raise FileFormatError(f"{source}: expected a JSON object, got {type(data).__name__}")
+    if data.get("format") != format:
+        found = brief(data.get("format"))
+        raise FileFormatError(f"{source}: not a dmpjoin {what} (format {found})")
+    version = data.get("version")
+    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
+        raise FileFormatError(f"{source}: invalid format version {brief(version)}")
+    if version > current:
+        raise UnsupportedVersionError(
+            f"{source}: {what} format version {version} is newer than this dmpjoin reads "
+            f"({current}); upgrade dmpjoin"
+        )
+    return version
 
 
 @contextlib.contextmanager

@@ -666,20 +666,11 @@ def distribution_from_dict(data: Any, source: str = "<data>") -> PrimitiveDistri
     UnsupportedVersionError
         A newer format version.
     """
-    from ._strict import MAX_MAGNITUDE, TIME_RANGE, brief, numbers, real
-    from .errors import DmpjoinError, FileFormatError, UnsupportedVersionError
+    from ._strict import MAX_MAGNITUDE, TIME_RANGE, format_version, numbers, real
+    from .errors import DmpjoinError, FileFormatError
     from .io import primitive_from_dict
 
-    if not isinstance(data, dict) or data.get("format") != FORMAT:
-        raise FileFormatError(f"{source}: not a dmpjoin distribution")
-    version = data.get("version")
-    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
-        raise FileFormatError(f"{source}: invalid format version {brief(version)}")
-    if version > VERSION:
-        raise UnsupportedVersionError(
-            f"{source}: distribution format version {version} is newer than this dmpjoin "
-            f"reads ({VERSION}); upgrade dmpjoin"
-        )
+    format_version(data, source, format=FORMAT, current=VERSION, what="distribution")
     fields = ("template", "mean", "covariance", "residual_variance", "n_demos")
     missing = [name for name in fields if name not in data]
     if missing:

@@ -37,9 +37,9 @@ import numpy as np
 
 from . import limits
 from ._atomic import atomic_write_text
-from ._strict import TIME_RANGE, brief, numbers, parse_json, read_bytes, real
+from ._strict import TIME_RANGE, brief, format_version, numbers, parse_json, read_bytes, real
 from .dynamics import INTEGRATORS
-from .errors import DmpjoinError, FileFormatError, UnsupportedVersionError
+from .errors import DmpjoinError, FileFormatError
 from .primitive import ModifiedDMP, OriginalDMP, Primitive
 
 if TYPE_CHECKING:
@@ -172,20 +172,7 @@ def primitive_from_dict(data: Any, source: str = "<data>") -> Primitive:
     UnsupportedVersionError
         Written by a newer version of the format.
     """
-    if not isinstance(data, dict):
-        raise FileFormatError(f"{source}: expected a JSON object, got {type(data).__name__}")
-    if data.get("format") != FORMAT:
-        raise FileFormatError(
-            f"{source}: not a dmpjoin primitive (format {brief(data.get('format'))})"
-        )
-    version = data.get("version")
-    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
-        raise FileFormatError(f"{source}: invalid format version {brief(version)}")
-    if version > VERSION:
-        raise UnsupportedVersionError(
-            f"{source}: format version {version} is newer than this dmpjoin reads ({VERSION}); "
-            "upgrade dmpjoin"
-        )
+    format_version(data, source, format=FORMAT, current=VERSION, what="primitive")
     missing = [k for k in ("kind", "config", "dt", *_ARRAYS) if k not in data]
     if missing:
         raise FileFormatError(f"{source}: missing field(s) {', '.join(missing)}")

@@ -56,12 +56,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._atomic import atomic_write_bytes, atomic_write_text
-from .._strict import brief, numbers, parse_json, read_bytes, real
+from .._strict import brief, format_version, numbers, parse_json, read_bytes, real
 from .._threads import single_threaded_blas
 from .._validation import FloatArray, frozen
 from ..demonstration import Demonstration
 from ..distribution import PrimitiveDistribution, distribution_from_dict, distribution_to_dict
-from ..errors import DmpjoinError, FileFormatError, InvalidParameterError, UnsupportedVersionError
+from ..errors import DmpjoinError, FileFormatError, InvalidParameterError
 from ..io import primitive_from_dict, primitive_to_dict
 from ..learning import fit
 from ..primitive import ModifiedDMP, OriginalDMP, Primitive
@@ -620,18 +620,7 @@ def letters_from_dict(data: Any, source: str = "<data>") -> LetterSet:
     UnsupportedVersionError
         A newer format version.
     """
-    if not isinstance(data, dict):
-        raise FileFormatError(f"{source}: expected a JSON object")
-    if data.get("format") != FORMAT:
-        raise FileFormatError(f"{source}: not a dmpjoin letter set (format {data.get('format')!r})")
-    version = data.get("version")
-    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
-        raise FileFormatError(f"{source}: invalid format version {version!r}")
-    if version > VERSION:
-        raise UnsupportedVersionError(
-            f"{source}: letter-set format version {version} is newer than this dmpjoin reads "
-            f"({VERSION}); upgrade dmpjoin"
-        )
+    format_version(data, source, format=FORMAT, current=VERSION, what="letter set")
     try:
         values = {
             name: real(_require(data, name, source, (int, float)), f"{source}: {name}", **spec)
