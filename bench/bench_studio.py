@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
 import sys
 import tempfile
@@ -29,7 +28,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 from dmpjoin.studio.project import Project  # noqa: E402
 from recorded import make_folder  # noqa: E402
-from studio_client import request, running  # noqa: E402
+from studio_client import CHROMIUM, CHROMIUM_ARGS, request, running  # noqa: E402
 
 ALPHABET = "abcdefghijklmnopqrstuvwxyz"
 TEXT_200 = ("the quick brown fox jumps over the lazy dog " * 5)[:200]
@@ -83,19 +82,8 @@ def _timed_request(server, body: dict) -> tuple[int, object, float]:
 def bench_page(root: Path) -> dict[str, float]:
     from playwright.sync_api import sync_playwright
 
-    chromium = os.environ.get("DMPJOIN_CHROMIUM", "/usr/bin/chromium")
     with running(root) as server, sync_playwright() as p:
-        browser = p.chromium.launch(
-            executable_path=chromium,
-            args=[
-                "--no-sandbox",
-                "--disable-gpu",
-                "--disable-background-networking",
-                "--disable-component-update",
-                "--disable-sync",
-                "--no-first-run",
-            ],
-        )
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         loads = []
         for _ in range(3):
             page = browser.new_page()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import urllib.error
 import urllib.request
 from collections.abc import Iterator
@@ -18,6 +19,17 @@ from recorded import BASELINE, record
 PX = 25.0
 #: y of the baseline guide on the page (px, down).
 BASELINE_PX = 330.0
+#: Debian's Chromium, which Playwright drives (it cannot download its own browser here).
+CHROMIUM = os.environ.get("DMPJOIN_CHROMIUM", "/usr/bin/chromium")
+#: Its flags: headless in a container, no background traffic.
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
 
 
 @contextmanager

@@ -27,17 +27,8 @@ from dmpjoin.handwriting import load_letters, recording
 from dmpjoin.handwriting.font import font_glyphs
 from dmpjoin.handwriting.quality import polyline_distance
 from recorded import record
-from studio_client import BASELINE_PX, PX, running
+from studio_client import BASELINE_PX, CHROMIUM, CHROMIUM_ARGS, PX, running
 
-CHROMIUM = os.environ.get("DMPJOIN_CHROMIUM", "/usr/bin/chromium")
-ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
 #: Glyphs and samples replayed through the page.
 GLYPHS = "niu"
 SAMPLES = 2
@@ -62,7 +53,7 @@ def _playwright():
 def browser():
     sync_playwright = _playwright()
     with sync_playwright() as p:
-        chromium = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        chromium = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         yield chromium
         chromium.close()
 
