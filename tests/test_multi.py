@@ -392,3 +392,65 @@ def test_joint_fit_equals_the_stacked_least_squares_with_velocities(truth: Primi
         rhs += [c * (d.y - response.y_free[i]), c * s * (d.velocity - response.yd_free[i])]
     expected, *_ = np.linalg.lstsq(np.concatenate(rows), np.concatenate(rhs), rcond=None)
     np.testing.assert_allclose(p.weights, expected, rtol=1e-7, atol=1e-7 * np.abs(expected).max())
+
+
+def _recorded_samples(char: str, trim: bool) -> list[Demonstration]:
+    """Three samples of ``char`` written from rest (tests/recorded.py), rest kept or trimmed."""
+    from dmpjoin.handwriting import recording
+    from recorded import record
+
+    demos = []
+    for seed in range(3):
+        table = record(char, seed=seed, variation=0.05, rest=0.1 + 0.2 * seed)
+        demo = Demonstration(table[:, 0], table[:, 1:])
+        demos.append(recording.trim_rest(demo) if trim else demo)
+    return demos
+
+
+def _played_error(p: Primitive, demo: Demonstration) -> float:
+    """RMSE of ``p`` played with the demonstration's start, goal, duration, start velocity."""
+    played = p.rollout(
+        dt=demo.dt,
+        start=demo.y[0],
+        goal=demo.y[-1],
+        duration=demo.duration,
+        start_velocity=demo.start_velocity,
+    ).y
+    n = min(len(played), demo.n_samples)
+    return float(np.sqrt(np.mean(np.sum((played[:n] - demo.y[:n]) ** 2, axis=1))))
+
+
+@pytest.mark.parametrize("trim", [False, True])
+@pytest.mark.parametrize("char", ["n", "a", "o"])
+def test_joint_fit_of_samples_from_rest_is_as_good_as_the_mean_of_single_fits(
+    char: str, trim: bool
+) -> None:
+    """Samples that start and end at rest: the joint fit reproduces each as well as the
+    mean of the per-sample fits does (the reported 25 % miss of the x-height)."""
+    from recorded import X_HEIGHT
+
+    demos = _recorded_samples(char, trim)
+    cfg = ModifiedDMP(n_kernels=30, rate_unit="second")
+    joint = fit(demos, cfg)
+    mean = fit_distribution(demos, cfg).mean()
+    for demo, reported in zip(demos, joint.info["rmse_per_demo"], strict=True):
+        assert _played_error(joint, demo) == pytest.approx(reported, rel=1e-6, abs=1e-9)
+        assert reported <= _played_error(mean, demo) + 0.002 * X_HEIGHT
+
+
+@pytest.mark.parametrize("stretch", [1.05, 1.3, 2.0])
+@pytest.mark.parametrize("char", ["n", "a"])
+def test_joint_fit_of_a_resting_sample_at_two_tempos_is_the_single_fit(
+    char: str, stretch: float
+) -> None:
+    """One recorded sample and a copy played ``stretch`` times slower are the same
+    movement at two temporal scalings: the joint fit reproduces both as the single fit
+    reproduces the sample."""
+    demo = _recorded_samples(char, trim=True)[0]
+    slow = Demonstration(
+        demo.t * stretch, demo.y, demo.velocity[0] / stretch, demo.velocity[-1] / stretch
+    )
+    cfg = ModifiedDMP(n_kernels=30, rate_unit="second")
+    single = fit(demo, cfg).info["rmse"]
+    for error in fit([demo, slow], cfg).info["rmse_per_demo"]:
+        assert error <= 1.05 * single
