@@ -81,6 +81,8 @@ def test_tempo_option_gives_letters_per_second(letters: LetterSet, text: str, te
         ({"tempo": 0.0}, "tempo must be finite and > 0"),
         ({"tempo": float("nan")}, "tempo must be finite and > 0"),
         ({"tempo": 2.0, "speed": 100.0}, "speed or the tempo, not both"),
+        ({"tempo": 1e9}, r"tempo 1e\+09 letters/s is too fast .*\(at most 50\)"),
+        ({"speed": 1e6}, r"speed 1e\+06 mm/s is too fast .*\(at most 50\)"),
     ],
 )
 def test_bad_tempo(letters: LetterSet, kwargs: dict, match: str) -> None:

@@ -53,6 +53,10 @@ __all__ = ["DEFAULT_LINE_SPACING", "METHODS", "default_speed", "resolve_letters"
 METHODS = ("overlap", "simple")
 #: Baseline-to-baseline distance in x-heights (the font spans 3.7 x-heights).
 DEFAULT_LINE_SPACING = 4.0
+#: Fastest playback of a letter set: time may run at most this many times faster than the
+#: letters were learned (tau >= 1 / MAX_SPEED_UP). Beyond it a letter's stroke lasts a few
+#: samples and the written text is meaningless (``tempo=1e9`` gave 0.0 s).
+MAX_SPEED_UP = 50.0
 
 
 def resolve_letters(
@@ -358,7 +362,8 @@ def write(
     InvalidParameterError
         Empty text, an unknown method or kind, ``kind="original"`` with overlap
         joining, a non-positive size, speed, tempo, width or rate, both ``speed``
-        and ``tempo``, or a negative variation.
+        and ``tempo``, a negative variation, or a speed or tempo that would play the letters
+        more than :data:`MAX_SPEED_UP` times faster than they were learned.
     ResourceLimitError
         More than ``limits.max_characters`` characters, or a pen-down time (at the
         chosen size, speed and rate) of more than ``limits.max_samples`` samples. Long
@@ -405,6 +410,12 @@ def write(
     plan = _plan(lines, chosen, kind, variation, rng)
     if tempo is not None:
         tau = _tempo_tau(plan, chosen, count_letters(text), positive_float(tempo, "tempo"))
+    if tau < 1.0 / MAX_SPEED_UP:
+        asked = f"tempo {tempo:g} letters/s" if tempo is not None else f"speed {speed_mm:g} mm/s"
+        raise InvalidParameterError(
+            f"{asked} is too fast for letter set {chosen.name!r}: it would play the letters "
+            f"{1.0 / tau:.3g} times faster than they were learned (at most {MAX_SPEED_UP:g})"
+        )
     limits.check_samples(_pen_down_seconds(text, chosen, kind) * tau * rate, "writing the text")
 
     strokes: list[PenStroke] = []
