@@ -187,7 +187,9 @@ class Tiles(NamedTuple):
 
     def per_sample(self, tiled: FloatArray) -> FloatArray:
         """Values of shape (n_tiles, k, rows) back on the samples: shape (n_samples, k)."""
-        return np.asarray(tiled.transpose(0, 2, 1).reshape(-1, tiled.shape[1])[: self.n_samples])
+        # copied a row per column of ``tiled`` (long inner loops), returned transposed
+        rows = tiled.transpose(1, 0, 2).reshape(tiled.shape[1], -1)
+        return np.asarray(rows[:, : self.n_samples].T)
 
     def tiled(self, per_sample: FloatArray) -> FloatArray:
         """Values of shape (n_samples,) as (n_tiles, rows), zero padded."""
@@ -461,7 +463,7 @@ def kernel_sums(
     """
     order = _sorting(x)
     xs = x if order is None else x[order]
-    out = np.empty((x.shape[0], weights.shape[1]))
+    out = np.empty((weights.shape[1], x.shape[0])).T  # as Tiles.dot's: a row per dimension
     for rows, near, options in chunks(xs, centres, sigmas):
         tiles = normalised_kernels(xs[rows], centres[near], sigmas[near], **options)
         out[rows] = tiles.dot(weights[near])

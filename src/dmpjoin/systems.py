@@ -43,23 +43,23 @@ def piecewise_linear_goal(
     -------
     array of shape (n_steps, n_dims)
     """
-    s = np.asarray(t, dtype=np.float64) / tau
+    # built a row per dimension (long inner loops; a (n, 2) broadcast is ~3x slower) and
+    # returned as its transpose, shape (n_steps, n_dims)
     if segment_durations.shape[0] == 1:  # one segment: no search for the segment
-        fraction = s * (1.0 / segment_durations[0])
-        np.maximum(fraction, 0.0, out=fraction)
-        np.minimum(fraction, 1.0, out=fraction)
-        r = fraction[:, None] * (segment_goals - segment_starts)
-        r += segment_starts
-        return np.asarray(r)
+        fraction = np.multiply(t, 1.0 / (tau * float(segment_durations[0])), dtype=np.float64)
+        np.clip(fraction, 0.0, 1.0, out=fraction)
+        r = np.multiply.outer(segment_goals[0] - segment_starts[0], fraction)
+        r += segment_starts[0][:, None]
+        return np.asarray(r.T)
+    s = np.asarray(t, dtype=np.float64) / tau
     ends = np.cumsum(segment_durations)
     j = np.searchsorted(ends[:-1], s, side="left")  # the segment of each sample
     fraction = s - np.take(ends - segment_durations, j)
     fraction /= np.take(segment_durations, j)
-    np.maximum(fraction, 0.0, out=fraction)
-    np.minimum(fraction, 1.0, out=fraction)
-    r = np.take(segment_starts, j, axis=0)
-    r += fraction[:, None] * np.take(segment_goals - segment_starts, j, axis=0)
-    return np.asarray(r)
+    np.clip(fraction, 0.0, 1.0, out=fraction)
+    r = np.take(segment_starts.T, j, axis=1)
+    r += fraction * np.take((segment_goals - segment_starts).T, j, axis=1)
+    return np.asarray(r.T)
 
 
 def sigmoid_gate(
