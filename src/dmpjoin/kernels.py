@@ -308,9 +308,9 @@ def normalised_kernels(
     rows = max(1, n_samples // max(1, int(span)))
     n_tiles = -(-n_samples // rows)
     first = ends_by.searchsorted(x[::rows], side="left")
-    last = begins_by.searchsorted(x[rows - 1 :: rows], side="right")
-    if last.shape[0] < n_tiles:
-        last = np.append(last, np.searchsorted(begins_by, x[-1], side="right"))
+    tile_ends = np.arange(rows - 1, n_tiles * rows, rows)  # each tile's last sample
+    tile_ends[-1] = n_samples - 1
+    last = begins_by.searchsorted(x[tile_ends], side="right")
     width = max(1, int((last - first).max()))
     columns = first[:, None] + np.arange(width)
     factors = _even_grid_kernels(x, centres, sigmas, first, columns, rows)

@@ -399,7 +399,7 @@ class Primitive:
     @property
     def junction_times(self) -> FloatArray:
         """Times of the junctions between joined segments (s, at the configured tau)."""
-        return np.asarray(self.config.tau * np.cumsum(self.segment_durations)[:-1])
+        return self._junction_times(self.config.tau)
 
     # ------------------------------------------------------------------ signals
     def goal_function(self, t: ArrayLike, tau: float | None = None) -> FloatArray:
@@ -590,7 +590,9 @@ class Primitive:
         limits.check_rollout(total, step, tau_run * self.base_duration, alpha_w=alpha_w)
         # the whole number of steps that keeps every step <= dt (1e-9: rounding slack)
         n_steps = max(2, math.ceil(total / step - 1e-9) + 1)
-        t = np.linspace(0.0, total, n_steps)
+        t = np.arange(n_steps, dtype=np.float64)  # linspace(0, total, n_steps), bit for bit
+        t *= total / (n_steps - 1)
+        t[-1] = total
         z0 = self.initial_velocity(start_velocity, tau_run)
         return self.moved(start, goal).simulate(t, tau_run, z0, integrator, alpha_w)
 
@@ -645,6 +647,8 @@ class Primitive:
         return Trajectory._trusted(t, y, yd, ydd, self._junction_times(tau))
 
     def _junction_times(self, tau: float) -> FloatArray:
+        if self.segment_durations.shape[0] == 1:
+            return np.empty(0)
         return np.asarray(tau * np.cumsum(self.segment_durations)[:-1])
 
     def __repr__(self) -> str:
