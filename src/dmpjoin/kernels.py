@@ -185,12 +185,6 @@ class Tiles(NamedTuple):
         """Kernel index of every column of every tile, shape (n_tiles, width)."""
         return np.asarray(self.first[:, None] + np.arange(self.factor.shape[1]))
 
-    def per_sample(self, tiled: FloatArray) -> FloatArray:
-        """Values of shape (n_tiles, k, rows) back on the samples: shape (n_samples, k)."""
-        # copied a row per column of ``tiled`` (long inner loops), returned transposed
-        rows = tiled.transpose(1, 0, 2).reshape(tiled.shape[1], -1)
-        return np.asarray(rows[:, : self.n_samples].T)
-
     def tiled(self, per_sample: FloatArray) -> FloatArray:
         """Values of shape (n_samples,) as (n_tiles, rows), zero padded."""
         n_tiles, _, rows = self.shape
@@ -209,20 +203,22 @@ class Tiles(NamedTuple):
         """``sum_i psi_i w_i / sum_j psi_j`` per sample, shape (n_samples, n_dims)."""
         n_kernels, n_dims = weights.shape
         width = self.factor.shape[1]
-        # the weights and a column of ones (for the sums), zero rows past the last kernel
-        padded = np.zeros((n_kernels + width, n_dims + 1))
-        padded[:n_kernels, :n_dims] = weights
-        padded[:n_kernels, n_dims] = 1.0
-        # each tile's rows, (n_tiles, width, n_dims + 1)
-        windows = np.take(padded, self.first[:, None] + np.arange(width), axis=0)
+        # a row per dimension of the weights and a row of ones (for the sums), zero past
+        # the last kernel
+        padded = np.zeros((n_dims + 1, n_kernels + width))
+        padded[:n_dims, :n_kernels] = weights.T
+        padded[n_dims, :n_kernels] = 1.0
+        # each tile's columns, (n_dims + 1, n_tiles, width)
+        windows = np.take(padded, self.first[:, None] + np.arange(width), axis=1)
         if self.row_factor is None:
-            products = np.matmul(windows.transpose(0, 2, 1), self.factor)
-        else:  # sum_i w_i factor[j, i] row_factor[i, r]: psi is never formed
-            windows *= self.factor[:, :, None]
-            products = np.matmul(windows.transpose(0, 2, 1), self.row_factor)
-        sums = products[:, -1:, :]
-        products /= sums  # the last row becomes 1
-        return self.per_sample(products[:, :-1, :])
+            tiled = np.matmul(windows.transpose(1, 0, 2), self.factor)  # (n_tiles, ., rows)
+            products = tiled.transpose(1, 0, 2).reshape(n_dims + 1, -1)
+        else:  # sum_i w_i factor[j, i] row_factor[i, r]: psi is never formed, one product
+            windows *= self.factor
+            products = (windows.reshape(-1, width) @ self.row_factor).reshape(n_dims + 1, -1)
+        values = products[:n_dims, : self.n_samples]
+        values /= products[n_dims, : self.n_samples]
+        return np.asarray(values.T)
 
     def normalised(self) -> FloatArray:
         """``psi_i / sum_j psi_j``, shape (n_tiles, width, rows)."""
