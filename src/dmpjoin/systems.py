@@ -46,7 +46,8 @@ def piecewise_linear_goal(
     # built a row per dimension (long inner loops; a (n, 2) broadcast is ~3x slower) and
     # returned as its transpose, shape (n_steps, n_dims)
     if segment_durations.shape[0] == 1:  # one segment: no search for the segment
-        fraction = np.multiply(t, 1.0 / (tau * float(segment_durations[0])), dtype=np.float64)
+        fraction = np.divide(t, tau, dtype=np.float64)
+        fraction *= 1.0 / segment_durations[0]
         np.clip(fraction, 0.0, 1.0, out=fraction)
         r = np.multiply.outer(segment_goals[0] - segment_starts[0], fraction)
         r += segment_starts[0][:, None]
