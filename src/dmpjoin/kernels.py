@@ -185,10 +185,6 @@ class Tiles(NamedTuple):
         """Kernel index of every column of every tile, shape (n_tiles, width)."""
         return np.asarray(self.first[:, None] + np.arange(self.factor.shape[1]))
 
-    def per_sample(self, tiled: FloatArray) -> FloatArray:
-        """Values of shape (n_tiles, k, rows) back on the samples: shape (n_samples, k)."""
-        return np.asarray(tiled.transpose(0, 2, 1).reshape(-1, tiled.shape[1])[: self.n_samples])
-
     def tiled(self, per_sample: FloatArray) -> FloatArray:
         """Values of shape (n_samples,) as (n_tiles, rows), zero padded."""
         n_tiles, _, rows = self.shape
@@ -207,20 +203,22 @@ class Tiles(NamedTuple):
         """``sum_i psi_i w_i / sum_j psi_j`` per sample, shape (n_samples, n_dims)."""
         n_kernels, n_dims = weights.shape
         width = self.factor.shape[1]
-        # the weights and a column of ones (for the sums), zero rows past the last kernel
-        padded = np.zeros((n_kernels + width, n_dims + 1))
-        padded[:n_kernels, :n_dims] = weights
-        padded[:n_kernels, n_dims] = 1.0
-        # each tile's rows, (n_tiles, width, n_dims + 1)
-        windows = np.take(padded, self.first[:, None] + np.arange(width), axis=0)
+        # a row per dimension of the weights and a row of ones (for the sums), zero past
+        # the last kernel
+        padded = np.zeros((n_dims + 1, n_kernels + width))
+        padded[:n_dims, :n_kernels] = weights.T
+        padded[n_dims, :n_kernels] = 1.0
+        # each tile's columns, (n_dims + 1, n_tiles, width)
+        windows = np.take(padded, self.first[:, None] + np.arange(width), axis=1)
         if self.row_factor is None:
-            products = np.matmul(windows.transpose(0, 2, 1), self.factor)
-        else:  # sum_i w_i factor[j, i] row_factor[i, r]: psi is never formed
-            windows *= self.factor[:, :, None]
-            products = np.matmul(windows.transpose(0, 2, 1), self.row_factor)
-        sums = products[:, -1:, :]
-        products /= sums  # the last row becomes 1
-        return self.per_sample(products[:, :-1, :])
+            tiled = np.matmul(windows.transpose(1, 0, 2), self.factor)  # (n_tiles, ., rows)
+            products = tiled.transpose(1, 0, 2).reshape(n_dims + 1, -1)
+        else:  # sum_i w_i factor[j, i] row_factor[i, r]: psi is never formed, one product
+            windows *= self.factor
+            products = (windows.reshape(-1, width) @ self.row_factor).reshape(n_dims + 1, -1)
+        values = products[:n_dims, : self.n_samples]
+        values /= products[n_dims, : self.n_samples]
+        return np.asarray(values.T)
 
     def normalised(self) -> FloatArray:
         """``psi_i / sum_j psi_j``, shape (n_tiles, width, rows)."""
@@ -306,9 +304,9 @@ def normalised_kernels(
     rows = max(1, n_samples // max(1, int(span)))
     n_tiles = -(-n_samples // rows)
     first = ends_by.searchsorted(x[::rows], side="left")
-    last = begins_by.searchsorted(x[rows - 1 :: rows], side="right")
-    if last.shape[0] < n_tiles:
-        last = np.append(last, np.searchsorted(begins_by, x[-1], side="right"))
+    tile_ends = np.arange(rows - 1, n_tiles * rows, rows)  # each tile's last sample
+    tile_ends[-1] = n_samples - 1
+    last = begins_by.searchsorted(x[tile_ends], side="right")
     width = max(1, int((last - first).max()))
     columns = first[:, None] + np.arange(width)
     factors = _even_grid_kernels(x, centres, sigmas, first, columns, rows)
@@ -461,7 +459,7 @@ def kernel_sums(
     """
     order = _sorting(x)
     xs = x if order is None else x[order]
-    out = np.empty((x.shape[0], weights.shape[1]))
+    out = np.empty((weights.shape[1], x.shape[0])).T  # as Tiles.dot's: a row per dimension
     for rows, near, options in chunks(xs, centres, sigmas):
         tiles = normalised_kernels(xs[rows], centres[near], sigmas[near], **options)
         out[rows] = tiles.dot(weights[near])
