@@ -256,10 +256,10 @@ def _spline_piece(
         return (1, np.asarray(direction, dtype=float) * magnitude)
 
     spline = CubicSpline(knots, points, bc_type=(boundary(start_dir, 0), boundary(end_dir, -1)))
-    u = np.concatenate(
-        [np.linspace(knots[i], knots[i + 1], n_per, endpoint=False) for i in range(len(chords))]
-        + [knots[-1:]]
-    )
+    # n_per samples per interval (its left end included), then the last knot: one
+    # vectorised grid instead of a linspace per interval
+    steps = np.arange(n_per) / n_per
+    u = np.concatenate([(knots[:-1, None] + np.diff(knots)[:, None] * steps).ravel(), knots[-1:]])
     return spline(u), spline(u, 1), spline(u, 2)
 
 
