@@ -168,6 +168,19 @@ def test_malformed_samples(server, path, body, status, message) -> None:
     assert not list(server.project.root.glob("*.csv"))
 
 
+@pytest.mark.parametrize(
+    ("raw", "message"),
+    [
+        (b"[" * 100_000 + b"]" * 100_000, "request body: JSON nested 100000 deep"),
+        (b'{"strokes": ' + b"1" * 5000 + b"}", "request body: a number of 5,000 characters"),
+    ],
+)
+def test_unbounded_json_is_refused(server, raw: bytes, message: str) -> None:
+    got, out = request(server, "PUT", "/api/glyphs/n/samples/0", raw=raw)
+    assert got == 400 and message in out["error"], out
+    assert not list(server.project.root.glob("*.csv"))
+
+
 def test_nan_and_oversized(server) -> None:
     text = json.dumps(_sample()).replace('"t": [', '"t": [NaN, ', 1)
     got, out = request(server, "PUT", "/api/glyphs/n/samples/0", raw=text.encode())
@@ -241,6 +254,11 @@ def test_export_and_import(server, tmp_path: Path) -> None:
         assert got == 422 and "unexpected file '../evil.csv'" in out["error"]
         got, out = request(other, "POST", "/api/import", raw=b"not a zip")
         assert got == 422 and "not a project archive" in out["error"]
+        deep = io.BytesIO()
+        with zipfile.ZipFile(deep, "w") as z:
+            z.writestr("letters.json", "[" * 100_000 + "]" * 100_000)
+        got, out = request(other, "POST", "/api/import?replace=1", raw=deep.getvalue())
+        assert got == 422 and "JSON nested 100000 deep" in out["error"]
         assert (other.project.root / "i.1.csv").read_bytes() == first
 
 

@@ -187,18 +187,17 @@ def _json_scan(data: bytes) -> tuple[int, int]:
     return depth, int(lengths.max(initial=0))
 
 
-def parse_json(data: bytes, source: str | os.PathLike[str]) -> Any:
-    """Decode untrusted JSON with bounded nesting and number length.
+def check_json_bounds(data: bytes, source: str | os.PathLike[str]) -> None:
+    """Refuse JSON nested or with number literals beyond the limits, before decoding it.
 
-    Non-finite values (``NaN``, ``Infinity``) are refused here; a number that overflows a
-    float (``1e400``) decodes to inf, which every numeric field refuses
-    (:func:`numbers`, :func:`real`).
+    The check :func:`parse_json` makes first; a reader that decodes JSON itself (with its
+    own messages) calls it so that ``json.loads`` never recurses or converts without bound.
 
     Raises
     ------
     FileFormatError
-        Not UTF-8, malformed JSON, nesting deeper than ``limits.max_json_depth``, a number
-        literal longer than ``limits.max_number_chars``, ``NaN`` or ``Infinity``.
+        Nesting deeper than ``limits.max_json_depth`` or a number literal longer than
+        ``limits.max_number_chars``.
     """
     active = limits.current()
     name = os.fspath(source)
@@ -213,6 +212,23 @@ def parse_json(data: bytes, source: str | os.PathLike[str]) -> Any:
             f"{name}: a number of {longest:,} characters, above the limit "
             f"max_number_chars = {active.max_number_chars}"
         )
+
+
+def parse_json(data: bytes, source: str | os.PathLike[str]) -> Any:
+    """Decode untrusted JSON with bounded nesting and number length.
+
+    Non-finite values (``NaN``, ``Infinity``) are refused here; a number that overflows a
+    float (``1e400``) decodes to inf, which every numeric field refuses
+    (:func:`numbers`, :func:`real`).
+
+    Raises
+    ------
+    FileFormatError
+        Not UTF-8, malformed JSON, nesting deeper than ``limits.max_json_depth``, a number
+        literal longer than ``limits.max_number_chars``, ``NaN`` or ``Infinity``.
+    """
+    name = os.fspath(source)
+    check_json_bounds(data, name)
 
     def constant(text: str) -> Any:
         raise FileFormatError(f"{name}: {text} is not a finite number")

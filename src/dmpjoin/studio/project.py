@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from .._atomic import atomic_write_bytes, atomic_write_text
+from .._strict import check_json_bounds
 from ..demonstration import Demonstration, read_demonstration
 from ..errors import DmpjoinError, FileFormatError
 from ..handwriting import recording
@@ -315,7 +316,9 @@ class Project:
     @staticmethod
     def _read_raw(path: Path) -> dict[str, Any] | None:
         try:
-            data = json.loads(path.read_text(encoding="utf-8"))
+            raw = path.read_bytes()
+            check_json_bounds(raw, path.name)
+            data = json.loads(raw.decode("utf-8"))
             return Stroke.parse(data, path.name).as_dict()
         except (OSError, ValueError, DmpjoinError):
             return None
@@ -535,6 +538,10 @@ class Project:
         for name in contents:
             if name != METADATA:
                 check_name(Path(name).name.split(".")[0])
+        try:
+            check_json_bounds(contents[METADATA], f"{METADATA} in the archive")
+        except FileFormatError as exc:
+            raise ProjectError(str(exc)) from None
         try:
             meta = json.loads(contents[METADATA].decode("utf-8"))
         except (UnicodeDecodeError, json.JSONDecodeError) as exc:

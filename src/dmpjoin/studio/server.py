@@ -29,8 +29,9 @@ from urllib.parse import parse_qs
 
 import numpy as np
 
+from .._strict import check_json_bounds
 from .._threads import single_threaded_blas
-from ..errors import DmpjoinError
+from ..errors import DmpjoinError, FileFormatError
 from ..handwriting import write
 from ..handwriting.letters import letters_to_dict
 from ..handwriting.model import Handwriting
@@ -157,6 +158,10 @@ def _strict_json(body: bytes) -> Any:
     def refuse(name: str) -> Any:
         raise ProjectError(f"{name} is not a number JSON allows", 400)
 
+    try:
+        check_json_bounds(body, "request body")
+    except FileFormatError as exc:
+        raise ProjectError(str(exc), 400) from None
     try:
         return json.loads(body.decode("utf-8"), parse_constant=refuse)
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
