@@ -1,0 +1,40 @@
+"""The error hierarchy as docs/errors.md describes it."""
+
+from __future__ import annotations
+
+import inspect
+
+import pytest
+
+import dmpjoin
+from dmpjoin import errors
+
+CLASSES = [
+    obj
+    for _, obj in inspect.getmembers(errors, inspect.isclass)
+    if obj.__module__ == errors.__name__ and issubclass(obj, (errors.DmpjoinError, Warning))
+]
+
+
+@pytest.mark.parametrize("cls", CLASSES, ids=lambda cls: cls.__name__)
+def test_every_error_class_is_exported_at_the_top_level(cls: type) -> None:
+    assert getattr(dmpjoin, cls.__name__) is cls
+    assert cls.__name__ in dmpjoin.__all__
+
+
+@pytest.mark.parametrize("cls", CLASSES, ids=lambda cls: cls.__name__)
+def test_builtin_bases(cls: type) -> None:
+    if issubclass(cls, Warning):
+        assert issubclass(cls, RuntimeWarning)
+    elif cls is errors.DmpjoinError:
+        assert cls.__bases__ == (Exception,)
+    elif cls is errors.MissingDependencyError:
+        assert issubclass(cls, ImportError) and not issubclass(cls, ValueError)
+    else:
+        assert issubclass(cls, ValueError)
+
+
+def test_resource_limit_error_from_the_top_level() -> None:
+    demo = dmpjoin.Demonstration.from_samples([[0.0], [1.0], [2.0], [4.0]], 0.1)
+    with pytest.raises(dmpjoin.ResourceLimitError, match="max_kernels = 2,000"):
+        dmpjoin.fit(demo, dmpjoin.ModifiedDMP(n_kernels=100_000))
