@@ -60,6 +60,18 @@ def test_d_vel_compares_speeds_not_velocities() -> None:
     np.testing.assert_allclose(deviation.d_pos, expected, rtol=1e-12)
 
 
+def test_junction_times_outside_the_movements_are_refused() -> None:
+    # np.interp clamps: a time past the end would compare the two end values silently
+    t = np.linspace(0, 2, 201)
+    target = linear(t, np.zeros(2), np.array([1.0, 2.0]))
+    shorter = linear(t[:101], np.zeros(2), np.array([1.0, 2.0]))  # 0 to 1 s
+    assert junction_deviation(target, shorter, [1.0]).d_pos[0] == pytest.approx(0.0)
+    with pytest.raises(InvalidParameterError, match=r"junction time 1\.5 s is outside .*0 to 1 s"):
+        junction_deviation(target, shorter, [0.5, 1.5])
+    with pytest.raises(InvalidParameterError, match=r"junction time -0\.1 s is outside"):
+        junction_deviation(target, target, [-0.1])
+
+
 def test_junction_deviation_against_a_demonstration() -> None:
     t = 3.0 + np.linspace(0, 1, 101)  # a demonstration's own time need not start at 0
     s = t - 3.0
@@ -131,6 +143,10 @@ def test_settling_time() -> None:
     assert expected == pytest.approx(np.log(10), abs=0.01)
     assert settling_time(trajectory, [0.0], 2.0) == 0.0  # always inside
     assert settling_time(trajectory, [0.0], 1e-6) == np.inf  # never settles in 5 s
+    assert settling_time(trajectory, [0.0], 0.0) == np.inf  # exp(-t) never reaches 0
+    for bad in (-0.1, np.nan, np.inf):
+        with pytest.raises(InvalidParameterError, match="tolerance must be finite and >= 0"):
+            settling_time(trajectory, [0.0], bad)
 
 
 def test_learned_primitive_settles_as_the_dynamics_predict(modified: Primitive) -> None:
@@ -174,6 +190,9 @@ def test_summarize_errors() -> None:
         summarize([])
     with pytest.raises(NonFiniteError, match="values"):
         summarize([1.0, np.nan])
+    for bad in (0.0, 1.0, 95.0):
+        with pytest.raises(InvalidParameterError, match="confidence must be strictly between"):
+            summarize([1.0, 2.0], confidence=bad)
 
 
 def test_summarize_one_value_has_no_finite_interval() -> None:

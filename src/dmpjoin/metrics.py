@@ -8,10 +8,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import FloatArray, as_float_array
+from ._validation import FloatArray, as_float_array, positive_float
 from .demonstration import Demonstration
 from .errors import InvalidParameterError, ShapeMismatchError
 from .trajectory import Trajectory
+
+#: Relative slack on the time range of :func:`junction_deviation` (rounding of sums).
+TIME_SLACK = 1e-9
 
 __all__ = [
     "JunctionDeviation",
@@ -76,6 +79,14 @@ def junction_deviation(target: Target, result: Trajectory, times: ArrayLike) -> 
     -------
     JunctionDeviation
 
+    Raises
+    ------
+    ShapeMismatchError
+        ``target`` and ``result`` of different dimension.
+    InvalidParameterError
+        A time outside both movements (before 0 or after the end of the shorter one):
+        interpolation there would compare clamped end values.
+
     Notes
     -----
     ``d_pos = ||y_t - y_l||`` (Eq. 12, any dimension), ``vel = ||ydot||`` (Eq. 13),
@@ -88,6 +99,15 @@ def junction_deviation(target: Target, result: Trajectory, times: ArrayLike) -> 
             f"target has {y_target.shape[1]} dimension(s), result has {result.n_dims}"
         )
     t_result = result.t - result.t[0]
+    end = min(float(t_target[-1]), float(t_result[-1]))
+    slack = TIME_SLACK * max(end, 1.0)
+    outside = (when < -slack) | (when > end + slack)
+    if outside.any():
+        first = float(when[outside][0])
+        raise InvalidParameterError(
+            f"junction time {first:g} s is outside the movements (target 0 to "
+            f"{float(t_target[-1]):g} s, result 0 to {float(t_result[-1]):g} s)"
+        )
     d_pos = np.linalg.norm(_at(t_target, y_target, when) - _at(t_result, result.y, when), axis=1)
     speed_target = np.linalg.norm(_at(t_target, v_target, when), axis=1)
     speed_result = np.linalg.norm(_at(t_result, result.yd, when), axis=1)
@@ -119,7 +139,14 @@ def end_point_error(result: Trajectory, goal: ArrayLike, at_time: float | None =
 
 
 def settling_time(result: Trajectory, goal: ArrayLike, tolerance: float) -> float:
-    """First time after which ``||y - goal|| <= tolerance`` for all later samples (or inf)."""
+    """First time after which ``||y - goal|| <= tolerance`` for all later samples (or inf).
+
+    Raises
+    ------
+    InvalidParameterError
+        ``tolerance`` negative or not finite.
+    """
+    tolerance = positive_float(tolerance, "tolerance", allow_zero=True)
     g = as_float_array(goal, "goal").reshape(-1)
     outside = np.linalg.norm(result.y - g, axis=1) > tolerance
     if not outside.any():
@@ -142,6 +169,10 @@ def summarize(values: ArrayLike, confidence: float = 0.95) -> dict[str, Any]:
     data = as_float_array(values, "values").reshape(-1)
     if data.size == 0:
         raise InvalidParameterError("summarize needs at least one value")
+    if not 0.0 < float(confidence) < 1.0:
+        raise InvalidParameterError(
+            f"confidence must be strictly between 0 and 1, got {confidence!r}"
+        )
     mean = float(data.mean())
     if data.size < 2:
         low, high = float("nan"), float("nan")  # one value says nothing about the spread
