@@ -17,8 +17,11 @@ import numpy as np
 from dmpjoin import Demonstration
 from dmpjoin.handwriting.font import font_glyphs
 from dmpjoin.handwriting.timing import EndSpec, TimingModel, time_path
+from dmpjoin.handwriting.userset import GLYPH_NAMES
 
 X_HEIGHT = 4.0
+#: File name of each character that GLYPH_NAMES spells out.
+FILE_NAMES = {char: name for name, char in GLYPH_NAMES.items()}
 BASELINE = 2.0
 #: Mean pen speed while moving (units/s): 6 x-heights per second, an adult's tempo.
 PEN_SPEED = 6.0 * X_HEIGHT
@@ -80,7 +83,8 @@ def make_folder(
     for char in chars:
         for index in range(len(font_glyphs(char)[char].paths)):
             for sample in range(samples):
-                name = f"{char}.{index}.csv" if sample == 0 else f"{char}.{index}.{sample}.csv"
+                glyph = FILE_NAMES.get(char, char)  # '.' -> period (a bare '.' is hidden)
+                name = f"{glyph}.{index}.csv" if sample == 0 else f"{glyph}.{index}.{sample}.csv"
                 table = record(char, index, seed=sample, **kwargs)  # type: ignore[arg-type]
                 write_csv(root / name, table)
     data = {"name": "rest", "x_height": X_HEIGHT, "baseline": BASELINE, **(meta or {})}
