@@ -57,7 +57,7 @@ def record(
     shear = np.array([[1.0 + variation * rng.normal(), variation * rng.normal()], [0.0, 1.0]])
     path = path @ shear.T
     demo = time_path(path, model, model.speed, EndSpec(False), EndSpec(False)).demo
-    # a person's tempo: the pen moves at PEN_SPEED on average (about 0.6 s for an n)
+    # a person's tempo: the pen moves at PEN_SPEED on average (about 0.9 s for an n)
     length = float(np.linalg.norm(np.diff(demo.y, axis=0), axis=1).sum())
     demo = Demonstration(
         demo.t * (length / demo.duration) / (PEN_SPEED * model.speed / 20.0), demo.y
