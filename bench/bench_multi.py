@@ -20,7 +20,9 @@ interpolation). Medians over the 182 cases. In the same run:
   95 % band as mean +- 1.96 sd per dimension;
 - movement_primitives DMP, 50 weights, on the mean of the 6 time-normalised
   demonstrations (1000 samples over their mean duration), played with the held-out start,
-  goal and duration (``configure``, ``execution_time_``);
+  goal and duration (``configure``, ``execution_time_``) at the held-out's sample interval
+  (``dt_``), the step every dmpjoin rollout here gets (the issue's 2.94 mm comes back
+  with a 200-sample mean played at its own, 5x coarser step: ``bench_multi_study.py``);
 - dmpjoin single-demonstration fit (50 kernels) on that mean, rolled out the same way.
 
 Fit cost: ``fit`` of 7 demonstrations x 1000 samples, 50 kernels, against one
@@ -58,9 +60,9 @@ def rmse(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.sum((a - b) ** 2, axis=1))))
 
 
-def mean_demo(train: list[Demonstration]) -> Demonstration:
-    """The mean of the time-normalised demonstrations, 1000 samples over the mean duration."""
-    grid = np.linspace(0.0, 1.0, 1000)
+def mean_demo(train: list[Demonstration], n_samples: int = 1000) -> Demonstration:
+    """The mean of the time-normalised demonstrations, ``n_samples`` over the mean duration."""
+    grid = np.linspace(0.0, 1.0, n_samples)
     y = np.mean([on_grid(d.t, d.y, grid) for d in train], axis=0)
     duration = float(np.mean([d.duration for d in train]))
     return Demonstration(grid * duration, y)
@@ -117,7 +119,12 @@ def promp_case(train: list[Demonstration], held: Demonstration) -> tuple[float, 
     return rmse(mean, target), float(np.mean(inside))
 
 
-def mp_dmp_on_mean(mean: Demonstration, held: Demonstration) -> float:
+def mp_dmp_on_mean(mean: Demonstration, held: Demonstration, own_step: bool = False) -> float:
+    """movement_primitives DMP on ``mean``, played with the held-out start, goal, duration.
+
+    Played at the held-out demonstration's sample interval (as every dmpjoin rollout
+    here), or with ``own_step`` at ``mean``'s (``bench_multi_study.py``'s protocol check).
+    """
     from movement_primitives.dmp import DMP
 
     t0 = mean.t - mean.t[0]
@@ -125,7 +132,8 @@ def mp_dmp_on_mean(mean: Demonstration, held: Demonstration) -> float:
     dmp.imitate(t0, mean.y)
     dmp.configure(start_y=held.y[0], goal_y=held.y[-1])
     dmp.execution_time_ = held.duration
-    dmp.dt_ = held.dt
+    if not own_step:
+        dmp.dt_ = held.dt
     t, y = dmp.open_loop()
     return rmse(on_grid(np.asarray(t), np.asarray(y)), on_grid(held.t, held.y))
 

@@ -18,7 +18,29 @@ normalised time grid, medians over 182 cases). Measured here:
    ``alpha``: 0 translation only, as the DMP; 1 full rotation and scale), each with the
    diagonal and the banded shrinkage target; kernel counts 30 and 20.
 
-Run: ``python bench/bench_multi_study.py [--quick]``; prints a Markdown table.
+4. **Shape and timing apart (registration).** The 6 are registered to a common phase:
+   each gets a monotone piecewise-linear warp (``N_PIECES`` pieces, increments
+   ``exp(a_k)``, a ridge ``WARP_PENALTY`` on ``a`` towards the identity) fitted by least
+   squares against a template, the template the mean of the registered shapes, three
+   rounds. Predictors: the template played at the mean warp; the template averaged over
+   the 6 warps (the mean of all 36 shape x warp combinations); the 6 warps' parameters
+   regressed on log duration (ridge 2 on standardised log duration); ``fit_distribution``
+   of the 6 retimed to a fraction ``c`` of their own warp (``c = 1`` their own timing,
+   ``c = 0`` the mean warp), ``c`` in {0, 0.5, 1} chosen for each case by leave-one-out
+   inside the 6 training demonstrations (never on the held-out one); the mean of that and
+   the template at the mean warp.
+5. **Bounds.** A timing oracle (the template played at the held-out demonstration's own
+   warp, registered to it: uses what the protocol hides) and the bootstrap standard error
+   of the default's median (cases resampled).
+6. **Protocol check.** movement_primitives' DMP on the mean of the 6 as in
+   ``bench_multi.py`` (the mean on 1000 samples, played at the held-out's step) and on a
+   200-sample mean played at that mean's own step (about D/199).
+
+Stopping points (start/goal errors) are ramped out linearly in normalised time for the
+predictors that are not primitives.
+
+Run: ``python bench/bench_multi_study.py [--quick]`` (about 5 min); prints a Markdown
+table.
 """
 
 from __future__ import annotations
@@ -28,16 +50,135 @@ import sys
 from typing import Any
 
 import numpy as np
+from scipy.optimize import least_squares
 
-from bench_multi import GRID, on_grid, rmse
+from bench_multi import GRID, mean_demo, mp_dmp_on_mean, on_grid, rmse
 from dmpjoin import Demonstration, ModifiedDMP, fit_distribution
 from dmpjoin.datasets import LASA_N_DEMOS, lasa_shapes
+
+FINE = np.linspace(0.0, 1.0, 1000)
+N_PIECES = 8
+WARP_PENALTY = 0.1
+RETIME = (0.0, 0.5, 1.0)
+DEFAULT = "frame 0 (DMP), diagonal, 50 kernels"
+
+
+def ramp(m: np.ndarray, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """``m`` on GRID with its start and goal errors ramped out linearly in time."""
+    return m + (1 - GRID)[:, None] * (start - m[0]) + GRID[:, None] * (goal - m[-1])
 
 
 def ramp_mean(train: list[np.ndarray], start: np.ndarray, goal: np.ndarray) -> np.ndarray:
     """The mean on the grid with its start and goal errors ramped out linearly in time."""
-    m = np.mean(train, axis=0)
-    return m + (1 - GRID)[:, None] * (start - m[0]) + GRID[:, None] * (goal - m[-1])
+    return ramp(np.mean(train, axis=0), start, goal)
+
+
+def read(y: np.ndarray, x: np.ndarray, grid: np.ndarray = FINE) -> np.ndarray:
+    """``y`` sampled on ``grid`` read at normalised times ``x``."""
+    return np.stack([np.interp(x, grid, y[:, j]) for j in range(y.shape[1])], axis=1)
+
+
+def warp(a: np.ndarray, phase: np.ndarray) -> np.ndarray:
+    """Normalised time at each phase: monotone piecewise linear, increments ``exp(a)``."""
+    knots = np.concatenate([[0.0], np.cumsum(np.exp(a))])
+    return np.interp(phase, np.linspace(0.0, 1.0, a.size + 1), knots / knots[-1])
+
+
+def phase_of(a: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """The inverse of :func:`warp`: the phase at normalised times ``u``."""
+    return np.interp(u, warp(a, GRID), GRID)
+
+
+def fit_warp(y: np.ndarray, template: np.ndarray, a0: np.ndarray) -> np.ndarray:
+    """Warp parameters taking ``y`` (on FINE) onto ``template`` (on GRID), least squares."""
+    scale = np.sqrt(np.mean(np.sum((template - template.mean(axis=0)) ** 2, axis=1)))
+    norm = scale * np.sqrt(GRID.size)
+
+    def residual(a: np.ndarray) -> np.ndarray:
+        misfit = (read(y, warp(a, GRID)) - template).ravel() / norm
+        return np.concatenate([misfit, WARP_PENALTY * a])
+
+    return np.asarray(least_squares(residual, a0, method="lm").x)
+
+
+def register(ys: list[np.ndarray], rounds: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """Template (on GRID) and warp parameters (n, N_PIECES) of demonstrations on FINE."""
+    params = np.zeros((len(ys), N_PIECES))
+    template = np.mean([read(y, GRID) for y in ys], axis=0)
+    for _ in range(rounds):
+        params = np.array([fit_warp(y, template, a) for y, a in zip(ys, params, strict=True)])
+        template = np.mean(
+            [read(y, warp(a, GRID)) for y, a in zip(ys, params, strict=True)], axis=0
+        )
+    return template, params
+
+
+def retimed(demos: list[Demonstration], fraction: float) -> list[Demonstration]:
+    """Each demonstration read at ``fraction`` of its own warp away from the mean warp."""
+    if fraction == 1.0:
+        return demos
+    ys = [on_grid(d.t, d.y, FINE) for d in demos]
+    _, params = register(ys)
+    phases = np.array([phase_of(a, FINE) for a in params])
+    mean = phases.mean(axis=0)
+    out = []
+    for demo, y, a, phase in zip(demos, ys, params, phases, strict=True):
+        z = read(y, warp(a, np.clip(mean + fraction * (phase - mean), 0.0, 1.0)))
+        z[0], z[-1] = y[0], y[-1]
+        out.append(Demonstration(FINE * demo.duration, z))
+    return out
+
+
+def conditioned(demos: list[Demonstration], held: Demonstration) -> np.ndarray:
+    """``fit_distribution``'s band mean for ``held``'s start, goal and duration, on GRID."""
+    dist = fit_distribution(demos, ModifiedDMP(n_kernels=50))
+    band = dist.band(0.95, start=held.y[0], goal=held.y[-1], duration=held.duration, dt=held.dt)
+    return on_grid(band.t, band.mean)
+
+
+def inner_fraction(train: list[Demonstration]) -> float:
+    """The RETIME fraction with the lowest mean leave-one-out RMSE inside ``train``."""
+    errors = np.zeros(len(RETIME))
+    for k, inner in enumerate(train):
+        rest = [d for i, d in enumerate(train) if i != k]
+        target = on_grid(inner.t, inner.y)
+        for j, fraction in enumerate(RETIME):
+            errors[j] += rmse(conditioned(retimed(rest, fraction), inner), target)
+    return RETIME[int(np.argmin(errors))]
+
+
+def registration_case(train: list[Demonstration], held: Demonstration) -> dict[str, float]:
+    """Section 4, 5 and 6 of the module docstring for one case."""
+    target = on_grid(held.t, held.y)
+    s, g = held.y[0], held.y[-1]
+    template, params = register([on_grid(d.t, d.y, FINE) for d in train])
+    phases = np.array([phase_of(a, GRID) for a in params])
+    at_mean = ramp(read(template, phases.mean(axis=0), GRID), s, g)
+    combos = ramp(np.mean([read(template, p, GRID) for p in phases], axis=0), s, g)
+    logd = np.log([d.duration for d in train])
+    z = (logd - logd.mean()) / logd.std()
+    slope = z @ (params - params.mean(axis=0)) / (z @ z + 2.0)
+    z_held = (np.log(held.duration) - logd.mean()) / logd.std()
+    by_duration = params.mean(axis=0) + z_held * slope
+    regressed = ramp(read(template, phase_of(by_duration, GRID), GRID), s, g)
+    fraction = inner_fraction(train)
+    chosen = conditioned(retimed(train, fraction), held)
+    own = fit_warp(on_grid(held.t, held.y, FINE), template, np.zeros(N_PIECES))
+    oracle = ramp(read(template, phase_of(own, GRID), GRID), s, g)
+    mean200 = mean_demo(train, n_samples=GRID.size)
+    return {
+        "registered: template at the mean warp": rmse(at_mean, target),
+        "registered: template over the 6 warps (36 combinations)": rmse(combos, target),
+        "registered: warps regressed on log duration": rmse(regressed, target),
+        "registered: fit_distribution retimed, fraction by inner CV": rmse(chosen, target),
+        "registered: inner-CV fraction chosen [value]": fraction,
+        "ensemble: retimed (inner CV) and template at the mean warp": rmse(
+            0.5 * (chosen + at_mean), target
+        ),
+        "oracle: template at the held-out's own warp": rmse(oracle, target),
+        "mp DMP on the mean (bench_multi)": mp_dmp_on_mean(mean_demo(train), held),
+        "mp DMP on a 200-sample mean at its own step": mp_dmp_on_mean(mean200, held, own_step=True),
+    }
 
 
 def nearest_rmse(path: np.ndarray, target: np.ndarray) -> float:
@@ -65,7 +206,7 @@ def in_frame(
 
 def study(shapes: list[list[Demonstration]]) -> dict[str, list[float]]:
     variants: list[tuple[str, float, str, int]] = [
-        ("frame 0 (DMP), diagonal, 50 kernels", 0.0, "diagonal", 50),
+        (DEFAULT, 0.0, "diagonal", 50),
         ("frame 0.5, diagonal, 50 kernels", 0.5, "diagonal", 50),
         ("frame 1, diagonal, 50 kernels", 1.0, "diagonal", 50),
         ("frame 0 (DMP), banded, 50 kernels", 0.0, "banded", 50),
@@ -109,6 +250,8 @@ def study(shapes: list[list[Demonstration]]) -> dict[str, list[float]]:
                     held.y <= on_grid(band.t, band.upper, x)
                 )
                 rows[name + " [coverage]"].append(float(np.mean(np.all(inside, axis=1))))
+            for key, value in registration_case(train, held).items():
+                rows.setdefault(key, []).append(value)
         print(f"{len(rows['ramp mean: RMSE'])} cases", file=sys.stderr, flush=True)
     return rows
 
@@ -129,8 +272,23 @@ def main() -> int:
         a = np.asarray(values)
         if name.endswith("[coverage]"):
             print(f"| {name} | {100 * np.median(a):.0f} % | |")
+        elif name.endswith("[value]"):
+            counts = {v: int(np.sum(a == v)) for v in RETIME}
+            print(f"| {name} | {counts} | |")
         else:
             print(f"| {name} | {np.median(a):.3f} | {np.mean(a):.3f} |")
+    ours = np.asarray(rows[DEFAULT])
+    other = np.asarray(rows["mp DMP on the mean (bench_multi)"])
+    rng = np.random.default_rng(0)
+    draws = rng.integers(0, ours.size, size=(2000, ours.size))
+    medians = np.median(ours[draws], axis=1)
+    ratios = medians / np.median(other[draws], axis=1)
+    print(
+        f"\nBootstrap over cases (2000 draws): median of the default {np.median(ours):.3f} mm, "
+        f"standard error {medians.std():.3f} mm; ratio to mp DMP on the mean "
+        f"{np.median(ours) / np.median(other):.3f}, 95 % interval "
+        f"[{np.percentile(ratios, 2.5):.3f}, {np.percentile(ratios, 97.5):.3f}]."
+    )
     return 0
 
 
