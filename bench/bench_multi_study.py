@@ -16,8 +16,13 @@ normalised time grid, medians over 182 cases). Measured here:
    training demonstration is expressed in the held-out start-goal frame to a fraction
    ``alpha`` (the similarity taking its start-goal vector to the held-out one, raised to
    ``alpha``: 0 translation only, as the DMP; 1 full rotation and scale), each with the
-   diagonal and the banded shrinkage target; kernel counts 30 and 20.
-
+   diagonal and the banded shrinkage target; kernel counts 30 and 20. Conditioning
+   strength: the sample covariance (the shrinkage undone) replaced by a probabilistic PCA
+   of rank ``PPCA_RANKS`` (low rank plus isotropic noise on the correlations). Locality:
+   the training demonstrations' mean weighted by a Gaussian kernel on the distance of
+   their start to the held-out start (``BANDWIDTHS`` in units of the starts' RMS spread),
+   the bandwidth also chosen from ``CV_BANDWIDTHS`` by leave-one-out inside the 6 (least
+   summed squared error), alone and averaged with the conditioned ``fit_distribution``.
 4. **Shape and timing apart (registration).** The 6 are registered to a common phase:
    each gets a monotone piecewise-linear warp (``N_PIECES`` pieces, increments
    ``exp(a_k)``, a ridge ``WARP_PENALTY`` on ``a`` towards the identity) fitted by least
@@ -27,25 +32,37 @@ normalised time grid, medians over 182 cases). Measured here:
    regressed on log duration (ridge 2 on standardised log duration); ``fit_distribution``
    of the 6 retimed to a fraction ``c`` of their own warp (``c = 1`` their own timing,
    ``c = 0`` the mean warp), ``c`` in {0, 0.5, 1} chosen for each case by leave-one-out
-   inside the 6 training demonstrations (never on the held-out one); the mean of that and
-   the template at the mean warp.
+   inside the 6 training demonstrations (never on the held-out one); the means of that,
+   of the conditioned ``fit_distribution`` and of the start-weighted mean with the
+   template at the mean warp or with each other (ensembles, equal weights).
 5. **Bounds.** A timing oracle (the template played at the held-out demonstration's own
    warp, registered to it: uses what the protocol hides) and the bootstrap standard error
    of the default's median (cases resampled).
 6. **Protocol check.** movement_primitives' DMP on the mean of the 6 as in
    ``bench_multi.py`` (the mean on 1000 samples, played at the held-out's step) and on a
    200-sample mean played at that mean's own step (about D/199).
+7. **Could any covariate predict the timing, given far more data?** The held-out warp's
+   deviation from the mean warp regressed on its standardised log duration and start
+   offset (``FEATURES``) across the *other* 25 shapes (leave one shape out; the protocol
+   itself allows only the 6): the fraction of that deviation's variance explained and the
+   RMSE of the template played at the predicted warp.
+
+Every hyper-parameter is either fixed before the run or chosen by leave-one-out inside
+the 6 training demonstrations; rows that list several fixed values (bandwidths, ranks,
+fractions) show the spread, and the best of them judged on the held-out cases is an
+optimistic figure, not a result.
 
 Stopping points (start/goal errors) are ramped out linearly in normalised time for the
 predictors that are not primitives.
 
-Run: ``python bench/bench_multi_study.py [--quick]`` (about 5 min); prints a Markdown
-table.
+Run: ``python bench/bench_multi_study.py [--quick]`` (about 5 min on a shared 2-core
+machine); prints a Markdown table.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from typing import Any
 
@@ -60,7 +77,16 @@ FINE = np.linspace(0.0, 1.0, 1000)
 N_PIECES = 8
 WARP_PENALTY = 0.1
 RETIME = (0.0, 0.5, 1.0)
+BANDWIDTHS = (0.5, 1.0, 2.0)
+#: candidates of the inner cross-validation of the bandwidth (inf: equal weights)
+CV_BANDWIDTHS = (0.75, 1.0, 1.5, 2.0, 3.0, np.inf)
+PPCA_RANKS = (1, 2)
+#: held-out features of section 7: standardised log duration, start offset from the
+#: training starts' mean (norm, and along the template's first direction), in units of
+#: the training starts' RMS spread
+FEATURES = {"log duration": [0], "start offset": [1, 2], "all three": [0, 1, 2]}
 DEFAULT = "frame 0 (DMP), diagonal, 50 kernels"
+ENSEMBLE = "ensemble: fit_distribution and the start-weighted mean, bandwidth by inner CV"
 
 
 def ramp(m: np.ndarray, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -147,10 +173,81 @@ def inner_fraction(train: list[Demonstration]) -> float:
     return RETIME[int(np.argmin(errors))]
 
 
-def registration_case(train: list[Demonstration], held: Demonstration) -> dict[str, float]:
-    """Section 4, 5 and 6 of the module docstring for one case."""
+def start_weights(train: list[Demonstration], start: np.ndarray, bandwidth: float) -> np.ndarray:
+    """Gaussian kernel weights of ``train`` by the distance of their starts to ``start``.
+
+    ``bandwidth`` in units of the RMS spread of the training starts; ``inf``: equal weights.
+    """
+    starts = np.array([d.y[0] for d in train])
+    spread = float(np.sqrt(np.mean(np.sum((starts - starts.mean(axis=0)) ** 2, axis=1))))
+    if not np.isfinite(bandwidth) or spread == 0.0:
+        return np.full(len(train), 1.0 / len(train))
+    d2 = np.sum((starts - start) ** 2, axis=1) / (bandwidth * spread) ** 2
+    w = np.exp(-0.5 * (d2 - d2.min()))
+    return np.asarray(w / w.sum())
+
+
+def kernel_mean(
+    train: list[Demonstration], start: np.ndarray, goal: np.ndarray, bandwidth: float
+) -> np.ndarray:
+    """The start-weighted mean of ``train`` on GRID, start and goal errors ramped out."""
+    grids = np.array([on_grid(d.t, d.y) for d in train])
+    return ramp(np.einsum("i,iud->ud", start_weights(train, start, bandwidth), grids), start, goal)
+
+
+def inner_bandwidth(train: list[Demonstration]) -> float:
+    """The CV_BANDWIDTHS entry with the lowest leave-one-out squared error inside ``train``."""
+    errors = np.zeros(len(CV_BANDWIDTHS))
+    for k, inner in enumerate(train):
+        rest = [d for i, d in enumerate(train) if i != k]
+        target = on_grid(inner.t, inner.y)
+        for j, h in enumerate(CV_BANDWIDTHS):
+            errors[j] += rmse(kernel_mean(rest, inner.y[0], inner.y[-1], h), target) ** 2
+    return CV_BANDWIDTHS[int(np.argmin(errors))]
+
+
+def ppca_covariance(dist: Any, rank: int) -> np.ndarray:
+    """``dist``'s sample covariance (its shrinkage undone) replaced by a probabilistic PCA.
+
+    On the correlations: the ``rank`` leading eigenvectors with their eigenvalues less the
+    noise, the noise the mean of the remaining eigenvalues; scaled back by the standard
+    deviations.
+    """
+    cov = np.asarray(dist.covariance)
+    sd = np.sqrt(np.diag(cov))
+    sample = cov / (1.0 - dist.shrinkage)
+    sample[np.diag_indices_from(sample)] = np.diag(cov)
+    scale = np.where(sd > 0, sd, 1.0)
+    values, vectors = np.linalg.eigh(sample / np.outer(scale, scale))
+    values, vectors = values[::-1], vectors[:, ::-1]
+    noise = float(np.sum(values[rank:]) / (values.size - rank))
+    corr = (vectors[:, :rank] * (values[:rank] - noise)) @ vectors[:, :rank].T
+    corr += noise * np.eye(values.size)
+    out = corr * np.outer(sd, sd)
+    return np.asarray(0.5 * (out + out.T))
+
+
+def registration_case(
+    train: list[Demonstration], held: Demonstration
+) -> tuple[dict[str, float], dict[str, Any]]:
+    """Sections 4 to 7 of the module docstring for one case, and its pooled-timing record."""
     target = on_grid(held.t, held.y)
     s, g = held.y[0], held.y[-1]
+    default = conditioned(train, held)
+    dist = fit_distribution(train, ModifiedDMP(n_kernels=50))
+    ppca = {}
+    for rank in PPCA_RANKS:
+        factor = dataclasses.replace(dist, covariance=ppca_covariance(dist, rank))
+        band = factor.band(0.95, start=s, goal=g, duration=held.duration, dt=held.dt)
+        ppca[f"probabilistic PCA covariance, rank {rank}, conditioned"] = rmse(
+            on_grid(band.t, band.mean), target
+        )
+    kernel = {
+        f"start-weighted mean, bandwidth {h:g}": rmse(kernel_mean(train, s, g, h), target)
+        for h in BANDWIDTHS
+    }
+    at_one = kernel_mean(train, s, g, 1.0)
+    local = kernel_mean(train, s, g, inner_bandwidth(train))
     template, params = register([on_grid(d.t, d.y, FINE) for d in train])
     phases = np.array([phase_of(a, GRID) for a in params])
     at_mean = ramp(read(template, phases.mean(axis=0), GRID), s, g)
@@ -166,7 +263,36 @@ def registration_case(train: list[Demonstration], held: Demonstration) -> dict[s
     own = fit_warp(on_grid(held.t, held.y, FINE), template, np.zeros(N_PIECES))
     oracle = ramp(read(template, phase_of(own, GRID), GRID), s, g)
     mean200 = mean_demo(train, n_samples=GRID.size)
+    starts = np.array([d.y[0] for d in train])
+    spread = np.sqrt(np.mean(np.sum((starts - starts.mean(axis=0)) ** 2, axis=1)))
+    offset = s - starts.mean(axis=0)
+    direction = template[10] - template[0]
+    record = {
+        "template": template,
+        "mean_phase": phases.mean(axis=0),
+        "own_phase": phase_of(own, GRID),
+        "start": s,
+        "goal": g,
+        "target": target,
+        "features": np.array(
+            [
+                z_held,
+                np.linalg.norm(offset) / spread,
+                offset @ direction / np.linalg.norm(direction) / spread,
+            ]
+        ),
+    }
     return {
+        **ppca,
+        **kernel,
+        "start-weighted mean, bandwidth by inner CV": rmse(local, target),
+        ENSEMBLE: rmse(0.5 * (default + local), target),
+        "ensemble: fit_distribution and the template at the mean warp": rmse(
+            0.5 * (default + at_mean), target
+        ),
+        "ensemble: fit_distribution and the start-weighted mean (bandwidth 1)": rmse(
+            0.5 * (default + at_one), target
+        ),
         "registered: template at the mean warp": rmse(at_mean, target),
         "registered: template over the 6 warps (36 combinations)": rmse(combos, target),
         "registered: warps regressed on log duration": rmse(regressed, target),
@@ -178,7 +304,36 @@ def registration_case(train: list[Demonstration], held: Demonstration) -> dict[s
         "oracle: template at the held-out's own warp": rmse(oracle, target),
         "mp DMP on the mean (bench_multi)": mp_dmp_on_mean(mean_demo(train), held),
         "mp DMP on a 200-sample mean at its own step": mp_dmp_on_mean(mean200, held, own_step=True),
-    }
+    }, record
+
+
+def pooled_timing(records: list[dict[str, Any]]) -> tuple[dict[str, list[float]], dict[str, float]]:
+    """Section 7: the held-out warp's deviation from the mean warp regressed on FEATURES
+    across the other shapes (leave one shape out), with the fraction of its variance that
+    the regression explains."""
+    shape = np.array([r["shape"] for r in records])
+    x = np.array([r["features"] for r in records])
+    deviation = np.array([r["own_phase"] - r["mean_phase"] for r in records])
+    rows: dict[str, list[float]] = {}
+    explained: dict[str, float] = {}
+    for name, columns in FEATURES.items():
+        key = f"timing regressed across shapes on {name}"
+        rows[key] = []
+        residual = total = 0.0
+        for left_out in np.unique(shape):
+            fit_rows = shape != left_out
+            design = np.c_[np.ones(fit_rows.sum()), x[fit_rows][:, columns]]
+            coef = np.linalg.lstsq(design, deviation[fit_rows], rcond=None)[0]
+            for i in np.flatnonzero(~fit_rows):
+                r = records[i]
+                predicted = np.r_[1.0, x[i, columns]] @ coef
+                residual += float(np.sum((deviation[i] - predicted) ** 2))
+                total += float(np.sum(deviation[i] ** 2))
+                phase = np.clip(r["mean_phase"] + predicted, 0.0, 1.0)
+                path = ramp(read(r["template"], phase, GRID), r["start"], r["goal"])
+                rows[key].append(rmse(path, r["target"]))
+        explained[key] = 1.0 - residual / total
+    return rows, explained
 
 
 def nearest_rmse(path: np.ndarray, target: np.ndarray) -> float:
@@ -204,7 +359,7 @@ def in_frame(
     return Demonstration(demo.t, (demo.y - demo.y[-1]) @ m.T + goal)
 
 
-def study(shapes: list[list[Demonstration]]) -> dict[str, list[float]]:
+def study(shapes: list[list[Demonstration]]) -> tuple[dict[str, list[float]], dict[str, float]]:
     variants: list[tuple[str, float, str, int]] = [
         (DEFAULT, 0.0, "diagonal", 50),
         ("frame 0.5, diagonal, 50 kernels", 0.5, "diagonal", 50),
@@ -221,7 +376,8 @@ def study(shapes: list[list[Demonstration]]) -> dict[str, list[float]]:
     for name, *_ in variants:
         rows[name] = []
         rows[name + " [coverage]"] = []
-    for demos in shapes:
+    records: list[dict[str, Any]] = []
+    for number, demos in enumerate(shapes):
         for k, held in enumerate(demos):
             train = [d for i, d in enumerate(demos) if i != k]
             target = on_grid(held.t, held.y)
@@ -231,12 +387,12 @@ def study(shapes: list[list[Demonstration]]) -> dict[str, list[float]]:
             rows["ramp mean: RMSE"].append(rmse(mean, target))
             rows["ramp mean: nearest-point"].append(nearest_rmse(mean, target))
             for beta in betas:
-                read = [
+                reread = [
                     on_grid(d.t, d.y, np.clip(GRID * (held.duration / d.duration) ** beta, 0, 1))
                     for d in train
                 ]
                 rows[f"time read at u (D_k/D_i)^{beta:g}"].append(
-                    rmse(ramp_mean(read, s, g), target)
+                    rmse(ramp_mean(reread, s, g), target)
                 )
             for name, alpha, kind, n_kernels in variants:
                 moved = [in_frame(d, s, g, alpha) for d in train] if alpha else train
@@ -250,10 +406,14 @@ def study(shapes: list[list[Demonstration]]) -> dict[str, list[float]]:
                     held.y <= on_grid(band.t, band.upper, x)
                 )
                 rows[name + " [coverage]"].append(float(np.mean(np.all(inside, axis=1))))
-            for key, value in registration_case(train, held).items():
+            values, record = registration_case(train, held)
+            for key, value in values.items():
                 rows.setdefault(key, []).append(value)
+            record["shape"] = number
+            records.append(record)
         print(f"{len(rows['ramp mean: RMSE'])} cases", file=sys.stderr, flush=True)
-    return rows
+    pooled, explained = pooled_timing(records)
+    return {**rows, **pooled}, explained
 
 
 def main() -> int:
@@ -266,7 +426,7 @@ def main() -> int:
     if args.quick:
         names = names[:5]
     shapes = [[Demonstration(d[index[n]][1], d[index[n]][2]) for d in by_demo] for n in names]
-    rows: dict[str, Any] = study(shapes)
+    rows, explained = study(shapes)
     print("| predictor | median RMSE mm (coverage: median %) | mean |\n|---|---|---|")
     for name, values in rows.items():
         a = np.asarray(values)
@@ -289,6 +449,15 @@ def main() -> int:
         f"{np.median(ours) / np.median(other):.3f}, 95 % interval "
         f"[{np.percentile(ratios, 2.5):.3f}, {np.percentile(ratios, 97.5):.3f}]."
     )
+    best = np.asarray(rows[ENSEMBLE])
+    difference = best - ours
+    print(
+        f"{ENSEMBLE}: {np.median(best):.3f} mm, {np.median(best) / np.median(other):.3f} x mp "
+        f"DMP; paired against the default {difference.mean():+.3f} +- "
+        f"{difference.std(ddof=1) / np.sqrt(difference.size):.3f} mm (mean, standard error)."
+    )
+    for key, fraction in explained.items():
+        print(f"{key}: {100 * fraction:.1f} % of the held-out warp's deviation explained.")
     return 0
 
 
