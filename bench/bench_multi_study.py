@@ -17,8 +17,9 @@ normalised time grid, medians over 182 cases). Measured here:
    ``alpha`` (the similarity taking its start-goal vector to the held-out one, raised to
    ``alpha``: 0 translation only, as the DMP; 1 full rotation and scale), each with the
    diagonal and the banded shrinkage target; kernel counts 30 and 20. Conditioning
-   strength: the sample covariance (the shrinkage undone) replaced by a probabilistic PCA
-   of rank ``PPCA_RANKS`` (low rank plus isotropic noise on the correlations). Locality:
+   strength: the unshrunk sample covariance (``shrinkage=0``), and that replaced by a
+   probabilistic PCA of rank ``PPCA_RANKS`` (low rank plus isotropic noise on the
+   correlations). Locality:
    the training demonstrations' mean weighted by a Gaussian kernel on the distance of
    their start to the held-out start (``BANDWIDTHS`` in units of the starts' RMS spread),
    the bandwidth also chosen from ``CV_BANDWIDTHS`` by leave-one-out inside the 6 (least
@@ -235,7 +236,11 @@ def registration_case(
     s, g = held.y[0], held.y[-1]
     default = conditioned(train, held)
     dist = fit_distribution(train, ModifiedDMP(n_kernels=50))
-    ppca = {}
+    unshrunk = fit_distribution(train, ModifiedDMP(n_kernels=50), shrinkage=0.0)
+    band = unshrunk.band(0.95, start=s, goal=g, duration=held.duration, dt=held.dt)
+    ppca = {
+        "sample covariance, no shrinkage, conditioned": rmse(on_grid(band.t, band.mean), target)
+    }
     for rank in PPCA_RANKS:
         factor = dataclasses.replace(dist, covariance=ppca_covariance(dist, rank))
         band = factor.band(0.95, start=s, goal=g, duration=held.duration, dt=held.dt)
