@@ -118,6 +118,12 @@ def test_dict_round_trip(modified: Primitive) -> None:
         primitive_to_dict({})  # type: ignore[arg-type]
 
 
+def test_save_names_both_kinds_it_writes(tmp_path) -> None:
+    with pytest.raises(TypeError, match="a Primitive or a PrimitiveDistribution, got str"):
+        save("model", tmp_path / "x.json")  # type: ignore[arg-type]
+    assert not (tmp_path / "x.json").exists()
+
+
 def test_loaded_primitive_compares_equal(tmp_path: Path, modified: Primitive) -> None:
     assert load(save(modified, tmp_path / "m.json")) == modified
 

@@ -212,13 +212,22 @@ def save(primitive: Primitive | PrimitiveDistribution, path: str | os.PathLike[s
     -------
     Path
         The path written.
+
+    Raises
+    ------
+    TypeError
+        Anything but a :class:`Primitive` or a :class:`PrimitiveDistribution`.
     """
     from . import distribution  # it builds on this module
 
     if isinstance(primitive, distribution.PrimitiveDistribution):
         data = distribution.distribution_to_dict(primitive)
-    else:
+    elif isinstance(primitive, Primitive):
         data = primitive_to_dict(primitive)
+    else:
+        raise TypeError(
+            f"save writes a Primitive or a PrimitiveDistribution, got {type(primitive).__name__}"
+        )
     text = json.dumps(data, indent=1, allow_nan=False)
     target = Path(path)
     atomic_write_text(target, text + "\n")
