@@ -182,6 +182,26 @@ def test_truncated_model(command: str, model: Path, capsys: pytest.CaptureFixtur
     assert not out.exists()
 
 
+@pytest.mark.parametrize("command", ["rollout", "info", "join", "plot"])
+def test_a_distribution_file_is_refused_in_one_line(
+    command: str, tmp_path: Path, demo: Demonstration, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from dmpjoin import fit_distribution, save
+
+    shifted = Demonstration(demo.t, demo.y * 1.1 + 0.5)
+    dist = save(fit_distribution([demo, shifted]), tmp_path / "dist.json")
+    out = tmp_path / ("out.png" if command == "plot" else "out.file")
+    argv = {
+        "rollout": ["rollout", str(dist), "-o", str(out)],
+        "info": ["info", str(dist)],
+        "join": ["join", str(dist), str(dist), "-o", str(out)],
+        "plot": ["plot", str(dist), "-o", str(out)],
+    }[command]
+    assert main(argv) == 2
+    one_error_line(capsys, "dist.json: a primitive distribution, not a primitive")
+    assert not out.exists()
+
+
 def test_missing_model(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["info", str(tmp_path / "absent.json")]) == 2
     one_error_line(capsys, "no such model file")

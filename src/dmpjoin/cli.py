@@ -89,10 +89,10 @@ def _fit(args: argparse.Namespace) -> int:
 
 
 def _rollout(args: argparse.Namespace) -> int:
-    from .io import load
+    from .io import load_primitive
 
     _check_output(args.output, args.parents)
-    primitive = load(args.model)
+    primitive = load_primitive(args.model)
     trajectory = primitive.rollout(
         dt=args.dt,
         start=args.start,
@@ -113,11 +113,11 @@ def _rollout(args: argparse.Namespace) -> int:
 
 
 def _join(args: argparse.Namespace) -> int:
-    from .io import load, save
+    from .io import load_primitive, save
     from .joining import join, join_simple
 
     _check_output(args.output, args.parents)
-    primitives = [load(path) for path in args.models]
+    primitives = [load_primitive(path) for path in args.models]
     if len(primitives) == 1:
         warnings.warn(
             f"only one model given ({args.models[0]}): nothing was joined, the output is "
@@ -146,9 +146,9 @@ def _join(args: argparse.Namespace) -> int:
 
 
 def _info(args: argparse.Namespace) -> int:
-    from .io import load
+    from .io import load_primitive
 
-    p = load(args.model)
+    p = load_primitive(args.model)
     lines = [
         f"file        {args.model}",
         f"kind        {p.kind} DMP",

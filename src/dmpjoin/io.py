@@ -45,7 +45,15 @@ from .primitive import ModifiedDMP, OriginalDMP, Primitive
 if TYPE_CHECKING:
     from .distribution import PrimitiveDistribution
 
-__all__ = ["FORMAT", "VERSION", "load", "primitive_from_dict", "primitive_to_dict", "save"]
+__all__ = [
+    "FORMAT",
+    "VERSION",
+    "load",
+    "load_primitive",
+    "primitive_from_dict",
+    "primitive_to_dict",
+    "save",
+]
 
 FORMAT = "dmpjoin-primitive"
 VERSION = 1
@@ -261,3 +269,22 @@ def load(path: str | os.PathLike[str]) -> Any:
     if isinstance(data, dict) and data.get("format") == distribution.FORMAT:
         return distribution.distribution_from_dict(data, str(source))
     return primitive_from_dict(data, str(source))
+
+
+def load_primitive(path: str | os.PathLike[str]) -> Primitive:
+    """Read a primitive written by :func:`save`; a distribution file is refused.
+
+    For the commands that roll out, join, describe or plot one primitive.
+
+    Raises
+    ------
+    FileFormatError
+        The file holds a ``PrimitiveDistribution`` (or any error of :func:`load`).
+    """
+    loaded = load(path)
+    if not isinstance(loaded, Primitive):
+        raise FileFormatError(
+            f"{path}: a primitive distribution, not a primitive; in Python, "
+            "dmpjoin.load(path).mean() or .sample(rng) gives one"
+        )
+    return loaded

@@ -14,7 +14,7 @@ FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
 def _plot(args: argparse.Namespace) -> int:
     from ..errors import InvalidParameterError
-    from ..io import load
+    from ..io import load_primitive
     from .plot import plot_signals, plot_trajectory, save_figure
 
     output = Path(args.output)
@@ -23,7 +23,7 @@ def _plot(args: argparse.Namespace) -> int:
             f"cannot tell the figure format from {str(output)!r}; "
             f"use a name ending in {', '.join(FIGURE_SUFFIXES)}"
         )
-    primitive = load(args.model)
+    primitive = load_primitive(args.model)
     if args.kind == "signals":
         axes: Any = plot_signals(primitive, dim=args.dim, dt=args.dt)
     else:
