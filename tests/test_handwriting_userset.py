@@ -312,6 +312,7 @@ def test_cli_show_builtin(run, tmp_path: Path) -> None:
         (["write", "ab", "-o", "{out}", "--x-height", "-3"], "x_height must be finite"),
         (["letters", "learn", "{out}/none", "-o", "{out}/s.json"], "no such letter folder"),
         (["letters", "show", "{out}/none.json", "-o", "{out}/s.png"], "no such letter set"),
+        (["letters", "show", "builtin", "-o", "{out}/s.jpg"], r"a PNG: use a name ending in \.png"),
     ],
 )
 def test_cli_errors_are_one_line(

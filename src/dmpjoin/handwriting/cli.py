@@ -162,9 +162,14 @@ def _learn(args: argparse.Namespace) -> int:
 
 
 def _show(args: argparse.Namespace) -> int:
+    from ..errors import InvalidParameterError
     from .sheet import letter_sheet
     from .writer import resolve_letters
 
+    if Path(args.output).suffix.lower() != ".png":
+        raise InvalidParameterError(
+            f"letters show draws a PNG: use a name ending in .png, got {args.output!r}"
+        )
     letters = resolve_letters(_letters_arg(args.letters))
     path = letter_sheet(letters, args.output, kind=args.kind, dpi=args.dpi)
     print(f"{path}: {len(letters.letters)} glyphs of {letters.name!r}")
