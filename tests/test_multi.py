@@ -238,6 +238,43 @@ def test_sample_scale_zero_is_the_mean(dist: PrimitiveDistribution) -> None:
     assert dist.sample(3) != dist.sample(4)
 
 
+def _theta(p: Primitive) -> np.ndarray:
+    """A sample's parameter vector (weights, start, goal, log duration)."""
+    return np.concatenate(
+        [p.weights.ravel(), p.segment_starts[0], p.segment_goals[0], [np.log(p.duration)]]
+    )
+
+
+def test_samples_have_the_covariance(dist: PrimitiveDistribution) -> None:
+    rng = np.random.default_rng(7)
+    thetas = np.array([_theta(dist.sample(rng)) for _ in range(4000)])
+    sd = dist.std
+    assert np.all(sd > 0)
+    np.testing.assert_allclose(thetas.std(axis=0, ddof=1) / sd, 1.0, atol=0.06)
+    error = (np.cov(thetas, rowvar=False) - dist.covariance) / np.outer(sd, sd)
+    assert np.abs(error).max() < 0.1
+
+
+def test_samples_are_continuous_in_the_covariance(dist: PrimitiveDistribution) -> None:
+    """A covariance that differs by rounding draws the same samples to rounding, also
+    where eigenvalues repeat (whose eigenvectors are arbitrary) and where a component has
+    no spread (exactly the mean)."""
+    variances = np.full(dist.n_params, 0.01)
+    variances[dist.n_kernels * dist.n_dims] = 0.0  # the first start coordinate is fixed
+    repeated = PrimitiveDistribution(
+        dist.template, dist.mean_vector, np.diag(variances), dist.residual_variance, 3
+    )
+    noise = np.random.default_rng(1).standard_normal((dist.n_params, dist.n_params))
+    for base in (repeated, dist):
+        rounded = base.covariance * (1.0 + 1e-13 * (noise + noise.T))
+        near = PrimitiveDistribution(
+            base.template, base.mean_vector, rounded, base.residual_variance, 3
+        )
+        a, b = _theta(base.sample(5)), _theta(near.sample(5))
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-9 * np.abs(a).max())
+    assert repeated.sample(5).start[0] == repeated.mean().start[0]
+
+
 def test_samples_join(dist: PrimitiveDistribution) -> None:
     parts = [dist.sample(i) for i in range(3)]
     joined = join(parts)

@@ -51,9 +51,6 @@ __all__ = [
     "shrinkage_intensity",
 ]
 
-#: Eigenvalues of a covariance below this fraction of the largest count as zero.
-EIGEN_RCOND = 1e-12
-
 
 class Band(NamedTuple):
     """A pointwise band of positions: ``t`` (n_steps,), ``mean``, ``lower``, ``upper``
@@ -283,11 +280,27 @@ class PrimitiveDistribution:
 
     @functools.cached_property
     def _factor(self) -> FloatArray:
-        """``L`` with ``L L^T = Sigma`` (eigen-decomposition: Sigma may be singular)."""
-        values, vectors = np.linalg.eigh(self.covariance)
-        cut = EIGEN_RCOND * max(float(values.max()), 0.0)
-        values = np.where(values > cut, values, 0.0)
-        return np.asarray(vectors * np.sqrt(values))
+        """``L = D R^(1/2)`` with ``L L^T = Sigma``: a continuous function of ``Sigma``.
+
+        ``D`` holds the standard deviations of the components that vary, ``R`` their
+        correlations and ``R^(1/2)`` its symmetric square root (eigenvalues below 0, from
+        rounding, count as 0); components without spread get zero rows. Unlike the
+        eigenvectors themselves (arbitrary within a repeated eigenvalue), the symmetric
+        root is unique, so a covariance that differs by rounding (a JSON round trip, a
+        refit an ulp apart) draws the same samples to rounding; scaling by ``D`` first
+        keeps weights (hundreds) and the log duration (hundredths) apart.
+        """
+        sd = np.sqrt(np.maximum(np.diag(self.covariance), 0.0))
+        varying = sd > 0
+        factor = np.zeros(self.covariance.shape)
+        if not varying.any():
+            return factor
+        spread = sd[varying]
+        corr = self.covariance[np.ix_(varying, varying)] / np.outer(spread, spread)
+        values, vectors = np.linalg.eigh(corr)
+        root = (vectors * np.sqrt(np.maximum(values, 0.0))) @ vectors.T
+        factor[np.ix_(varying, varying)] = spread[:, None] * root
+        return factor
 
     def sample(self, rng: np.random.Generator | int | None = None, scale: float = 1.0) -> Primitive:
         """Draw one primitive: ``theta = mu + scale * L z``, ``z`` standard normal.
@@ -310,6 +323,12 @@ class PrimitiveDistribution:
         ------
         InvalidParameterError
             A negative or non-finite ``scale``.
+
+        Notes
+        -----
+        ``L = D R^(1/2)``: ``D`` the standard deviations, ``R^(1/2)`` the symmetric square
+        root of the correlations, a continuous function of ``Sigma`` (a covariance that
+        differs by rounding draws the same samples to rounding).
         """
         spread = positive_float(scale, "scale", allow_zero=True)
         generator = np.random.default_rng(rng)
