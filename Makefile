@@ -6,7 +6,8 @@ STAMP := $(VENV)/.installed-$(shell cat pyproject.toml | cksum | cut -d' ' -f1)
 
 .PHONY: demo test lint bench bench-multi reproduce clean sysdeps sysdeps-browser studio
 
-$(STAMP): pyproject.toml
+# setup.py builds the compiled engine (src/dmpjoin/_compiled.c) in place
+$(STAMP): pyproject.toml setup.py src/dmpjoin/_compiled.c
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e ".[dev,robot,paper,plotter,studio]"
@@ -46,6 +47,7 @@ lint: $(STAMP)
 
 test: lint sysdeps sysdeps-browser
 	MPLBACKEND=Agg MUJOCO_GL=egl DMPJOIN_CHROMIUM=$(CHROMIUM) DMPJOIN_BROWSER_TESTS=required \
+	  DMPJOIN_ENGINE=compiled \
 	  $(BIN)/python -m pytest -q
 
 bench: $(STAMP)

@@ -1,6 +1,10 @@
-"""The recurrence engine against the plain loop of tests/reference.py."""
+"""The recurrence engine, both implementations, against the plain loop of tests/reference.py."""
 
 from __future__ import annotations
+
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -8,10 +12,22 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import reference
+from dmpjoin import _native
 from dmpjoin.dynamics import discretise, euler_max_step
-from dmpjoin.engine import BLOCK, padded_steps, run_recurrence
-from dmpjoin.errors import ShapeMismatchError
+from dmpjoin.engine import BLOCK, COMPILED, IMPLEMENTATIONS, padded_steps, run_recurrence
+from dmpjoin.errors import InvalidParameterError, MissingDependencyError, ShapeMismatchError
 from strategies import integrators, seeds, taus
+
+#: Both implementations where the compiled one is built (make test requires it).
+BUILT = [name for name in IMPLEMENTATIONS if name == "numpy" or COMPILED]
+
+
+def test_the_compiled_engine_is_built_where_required() -> None:
+    # make test (and CI) sets DMPJOIN_ENGINE=compiled: a build without it fails here
+    if os.environ.get(_native.ENVIRONMENT) != "compiled":
+        pytest.skip(f"{_native.ENVIRONMENT}=compiled not set")
+    assert COMPILED, "dmpjoin._compiled is not built (see setup.py)"
+    assert _native.resolve(None) == "compiled"
 
 
 @settings(max_examples=80, deadline=None, derandomize=True)
@@ -23,7 +39,8 @@ from strategies import integrators, seeds, taus
     tau=taus,
     integrator=integrators,
 )
-def test_engine_equals_the_loop(seed, n_rows, n_steps, dt, tau, integrator) -> None:
+@pytest.mark.parametrize("implementation", BUILT)
+def test_engine_equals_the_loop(implementation, seed, n_rows, n_steps, dt, tau, integrator) -> None:
     rng = np.random.default_rng(seed)
     alpha_z = 25.0
     if integrator == "euler":  # stay inside Euler's stability bound
@@ -31,7 +48,7 @@ def test_engine_equals_the_loop(seed, n_rows, n_steps, dt, tau, integrator) -> N
     disc = discretise(alpha_z, alpha_z / 4, tau, dt, integrator)
     u = rng.normal(scale=100.0, size=(n_rows, n_steps))
     y0, z0 = rng.normal(size=n_rows), rng.normal(size=n_rows)
-    y, z = run_recurrence(disc, y0, z0, u)
+    y, z = run_recurrence(disc, y0, z0, u, implementation=implementation)
     step = reference.discretise(alpha_z, alpha_z / 4, tau, dt, integrator)
     y_ref, z_ref = reference.recurrence(step, y0, z0, u.T)
     # rounding of a stable linear map: a few ulps of the state's size per step
@@ -39,13 +56,15 @@ def test_engine_equals_the_loop(seed, n_rows, n_steps, dt, tau, integrator) -> N
     tolerance = 64 * np.finfo(float).eps * size * max(1, n_steps) ** 0.5
     np.testing.assert_allclose(y, y_ref.T, rtol=0, atol=tolerance)
     np.testing.assert_allclose(z, z_ref.T, rtol=0, atol=tolerance)
-    y_only, none = run_recurrence(disc, y0, z0, u, velocity=False)
+    y_only, none = run_recurrence(disc, y0, z0, u, velocity=False, implementation=implementation)
     assert none is None
     np.testing.assert_array_equal(y_only, y)
     # the inputs in the first columns of out, the positions written over them
     buffer = np.full((n_rows, padded_steps(n_steps)), np.nan)
     buffer[:, :n_steps] = u
-    y_in, z_in = run_recurrence(disc, y0, z0, buffer[:, :n_steps], out=buffer)
+    y_in, z_in = run_recurrence(
+        disc, y0, z0, buffer[:, :n_steps], out=buffer, implementation=implementation
+    )
     assert np.shares_memory(y_in, buffer)
     np.testing.assert_array_equal(y_in, y)
     np.testing.assert_array_equal(z_in, z)
@@ -62,10 +81,94 @@ def test_discretisation_matches_scipy_expm() -> None:
         np.testing.assert_allclose(ours.g1, ref.g1, rtol=0, atol=1e-12 * size)
 
 
-def test_out_of_the_wrong_shape_or_layout_raises() -> None:
+@pytest.mark.parametrize("implementation", BUILT)
+def test_out_of_the_wrong_shape_or_layout_raises(implementation: str) -> None:
     disc = discretise(25.0, 6.25, 1.0, 0.01, "exact")
     u = np.zeros((3, 40))
+    start = np.zeros(3)
     with pytest.raises(ShapeMismatchError, match=r"out must be C-contiguous of shape \(3, 64\)"):
-        run_recurrence(disc, np.zeros(3), np.zeros(3), u, out=np.empty((3, 40)))
+        run_recurrence(disc, start, start, u, out=np.empty((3, 40)), implementation=implementation)
     with pytest.raises(ShapeMismatchError, match="out must be C-contiguous"):
-        run_recurrence(disc, np.zeros(3), np.zeros(3), u, out=np.empty((64, 3)).T)
+        run_recurrence(
+            disc, start, start, u, out=np.empty((64, 3)).T, implementation=implementation
+        )
+
+
+@pytest.mark.parametrize("implementation", BUILT)
+def test_strided_inputs_equal_contiguous_ones(implementation: str) -> None:
+    # a column of a larger array as the start, every other column as the input
+    disc = discretise(25.0, 6.25, 1.0, 0.01, "exact")
+    rng = np.random.default_rng(3)
+    wide, states = rng.normal(size=(3, 80)), rng.normal(size=(3, 2))
+    y, z = run_recurrence(disc, states[:, 0], states[:, 1], wide[:, ::2], implementation="numpy")
+    y2, z2 = run_recurrence(
+        disc, states[:, 0], states[:, 1], wide[:, ::2], implementation=implementation
+    )
+    np.testing.assert_allclose(y2, y, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(z2, z, rtol=0, atol=1e-12)
+
+
+def test_unknown_implementation_raises() -> None:
+    disc = discretise(25.0, 6.25, 1.0, 0.01, "exact")
+    with pytest.raises(InvalidParameterError, match=r"implementation must be one of \('compiled'"):
+        run_recurrence(disc, np.zeros(1), np.zeros(1), np.zeros((1, 4)), implementation="fortran")
+
+
+#: A process in which dmpjoin._compiled cannot be imported (as on a machine without a C
+#: compiler): the numpy engine runs, "compiled" names what is missing.
+WITHOUT_COMPILER = """
+import sys
+class Block:
+    def find_spec(self, name, path=None, target=None):
+        if name == "dmpjoin._compiled":
+            raise ImportError("no compiler")
+sys.meta_path.insert(0, Block())
+import numpy as np
+import dmpjoin
+from dmpjoin import ModifiedDMP, Demonstration, _native, engine, fit
+from dmpjoin.errors import MissingDependencyError
+assert not engine.COMPILED
+t = np.linspace(0.0, 1.0, 201)
+p = fit(Demonstration(t, np.c_[t, np.sin(3 * t)]), ModifiedDMP(n_kernels=20))
+print(float(np.abs(p.rollout().y[-1] - p.goal).max()))
+try:
+    _native.resolve("compiled")
+except MissingDependencyError as exc:
+    print("missing:", exc)
+"""
+
+
+def test_without_the_compiled_engine_numpy_runs_and_compiled_names_the_problem() -> None:
+    env = {k: v for k, v in os.environ.items() if k != _native.ENVIRONMENT}
+    done = subprocess.run(
+        [sys.executable, "-c", WITHOUT_COMPILER], capture_output=True, text=True, env=env
+    )
+    assert done.returncode == 0, done.stderr
+    distance, missing = done.stdout.strip().splitlines()
+    assert float(distance) < 1.0
+    assert missing.startswith("missing: dmpjoin's compiled engine is not built")
+    env[_native.ENVIRONMENT] = "compiled"
+    required = subprocess.run(
+        [sys.executable, "-c", WITHOUT_COMPILER], capture_output=True, text=True, env=env
+    )
+    assert required.returncode != 0
+    assert "MissingDependencyError: dmpjoin's compiled engine is not built" in required.stderr
+
+
+def test_an_unknown_default_implementation_raises_on_use() -> None:
+    env = {**os.environ, _native.ENVIRONMENT: "fast"}
+    code = (
+        "import dmpjoin, numpy as np; dmpjoin.engine.run_recurrence(None, 0, 0, np.zeros((1, 2)))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert done.returncode != 0
+    assert "InvalidParameterError: DMPJOIN_ENGINE must be one of ('auto', 'compiled'" in done.stderr
+
+
+def test_resolve() -> None:
+    assert _native.resolve("numpy") == "numpy"
+    with pytest.raises(InvalidParameterError, match="implementation must be one of"):
+        _native.resolve("auto")
+    if not COMPILED:
+        with pytest.raises(MissingDependencyError, match="compiled engine is not built"):
+            _native.resolve("compiled")

@@ -7,6 +7,7 @@ import pytest
 from scipy.special import softmax
 
 from dmpjoin import InvalidParameterError, ModifiedDMP, fit, join, kernels
+from dmpjoin.engine import COMPILED, IMPLEMENTATIONS
 from dmpjoin.kernels import (
     BAND,
     REFERENCE_OVERLAP,
@@ -17,6 +18,8 @@ from dmpjoin.kernels import (
 )
 
 normalised_time_kernels = kernel_matrix
+#: Both implementations of kernel_sums where the compiled one is built (make test requires it).
+BUILT = [name for name in IMPLEMENTATIONS if name == "numpy" or COMPILED]
 
 
 def dense_reference(x: np.ndarray, centres: np.ndarray, sigmas: np.ndarray) -> np.ndarray:
@@ -219,15 +222,22 @@ def test_phase_kernels_sum_to_one_even_for_vanishing_phase(h: float) -> None:
     np.testing.assert_allclose(psi, reference, rtol=0, atol=1e-12)
 
 
-def test_kernel_sums_in_any_order_equal_the_matrix_product() -> None:
+@pytest.mark.parametrize("implementation", BUILT)
+def test_kernel_sums_in_any_order_equal_the_matrix_product(implementation: str) -> None:
     rng = np.random.default_rng(3)
     centres, widths = modified_centres(20), np.full(20, default_sigma(20))
     x = rng.uniform(-0.2, 1.2, 500)
     weights = rng.normal(size=(20, 3))
-    expected = kernel_matrix(x, centres, widths) @ weights
-    np.testing.assert_allclose(
-        kernels.kernel_sums(x, centres, widths, weights), expected, atol=1e-12
+    # samples before the first and past the last centre too: both stay within the band's
+    # truncation of the dense sums
+    expected = dense_reference(x, centres, widths) @ weights
+    sums = kernels.kernel_sums(x, centres, widths, weights, implementation=implementation)
+    np.testing.assert_allclose(sums, expected, atol=1e-9)
+    scale = rng.uniform(0.0, 2.0, 500)
+    scaled = kernels.kernel_sums(
+        x, centres, widths, weights, scale=scale, implementation=implementation
     )
+    np.testing.assert_allclose(scaled, sums * scale[:, None], rtol=1e-15, atol=0)
     np.testing.assert_allclose(
         kernel_matrix(x, centres, widths), dense_reference(x, centres, widths), atol=1e-9
     )
@@ -247,7 +257,8 @@ import reference  # noqa: E402
     n_samples=st.integers(1, 400),
     ratio=st.floats(0.5, 3.0),
 )
-def test_evaluator_equals_the_dense_reference(seed, m, n_samples, ratio) -> None:
+@pytest.mark.parametrize("implementation", BUILT)
+def test_evaluator_equals_the_dense_reference(implementation, seed, m, n_samples, ratio) -> None:
     # the layouts primitives have: m joined parts of evenly spaced kernels (Eqs. 15-18)
     rng = np.random.default_rng(seed)
     counts = rng.integers(2, 20, m)
@@ -272,7 +283,7 @@ def test_evaluator_equals_the_dense_reference(seed, m, n_samples, ratio) -> None
     tolerance = centres.shape[0] * worst * 40
     np.testing.assert_allclose(kernel_matrix(x, centres, sigmas), dense, rtol=0, atol=tolerance)
     np.testing.assert_allclose(
-        kernels.kernel_sums(x, centres, sigmas, weights),
+        kernels.kernel_sums(x, centres, sigmas, weights, implementation=implementation),
         dense @ weights,
         rtol=0,
         atol=3 * tolerance,
@@ -287,8 +298,9 @@ def test_evaluator_equals_the_dense_reference(seed, m, n_samples, ratio) -> None
     low=st.floats(0.0, 0.9),
     length=st.floats(0.05, 1.0),
 )
+@pytest.mark.parametrize("implementation", BUILT)
 def test_even_grid_branch_equals_the_dense_reference(
-    n_kernels, n_samples, ratio, low, length
+    implementation, n_kernels, n_samples, ratio, low, length
 ) -> None:
     # evenly spaced centres of one width on an even grid: the separable branch
     centres = modified_centres(n_kernels)
@@ -300,8 +312,69 @@ def test_even_grid_branch_equals_the_dense_reference(
     tolerance = 40 * truncation_bound(n_kernels, sigmas[0])
     np.testing.assert_allclose(kernel_matrix(x, centres, sigmas), dense, rtol=0, atol=tolerance)
     np.testing.assert_allclose(
-        kernels.kernel_sums(x, centres, sigmas, weights), dense @ weights, rtol=0, atol=tolerance
+        kernels.kernel_sums(x, centres, sigmas, weights, implementation=implementation),
+        dense @ weights,
+        rtol=0,
+        atol=tolerance,
     )
+
+
+@pytest.mark.parametrize("implementation", BUILT)
+@pytest.mark.parametrize("n_dims", [1, 2, 3, 4, 5, 7])
+@pytest.mark.parametrize("sigma", [1e-4, 0.002, None, 0.3])
+def test_kernel_sums_of_every_width_and_dimension_equal_the_reference(
+    implementation: str, n_dims: int, sigma: float | None
+) -> None:
+    # narrow kernels (neighbours underflow), the default, wide ones, within the centres'
+    # span (the band's contract); the compiled twin keeps up to 4 sums in registers
+    centres = modified_centres(30)
+    sigmas = np.full(30, default_sigma(30) if sigma is None else sigma)
+    x = np.linspace(0.0, 1.0, 1601)
+    weights = np.random.default_rng(n_dims).normal(size=(30, n_dims))
+    expected = reference.normalised_kernels(x, centres, sigmas) @ weights
+    tolerance = 40 * truncation_bound(30, sigmas[0]) * np.abs(weights).max()
+    if sigma == 1e-4:  # a sample far from every centre: the softmax's own rounding
+        tolerance = 1e-9
+    sums = kernels.kernel_sums(x, centres, sigmas, weights, implementation=implementation)
+    np.testing.assert_allclose(sums, expected, rtol=0, atol=tolerance)
+    # uneven widths (the general branch of the compiled twin) and reversed phase kernels
+    uneven = sigmas * np.linspace(1.0, 1.3, 30)
+    expected = reference.normalised_kernels(x, centres, uneven) @ weights
+    sums = kernels.kernel_sums(x, centres, uneven, weights, implementation=implementation)
+    np.testing.assert_allclose(sums, expected, rtol=0, atol=max(tolerance, 1e-9))
+
+
+@pytest.mark.skipif(not COMPILED, reason="the compiled twin is not built")
+def test_compiled_kernel_sums_past_the_end_centres_are_dense() -> None:
+    # past the end centres the compiled twin sums every kernel (the numpy tiles keep a band
+    # there, which is loose far out; normalised time never leaves the span)
+    centres, sigmas = modified_centres(30), np.full(30, default_sigma(30))
+    x = np.r_[np.linspace(-0.5, -0.01, 301), np.linspace(1.01, 1.5, 301)]
+    weights = np.random.default_rng(4).normal(size=(30, 2))
+    expected = reference.normalised_kernels(x, centres, sigmas) @ weights
+    sums = kernels.kernel_sums(x, centres, sigmas, weights, implementation="compiled")
+    np.testing.assert_allclose(sums, expected, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("implementation", BUILT)
+def test_kernel_sums_of_strided_arrays_and_a_nan_sample(implementation: str) -> None:
+    centres, sigmas = modified_centres(12)[::-1], np.full(12, default_sigma(12))[::-1]
+    weights = np.random.default_rng(2).normal(size=(12, 2))[::-1]
+    x = np.linspace(0.0, 1.0, 201)
+    expected = reference.normalised_kernels(x, centres[::-1], sigmas[::-1]) @ weights[::-1]
+    sums = kernels.kernel_sums(
+        x, centres[::-1], sigmas[::-1], weights[::-1], implementation=implementation
+    )
+    np.testing.assert_allclose(sums, expected, rtol=0, atol=1e-9)
+    if implementation == "numpy":  # a NaN poisons the numpy tiles' search (callers check)
+        return
+    gapped = np.linspace(0.0, 1.0, 402)[::2].copy()  # the compiled twin: NaN only there
+    gapped[7] = np.nan
+    sums = kernels.kernel_sums(
+        gapped, centres[::-1], sigmas[::-1], weights[::-1], implementation=implementation
+    )
+    assert np.isnan(sums[7]).all()
+    assert np.isfinite(np.delete(sums, 7, axis=0)).all()
 
 
 def test_even_grid_branch_is_taken_only_where_it_holds() -> None:

@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dmpjoin import Demonstration, ModifiedDMP, OriginalDMP, fit, load, save
+from dmpjoin import Demonstration, ModifiedDMP, OriginalDMP, fit, kernels, load, save
 from dmpjoin.kernels import default_sigma
 
 #: Every value a config derives from its other fields when the field is None.
@@ -161,6 +161,9 @@ def test_basis_rows_into_out_equal_the_basis(config) -> None:
     np.testing.assert_array_equal(rows, expected.T)
     np.testing.assert_array_equal(buffer[2 : 2 + p.n_kernels, :300], expected.T)
     assert np.isnan(buffer[:2]).all() and np.isnan(buffer[2 + p.n_kernels :]).all()
-    # the forcing term is alpha_w * basis @ weights (Eqs. 5, 9)
+    # the forcing term is alpha_w * basis @ weights (Eqs. 5, 9); the basis (numpy tiles)
+    # and the forcing (compiled by default) may cut their bands at different kernels, each
+    # left out below exp(-BAND^2 / 2) of its sample's largest
     scale = config.alpha_w if isinstance(config, ModifiedDMP) else 1.0
-    np.testing.assert_allclose(scale * expected @ p.weights, p.forcing(t), rtol=1e-10, atol=1e-9)
+    cut = 2 * np.exp(-(kernels.BAND**2) / 2) * np.abs(p.weights).max()
+    np.testing.assert_allclose(scale * expected @ p.weights, p.forcing(t), rtol=1e-10, atol=cut)

@@ -1,12 +1,19 @@
 """The one recurrence engine: ``x[k+1] = Phi x[k] + G0 u[k] + G1 u[k+1]`` for many rows.
 
 Rollout (a row per dimension), learning (a row per kernel's response) and joining all
-run the transformation system (Eqs. 1–2) through :func:`run_recurrence`. It is plain
-numpy, with no Python loop over samples: the samples are cut into blocks of ``BLOCK``;
-inside a block the state is a matrix product of the block's inputs (the response
-matrix below) plus the free response to the block's first state; the first states
-of all blocks follow from a prefix scan over the blocks, ``log2(n_blocks)`` vectorised
-steps. The plain loop it must agree with is ``tests/reference.py``'s ``recurrence``.
+run the transformation system (Eqs. 1–2) through :func:`run_recurrence`, in one of two
+implementations (:mod:`dmpjoin._native` picks; docs/concepts.md has the measurements):
+
+``"compiled"``
+    The step-by-step loop in C (``src/dmpjoin/_compiled.c``), built at install.
+``"numpy"``
+    No Python loop over samples: the samples are cut into blocks of ``BLOCK``; inside a
+    block the state is a matrix product of the block's inputs (the response matrix
+    below) plus the free response to the block's first state; the first states of all
+    blocks follow from a prefix scan over the blocks, ``log2(n_blocks)`` vectorised
+    steps.
+
+The plain loop both must agree with is ``tests/reference.py``'s ``recurrence``.
 """
 
 from __future__ import annotations
@@ -15,11 +22,13 @@ import functools
 
 import numpy as np
 
+from . import _native
+from ._native import COMPILED, IMPLEMENTATIONS
 from ._validation import FloatArray
 from .dynamics import Discretisation
 from .errors import ShapeMismatchError
 
-__all__ = ["BLOCK", "padded_steps", "run_recurrence"]
+__all__ = ["BLOCK", "COMPILED", "IMPLEMENTATIONS", "padded_steps", "run_recurrence"]
 
 #: Samples per block (see docs/concepts.md for how it was chosen).
 BLOCK = 32
@@ -93,6 +102,7 @@ def run_recurrence(
     *,
     velocity: bool = True,
     out: FloatArray | None = None,
+    implementation: str | None = None,
 ) -> tuple[FloatArray, FloatArray | None]:
     """Run ``x[k+1] = Phi x[k] + G0 u[k] + G1 u[k+1]`` along every row at once.
 
@@ -110,25 +120,37 @@ def run_recurrence(
         C-contiguous; receives ``y`` (the returned ``y`` is its first ``n_steps``
         columns) instead of a new array. It may hold ``u`` itself (``u`` a view of its
         first columns): the inputs are read before it is written.
+    implementation : {"compiled", "numpy"}, optional
+        Default: compiled when built (:mod:`dmpjoin._native`, ``DMPJOIN_ENGINE``).
 
     Returns
     -------
     y, z : arrays of shape (n_rows, n_steps)
         ``y[:, 0] = y0``, ``z[:, 0] = z0``.
 
+    Raises
+    ------
+    ShapeMismatchError
+        ``out`` of the wrong shape or layout.
+    InvalidParameterError, MissingDependencyError
+        An unknown ``implementation``, or "compiled" when it is not built.
+
     Notes
     -----
-    Exact to rounding: the same linear map as the step-by-step loop, regrouped. The
-    scan's factors are powers of ``Phi^BLOCK``, which decay for a stable system.
+    Exact to rounding. The compiled loop is the step-by-step recurrence; the numpy
+    blocks are the same linear map regrouped, whose scan's factors are powers of
+    ``Phi^BLOCK``, which decay for a stable system.
     """
     n_rows, n_steps = u.shape
     length = BLOCK
-    ops = _operators(disc, length)
     n_blocks = -(-n_steps // length)
     if out is not None and (out.shape != (n_rows, n_blocks * length) or not out.flags.c_contiguous):
         raise ShapeMismatchError(
             f"out must be C-contiguous of shape {(n_rows, n_blocks * length)}, got {out.shape}"
         )
+    if _native.resolve(implementation) == "compiled":
+        return _compiled_recurrence(disc, y0, z0, u, velocity, out)
+    ops = _operators(disc, length)
     full = n_steps // length
     # a row per time series and block: the block's inputs, then its first w (zero
     # inputs past the end never reach an earlier sample)
@@ -161,3 +183,24 @@ def run_recurrence(
         x = np.matmul(flat, ops.outputs[component], out=into)
         outputs.append(x.reshape(n_rows, n_blocks * length)[:, :n_steps])
     return outputs[0], (outputs[1] if velocity else None)  # type: ignore[return-value]
+
+
+def _compiled_recurrence(
+    disc: Discretisation,
+    y0: FloatArray,
+    z0: FloatArray,
+    u: FloatArray,
+    velocity: bool,
+    out: FloatArray | None,
+) -> tuple[FloatArray, FloatArray | None]:
+    """:func:`run_recurrence` by the compiled loop (``_compiled.recurrence``)."""
+    module = _native.compiled_module
+    assert module is not None  # _native.resolve said "compiled"
+    n_rows, n_steps = u.shape
+    if u.dtype != np.float64 or (n_steps > 1 and u.strides[1] != 8):
+        u = np.ascontiguousarray(u, dtype=np.float64)
+    y = np.empty((n_rows, n_steps)) if out is None else out
+    z = np.empty((n_rows, n_steps)) if velocity else None
+    starts = (np.asarray(v, dtype=np.float64).reshape(n_rows) for v in (y0, z0))
+    module.recurrence(disc.phi, disc.g0, disc.g1, *starts, u, y, z)
+    return (y if out is None else y[:, :n_steps]), z

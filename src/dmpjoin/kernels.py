@@ -16,6 +16,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _native
 from ._validation import FloatArray
 from .errors import InvalidParameterError
 
@@ -450,22 +451,55 @@ def chunks(
 
 
 def kernel_sums(
-    x: FloatArray, centres: FloatArray, sigmas: FloatArray, weights: FloatArray
+    x: FloatArray,
+    centres: FloatArray,
+    sigmas: FloatArray,
+    weights: FloatArray,
+    *,
+    scale: FloatArray | None = None,
+    implementation: str | None = None,
 ) -> FloatArray:
-    """``sum_i psi_i(x) w_i / sum_j psi_j(x)``, shape (n_samples, n_dims) (Eqs. 5, 9).
+    """``scale sum_i psi_i(x) w_i / sum_j psi_j(x)``, shape (n_samples, n_dims) (Eqs. 5, 9).
 
-    :func:`normalised_kernels` on ``x`` in any order, in :func:`chunks`, so that no
-    temporary is as long as a long sequence.
+    Parameters
+    ----------
+    x : array of shape (n_samples,)
+        In any order.
+    centres, sigmas : arrays of shape (n_kernels,)
+        As for :func:`normalised_kernels`.
+    weights : array of shape (n_kernels, n_dims)
+    scale : array of shape (n_samples,), optional
+        A factor per sample (the gate of Eqs. 5, 9 times ``alpha_w``).
+    implementation : {"compiled", "numpy"}, optional
+        Default: compiled when built (:mod:`dmpjoin._native`). The compiled twin sums
+        over each sample's band (:func:`band_reach`) in one pass; numpy runs
+        :func:`normalised_kernels` on sorted samples in :func:`chunks`, so that no
+        temporary is as long as a long sequence.
+
+    Returns
+    -------
+    array of shape (n_samples, n_dims)
+        The transpose of a C-contiguous (n_dims, n_samples) array (a row per dimension).
     """
+    n_dims = weights.shape[1]
+    out = np.empty((n_dims, x.shape[0]))
+    if _native.resolve(implementation) == "compiled":
+        module = _native.compiled_module
+        assert module is not None  # resolve said "compiled"
+        ends_by, begins_by = band_reach(centres, sigmas)
+        module.kernel_sums(x, centres, sigmas, ends_by, begins_by, weights, scale, out)
+        return np.asarray(out.T)
     order = _sorting(x)
     xs = x if order is None else x[order]
-    out = np.empty((weights.shape[1], x.shape[0])).T  # as Tiles.dot's: a row per dimension
+    rows_out = out.T
     for rows, near, options in chunks(xs, centres, sigmas):
         tiles = normalised_kernels(xs[rows], centres[near], sigmas[near], **options)
-        out[rows] = tiles.dot(weights[near])
+        rows_out[rows] = tiles.dot(weights[near])
     if order is not None:
-        out[order] = out.copy()
-    return out
+        rows_out[order] = rows_out.copy()
+    if scale is not None:
+        out *= scale
+    return np.asarray(rows_out)
 
 
 def kernel_rows(

@@ -473,12 +473,10 @@ class Primitive:
         tau = self.config.tau if tau is None else tau
         times = np.asarray(t, dtype=float).reshape(-1)
         x, centres, sigmas = self._kernel_axis(times, tau)
-        f = kernels.kernel_sums(x, centres, sigmas, self._kernel_weights())
         scale = self.gate(times, tau)
         if isinstance(self.config, ModifiedDMP):
             scale *= self.config.alpha_w if alpha_w is None else alpha_w
-        f *= scale[:, None]
-        return f
+        return kernels.kernel_sums(x, centres, sigmas, self._kernel_weights(), scale=scale)
 
     def system_input(
         self, t: ArrayLike, tau: float | None = None, alpha_w: float | None = None

@@ -1,0 +1,384 @@
+/*
+ * dmpjoin._compiled: compiled twins of the two hot loops of a rollout.
+ *
+ *   recurrence   x[k+1] = Phi x[k] + G0 u[k] + G1 u[k+1] along every row (Eqs. 1-2
+ *                discretised; dmpjoin.engine.run_recurrence is the caller).
+ *   kernel_sums  sum_i psi_i(x) w_i / sum_j psi_j(x) per sample, the banded normalised
+ *                kernel-weighted sum of Eqs. 5, 9, 10 (dmpjoin.kernels.kernel_sums).
+ *
+ * Plain C against the Python C API and the buffer protocol only (no numpy headers, no
+ * private API). The Python wrappers validate shapes and dtypes; the checks here only
+ * keep memory safe. Both are tested against tests/reference.py as the numpy paths are.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <string.h>
+
+/* Work (rows x samples) above which the loops release the GIL. */
+#define RELEASE_GIL_WORK 16384
+
+/* A float64 buffer of `ndim` dimensions whose last axis is contiguous (2-D) or any
+ * strides (1-D). Returns 0 on success, -1 with an exception set. */
+static int
+get_buffer(PyObject *obj, Py_buffer *view, int ndim, int writable, const char *name)
+{
+    int flags = PyBUF_STRIDES | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(obj, view, flags) < 0) {
+        return -1;
+    }
+    const char *format = view->format;
+    if (format != NULL && (format[0] == '@' || format[0] == '=' || format[0] == '<')) {
+        format++;
+    }
+    if (view->ndim != ndim || view->itemsize != 8 || format == NULL || strcmp(format, "d") != 0) {
+        PyErr_Format(PyExc_TypeError, "%s must be a %d-D float64 array", name, ndim);
+        PyBuffer_Release(view);
+        return -1;
+    }
+    if (ndim == 2 && view->shape[1] > 1 && view->strides[1] != 8) {
+        PyErr_Format(PyExc_ValueError, "%s must have contiguous rows", name);
+        PyBuffer_Release(view);
+        return -1;
+    }
+    return 0;
+}
+
+#define AT1(view, i) (*(const double *)((const char *)(view).buf + (i) * (view).strides[0]))
+#define ROW(view, r) ((double *)((char *)(view).buf + (r) * (view).strides[0]))
+
+static PyObject *
+recurrence(PyObject *self, PyObject *args)
+{
+    PyObject *o_phi, *o_g0, *o_g1, *o_y0, *o_z0, *o_u, *o_y, *o_z;
+    if (!PyArg_ParseTuple(args, "OOOOOOOO:recurrence", &o_phi, &o_g0, &o_g1, &o_y0, &o_z0,
+                          &o_u, &o_y, &o_z)) {
+        return NULL;
+    }
+    (void)self;
+    Py_buffer phi, g0, g1, y0, z0, u, y, z;
+    int held = 0, has_z = o_z != Py_None;
+    PyObject *result = NULL;
+    if (get_buffer(o_phi, &phi, 2, 0, "phi") < 0) goto done;
+    held = 1;
+    if (get_buffer(o_g0, &g0, 1, 0, "g0") < 0) goto done;
+    held = 2;
+    if (get_buffer(o_g1, &g1, 1, 0, "g1") < 0) goto done;
+    held = 3;
+    if (get_buffer(o_y0, &y0, 1, 0, "y0") < 0) goto done;
+    held = 4;
+    if (get_buffer(o_z0, &z0, 1, 0, "z0") < 0) goto done;
+    held = 5;
+    if (get_buffer(o_u, &u, 2, 0, "u") < 0) goto done;
+    held = 6;
+    if (get_buffer(o_y, &y, 2, 1, "y") < 0) goto done;
+    held = 7;
+    if (has_z) {
+        if (get_buffer(o_z, &z, 2, 1, "z") < 0) goto done;
+        held = 8;
+    }
+    Py_ssize_t n_rows = u.shape[0], n_steps = u.shape[1];
+    if (phi.shape[0] != 2 || phi.shape[1] != 2 || g0.shape[0] != 2 || g1.shape[0] != 2 ||
+        y0.shape[0] != n_rows || z0.shape[0] != n_rows || y.shape[0] != n_rows ||
+        y.shape[1] < n_steps || (has_z && (z.shape[0] != n_rows || z.shape[1] < n_steps))) {
+        PyErr_SetString(PyExc_ValueError, "recurrence: arrays of inconsistent shapes");
+        goto done;
+    }
+    {
+        const double *p0 = ROW(phi, 0), *p1 = ROW(phi, 1);
+        const double a00 = p0[0], a01 = p0[1], a10 = p1[0], a11 = p1[1];
+        const double h0 = AT1(g0, 0), h1 = AT1(g0, 1), k0 = AT1(g1, 0), k1 = AT1(g1, 1);
+        int release = n_rows * n_steps >= RELEASE_GIL_WORK;
+        PyThreadState *state = release ? PyEval_SaveThread() : NULL;
+        for (Py_ssize_t r = 0; r < n_rows && n_steps > 0; r++) {
+            const double *ur = ROW(u, r);
+            double *yr = ROW(y, r), *zr = has_z ? ROW(z, r) : NULL;
+            double yk = AT1(y0, r), zk = AT1(z0, r), uk = ur[0];
+            /* u may be the first columns of y itself: u[k] is read before y[k] is written */
+            yr[0] = yk;
+            if (zr) zr[0] = zk;
+            for (Py_ssize_t k = 1; k < n_steps; k++) {
+                const double un = ur[k];
+                const double yn = a00 * yk + a01 * zk + h0 * uk + k0 * un;
+                const double zn = a10 * yk + a11 * zk + h1 * uk + k1 * un;
+                yr[k] = yn;
+                if (zr) zr[k] = zn;
+                yk = yn;
+                zk = zn;
+                uk = un;
+            }
+        }
+        if (release) PyEval_RestoreThread(state);
+    }
+    result = Py_None;
+    Py_INCREF(result);
+done:
+    switch (held) {
+    case 8: PyBuffer_Release(&z); /* fall through */
+    case 7: PyBuffer_Release(&y); /* fall through */
+    case 6: PyBuffer_Release(&u); /* fall through */
+    case 5: PyBuffer_Release(&z0); /* fall through */
+    case 4: PyBuffer_Release(&y0); /* fall through */
+    case 3: PyBuffer_Release(&g1); /* fall through */
+    case 2: PyBuffer_Release(&g0); /* fall through */
+    case 1: PyBuffer_Release(&phi); /* fall through */
+    default: break;
+    }
+    return result;
+}
+
+#if defined(__GNUC__) || defined(__clang__)
+#define ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define ALWAYS_INLINE inline
+#endif
+
+/* Dimensions up to this count keep their sums in registers (a loop per count). */
+#define MAX_FIXED_DIMS 4
+
+/* Largest error, in the exponent, that treating the centres as exactly evenly spaced may
+ * add to a kernel's value relative to its neighbours' (the ratio chain below). */
+#define EVEN_EXPONENT_TOLERANCE 1e-13
+
+/* The kernels of one call, contiguous. */
+typedef struct {
+    const double *centre;    /* c_i */
+    const double *curvature; /* 1 / (2 sigma_i^2) */
+    const double *weight;    /* weight[d * n_kernels + i] = w[i, d] */
+    double *exponent;        /* scratch, n_kernels */
+    Py_ssize_t n_kernels;
+    double a, dc, step; /* the even branch: 1 / (2 sigma^2), spacing, exp(-2 a dc^2) */
+} Kernels;
+
+/* One sample's sum_i psi_i (returned) and sum_i psi_i w[i, d] (into sums, d < dims) over
+ * the band first <= i < last, relative to psi of one kernel (normalisation divides it
+ * out). dims in 1..MAX_FIXED_DIMS is a constant once inlined; dims = 0 means any count
+ * (n_dims). even: the ratio chain from the nearest centre m, else one exponential per
+ * kernel, shifted by the largest exponent (no underflow). */
+static ALWAYS_INLINE double
+sample_sums(const Kernels *kn, double x, Py_ssize_t first, Py_ssize_t last, int even,
+            const int dims, Py_ssize_t n_dims, double *sums)
+{
+    const Py_ssize_t nk = kn->n_kernels;
+    const double *w = kn->weight;
+    const int count = dims > 0 ? dims : (int)n_dims;
+    double total = 0.0, extra = 0.0, acc[MAX_FIXED_DIMS] = {0.0}, more[MAX_FIXED_DIMS] = {0.0};
+    if (dims == 0) {
+        for (Py_ssize_t d = 0; d < n_dims; d++) sums[d] = 0.0;
+    }
+    if (even) {
+        const double t = (x - kn->centre[0]) / kn->dc + 0.5;
+        Py_ssize_t m = first;
+        if (t >= (double)(last - 1)) {
+            m = last - 1;
+        } else if (t > (double)first) {
+            m = (Py_ssize_t)t; /* the nearest centre (the band holds it) */
+        }
+        const double dm = x - kn->centre[m], a = kn->a, dc = kn->dc, step = kn->step;
+        const double right = exp(a * dc * (2.0 * dm - dc));
+        const double left = right > 1e-300 ? step / right : exp(-a * dc * (2.0 * dm + dc));
+        total = 1.0;
+        for (int d = 0; d < count; d++) {
+            if (dims > 0) acc[d] = w[d * nk + m]; else sums[d] = w[d * nk + m];
+        }
+        /* two chains, right and left of m, with their own sums (their latencies overlap) */
+        double value = 1.0, ratio = right;
+        for (Py_ssize_t i = m + 1; i < last; i++) {
+            value *= ratio;
+            ratio *= step;
+            total += value;
+            for (int d = 0; d < count; d++) {
+                if (dims > 0) acc[d] += value * w[d * nk + i]; else sums[d] += value * w[d * nk + i];
+            }
+        }
+        value = 1.0;
+        ratio = left;
+        for (Py_ssize_t i = m - 1; i >= first; i--) {
+            value *= ratio;
+            ratio *= step;
+            extra += value;
+            for (int d = 0; d < count; d++) {
+                if (dims > 0) more[d] += value * w[d * nk + i]; else sums[d] += value * w[d * nk + i];
+            }
+        }
+    } else {
+        double *e = kn->exponent, largest = -INFINITY;
+        for (Py_ssize_t i = first; i < last; i++) {
+            const double di = x - kn->centre[i];
+            e[i] = -di * di * kn->curvature[i];
+            largest = fmax(largest, e[i]);
+        }
+        for (Py_ssize_t i = first; i < last; i++) {
+            const double value = exp(e[i] - largest);
+            total += value;
+            for (int d = 0; d < count; d++) {
+                if (dims > 0) acc[d] += value * w[d * nk + i]; else sums[d] += value * w[d * nk + i];
+            }
+        }
+    }
+    if (dims > 0) {
+        for (int d = 0; d < dims; d++) sums[d] = acc[d] + more[d];
+    }
+    return total + extra;
+}
+
+static PyObject *
+kernel_sums(PyObject *self, PyObject *args)
+{
+    PyObject *o_x, *o_c, *o_s, *o_ends, *o_begins, *o_w, *o_scale, *o_out;
+    if (!PyArg_ParseTuple(args, "OOOOOOOO:kernel_sums", &o_x, &o_c, &o_s, &o_ends, &o_begins,
+                          &o_w, &o_scale, &o_out)) {
+        return NULL;
+    }
+    (void)self;
+    Py_buffer x, c, s, ends, begins, w, scale, out;
+    int held = 0, has_scale = o_scale != Py_None;
+    double *work = NULL;
+    PyObject *result = NULL;
+    if (get_buffer(o_x, &x, 1, 0, "x") < 0) goto done;
+    held = 1;
+    if (get_buffer(o_c, &c, 1, 0, "centres") < 0) goto done;
+    held = 2;
+    if (get_buffer(o_s, &s, 1, 0, "sigmas") < 0) goto done;
+    held = 3;
+    if (get_buffer(o_ends, &ends, 1, 0, "ends_by") < 0) goto done;
+    held = 4;
+    if (get_buffer(o_begins, &begins, 1, 0, "begins_by") < 0) goto done;
+    held = 5;
+    if (get_buffer(o_w, &w, 2, 0, "weights") < 0) goto done;
+    held = 6;
+    if (get_buffer(o_out, &out, 2, 1, "out") < 0) goto done;
+    held = 7;
+    if (has_scale) {
+        if (get_buffer(o_scale, &scale, 1, 0, "scale") < 0) goto done;
+        held = 8;
+    }
+    Py_ssize_t n = x.shape[0], n_kernels = c.shape[0], n_dims = w.shape[1];
+    if (n_kernels < 1 || s.shape[0] != n_kernels || ends.shape[0] != n_kernels ||
+        begins.shape[0] != n_kernels || w.shape[0] != n_kernels || out.shape[0] != n_dims ||
+        out.shape[1] != n || (has_scale && scale.shape[0] != n)) {
+        PyErr_SetString(PyExc_ValueError, "kernel_sums: arrays of inconsistent shapes");
+        goto done;
+    }
+    /* work, contiguous: the exponents of one sample's band (scratch), the centres, the
+     * curvatures, the band limits (n_kernels each), the weights a row per dimension
+     * (n_dims x n_kernels) and one sample's sums (n_dims) */
+    work = PyMem_Malloc(sizeof(double) * (size_t)((5 + n_dims) * n_kernels + n_dims));
+    if (work == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    {
+        double *centre = work + n_kernels, *curvature = work + 2 * n_kernels;
+        double *end_by = work + 3 * n_kernels, *begin_by = work + 4 * n_kernels;
+        double *weight = work + 5 * n_kernels, *sums = weight + n_dims * n_kernels;
+        for (Py_ssize_t i = 0; i < n_kernels; i++) {
+            const double si = AT1(s, i);
+            centre[i] = AT1(c, i);
+            curvature[i] = 0.5 / (si * si);
+            end_by[i] = AT1(ends, i);
+            begin_by[i] = AT1(begins, i);
+            const double *wi = ROW(w, i);
+            for (Py_ssize_t d = 0; d < n_dims; d++) weight[d * n_kernels + i] = wi[d];
+        }
+        Kernels kn = {centre, curvature, weight, work, n_kernels, curvature[0], 0.0, 0.0};
+        const double c0 = centre[0], s0 = AT1(s, 0), a = kn.a;
+        /* evenly spaced centres of one width: neighbouring kernels' ratios follow from one
+         * exponential per sample, psi_(i+1) / psi_i = exp(a dc (2 d_i - dc)) with
+         * d_i = x - c_i, each ratio exp(-2 a dc^2) times the one before */
+        const double dc =
+            n_kernels > 1 ? (centre[n_kernels - 1] - c0) / (double)(n_kernels - 1) : 0.0;
+        int even = n_kernels > 1 && dc > 0.0 && isfinite(dc);
+        /* how far from its nearest centre a sample of the chain may lie (samples inside
+         * the centres' span only): the bands' reach */
+        double reach = 0.0;
+        for (Py_ssize_t i = 0; i + 1 < n_kernels && even; i++) {
+            reach = fmax(reach, fmax(end_by[i] - centre[i], centre[i + 1] - begin_by[i + 1]));
+        }
+        even = even && isfinite(reach);
+        if (even) {
+            const double allowed = EVEN_EXPONENT_TOLERANCE / (2.0 * a * (reach + dc));
+            for (Py_ssize_t i = 0; i < n_kernels && even; i++) {
+                if (AT1(s, i) != s0 || !(fabs(centre[i] - (c0 + (double)i * dc)) <= allowed)) {
+                    even = 0;
+                }
+            }
+        }
+        kn.dc = dc;
+        kn.step = even ? exp(-2.0 * a * dc * dc) : 0.0;
+        int release = n * n_kernels >= RELEASE_GIL_WORK;
+        PyThreadState *state = release ? PyEval_SaveThread() : NULL;
+        Py_ssize_t first = 0, last = 0; /* the band of the previous sample */
+        double previous = -INFINITY;
+        for (Py_ssize_t k = 0; k < n; k++) {
+            const double xk = AT1(x, k);
+            if (!(xk >= previous)) { /* not sorted here: search from the start */
+                first = 0;
+                last = 0;
+            }
+            previous = xk;
+            /* first kernel whose band ends at or after x; one past the last that begins by x */
+            while (first < n_kernels && end_by[first] < xk) first++;
+            if (last < first) last = first;
+            while (last < n_kernels && begin_by[last] <= xk) last++;
+            if (last <= first) { /* only for NaN: no kernel */
+                for (Py_ssize_t d = 0; d < n_dims; d++) ROW(out, d)[k] = NAN;
+                continue;
+            }
+            /* past the end centres the band's cut is not bounded (a far sample's kernels
+             * fall off slowly relative to each other): there every kernel counts */
+            const int inside = xk >= c0 && xk <= centre[n_kernels - 1];
+            const Py_ssize_t lo = inside ? first : 0, hi = inside ? last : n_kernels;
+            const int chain = even && inside;
+            double total;
+            switch (n_dims) { /* a fixed count of sums is kept in registers */
+            case 1: total = sample_sums(&kn, xk, lo, hi, chain, 1, 1, sums); break;
+            case 2: total = sample_sums(&kn, xk, lo, hi, chain, 2, 2, sums); break;
+            case 3: total = sample_sums(&kn, xk, lo, hi, chain, 3, 3, sums); break;
+            case 4: total = sample_sums(&kn, xk, lo, hi, chain, 4, 4, sums); break;
+            default: total = sample_sums(&kn, xk, lo, hi, chain, 0, n_dims, sums); break;
+            }
+            const double factor = (has_scale ? AT1(scale, k) : 1.0) / total;
+            for (Py_ssize_t d = 0; d < n_dims; d++) ROW(out, d)[k] = sums[d] * factor;
+        }
+        if (release) PyEval_RestoreThread(state);
+    }
+    result = Py_None;
+    Py_INCREF(result);
+done:
+    PyMem_Free(work);
+    switch (held) {
+    case 8: PyBuffer_Release(&scale); /* fall through */
+    case 7: PyBuffer_Release(&out); /* fall through */
+    case 6: PyBuffer_Release(&w); /* fall through */
+    case 5: PyBuffer_Release(&begins); /* fall through */
+    case 4: PyBuffer_Release(&ends); /* fall through */
+    case 3: PyBuffer_Release(&s); /* fall through */
+    case 2: PyBuffer_Release(&c); /* fall through */
+    case 1: PyBuffer_Release(&x); /* fall through */
+    default: break;
+    }
+    return result;
+}
+
+static PyMethodDef methods[] = {
+    {"recurrence", recurrence, METH_VARARGS,
+     "recurrence(phi, g0, g1, y0, z0, u, y, z): x[k+1] = Phi x[k] + G0 u[k] + G1 u[k+1] "
+     "along every row of u (n_rows, n_steps); writes y and z (None: positions only)."},
+    {"kernel_sums", kernel_sums, METH_VARARGS,
+     "kernel_sums(x, centres, sigmas, ends_by, begins_by, weights, scale, out): "
+     "scale * sum_i psi_i w_i / sum_j psi_j over each sample's band into out (n_dims, n)."},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "_compiled",
+    "Compiled twins of dmpjoin's recurrence and banded kernel sums (see engine, kernels).", -1,
+    methods, NULL, NULL, NULL, NULL,
+};
+
+PyMODINIT_FUNC
+PyInit__compiled(void)
+{
+    return PyModule_Create(&module);
+}
