@@ -137,34 +137,42 @@ done:
 #define MAX_FIXED_DIMS 4
 
 /* Largest error, in the exponent, that treating the centres as exactly evenly spaced may
- * add to a kernel's value relative to its neighbours' (the ratio chain below). */
+ * add to a kernel's value relative to its neighbours' (the even branch below). */
 #define EVEN_EXPONENT_TOLERANCE 1e-13
 
 /* The kernels of one call, contiguous. */
 typedef struct {
     const double *centre;    /* c_i */
     const double *curvature; /* 1 / (2 sigma_i^2) */
-    const double *weight;    /* weight[d * n_kernels + i] = w[i, d] */
+    const double *weight;    /* weight[i * columns + d] = w[i, d], weight[i * columns + n_dims] = 1 */
     double *exponent;        /* scratch, n_kernels */
-    Py_ssize_t n_kernels;
-    double a, dc, step; /* the even branch: 1 / (2 sigma^2), spacing, exp(-2 a dc^2) */
+    Py_ssize_t n_kernels, columns;
+    /* the even branch: spacing, exp(-2 a dc^2) and the coefficient tables (see below) */
+    double a, dc, step;
+    const double *to_right, *to_left;
+    Py_ssize_t reach; /* kernels the tables hold on either side */
 } Kernels;
 
-/* One sample's sum_i psi_i (returned) and sum_i psi_i w[i, d] (into sums, d < dims) over
- * the band first <= i < last, relative to psi of one kernel (normalisation divides it
- * out). dims in 1..MAX_FIXED_DIMS is a constant once inlined; dims = 0 means any count
- * (n_dims). even: the ratio chain from the nearest centre m, else one exponential per
- * kernel, shifted by the largest exponent (no underflow). */
-static ALWAYS_INLINE double
+/* One sample's sums over the band first <= i < last: sum_i psi_i w[i, d] into sums[d]
+ * for d < columns (the last column, of ones, gives sum_i psi_i), relative to one kernel's
+ * psi (normalisation divides it out). dims = columns in 2..MAX_FIXED_DIMS + 1 is a
+ * constant once inlined; dims = 0 means any count.
+ *
+ * even: evenly spaced centres of one width. From the nearest centre m, with
+ * d = x - c_m and r = exp(a dc (2 d - dc)), psi_(m+j) / psi_m = r^j q^(j (j - 1) / 2),
+ * q = exp(-2 a dc^2) (and to the left with l = exp(-a dc (2 d + dc)) = q / r). The
+ * tables hold q^(j (j - 1) / 2) w[m +- j, d], so each side is a polynomial in r (l),
+ * summed by Horner's rule: one exponential per sample, one multiply-add per kernel.
+ * Otherwise one exponential per kernel, shifted by the largest exponent (no underflow). */
+static ALWAYS_INLINE void
 sample_sums(const Kernels *kn, double x, Py_ssize_t first, Py_ssize_t last, int even,
-            const int dims, Py_ssize_t n_dims, double *sums)
+            const int dims, double *sums)
 {
-    const Py_ssize_t nk = kn->n_kernels;
+    const Py_ssize_t columns = dims > 0 ? dims : kn->columns;
     const double *w = kn->weight;
-    const int count = dims > 0 ? dims : (int)n_dims;
-    double total = 0.0, extra = 0.0, acc[MAX_FIXED_DIMS] = {0.0}, more[MAX_FIXED_DIMS] = {0.0};
-    if (dims == 0) {
-        for (Py_ssize_t d = 0; d < n_dims; d++) sums[d] = 0.0;
+    double acc[MAX_FIXED_DIMS + 1];
+    for (Py_ssize_t d = 0; d < columns; d++) {
+        if (dims > 0) acc[d] = 0.0; else sums[d] = 0.0;
     }
     if (even) {
         const double t = (x - kn->centre[0]) / kn->dc + 0.5;
@@ -174,66 +182,64 @@ sample_sums(const Kernels *kn, double x, Py_ssize_t first, Py_ssize_t last, int 
         } else if (t > (double)first) {
             m = (Py_ssize_t)t; /* the nearest centre (the band holds it) */
         }
-        const double dm = x - kn->centre[m], a = kn->a, dc = kn->dc, step = kn->step;
-        const double right = exp(a * dc * (2.0 * dm - dc));
-        const double left = right > 1e-300 ? step / right : exp(-a * dc * (2.0 * dm + dc));
-        total = 1.0;
-        for (int d = 0; d < count; d++) {
-            if (dims > 0) acc[d] = w[d * nk + m]; else sums[d] = w[d * nk + m];
-        }
-        /* two chains, right and left of m, with their own sums (their latencies overlap) */
-        double value = 1.0, ratio = right;
-        for (Py_ssize_t i = m + 1; i < last; i++) {
-            value *= ratio;
-            ratio *= step;
-            total += value;
-            for (int d = 0; d < count; d++) {
-                if (dims > 0) acc[d] += value * w[d * nk + i]; else sums[d] += value * w[d * nk + i];
+        const Py_ssize_t to_right = last - 1 - m, to_left = m - first;
+        if (to_right <= kn->reach && to_left <= kn->reach) {
+            const double dm = x - kn->centre[m], a = kn->a, dc = kn->dc;
+            const double r = exp(a * dc * (2.0 * dm - dc));
+            const double l = r > 1e-300 ? kn->step / r : exp(-a * dc * (2.0 * dm + dc));
+            const Py_ssize_t row = (kn->reach + 1) * columns;
+            const double *right = kn->to_right + m * row, *left = kn->to_left + m * row;
+            if (dims > 0) { /* the columns' Horner steps interleaved */
+                double more[MAX_FIXED_DIMS + 1];
+                for (int d = 0; d < dims; d++) more[d] = 0.0;
+                for (Py_ssize_t j = to_right; j >= 1; j--) {
+                    for (int d = 0; d < dims; d++) acc[d] = (acc[d] + right[j * dims + d]) * r;
+                }
+                for (Py_ssize_t j = to_left; j >= 1; j--) {
+                    for (int d = 0; d < dims; d++) more[d] = (more[d] + left[j * dims + d]) * l;
+                }
+                for (int d = 0; d < dims; d++) sums[d] = w[m * dims + d] + acc[d] + more[d];
+            } else {
+                for (Py_ssize_t d = 0; d < columns; d++) {
+                    double hr = 0.0, hl = 0.0;
+                    for (Py_ssize_t j = to_right; j >= 1; j--) hr = (hr + right[j * columns + d]) * r;
+                    for (Py_ssize_t j = to_left; j >= 1; j--) hl = (hl + left[j * columns + d]) * l;
+                    sums[d] = w[m * columns + d] + hr + hl;
+                }
             }
+            return;
         }
-        value = 1.0;
-        ratio = left;
-        for (Py_ssize_t i = m - 1; i >= first; i--) {
-            value *= ratio;
-            ratio *= step;
-            extra += value;
-            for (int d = 0; d < count; d++) {
-                if (dims > 0) more[d] += value * w[d * nk + i]; else sums[d] += value * w[d * nk + i];
-            }
-        }
-    } else {
-        double *e = kn->exponent, largest = -INFINITY;
-        for (Py_ssize_t i = first; i < last; i++) {
-            const double di = x - kn->centre[i];
-            e[i] = -di * di * kn->curvature[i];
-            largest = fmax(largest, e[i]);
-        }
-        for (Py_ssize_t i = first; i < last; i++) {
-            const double value = exp(e[i] - largest);
-            total += value;
-            for (int d = 0; d < count; d++) {
-                if (dims > 0) acc[d] += value * w[d * nk + i]; else sums[d] += value * w[d * nk + i];
-            }
+    }
+    double *e = kn->exponent, largest = -INFINITY;
+    for (Py_ssize_t i = first; i < last; i++) {
+        const double di = x - kn->centre[i];
+        e[i] = -di * di * kn->curvature[i];
+        largest = fmax(largest, e[i]);
+    }
+    for (Py_ssize_t i = first; i < last; i++) {
+        const double value = exp(e[i] - largest);
+        for (Py_ssize_t d = 0; d < columns; d++) {
+            if (dims > 0) acc[d] += value * w[i * columns + d]; else sums[d] += value * w[i * columns + d];
         }
     }
     if (dims > 0) {
-        for (int d = 0; d < dims; d++) sums[d] = acc[d] + more[d];
+        for (int d = 0; d < dims; d++) sums[d] = acc[d];
     }
-    return total + extra;
 }
 
 static PyObject *
 kernel_sums(PyObject *self, PyObject *args)
 {
-    PyObject *o_x, *o_c, *o_s, *o_ends, *o_begins, *o_w, *o_scale, *o_out;
-    if (!PyArg_ParseTuple(args, "OOOOOOOO:kernel_sums", &o_x, &o_c, &o_s, &o_ends, &o_begins,
-                          &o_w, &o_scale, &o_out)) {
+    PyObject *o_x, *o_c, *o_s, *o_w, *o_scale, *o_out;
+    double band;
+    if (!PyArg_ParseTuple(args, "OOOdOOO:kernel_sums", &o_x, &o_c, &o_s, &band, &o_w, &o_scale,
+                          &o_out)) {
         return NULL;
     }
     (void)self;
-    Py_buffer x, c, s, ends, begins, w, scale, out;
+    Py_buffer x, c, s, w, scale, out;
     int held = 0, has_scale = o_scale != Py_None;
-    double *work = NULL;
+    double *work = NULL, *tables = NULL;
     PyObject *result = NULL;
     if (get_buffer(o_x, &x, 1, 0, "x") < 0) goto done;
     held = 1;
@@ -241,29 +247,25 @@ kernel_sums(PyObject *self, PyObject *args)
     held = 2;
     if (get_buffer(o_s, &s, 1, 0, "sigmas") < 0) goto done;
     held = 3;
-    if (get_buffer(o_ends, &ends, 1, 0, "ends_by") < 0) goto done;
-    held = 4;
-    if (get_buffer(o_begins, &begins, 1, 0, "begins_by") < 0) goto done;
-    held = 5;
     if (get_buffer(o_w, &w, 2, 0, "weights") < 0) goto done;
-    held = 6;
+    held = 4;
     if (get_buffer(o_out, &out, 2, 1, "out") < 0) goto done;
-    held = 7;
+    held = 5;
     if (has_scale) {
         if (get_buffer(o_scale, &scale, 1, 0, "scale") < 0) goto done;
-        held = 8;
+        held = 6;
     }
-    Py_ssize_t n = x.shape[0], n_kernels = c.shape[0], n_dims = w.shape[1];
-    if (n_kernels < 1 || s.shape[0] != n_kernels || ends.shape[0] != n_kernels ||
-        begins.shape[0] != n_kernels || w.shape[0] != n_kernels || out.shape[0] != n_dims ||
-        out.shape[1] != n || (has_scale && scale.shape[0] != n)) {
+    const Py_ssize_t n = x.shape[0], n_kernels = c.shape[0], n_dims = w.shape[1];
+    const Py_ssize_t columns = n_dims + 1;
+    if (n_kernels < 1 || s.shape[0] != n_kernels || w.shape[0] != n_kernels ||
+        out.shape[0] != n_dims || out.shape[1] != n || (has_scale && scale.shape[0] != n)) {
         PyErr_SetString(PyExc_ValueError, "kernel_sums: arrays of inconsistent shapes");
         goto done;
     }
     /* work, contiguous: the exponents of one sample's band (scratch), the centres, the
-     * curvatures, the band limits (n_kernels each), the weights a row per dimension
-     * (n_dims x n_kernels) and one sample's sums (n_dims) */
-    work = PyMem_Malloc(sizeof(double) * (size_t)((5 + n_dims) * n_kernels + n_dims));
+     * curvatures, the band limits (n_kernels each), the weights and a column of ones
+     * (n_kernels x columns) and one sample's sums (columns) */
+    work = PyMem_Malloc(sizeof(double) * (size_t)((5 + columns) * n_kernels + columns));
     if (work == NULL) {
         PyErr_NoMemory();
         goto done;
@@ -271,31 +273,41 @@ kernel_sums(PyObject *self, PyObject *args)
     {
         double *centre = work + n_kernels, *curvature = work + 2 * n_kernels;
         double *end_by = work + 3 * n_kernels, *begin_by = work + 4 * n_kernels;
-        double *weight = work + 5 * n_kernels, *sums = weight + n_dims * n_kernels;
+        double *weight = work + 5 * n_kernels, *sums = weight + columns * n_kernels;
         for (Py_ssize_t i = 0; i < n_kernels; i++) {
             const double si = AT1(s, i);
             centre[i] = AT1(c, i);
             curvature[i] = 0.5 / (si * si);
-            end_by[i] = AT1(ends, i);
-            begin_by[i] = AT1(begins, i);
             const double *wi = ROW(w, i);
-            for (Py_ssize_t d = 0; d < n_dims; d++) weight[d * n_kernels + i] = wi[d];
+            for (Py_ssize_t d = 0; d < n_dims; d++) weight[i * columns + d] = wi[d];
+            weight[i * columns + n_dims] = 1.0;
         }
-        Kernels kn = {centre, curvature, weight, work, n_kernels, curvature[0], 0.0, 0.0};
+        /* kernels.band_edges and band_reach: kernel i's band is `band` widths about c_i
+         * and at least up to the neighbouring centres, the first one's unbounded below,
+         * the last one's above; end_by[i] (begin_by[i]) is where kernel i's band or an
+         * earlier (a later) one's ends (begins) */
+        for (Py_ssize_t i = 0; i < n_kernels; i++) {
+            const double reach = band * AT1(s, i);
+            const double right =
+                i + 1 < n_kernels ? centre[i] + fmax(reach, centre[i + 1] - centre[i]) : INFINITY;
+            end_by[i] = i > 0 ? fmax(end_by[i - 1], right) : right;
+        }
+        for (Py_ssize_t i = n_kernels - 1; i >= 0; i--) {
+            const double reach = band * AT1(s, i);
+            const double left = i > 0 ? centre[i] - fmax(reach, centre[i] - centre[i - 1]) : -INFINITY;
+            begin_by[i] = i + 1 < n_kernels ? fmin(begin_by[i + 1], left) : left;
+        }
+        Kernels kn = {centre, curvature, weight, work, n_kernels, columns,
+                      curvature[0], 0.0, 0.0, NULL, NULL, 0};
         const double c0 = centre[0], s0 = AT1(s, 0), a = kn.a;
-        /* evenly spaced centres of one width: neighbouring kernels' ratios follow from one
-         * exponential per sample, psi_(i+1) / psi_i = exp(a dc (2 d_i - dc)) with
-         * d_i = x - c_i, each ratio exp(-2 a dc^2) times the one before */
         const double dc =
             n_kernels > 1 ? (centre[n_kernels - 1] - c0) / (double)(n_kernels - 1) : 0.0;
-        int even = n_kernels > 1 && dc > 0.0 && isfinite(dc);
-        /* how far from its nearest centre a sample of the chain may lie (samples inside
-         * the centres' span only): the bands' reach */
-        double reach = 0.0;
-        for (Py_ssize_t i = 0; i + 1 < n_kernels && even; i++) {
-            reach = fmax(reach, fmax(end_by[i] - centre[i], centre[i + 1] - begin_by[i + 1]));
-        }
-        even = even && isfinite(reach);
+        /* the even branch (inside the centres' span): every band reaches at most `reach`
+         * from its centre, so at most `reach / dc + 1/2` kernels either side of the
+         * nearest; its tables take (reach + 1) columns per kernel and side, built only
+         * when that costs less than the samples' work */
+        const double reach = fmax(band * s0, dc);
+        int even = n_kernels > 1 && dc > 0.0 && isfinite(dc) && isfinite(reach);
         if (even) {
             const double allowed = EVEN_EXPONENT_TOLERANCE / (2.0 * a * (reach + dc));
             for (Py_ssize_t i = 0; i < n_kernels && even; i++) {
@@ -304,8 +316,40 @@ kernel_sums(PyObject *self, PyObject *args)
                 }
             }
         }
-        kn.dc = dc;
-        kn.step = even ? exp(-2.0 * a * dc * dc) : 0.0;
+        if (even && reach / dc < 1024.0) {
+            kn.reach = (Py_ssize_t)(reach / dc + 0.5) + 1;
+            even = n_kernels * (kn.reach + 1) <= 4 * n + 4096;
+        } else {
+            even = 0;
+        }
+        if (even) {
+            const Py_ssize_t row = (kn.reach + 1) * columns;
+            tables = PyMem_Malloc(sizeof(double) * (size_t)(2 * n_kernels * row));
+            if (tables == NULL) {
+                PyErr_NoMemory();
+                goto done;
+            }
+            kn.dc = dc;
+            kn.step = exp(-2.0 * a * dc * dc);
+            /* to_right[m][j][d] = q^(j (j - 1) / 2) w[m + j, d], 0 past the last kernel;
+             * to_left likewise with w[m - j, d] */
+            double *to_right = tables, *to_left = tables + n_kernels * row;
+            for (Py_ssize_t m = 0; m < n_kernels; m++) {
+                double factor = 1.0, ratio = 1.0;
+                for (Py_ssize_t j = 0; j <= kn.reach; j++) {
+                    for (Py_ssize_t d = 0; d < columns; d++) {
+                        to_right[m * row + j * columns + d] =
+                            m + j < n_kernels ? factor * weight[(m + j) * columns + d] : 0.0;
+                        to_left[m * row + j * columns + d] =
+                            m - j >= 0 ? factor * weight[(m - j) * columns + d] : 0.0;
+                    }
+                    factor *= ratio; /* q^(j (j + 1) / 2) for the next j */
+                    ratio *= kn.step;
+                }
+            }
+            kn.to_right = to_right;
+            kn.to_left = to_left;
+        }
         int release = n * n_kernels >= RELEASE_GIL_WORK;
         PyThreadState *state = release ? PyEval_SaveThread() : NULL;
         Py_ssize_t first = 0, last = 0; /* the band of the previous sample */
@@ -330,15 +374,14 @@ kernel_sums(PyObject *self, PyObject *args)
             const int inside = xk >= c0 && xk <= centre[n_kernels - 1];
             const Py_ssize_t lo = inside ? first : 0, hi = inside ? last : n_kernels;
             const int chain = even && inside;
-            double total;
-            switch (n_dims) { /* a fixed count of sums is kept in registers */
-            case 1: total = sample_sums(&kn, xk, lo, hi, chain, 1, 1, sums); break;
-            case 2: total = sample_sums(&kn, xk, lo, hi, chain, 2, 2, sums); break;
-            case 3: total = sample_sums(&kn, xk, lo, hi, chain, 3, 3, sums); break;
-            case 4: total = sample_sums(&kn, xk, lo, hi, chain, 4, 4, sums); break;
-            default: total = sample_sums(&kn, xk, lo, hi, chain, 0, n_dims, sums); break;
+            switch (columns) { /* a fixed count of sums is kept in registers */
+            case 2: sample_sums(&kn, xk, lo, hi, chain, 2, sums); break;
+            case 3: sample_sums(&kn, xk, lo, hi, chain, 3, sums); break;
+            case 4: sample_sums(&kn, xk, lo, hi, chain, 4, sums); break;
+            case 5: sample_sums(&kn, xk, lo, hi, chain, 5, sums); break;
+            default: sample_sums(&kn, xk, lo, hi, chain, 0, sums); break;
             }
-            const double factor = (has_scale ? AT1(scale, k) : 1.0) / total;
+            const double factor = (has_scale ? AT1(scale, k) : 1.0) / sums[n_dims];
             for (Py_ssize_t d = 0; d < n_dims; d++) ROW(out, d)[k] = sums[d] * factor;
         }
         if (release) PyEval_RestoreThread(state);
@@ -346,13 +389,12 @@ kernel_sums(PyObject *self, PyObject *args)
     result = Py_None;
     Py_INCREF(result);
 done:
+    PyMem_Free(tables);
     PyMem_Free(work);
     switch (held) {
-    case 8: PyBuffer_Release(&scale); /* fall through */
-    case 7: PyBuffer_Release(&out); /* fall through */
-    case 6: PyBuffer_Release(&w); /* fall through */
-    case 5: PyBuffer_Release(&begins); /* fall through */
-    case 4: PyBuffer_Release(&ends); /* fall through */
+    case 6: PyBuffer_Release(&scale); /* fall through */
+    case 5: PyBuffer_Release(&out); /* fall through */
+    case 4: PyBuffer_Release(&w); /* fall through */
     case 3: PyBuffer_Release(&s); /* fall through */
     case 2: PyBuffer_Release(&c); /* fall through */
     case 1: PyBuffer_Release(&x); /* fall through */
@@ -366,8 +408,8 @@ static PyMethodDef methods[] = {
      "recurrence(phi, g0, g1, y0, z0, u, y, z): x[k+1] = Phi x[k] + G0 u[k] + G1 u[k+1] "
      "along every row of u (n_rows, n_steps); writes y and z (None: positions only)."},
     {"kernel_sums", kernel_sums, METH_VARARGS,
-     "kernel_sums(x, centres, sigmas, ends_by, begins_by, weights, scale, out): "
-     "scale * sum_i psi_i w_i / sum_j psi_j over each sample's band into out (n_dims, n)."},
+     "kernel_sums(x, centres, sigmas, band, weights, scale, out): scale * sum_i psi_i w_i / "
+     "sum_j psi_j over each sample's band (band widths) into out (n_dims, n)."},
     {NULL, NULL, 0, NULL},
 };
 

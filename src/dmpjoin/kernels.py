@@ -472,7 +472,8 @@ def kernel_sums(
         A factor per sample (the gate of Eqs. 5, 9 times ``alpha_w``).
     implementation : {"compiled", "numpy"}, optional
         Default: compiled when built (:mod:`dmpjoin._native`). The compiled twin sums
-        over each sample's band (:func:`band_reach`) in one pass; numpy runs
+        over each sample's band (:func:`band_edges`; every kernel past the end centres)
+        in one pass; numpy runs
         :func:`normalised_kernels` on sorted samples in :func:`chunks`, so that no
         temporary is as long as a long sequence.
 
@@ -486,8 +487,7 @@ def kernel_sums(
     if _native.resolve(implementation) == "compiled":
         module = _native.compiled_module
         assert module is not None  # resolve said "compiled"
-        ends_by, begins_by = band_reach(centres, sigmas)
-        module.kernel_sums(x, centres, sigmas, ends_by, begins_by, weights, scale, out)
+        module.kernel_sums(x, centres, sigmas, BAND, weights, scale, out)
         return np.asarray(out.T)
     order = _sorting(x)
     xs = x if order is None else x[order]
