@@ -344,6 +344,25 @@ def test_kernel_sums_of_every_width_and_dimension_equal_the_reference(
     np.testing.assert_allclose(sums, expected, rtol=0, atol=max(tolerance, 1e-9))
 
 
+@pytest.mark.parametrize("implementation", BUILT)
+@pytest.mark.parametrize("ratio", [0.05, 0.2, 1.0, 3.0])
+def test_kernel_sums_on_a_rollout_grid_equal_the_reference(
+    implementation: str, ratio: float
+) -> None:
+    # 16 kernels: i / 15 is exactly evenly spaced, so narrow kernels take the compiled
+    # twin's even branch too (where r or l could underflow); the grid held at 1 at the end
+    centres = modified_centres(16)
+    sigmas = np.full(16, ratio * default_sigma(16))
+    t = np.arange(421.0)
+    t *= 2.1 / 420
+    x = np.minimum(t * (1.0 / 2.0), 1.0)
+    weights = np.random.default_rng(5).normal(size=(16, 1)) * 100
+    expected = reference.normalised_kernels(x, centres, sigmas) @ weights
+    tolerance = 40 * truncation_bound(16, sigmas[0]) * np.abs(weights).max()
+    sums = kernels.kernel_sums(x, centres, sigmas, weights, implementation=implementation)
+    np.testing.assert_allclose(sums, expected, rtol=0, atol=tolerance)
+
+
 @pytest.mark.skipif(not COMPILED, reason="the compiled twin is not built")
 def test_compiled_kernel_sums_past_the_end_centres_are_dense() -> None:
     # past the end centres the compiled twin sums every kernel (the numpy tiles keep a band

@@ -133,79 +133,83 @@ done:
 #define ALWAYS_INLINE inline
 #endif
 
-/* Dimensions up to this count keep their sums in registers (a loop per count). */
-#define MAX_FIXED_DIMS 4
+/* Up to PACKED - 1 dimensions, each kernel's weights and a one fill PACKED numbers
+ * (zero padded): the sums are a fixed-length loop the compiler keeps in vector
+ * registers. More dimensions take loops of any length. */
+#define PACKED 4
 
 /* Largest error, in the exponent, that treating the centres as exactly evenly spaced may
  * add to a kernel's value relative to its neighbours' (the even branch below). */
 #define EVEN_EXPONENT_TOLERANCE 1e-13
+/* Samples of the even branch between two evaluations of r and l by exp (each step adds
+ * a few roundings to them: at most ~4 RESEED ulps, 3e-14 relative). */
+#define RESEED 32
 
 /* The kernels of one call, contiguous. */
 typedef struct {
     const double *centre;    /* c_i */
     const double *curvature; /* 1 / (2 sigma_i^2) */
-    const double *weight;    /* weight[i * columns + d] = w[i, d], weight[i * columns + n_dims] = 1 */
+    const double *weight;    /* weight[i * columns + d]: w[i, d], then 1, then zeros */
     double *exponent;        /* scratch, n_kernels */
     Py_ssize_t n_kernels, columns;
     /* the even branch: spacing, exp(-2 a dc^2) and the coefficient tables (see below) */
-    double a, dc, step;
+    double a, dc, inverse_dc, step;
     const double *to_right, *to_left;
     Py_ssize_t reach; /* kernels the tables hold on either side */
 } Kernels;
 
 /* One sample's sums over the band first <= i < last: sum_i psi_i w[i, d] into sums[d]
- * for d < columns (the last column, of ones, gives sum_i psi_i), relative to one kernel's
- * psi (normalisation divides it out). dims = columns in 2..MAX_FIXED_DIMS + 1 is a
- * constant once inlined; dims = 0 means any count.
+ * for d < columns (column n_dims, of ones, gives sum_i psi_i), relative to one kernel's
+ * psi (normalisation divides it out). dims = PACKED is a constant once inlined; dims = 0
+ * means kn->columns.
  *
- * even: evenly spaced centres of one width. From the nearest centre m, with
- * d = x - c_m and r = exp(a dc (2 d - dc)), psi_(m+j) / psi_m = r^j q^(j (j - 1) / 2),
- * q = exp(-2 a dc^2) (and to the left with l = exp(-a dc (2 d + dc)) = q / r). The
- * tables hold q^(j (j - 1) / 2) w[m +- j, d], so each side is a polynomial in r (l),
- * summed by Horner's rule: one exponential per sample, one multiply-add per kernel.
- * Otherwise one exponential per kernel, shifted by the largest exponent (no underflow). */
+ * m >= 0 (the even branch): evenly spaced centres of one width, x inside their span,
+ * m the nearest centre. With d = x - c_m and r = exp(a dc (2 d - dc)), psi_(m+j) / psi_m =
+ * r^j q^(j (j - 1) / 2), q = exp(-2 a dc^2) (to the left likewise with
+ * l = exp(-a dc (2 d + dc)) = q / r). The tables hold q^(j (j - 1) / 2) w[m +- j, d] for
+ * j <= reach (every kernel of the band, zero past the ends), so each side is a
+ * polynomial in r (l): one exponential per sample, one multiply-add per kernel and a
+ * fixed count of them (no branch to mispredict). Kernels just past the band that this
+ * adds are the band's own truncation (below exp(-BAND^2 / 2) relative).
+ * Otherwise one exponential per kernel of [first, last), shifted by the largest
+ * exponent (no underflow). */
 static ALWAYS_INLINE void
-sample_sums(const Kernels *kn, double x, Py_ssize_t first, Py_ssize_t last, int even,
-            const int dims, double *sums)
+sample_sums(const Kernels *kn, double x, Py_ssize_t first, Py_ssize_t last, Py_ssize_t m,
+            double r, double l, const int dims, double *sums)
 {
     const Py_ssize_t columns = dims > 0 ? dims : kn->columns;
     const double *w = kn->weight;
-    double acc[MAX_FIXED_DIMS + 1];
+    double acc[PACKED];
     for (Py_ssize_t d = 0; d < columns; d++) {
         if (dims > 0) acc[d] = 0.0; else sums[d] = 0.0;
     }
-    if (even) {
-        const double t = (x - kn->centre[0]) / kn->dc + 0.5;
-        Py_ssize_t m = first;
-        if (t >= (double)(last - 1)) {
-            m = last - 1;
-        } else if (t > (double)first) {
-            m = (Py_ssize_t)t; /* the nearest centre (the band holds it) */
-        }
+    if (m >= 0) {
         const Py_ssize_t to_right = last - 1 - m, to_left = m - first;
-        if (to_right <= kn->reach && to_left <= kn->reach) {
-            const double dm = x - kn->centre[m], a = kn->a, dc = kn->dc;
-            const double r = exp(a * dc * (2.0 * dm - dc));
-            const double l = r > 1e-300 ? kn->step / r : exp(-a * dc * (2.0 * dm + dc));
+        {
             const Py_ssize_t row = (kn->reach + 1) * columns;
             const double *right = kn->to_right + m * row, *left = kn->to_left + m * row;
-            if (dims > 0) { /* the columns' Horner steps interleaved */
-                double more[MAX_FIXED_DIMS + 1];
-                for (int d = 0; d < dims; d++) more[d] = 0.0;
-                for (Py_ssize_t j = to_right; j >= 1; j--) {
-                    for (int d = 0; d < dims; d++) acc[d] = (acc[d] + right[j * dims + d]) * r;
-                }
-                for (Py_ssize_t j = to_left; j >= 1; j--) {
-                    for (int d = 0; d < dims; d++) more[d] = (more[d] + left[j * dims + d]) * l;
-                }
-                for (int d = 0; d < dims; d++) sums[d] = w[m * dims + d] + acc[d] + more[d];
-            } else {
+            double more[PACKED];
+            for (Py_ssize_t d = 0; d < columns; d++) {
+                if (dims > 0) more[d] = 0.0;
+                else sums[d] = w[m * columns + d];
+            }
+            double up = r, down = l;
+            for (Py_ssize_t j = 1; j <= to_right; j++) {
                 for (Py_ssize_t d = 0; d < columns; d++) {
-                    double hr = 0.0, hl = 0.0;
-                    for (Py_ssize_t j = to_right; j >= 1; j--) hr = (hr + right[j * columns + d]) * r;
-                    for (Py_ssize_t j = to_left; j >= 1; j--) hl = (hl + left[j * columns + d]) * l;
-                    sums[d] = w[m * columns + d] + hr + hl;
+                    if (dims > 0) acc[d] += up * right[j * columns + d];
+                    else sums[d] += up * right[j * columns + d];
                 }
+                up *= r;
+            }
+            for (Py_ssize_t j = 1; j <= to_left; j++) {
+                for (Py_ssize_t d = 0; d < columns; d++) {
+                    if (dims > 0) more[d] += down * left[j * columns + d];
+                    else sums[d] += down * left[j * columns + d];
+                }
+                down *= l;
+            }
+            if (dims > 0) {
+                for (int d = 0; d < dims; d++) sums[d] = w[m * dims + d] + acc[d] + more[d];
             }
             return;
         }
@@ -256,7 +260,8 @@ kernel_sums(PyObject *self, PyObject *args)
         held = 6;
     }
     const Py_ssize_t n = x.shape[0], n_kernels = c.shape[0], n_dims = w.shape[1];
-    const Py_ssize_t columns = n_dims + 1;
+    /* numbers per kernel: the weights, a one (for sum_i psi_i) and zeros to PACKED */
+    const Py_ssize_t columns = n_dims + 1 <= PACKED ? PACKED : n_dims + 1;
     if (n_kernels < 1 || s.shape[0] != n_kernels || w.shape[0] != n_kernels ||
         out.shape[0] != n_dims || out.shape[1] != n || (has_scale && scale.shape[0] != n)) {
         PyErr_SetString(PyExc_ValueError, "kernel_sums: arrays of inconsistent shapes");
@@ -264,8 +269,8 @@ kernel_sums(PyObject *self, PyObject *args)
     }
     /* work, contiguous: the exponents of one sample's band (scratch), the centres, the
      * curvatures, the band limits (n_kernels each), the weights and a column of ones
-     * (n_kernels x columns) and one sample's sums (columns) */
-    work = PyMem_Malloc(sizeof(double) * (size_t)((5 + columns) * n_kernels + columns));
+     * (n_kernels x columns), one sample's sums (columns) and every sample's total (n) */
+    work = PyMem_Malloc(sizeof(double) * (size_t)((5 + columns) * n_kernels + columns + n));
     if (work == NULL) {
         PyErr_NoMemory();
         goto done;
@@ -274,13 +279,15 @@ kernel_sums(PyObject *self, PyObject *args)
         double *centre = work + n_kernels, *curvature = work + 2 * n_kernels;
         double *end_by = work + 3 * n_kernels, *begin_by = work + 4 * n_kernels;
         double *weight = work + 5 * n_kernels, *sums = weight + columns * n_kernels;
+        double *totals = sums + columns;
         for (Py_ssize_t i = 0; i < n_kernels; i++) {
             const double si = AT1(s, i);
             centre[i] = AT1(c, i);
             curvature[i] = 0.5 / (si * si);
             const double *wi = ROW(w, i);
-            for (Py_ssize_t d = 0; d < n_dims; d++) weight[i * columns + d] = wi[d];
-            weight[i * columns + n_dims] = 1.0;
+            for (Py_ssize_t d = 0; d < columns; d++) {
+                weight[i * columns + d] = d < n_dims ? wi[d] : d == n_dims ? 1.0 : 0.0;
+            }
         }
         /* kernels.band_edges and band_reach: kernel i's band is `band` widths about c_i
          * and at least up to the neighbouring centres, the first one's unbounded below,
@@ -298,7 +305,7 @@ kernel_sums(PyObject *self, PyObject *args)
             begin_by[i] = i + 1 < n_kernels ? fmin(begin_by[i + 1], left) : left;
         }
         Kernels kn = {centre, curvature, weight, work, n_kernels, columns,
-                      curvature[0], 0.0, 0.0, NULL, NULL, 0};
+                      curvature[0], 0.0, 0.0, 0.0, NULL, NULL, 0};
         const double c0 = centre[0], s0 = AT1(s, 0), a = kn.a;
         const double dc =
             n_kernels > 1 ? (centre[n_kernels - 1] - c0) / (double)(n_kernels - 1) : 0.0;
@@ -330,6 +337,7 @@ kernel_sums(PyObject *self, PyObject *args)
                 goto done;
             }
             kn.dc = dc;
+            kn.inverse_dc = 1.0 / dc;
             kn.step = exp(-2.0 * a * dc * dc);
             /* to_right[m][j][d] = q^(j (j - 1) / 2) w[m + j, d], 0 past the last kernel;
              * to_left likewise with w[m - j, d] */
@@ -354,6 +362,16 @@ kernel_sums(PyObject *self, PyObject *args)
         PyThreadState *state = release ? PyEval_SaveThread() : NULL;
         Py_ssize_t first = 0, last = 0; /* the band of the previous sample */
         double previous = -INFINITY;
+        /* the even branch's run (see below): its nearest centre (-1: none), the previous
+         * sample and its r and l, the step factor rho of the run */
+        Py_ssize_t run = -1, since = 0;
+        int have_rho = 0;
+        double run_x = 0.0, run_r = 0.0, run_l = 0.0, rho = 1.0, inverse_rho = 1.0;
+        double rho_exponent = 0.0;
+        const double coupling = 2.0 * a * dc;
+        /* r l = exp(-2 a dc^2) and both are <= 1, so neither falls below it: far from
+         * underflow, r and l keep their precision through the updates */
+        const int incremental = even && kn.step > 1e-150;
         for (Py_ssize_t k = 0; k < n; k++) {
             const double xk = AT1(x, k);
             if (!(xk >= previous)) { /* not sorted here: search from the start */
@@ -367,22 +385,86 @@ kernel_sums(PyObject *self, PyObject *args)
             while (last < n_kernels && begin_by[last] <= xk) last++;
             if (last <= first) { /* only for NaN: no kernel */
                 for (Py_ssize_t d = 0; d < n_dims; d++) ROW(out, d)[k] = NAN;
+                totals[k] = NAN;
                 continue;
             }
             /* past the end centres the band's cut is not bounded (a far sample's kernels
              * fall off slowly relative to each other): there every kernel counts */
             const int inside = xk >= c0 && xk <= centre[n_kernels - 1];
             const Py_ssize_t lo = inside ? first : 0, hi = inside ? last : n_kernels;
-            const int chain = even && inside;
-            switch (columns) { /* a fixed count of sums is kept in registers */
-            case 2: sample_sums(&kn, xk, lo, hi, chain, 2, sums); break;
-            case 3: sample_sums(&kn, xk, lo, hi, chain, 3, sums); break;
-            case 4: sample_sums(&kn, xk, lo, hi, chain, 4, sums); break;
-            case 5: sample_sums(&kn, xk, lo, hi, chain, 5, sums); break;
-            default: sample_sums(&kn, xk, lo, hi, chain, 0, sums); break;
+            Py_ssize_t m = -1;
+            double r = 0.0, l = 0.0;
+            if (even && inside) {
+                const double t = (xk - c0) * kn.inverse_dc + 0.5;
+                m = first;
+                if (t >= (double)(last - 1)) {
+                    m = last - 1;
+                } else if (t > (double)first) {
+                    m = (Py_ssize_t)t; /* the nearest centre (the band holds it) */
+                }
+                if (last - 1 - m > kn.reach || m - first > kn.reach) {
+                    m = -1; /* not in the tables (cannot happen for an even layout) */
+                }
             }
-            const double factor = (has_scale ? AT1(scale, k) : 1.0) / sums[n_dims];
-            for (Py_ssize_t d = 0; d < n_dims; d++) ROW(out, d)[k] = sums[d] * factor;
+            if (m < 0) {
+                run = -1;
+            } else {
+                /* along a run of samples with the same nearest centre, r(x') / r(x) =
+                 * exp(2 a dc (x' - x)) (l: its inverse): the run's first step sets rho,
+                 * later steps differ from it by e (rounding of an even grid), taken to
+                 * second order (|e| <= 1e-5: the third is below 2e-16). A new run, an
+                 * uneven step, RESEED steps or kernels so narrow that r or l could be
+                 * subnormal: r and l by their exponentials. */
+                int fresh = 1;
+                if (m == run && since < RESEED && incremental) {
+                    const double exponent = coupling * (xk - run_x);
+                    if (!have_rho) {
+                        rho = exp(exponent);
+                        inverse_rho = 1.0 / rho;
+                        rho_exponent = exponent;
+                        have_rho = 1;
+                        r = run_r * rho;
+                        l = run_l * inverse_rho;
+                        fresh = 0;
+                    } else {
+                        const double e = exponent - rho_exponent;
+                        if (fabs(e) <= 1e-5) {
+                            const double second = 0.5 * e * e;
+                            r = run_r * rho * (1.0 + e + second);
+                            l = run_l * inverse_rho * (1.0 - e + second);
+                            fresh = 0;
+                        }
+                    }
+                }
+                if (fresh) {
+                    const double dm = xk - centre[m];
+                    r = exp(a * dc * (2.0 * dm - dc)); /* <= 1 inside the span, as l */
+                    l = exp(-a * dc * (2.0 * dm + dc));
+                    run = m;
+                    have_rho = 0;
+                    since = 0;
+                } else {
+                    since++;
+                }
+                run_x = xk;
+                run_r = r;
+                run_l = l;
+            }
+            if (columns == PACKED) { /* a fixed count of sums, kept in registers */
+                sample_sums(&kn, xk, lo, hi, m, r, l, PACKED, sums);
+            } else {
+                sample_sums(&kn, xk, lo, hi, m, r, l, 0, sums);
+            }
+            for (Py_ssize_t d = 0; d < n_dims; d++) ROW(out, d)[k] = sums[d];
+            totals[k] = sums[n_dims];
+        }
+        /* normalisation (Eqs. 5, 10) and the scale, apart: the divisions pipeline */
+        for (Py_ssize_t k = 0; k < n; k++) {
+            totals[k] = (has_scale ? AT1(scale, k) : 1.0) / totals[k];
+        }
+        for (Py_ssize_t d = 0; d < n_dims; d++) {
+            double *row = ROW(out, d);
+            for (Py_ssize_t k = 0; k < n; k++) row[k] *= totals[k];
         }
         if (release) PyEval_RestoreThread(state);
     }
