@@ -90,11 +90,37 @@ recurrence(PyObject *self, PyObject *args)
         const double h0 = AT1(g0, 0), h1 = AT1(g0, 1), k0 = AT1(g1, 0), k1 = AT1(g1, 1);
         int release = n_rows * n_steps >= RELEASE_GIL_WORK;
         PyThreadState *state = release ? PyEval_SaveThread() : NULL;
-        for (Py_ssize_t r = 0; r < n_rows && n_steps > 0; r++) {
+        /* rows in pairs (two independent recurrences interleave: their latencies
+         * overlap), then a last odd row alone. u may be the first columns of y itself:
+         * each row's u[k] is read before its y[k] is written. */
+        Py_ssize_t r = 0;
+        for (; r + 1 < n_rows && n_steps > 0; r += 2) {
+            const double *ur[2] = {ROW(u, r), ROW(u, r + 1)};
+            double *yr[2] = {ROW(y, r), ROW(y, r + 1)};
+            double *zr[2] = {has_z ? ROW(z, r) : NULL, has_z ? ROW(z, r + 1) : NULL};
+            double yk[2] = {AT1(y0, r), AT1(y0, r + 1)}, zk[2] = {AT1(z0, r), AT1(z0, r + 1)};
+            double uk[2] = {ur[0][0], ur[1][0]};
+            for (int i = 0; i < 2; i++) {
+                yr[i][0] = yk[i];
+                if (has_z) zr[i][0] = zk[i];
+            }
+            for (Py_ssize_t k = 1; k < n_steps; k++) {
+                for (int i = 0; i < 2; i++) {
+                    const double un = ur[i][k];
+                    const double yn = a00 * yk[i] + a01 * zk[i] + h0 * uk[i] + k0 * un;
+                    const double zn = a10 * yk[i] + a11 * zk[i] + h1 * uk[i] + k1 * un;
+                    yr[i][k] = yn;
+                    if (has_z) zr[i][k] = zn;
+                    yk[i] = yn;
+                    zk[i] = zn;
+                    uk[i] = un;
+                }
+            }
+        }
+        if (r < n_rows && n_steps > 0) {
             const double *ur = ROW(u, r);
             double *yr = ROW(y, r), *zr = has_z ? ROW(z, r) : NULL;
             double yk = AT1(y0, r), zk = AT1(z0, r), uk = ur[0];
-            /* u may be the first columns of y itself: u[k] is read before y[k] is written */
             yr[0] = yk;
             if (zr) zr[0] = zk;
             for (Py_ssize_t k = 1; k < n_steps; k++) {

@@ -389,7 +389,8 @@ class Primitive:
     @property
     def base_duration(self) -> float:
         """T' (sum of the segment durations) in seconds at tau = 1."""
-        return float(self.segment_durations.sum())
+        durations = self.segment_durations
+        return float(durations[0] if durations.shape[0] == 1 else durations.sum())
 
     @property
     def duration(self) -> float:
@@ -430,8 +431,8 @@ class Primitive:
         if isinstance(self.config, OriginalDMP):
             sigmas = np.sqrt(0.5 / self.widths[::-1])
             return self.gate(t, tau), self.centres[::-1], sigmas
-        x = np.minimum(t * (1.0 / (tau * self.base_duration)), 1.0)
-        return x, self.centres, self.widths
+        x = t * (1.0 / (tau * self.base_duration))
+        return np.minimum(x, 1.0, out=x), self.centres, self.widths
 
     def _kernel_weights(self) -> FloatArray:
         """The weights in the order of :meth:`_kernel_axis`'s centres."""
@@ -475,7 +476,9 @@ class Primitive:
         x, centres, sigmas = self._kernel_axis(times, tau)
         scale = self.gate(times, tau)
         if isinstance(self.config, ModifiedDMP):
-            scale *= self.config.alpha_w if alpha_w is None else alpha_w
+            factor = self.config.alpha_w if alpha_w is None else alpha_w
+            if factor != 1.0:
+                scale *= factor
         return kernels.kernel_sums(x, centres, sigmas, self._kernel_weights(), scale=scale)
 
     def system_input(

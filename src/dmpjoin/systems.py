@@ -48,7 +48,8 @@ def piecewise_linear_goal(
     if segment_durations.shape[0] == 1:  # one segment: no search for the segment
         fraction = np.divide(t, tau, dtype=np.float64)
         fraction *= 1.0 / segment_durations[0]
-        np.clip(fraction, 0.0, 1.0, out=fraction)
+        np.maximum(fraction, 0.0, out=fraction)  # clip to [0, 1] (two ufuncs: no wrapper)
+        np.minimum(fraction, 1.0, out=fraction)
         r = np.multiply.outer(segment_goals[0] - segment_starts[0], fraction)
         r += segment_starts[0][:, None]
         return np.asarray(r.T)
