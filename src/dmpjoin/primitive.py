@@ -504,14 +504,16 @@ class Primitive:
             return self
         new_start = self.start if start is None else as_vector(start, self.n_dims, "start")
         new_goal = self.goal if goal is None else as_vector(goal, self.n_dims, "goal")
+        if self.n_segments == 1:  # Eq. 7: the ramp runs from the new start to the new goal
+            return self._replace_trusted(
+                segment_starts=new_start[None, :], segment_goals=new_goal[None, :]
+            )
         shift_start = new_start - self.start
         ramp = new_goal - self.goal - shift_start
         ends = np.cumsum(self.segment_durations) / self.base_duration
         begins = ends - self.segment_durations / self.base_duration
         starts = self.segment_starts + shift_start + begins[:, None] * ramp
         goals = self.segment_goals + shift_start + ends[:, None] * ramp
-        if self.n_segments == 1:  # Eq. 7: the ramp runs from the new start to the new goal
-            starts, goals = new_start[None, :], new_goal[None, :]
         return self._replace_trusted(segment_starts=starts, segment_goals=goals)
 
     # ------------------------------------------------------------------ rollout
