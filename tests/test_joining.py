@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import numpy as np
@@ -386,3 +387,20 @@ def test_join_equals_eqs_15_to_20(seed, m, n, dims) -> None:
     np.testing.assert_allclose(
         basis @ refit.weights, basis @ best, rtol=0, atol=1e-6 * np.abs(own).max()
     )
+
+
+def test_the_refit_is_continuous_in_the_parts_durations(
+    halves: tuple[Primitive, Primitive],
+) -> None:
+    # (1.0 + 0.9) - 0.9 rounds below 1.0 and with the next float above 0.9 it does not:
+    # the second part's first refit sample must be its own start either way (it was the
+    # first part's end in one case: a jump of the refit's target at the junction)
+    first, second = halves
+    first = dataclasses.replace(first, segment_durations=np.array([1.0]))
+    assert (1.0 + 0.9) - 0.9 < 1.0 <= (1.0 + np.nextafter(0.9, 1.0)) - np.nextafter(0.9, 1.0)
+    rollouts = []
+    for duration in (0.9, np.nextafter(0.9, 1.0)):
+        part = dataclasses.replace(second, segment_durations=np.array([duration]))
+        rollouts.append(join([first, part]).rollout(dt=0.005).y)
+    size = float(np.abs(rollouts[0]).max())
+    np.testing.assert_allclose(rollouts[0], rollouts[1], rtol=0, atol=1e-10 * size)

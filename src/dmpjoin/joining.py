@@ -209,7 +209,10 @@ def _refit_grid(items: list[Primitive], total: float) -> FloatArray:
     counts = np.maximum(1, np.round(wanted)).astype(np.int64)
     first = np.cumsum(counts) - counts
     local = np.arange(int(counts.sum()), dtype=np.float64) - np.repeat(first, counts)
-    offsets = np.cumsum(durations) - durations
+    # each part starts exactly where the one before ends (``cumsum - durations`` can be an
+    # ulp below it): a part's first sample then belongs to it, not to the end of the part
+    # before, whatever the rounding (_OwnLayout assigns t == end to the next part)
+    offsets = np.concatenate([[0.0], np.cumsum(durations)[:-1]])
     grid = np.repeat(offsets, counts) + local * np.repeat(durations / counts, counts)
     return np.append(grid, total)
 
