@@ -192,12 +192,10 @@ typedef struct {
  * m >= 0 (the even branch): evenly spaced centres of one width, x inside their span,
  * m the nearest centre. With d = x - c_m and r = exp(a dc (2 d - dc)), psi_(m+j) / psi_m =
  * r^j q^(j (j - 1) / 2), q = exp(-2 a dc^2) (to the left likewise with
- * l = exp(-a dc (2 d + dc)) = q / r). The tables hold q^(j (j - 1) / 2) w[m +- j, d] for
- * j <= reach (every kernel of the band, zero past the ends), so each side is a
- * polynomial in r (l): one exponential per sample, one multiply-add per kernel and a
- * fixed count of them (no branch to mispredict). Kernels just past the band that this
- * adds are the band's own truncation (below exp(-BAND^2 / 2) relative).
- * Otherwise one exponential per kernel of [first, last), shifted by the largest
+ * l = exp(-a dc (2 d + dc)) = q / r, both given by the caller). The tables hold
+ * q^(j (j - 1) / 2) w[m +- j, d] for j <= reach (zero past the ends), so each side of
+ * the band is a polynomial in r (l): powers of r, then one multiply-add per kernel.
+ * Otherwise (m < 0) one exponential per kernel of [first, last), shifted by the largest
  * exponent (no underflow). */
 static ALWAYS_INLINE void
 sample_sums(const Kernels *kn, double x, Py_ssize_t first, Py_ssize_t last, Py_ssize_t m,
