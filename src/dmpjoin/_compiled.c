@@ -167,6 +167,9 @@ done:
 /* Largest error, in the exponent, that treating the centres as exactly evenly spaced may
  * add to a kernel's value relative to its neighbours' (the even branch below). */
 #define EVEN_EXPONENT_TOLERANCE 1e-13
+/* Samples normalised together (after their sums: the divisions pipeline; the scratch
+ * stays small however long x is). */
+#define NORMALISE_BLOCK 256
 /* Samples of the even branch between two evaluations of r and l by exp (each step adds
  * a few roundings to them: at most ~4 RESEED ulps, 3e-14 relative). */
 #define RESEED 32
@@ -247,7 +250,8 @@ sample_sums(const Kernels *kn, double x, Py_ssize_t first, Py_ssize_t last, Py_s
     for (Py_ssize_t i = first; i < last; i++) {
         const double value = exp(e[i] - largest);
         for (Py_ssize_t d = 0; d < columns; d++) {
-            if (dims > 0) acc[d] += value * w[i * columns + d]; else sums[d] += value * w[i * columns + d];
+            if (dims > 0) acc[d] += value * w[i * columns + d];
+            else sums[d] += value * w[i * columns + d];
         }
     }
     if (dims > 0) {
@@ -293,8 +297,9 @@ kernel_sums(PyObject *self, PyObject *args)
     }
     /* work, contiguous: the exponents of one sample's band (scratch), the centres, the
      * curvatures, the band limits (n_kernels each), the weights and a column of ones
-     * (n_kernels x columns), one sample's sums (columns) and every sample's total (n) */
-    work = PyMem_Malloc(sizeof(double) * (size_t)((5 + columns) * n_kernels + columns + n));
+     * (n_kernels x columns), one sample's sums (columns) and a block's totals */
+    work = PyMem_Malloc(sizeof(double) *
+                        (size_t)((5 + columns) * n_kernels + columns + NORMALISE_BLOCK));
     if (work == NULL) {
         PyErr_NoMemory();
         goto done;
@@ -325,7 +330,8 @@ kernel_sums(PyObject *self, PyObject *args)
         }
         for (Py_ssize_t i = n_kernels - 1; i >= 0; i--) {
             const double reach = band * AT1(s, i);
-            const double left = i > 0 ? centre[i] - fmax(reach, centre[i] - centre[i - 1]) : -INFINITY;
+            const double left =
+                i > 0 ? centre[i] - fmax(reach, centre[i] - centre[i - 1]) : -INFINITY;
             begin_by[i] = i + 1 < n_kernels ? fmin(begin_by[i + 1], left) : left;
         }
         Kernels kn = {centre, curvature, weight, work, n_kernels, columns,
@@ -396,99 +402,102 @@ kernel_sums(PyObject *self, PyObject *args)
         /* r l = exp(-2 a dc^2) and both are <= 1, so neither falls below it: far from
          * underflow, r and l keep their precision through the updates */
         const int incremental = even && kn.step > 1e-150;
-        for (Py_ssize_t k = 0; k < n; k++) {
-            const double xk = AT1(x, k);
-            if (!(xk >= previous)) { /* not sorted here: search from the start */
-                first = 0;
-                last = 0;
-            }
-            previous = xk;
-            /* first kernel whose band ends at or after x; one past the last that begins by x */
-            while (first < n_kernels && end_by[first] < xk) first++;
-            if (last < first) last = first;
-            while (last < n_kernels && begin_by[last] <= xk) last++;
-            if (last <= first) { /* only for NaN: no kernel */
-                for (Py_ssize_t d = 0; d < n_dims; d++) ROW(out, d)[k] = NAN;
-                totals[k] = NAN;
-                continue;
-            }
-            /* past the end centres the band's cut is not bounded (a far sample's kernels
-             * fall off slowly relative to each other): there every kernel counts */
-            const int inside = xk >= c0 && xk <= centre[n_kernels - 1];
-            const Py_ssize_t lo = inside ? first : 0, hi = inside ? last : n_kernels;
-            Py_ssize_t m = -1;
-            double r = 0.0, l = 0.0;
-            if (even && inside) {
-                const double t = (xk - c0) * kn.inverse_dc + 0.5;
-                m = first;
-                if (t >= (double)(last - 1)) {
-                    m = last - 1;
-                } else if (t > (double)first) {
-                    m = (Py_ssize_t)t; /* the nearest centre (the band holds it) */
+        for (Py_ssize_t begin = 0; begin < n; begin += NORMALISE_BLOCK) {
+            const Py_ssize_t end = n - begin < NORMALISE_BLOCK ? n : begin + NORMALISE_BLOCK;
+            for (Py_ssize_t k = begin; k < end; k++) {
+                const double xk = AT1(x, k);
+                if (!(xk >= previous)) { /* not sorted here: search from the start */
+                    first = 0;
+                    last = 0;
                 }
-                if (last - 1 - m > kn.reach || m - first > kn.reach) {
-                    m = -1; /* not in the tables (cannot happen for an even layout) */
+                previous = xk;
+                /* first kernel whose band ends at or after x; one past the last that begins by x */
+                while (first < n_kernels && end_by[first] < xk) first++;
+                if (last < first) last = first;
+                while (last < n_kernels && begin_by[last] <= xk) last++;
+                if (last <= first) { /* only for NaN: no kernel */
+                    for (Py_ssize_t d = 0; d < n_dims; d++) ROW(out, d)[k] = NAN;
+                    totals[k - begin] = NAN;
+                    continue;
                 }
-            }
-            if (m < 0) {
-                run = -1;
-            } else {
-                /* along a run of samples with the same nearest centre, r(x') / r(x) =
-                 * exp(2 a dc (x' - x)) (l: its inverse): the run's first step sets rho,
-                 * later steps differ from it by e (rounding of an even grid), taken to
-                 * second order (|e| <= 1e-5: the third is below 2e-16). A new run, an
-                 * uneven step, RESEED steps or kernels so narrow that r or l could be
-                 * subnormal: r and l by their exponentials. */
-                int fresh = 1;
-                if (m == run && since < RESEED && incremental) {
-                    const double exponent = coupling * (xk - run_x);
-                    if (!have_rho) {
-                        rho = exp(exponent);
-                        inverse_rho = 1.0 / rho;
-                        rho_exponent = exponent;
-                        have_rho = 1;
-                        r = run_r * rho;
-                        l = run_l * inverse_rho;
-                        fresh = 0;
-                    } else {
-                        const double e = exponent - rho_exponent;
-                        if (fabs(e) <= 1e-5) {
-                            const double second = 0.5 * e * e;
-                            r = run_r * rho * (1.0 + e + second);
-                            l = run_l * inverse_rho * (1.0 - e + second);
-                            fresh = 0;
-                        }
+                /* past the end centres the band's cut is not bounded (a far sample's kernels
+                 * fall off slowly relative to each other): there every kernel counts */
+                const int inside = xk >= c0 && xk <= centre[n_kernels - 1];
+                const Py_ssize_t lo = inside ? first : 0, hi = inside ? last : n_kernels;
+                Py_ssize_t m = -1;
+                double r = 0.0, l = 0.0;
+                if (even && inside) {
+                    const double t = (xk - c0) * kn.inverse_dc + 0.5;
+                    m = first;
+                    if (t >= (double)(last - 1)) {
+                        m = last - 1;
+                    } else if (t > (double)first) {
+                        m = (Py_ssize_t)t; /* the nearest centre (the band holds it) */
+                    }
+                    if (last - 1 - m > kn.reach || m - first > kn.reach) {
+                        m = -1; /* not in the tables (cannot happen for an even layout) */
                     }
                 }
-                if (fresh) {
-                    const double dm = xk - centre[m];
-                    r = exp(a * dc * (2.0 * dm - dc)); /* <= 1 inside the span, as l */
-                    l = exp(-a * dc * (2.0 * dm + dc));
-                    run = m;
-                    have_rho = 0;
-                    since = 0;
+                if (m < 0) {
+                    run = -1;
                 } else {
-                    since++;
+                    /* along a run of samples with the same nearest centre, r(x') / r(x) =
+                     * exp(2 a dc (x' - x)) (l: its inverse): the run's first step sets rho,
+                     * later steps differ from it by e (rounding of an even grid), taken to
+                     * second order (|e| <= 1e-5: the third is below 2e-16). A new run, an
+                     * uneven step, RESEED steps or kernels so narrow that r or l could be
+                     * subnormal: r and l by their exponentials. */
+                    int fresh = 1;
+                    if (m == run && since < RESEED && incremental) {
+                        const double exponent = coupling * (xk - run_x);
+                        if (!have_rho) {
+                            rho = exp(exponent);
+                            inverse_rho = 1.0 / rho;
+                            rho_exponent = exponent;
+                            have_rho = 1;
+                            r = run_r * rho;
+                            l = run_l * inverse_rho;
+                            fresh = 0;
+                        } else {
+                            const double e = exponent - rho_exponent;
+                            if (fabs(e) <= 1e-5) {
+                                const double second = 0.5 * e * e;
+                                r = run_r * rho * (1.0 + e + second);
+                                l = run_l * inverse_rho * (1.0 - e + second);
+                                fresh = 0;
+                            }
+                        }
+                    }
+                    if (fresh) {
+                        const double dm = xk - centre[m];
+                        r = exp(a * dc * (2.0 * dm - dc)); /* <= 1 inside the span, as l */
+                        l = exp(-a * dc * (2.0 * dm + dc));
+                        run = m;
+                        have_rho = 0;
+                        since = 0;
+                    } else {
+                        since++;
+                    }
+                    run_x = xk;
+                    run_r = r;
+                    run_l = l;
                 }
-                run_x = xk;
-                run_r = r;
-                run_l = l;
+                if (columns == PACKED) { /* a fixed count of sums, kept in registers */
+                    sample_sums(&kn, xk, lo, hi, m, r, l, PACKED, sums);
+                } else {
+                    sample_sums(&kn, xk, lo, hi, m, r, l, 0, sums);
+                }
+                for (Py_ssize_t d = 0; d < n_dims; d++) ROW(out, d)[k] = sums[d];
+                totals[k - begin] = sums[n_dims];
             }
-            if (columns == PACKED) { /* a fixed count of sums, kept in registers */
-                sample_sums(&kn, xk, lo, hi, m, r, l, PACKED, sums);
-            } else {
-                sample_sums(&kn, xk, lo, hi, m, r, l, 0, sums);
+            /* normalisation (Eqs. 5, 10) and the scale, apart: the divisions pipeline */
+            for (Py_ssize_t k = begin; k < end; k++) {
+                totals[k - begin] = (has_scale ? AT1(scale, k) : 1.0) / totals[k - begin];
             }
-            for (Py_ssize_t d = 0; d < n_dims; d++) ROW(out, d)[k] = sums[d];
-            totals[k] = sums[n_dims];
-        }
-        /* normalisation (Eqs. 5, 10) and the scale, apart: the divisions pipeline */
-        for (Py_ssize_t k = 0; k < n; k++) {
-            totals[k] = (has_scale ? AT1(scale, k) : 1.0) / totals[k];
-        }
-        for (Py_ssize_t d = 0; d < n_dims; d++) {
-            double *row = ROW(out, d);
-            for (Py_ssize_t k = 0; k < n; k++) row[k] *= totals[k];
+            for (Py_ssize_t d = 0; d < n_dims; d++) {
+                double *row = ROW(out, d);
+                for (Py_ssize_t k = begin; k < end; k++) row[k] *= totals[k - begin];
+            }
         }
         if (release) PyEval_RestoreThread(state);
     }
