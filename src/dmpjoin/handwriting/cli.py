@@ -98,10 +98,18 @@ def _plotter_options(args: argparse.Namespace) -> tuple[dict[str, Any], float | 
     return options, default_width(page, args.margin, args.x_height)
 
 
-def _write_one(
-    text: str, outdir: Path, formats: tuple[str, ...], args: argparse.Namespace, **kw: Any
-) -> Handwriting:
-    from ..render import write_outputs
+def _prepare(
+    text: str, formats: tuple[str, ...], args: argparse.Namespace, **kw: Any
+) -> tuple[Handwriting, dict[str, Any]]:
+    """Write ``text`` in memory and run every check of the chosen outputs; no file yet.
+
+    The page, bed, margins and pen commands of the SVG and G-code are checked by
+    building their text (:func:`~dmpjoin.render.handwriting_to_svg`,
+    :func:`~dmpjoin.render.handwriting_to_gcode`), so a refused option leaves no
+    partial output behind. Unknown format names are refused by
+    :func:`~dmpjoin.render.write_outputs` before it writes its first file.
+    """
+    from ..render import handwriting_to_gcode, handwriting_to_svg
     from ..render.page import check_width
     from .writer import write
 
@@ -123,15 +131,27 @@ def _write_one(
     )
     check_width(hw, width)
     chosen = {name: value for name, value in options.items() if name in formats}
+    if "svg" in chosen:
+        handwriting_to_svg(hw, **chosen["svg"])
+    if "gcode" in chosen:
+        handwriting_to_gcode(hw, **chosen["gcode"])
+    return hw, chosen
+
+
+def _emit(
+    text: str, hw: Handwriting, outdir: Path, formats: tuple[str, ...], chosen: dict[str, Any]
+) -> None:
+    from ..render import write_outputs
+
     paths = write_outputs(hw, outdir, formats, **chosen)
     for name, path in paths.items():
         print(f"{path}  ({name})")
     print(f"{text!r} ({hw.method}, {hw.kind} DMPs): {_figures(hw)}")
-    return hw
 
 
 def _write(args: argparse.Namespace) -> int:
-    _write_one(args.text, Path(args.output), args.format, args)
+    hw, chosen = _prepare(args.text, args.format, args)
+    _emit(args.text, hw, Path(args.output), args.format, chosen)
     return 0
 
 
@@ -142,8 +162,13 @@ def _demo(args: argparse.Namespace) -> int:
         ("dmp demo", "dmp-demo-simple-original", {"method": "simple", "kind": "original"}),
         (DEMO_SENTENCE, "sentence", {}),
     ]
-    for text, folder, options in jobs:
-        _write_one(text, out / folder, args.format, args, **options)
+    # every job is written and checked before the first file, so a refused option
+    # (a bed, a page) leaves none of the three folders half written
+    prepared = [
+        (text, folder, *_prepare(text, args.format, args, **kw)) for text, folder, kw in jobs
+    ]
+    for text, folder, hw, chosen in prepared:
+        _emit(text, hw, out / folder, args.format, chosen)
     return 0
 
 
