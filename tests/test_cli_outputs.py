@@ -13,9 +13,7 @@ from dmpjoin.cli import main
 
 
 @pytest.fixture
-def cli(
-    letter_cache: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
-):
+def cli(letter_cache: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]):
     """Run the CLI; returns (exit status, stderr)."""
     monkeypatch.setenv("DMPJOIN_CACHE_DIR", str(letter_cache))
 
@@ -52,3 +50,14 @@ def test_a_refused_demo_writes_no_folder(cli, tmp_path: Path) -> None:
     assert status == 2
     assert "would leave the machine area" in err
     assert not out.exists()
+
+
+def test_variation_without_a_spread_warns_in_the_cli(cli, tmp_path: Path) -> None:
+    """The warning reaches the user (its one-line form: test_cli.test_warnings_are_one_line)."""
+    from dmpjoin.errors import NoVariationWarning
+
+    out = tmp_path / "v"
+    with pytest.warns(NoVariationWarning, match="variation 1 changes nothing"):
+        status, _ = cli("write", "dmp", "-o", str(out), "--format", "csv", "--variation", "1")
+    assert status == 0
+    assert (out / "path.csv").is_file()

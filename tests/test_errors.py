@@ -24,7 +24,9 @@ def test_every_error_class_is_exported_at_the_top_level(cls: type) -> None:
 
 @pytest.mark.parametrize("cls", CLASSES, ids=lambda cls: cls.__name__)
 def test_builtin_bases(cls: type) -> None:
-    if issubclass(cls, Warning):
+    if cls is errors.NoVariationWarning:  # about the caller's request, not the numerics
+        assert issubclass(cls, UserWarning)
+    elif issubclass(cls, Warning):
         assert issubclass(cls, RuntimeWarning)
     elif cls is errors.DmpjoinError:
         assert cls.__bases__ == (Exception,)

@@ -251,3 +251,19 @@ def test_invalid_parameters(letters: LetterSet, kwargs: dict, message: str) -> N
 def test_letters_of_the_wrong_type(letters: LetterSet) -> None:
     with pytest.raises(TypeError, match="letters must be a LetterSet, a path or None"):
         write("ab", 42)  # type: ignore[arg-type]
+
+
+def test_variation_without_a_spread_warns(letters: LetterSet) -> None:
+    """The built-in set has one sample per glyph: variation=1 would silently write the mean."""
+    from dmpjoin.errors import NoVariationWarning
+
+    with pytest.warns(NoVariationWarning, match="variation 1 changes nothing: no letter"):
+        varied = write("dmp", letters, variation=1.0, seed=0)
+    np.testing.assert_array_equal(
+        varied.strokes[0].trajectory.y, write("dmp", letters).strokes[0].trajectory.y
+    )
+    with pytest.warns(NoVariationWarning, match="original DMPs are written as learned"):
+        write("dmp", letters, "simple", kind="original", variation=0.5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", NoVariationWarning)
+        write("dmp", letters, variation=0.0)

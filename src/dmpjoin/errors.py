@@ -16,6 +16,7 @@ __all__ = [
     "InvalidDemonstrationError",
     "InvalidParameterError",
     "MissingDependencyError",
+    "NoVariationWarning",
     "NonFiniteError",
     "NonIncreasingTimeError",
     "ResourceLimitError",
@@ -132,3 +133,7 @@ class MissingDependencyError(DmpjoinError, ImportError):
 
 class DivergenceWarning(RuntimeWarning):
     """An iterative learning rule stopped because its error grew."""
+
+
+class NoVariationWarning(UserWarning):
+    """A variation was asked for, but the letters written have no learned spread."""

@@ -39,7 +39,7 @@ import numpy as np
 
 from .. import limits
 from .._validation import FloatArray, positive_float
-from ..errors import InvalidParameterError, UnknownCharacterError
+from ..errors import InvalidParameterError, NoVariationWarning, UnknownCharacterError
 from ..joining import join, join_simple
 from ..primitive import Primitive
 from ..trajectory import Trajectory
@@ -290,6 +290,24 @@ def _pen_down_seconds(text: str, letters: LetterSet, kind: str) -> float:
     return float(sum(times[c] for c in text if not c.isspace()))
 
 
+def _warn_without_spread(text: str, letters: LetterSet, kind: str, variation: float) -> None:
+    """Warn when ``variation`` cannot change anything written (see :func:`write`)."""
+    if kind != "modified":
+        reason = "original DMPs are written as learned"
+    elif any(letters[c].distributions for c in set(text) if c in letters.letters):
+        return
+    else:
+        reason = (
+            f"no letter of the text has a learned spread in letter set {letters.name!r} "
+            "(only glyphs learned from several samples vary; the built-in set has none)"
+        )
+    warnings.warn(
+        f"variation {variation:g} changes nothing: {reason}; the mean letters are written",
+        NoVariationWarning,
+        stacklevel=3,
+    )
+
+
 def write(
     text: str,
     letters: LetterSet | str | os.PathLike[str] | None = None,
@@ -373,6 +391,12 @@ def write(
         Characters without a glyph (listed), unless ``skip_unknown``.
     FileFormatError, FileNotFoundError
         A letter-set file that cannot be read.
+
+    Warns
+    -----
+    NoVariationWarning
+        ``variation > 0`` with original DMPs or with letters none of which has a
+        learned spread.
     """
     if method not in METHODS:
         raise InvalidParameterError(f"unknown method {method!r}; use one of {METHODS}")
@@ -401,6 +425,8 @@ def write(
         raise InvalidParameterError("give the writing speed or the tempo, not both")
     speed_mm = default_speed(chosen) if speed is None else positive_float(speed, "speed")
     text = _check_text(text, chosen, skip_unknown)
+    if variation > 0:
+        _warn_without_spread(text, chosen, kind, variation)
     k = x_height / chosen.x_height
     # seconds per second of the letter set: (x_height / speed) / (set x-height / set speed)
     tau = (x_height / speed_mm) / (chosen.x_height / chosen.speed)
