@@ -61,3 +61,49 @@ def test_variation_without_a_spread_warns_in_the_cli(cli, tmp_path: Path) -> Non
         status, _ = cli("write", "dmp", "-o", str(out), "--format", "csv", "--variation", "1")
     assert status == 0
     assert (out / "path.csv").is_file()
+
+
+def test_a_negative_seed_is_refused_by_name(letters) -> None:
+    from dmpjoin.errors import InvalidParameterError
+    from dmpjoin.handwriting import write
+
+    with pytest.raises(InvalidParameterError, match="seed must be a non-negative integer, got -1"):
+        write("dmp", letters, variation=1.0, seed=-1)
+    with pytest.raises(TypeError, match="seed must be a non-negative integer or a numpy"):
+        write("dmp", letters, seed="7")  # type: ignore[arg-type]
+
+
+def test_a_negative_seed_in_the_cli(cli, tmp_path: Path) -> None:
+    status, err = cli("write", "dmp", "-o", str(tmp_path / "s"), "--seed", "-1")
+    assert status == 2
+    assert err == "dmpjoin: error: seed must be a non-negative integer, got -1\n"
+    assert not (tmp_path / "s").exists()
+
+
+def test_an_output_file_that_is_a_folder_is_named(tmp_path: Path) -> None:
+    from dmpjoin._atomic import atomic_write_text
+
+    folder = tmp_path / "taken"
+    folder.mkdir()
+    with pytest.raises(IsADirectoryError, match=r"taken is a folder; give the name of a file"):
+        atomic_write_text(folder, "x")
+    assert list(folder.iterdir()) == []
+
+
+def test_cli_outputs_that_are_folders_or_files(cli, tmp_path: Path, modified) -> None:
+    """fit/rollout/join to a folder, write/demo into a file: the user's path is named."""
+    import dmpjoin
+
+    model = tmp_path / "m.json"
+    dmpjoin.save(modified, model)
+    folder = tmp_path / "taken"
+    folder.mkdir()
+    for argv in (["rollout", str(model)], ["join", str(model), str(model)]):
+        status, err = cli(*argv, "-o", str(folder))
+        assert status == 2
+        assert err == f"dmpjoin: error: {folder} is a folder; give the name of a file to write\n"
+    assert list(folder.iterdir()) == []
+    for command in (["write", "dmp"], ["demo"]):
+        status, err = cli(*command, "-o", str(model), "--format", "csv")
+        assert status == 2
+        assert err.startswith(f"dmpjoin: error: {model} is a file; -o names the folder")

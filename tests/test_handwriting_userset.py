@@ -215,6 +215,22 @@ def test_malformed_user_folders(folder: Path, damage: object, message: str) -> N
         learn_letters(folder, extend=False)
 
 
+@pytest.mark.parametrize(
+    ("meta", "message"),
+    [
+        ({"x_height": 0}, r"x_height must lie in \(0, "),
+        ({"x_height": 1, "baseline": "low"}, "baseline must be a number"),
+        ({"x_height": 1, "space": -1}, r"space must lie in \(0, "),
+        ({"x_height": 1, "glyphs": {"a": {"joins": 3}}}, "glyph 'a': 'joins' must be two"),
+    ],
+)
+def test_metadata_errors_name_the_file(folder: Path, meta: dict, message: str) -> None:
+    (folder / "letters.json").write_text(json.dumps(meta), encoding="utf-8")
+    where = re.escape(str(folder / "letters.json"))
+    with pytest.raises(FileFormatError, match=f"^{where}: {message}"):
+        learn_letters(folder, extend=False)
+
+
 def test_no_stroke_files(tmp_path: Path) -> None:
     (tmp_path / "letters.json").write_text('{"x_height": 3}', encoding="utf-8")
     with pytest.raises(FileFormatError, match="no stroke files"):

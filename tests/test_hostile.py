@@ -299,7 +299,9 @@ def test_npy_header_cannot_claim_more_than_the_file_holds(tmp_path: Path) -> Non
 
 
 def test_glyph_names_outside_unicode_are_refused(tmp_path: Path) -> None:
-    for name in ("u110000", "uD800", "u0000", "u0020"):
+    with pytest.raises(FileFormatError, match=r"'u110000' is beyond the last Unicode .* U\+10FFFF"):
+        glyph_char("u110000")
+    for name in ("uD800", "u0000", "u0020"):
         with pytest.raises(FileFormatError, match="unknown glyph name"):
             glyph_char(name)
     assert glyph_char("u00e9") == "é"
@@ -307,7 +309,8 @@ def test_glyph_names_outside_unicode_are_refused(tmp_path: Path) -> None:
     folder.mkdir()
     (folder / "letters.json").write_text('{"x_height": 1}')
     (folder / "u110000.0.csv").write_text("t,x,y\n0,0,0\n0.1,1,1\n0.2,2,1\n0.3,3,0\n")
-    with pytest.raises(FileFormatError, match="unknown glyph name 'u110000'"):
+    # the error names the file
+    with pytest.raises(FileFormatError, match=r"set[/\\]u110000\.0\.csv: glyph name 'u110000'"):
         learn_letters(folder, extend=False)
 
 

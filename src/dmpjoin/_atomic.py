@@ -73,12 +73,21 @@ def remove_stale_temporaries(target: str | os.PathLike[str]) -> list[Path]:
     return removed
 
 
+def _folder_message(target: Path) -> str:
+    return f"{target} is a folder; give the name of a file to write"
+
+
 @contextlib.contextmanager
 def atomic_open(path: str | os.PathLike[str], mode: str = "w", **kwargs: Any) -> Iterator[IO[Any]]:
     """Open a temporary file beside ``path``; on success it replaces ``path`` atomically.
 
     If the body raises, the temporary file is removed and ``path`` is left untouched,
     so a failed write never leaves a partial output file.
+
+    Raises
+    ------
+    IsADirectoryError
+        ``path`` is a folder (the message names ``path``, not the temporary file).
 
     Parameters
     ----------
@@ -92,6 +101,8 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w", **kwargs: Any) ->
     if mode not in ("w", "wb"):
         raise ValueError(f"atomic_open mode must be 'w' or 'wb', not {mode!r}")
     target = Path(path)
+    if target.is_dir():
+        raise IsADirectoryError(_folder_message(target))
     directory = target.parent if str(target.parent) else Path(".")
     directory.mkdir(parents=True, exist_ok=True)
     remove_stale_temporaries(target)
@@ -107,7 +118,10 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w", **kwargs: Any) ->
             yield handle
             handle.flush()
             os.fsync(handle.fileno())
-        os.replace(tmp_name, target)
+        try:
+            os.replace(tmp_name, target)
+        except IsADirectoryError:  # a folder made there meanwhile: name it, not the temporary
+            raise IsADirectoryError(_folder_message(target)) from None
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp_name)

@@ -19,6 +19,7 @@ __all__ = [
     "fields_equal",
     "frozen",
     "positive_float",
+    "random_generator",
 ]
 
 
@@ -56,6 +57,28 @@ def positive_float(value: Any, name: str, *, allow_zero: bool = False) -> float:
         bound = ">= 0" if allow_zero else "> 0"
         raise InvalidParameterError(f"{name} must be finite and {bound}, got {value!r}")
     return number
+
+
+def random_generator(seed: Any, name: str = "seed") -> np.random.Generator:
+    """:func:`numpy.random.default_rng` of ``seed``, refusing what it would refuse unclearly.
+
+    Raises
+    ------
+    InvalidParameterError
+        A negative integer seed (numpy's own message does not say which argument).
+    TypeError
+        A seed that is not None, an integer, a Generator or a SeedSequence.
+    """
+    if isinstance(seed, bool):
+        raise TypeError(f"{name} must be a non-negative integer or a numpy Generator, got {seed!r}")
+    if isinstance(seed, int | np.integer) and seed < 0:
+        raise InvalidParameterError(f"{name} must be a non-negative integer, got {seed!r}")
+    try:
+        return np.random.default_rng(seed)
+    except (TypeError, ValueError):
+        raise TypeError(
+            f"{name} must be a non-negative integer or a numpy Generator, got {seed!r}"
+        ) from None
 
 
 def frozen(array: FloatArray) -> FloatArray:

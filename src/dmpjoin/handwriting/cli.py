@@ -149,14 +149,25 @@ def _emit(
     print(f"{text!r} ({hw.method}, {hw.kind} DMPs): {_figures(hw)}")
 
 
+def _check_folder(output: str) -> Path:
+    """The output folder ``-o``: refused early if it names an existing file."""
+    folder = Path(output)
+    if folder.exists() and not folder.is_dir():
+        raise NotADirectoryError(
+            f"{output} is a file; -o names the folder the outputs are written into"
+        )
+    return folder
+
+
 def _write(args: argparse.Namespace) -> int:
+    _check_folder(args.output)
     hw, chosen = _prepare(args.text, args.format, args)
     _emit(args.text, hw, Path(args.output), args.format, chosen)
     return 0
 
 
 def _demo(args: argparse.Namespace) -> int:
-    out = Path(args.output)
+    out = _check_folder(args.output)
     jobs = [
         ("dmp demo", "dmp-demo", {}),
         ("dmp demo", "dmp-demo-simple-original", {"method": "simple", "kind": "original"}),

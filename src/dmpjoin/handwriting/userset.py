@@ -174,10 +174,22 @@ def glyph_char(name: str) -> str:
             return chr(code)
     if code is None and len(name) == 1 and name.isprintable() and not name.isspace():
         return name
+    if code is not None and code > sys.maxunicode:
+        raise FileFormatError(
+            f"glyph name {name!r} is beyond the last Unicode character U+{sys.maxunicode:X}"
+        )
     raise FileFormatError(
         f"unknown glyph name {name!r}: use the character itself, one of "
         f"{', '.join(sorted(GLYPH_NAMES))} or uXXXX"
     )
+
+
+def _file_glyph_char(name: str, path: Path) -> str:
+    """:func:`glyph_char` of a stroke file's glyph name; an error names the file."""
+    try:
+        return glyph_char(name)
+    except FileFormatError as exc:
+        raise FileFormatError(f"{path}: {exc}") from None
 
 
 def _metadata(directory: Path) -> dict[str, Any]:
@@ -400,7 +412,7 @@ def _learn_glyph(
     kernel_rate: float,
     stretch: float = 1.0,
 ) -> Letter:
-    where = f"glyph {char!r} in {METADATA}"
+    where = f"{files[0][0].parent / METADATA}: glyph {char!r}"
     if not isinstance(meta, dict):
         raise FileFormatError(f"{where}: expected an object")
     unknown = sorted(set(meta) - {"left", "advance", "joins", "entry", "exit"})
@@ -523,10 +535,11 @@ def learn_letters(
     if not folder.is_dir():
         raise NotADirectoryError(f"not a folder: {folder}")
     meta = _metadata(folder)
+    meta_path = folder / METADATA
     if "x_height" not in meta:
-        raise FileFormatError(f"{folder / METADATA}: missing 'x_height' (data units)")
-    x_height = _number(meta["x_height"], "x_height", positive=True)
-    baseline = _number(meta.get("baseline", 0.0), "baseline")
+        raise FileFormatError(f"{meta_path}: missing 'x_height' (data units)")
+    x_height = _number(meta["x_height"], f"{meta_path}: x_height", positive=True)
+    baseline = _number(meta.get("baseline", 0.0), f"{meta_path}: baseline")
     extends = meta.get("extends")
     if extends not in (None, "builtin"):
         raise FileFormatError(f"{folder / METADATA}: 'extends' must be \"builtin\" or null")
@@ -537,7 +550,7 @@ def learn_letters(
     if not isinstance(glyph_meta, dict):
         raise FileFormatError(f"{folder / METADATA}: 'glyphs' must be an object")
     files = _stroke_files(folder)
-    chars = {name: glyph_char(name) for name in files}
+    chars = {name: _file_glyph_char(name, paths[0][0]) for name, paths in files.items()}
     if len(set(chars.values())) != len(chars):
         raise FileFormatError(f"{folder}: two file names stand for the same character")
     orphans = sorted(set(glyph_meta) - set(files))
@@ -569,7 +582,8 @@ def learn_letters(
         durations.append(p.duration)
     speed = sum(lengths) / sum(durations)
     space_default = 0.8 * x_height
-    space = _number(meta.get("space", space_default), "space", positive=True) * scale
+    space = _number(meta.get("space", space_default), f"{meta_path}: space", positive=True)
+    space *= scale
     name = meta.get("name", folder.name)
     if not isinstance(name, str) or len(name) > 200:
         raise FileFormatError(

@@ -38,7 +38,7 @@ from typing import Literal
 import numpy as np
 
 from .. import limits
-from .._validation import FloatArray, positive_float
+from .._validation import FloatArray, positive_float, random_generator
 from ..errors import InvalidParameterError, NoVariationWarning, UnknownCharacterError
 from ..joining import join, join_simple
 from ..primitive import Primitive
@@ -380,8 +380,8 @@ def write(
     InvalidParameterError
         Empty text, an unknown method or kind, ``kind="original"`` with overlap
         joining, a non-positive size, speed, tempo, width or rate, both ``speed``
-        and ``tempo``, a negative variation, or a speed or tempo that would play the letters
-        more than :data:`MAX_SPEED_UP` times faster than they were learned.
+        and ``tempo``, a negative variation or seed, or a speed or tempo that would play
+        the letters more than :data:`MAX_SPEED_UP` times faster than they were learned.
     ResourceLimitError
         More than ``limits.max_characters`` characters, or a pen-down time (at the
         chosen size, speed and rate) of more than ``limits.max_samples`` samples. Long
@@ -391,6 +391,8 @@ def write(
         Characters without a glyph (listed), unless ``skip_unknown``.
     FileFormatError, FileNotFoundError
         A letter-set file that cannot be read.
+    TypeError
+        ``text`` that is not a str, a ``seed`` that is not an integer or a Generator.
 
     Warns
     -----
@@ -410,7 +412,7 @@ def write(
     width = positive_float(width, "width")
     rate = positive_float(rate, "rate")
     variation = positive_float(variation, "variation", allow_zero=True)
-    rng = np.random.default_rng(seed)
+    rng = random_generator(seed)
     spacing_mm = DEFAULT_LINE_SPACING * x_height if line_spacing is None else line_spacing
     spacing_mm = positive_float(spacing_mm, "line_spacing")
     if not isinstance(text, str):
