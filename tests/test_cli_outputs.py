@@ -88,6 +88,11 @@ def test_an_output_file_that_is_a_folder_is_named(tmp_path: Path) -> None:
     with pytest.raises(IsADirectoryError, match=r"taken is a folder; give the name of a file"):
         atomic_write_text(folder, "x")
     assert list(folder.iterdir()) == []
+    in_the_way = tmp_path / "file.txt"
+    in_the_way.write_text("keep")
+    with pytest.raises(NotADirectoryError, match=r"file\.txt is a file, not a folder"):
+        atomic_write_text(in_the_way / "sub" / "x.csv", "x")
+    assert in_the_way.read_text() == "keep"
 
 
 def test_cli_outputs_that_are_folders_or_files(cli, tmp_path: Path, modified) -> None:
@@ -107,3 +112,41 @@ def test_cli_outputs_that_are_folders_or_files(cli, tmp_path: Path, modified) ->
         status, err = cli(*command, "-o", str(model), "--format", "csv")
         assert status == 2
         assert err.startswith(f"dmpjoin: error: {model} is a file; -o names the folder")
+
+
+def test_every_command_creates_the_missing_folders_of_its_output(
+    cli, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, modified
+) -> None:
+    """One rule for all commands (docs/cli.md): a missing folder is made, anywhere."""
+    import dmpjoin
+
+    here = tmp_path / "here"
+    here.mkdir()
+    monkeypatch.chdir(here)
+    model = here / "m.json"
+    dmpjoin.save(modified, model)
+    outside = tmp_path / "missing"
+    demo = here / "demo.csv"
+    trajectory = modified.rollout()
+    demo.write_text(
+        "t,x,y\n"
+        + "".join(
+            f"{t},{x},{y}\n"
+            for t, (x, y) in zip(trajectory.t.tolist(), trajectory.y.tolist(), strict=True)
+        )
+    )
+    runs = {
+        "fit": (["fit", str(demo)], outside / "fit" / "m.json"),
+        "rollout": (["rollout", str(model)], outside / "rollout" / "r.csv"),
+        "join": (["join", str(model), str(model)], outside / "join" / "j.json"),
+        "simple": (["join", str(model), str(model), "--method", "simple"], outside / "s" / "j.csv"),
+        "write": (["write", "dmp", "--format", "csv"], outside / "write" / "w"),
+        "plot": (["plot", str(model)], outside / "plot" / "p.png"),
+    }
+    for name, (argv, target) in runs.items():
+        status, err = cli(*argv, "-o", str(target))
+        assert status == 0, (name, err)
+        assert target.exists(), name
+    # --parents is still accepted (it was needed outside the current folder before)
+    status, _ = cli("rollout", str(model), "-o", str(outside / "p" / "r.csv"), "--parents")
+    assert status == 0 and (outside / "p" / "r.csv").is_file()

@@ -173,27 +173,6 @@ def test_join_of_one_model_warns(tmp_path: Path, capsys: pytest.CaptureFixture[s
         assert main(["join", str(model), "-o", str(tmp_path / "b.json")]) == 0
 
 
-def test_outputs_outside_the_current_folder_need_parents(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
-) -> None:
-    here = tmp_path / "here"
-    here.mkdir()
-    monkeypatch.chdir(here)
-    t = np.linspace(0.0, 1.0, 101)
-    (here / "demo.csv").write_text("t,x\n" + "".join(f"{a},{np.sin(a)}\n" for a in t))
-    assert main(["fit", "demo.csv", "-o", "model.json"]) == 0
-    outside = tmp_path / "missing" / "dir" / "x.csv"
-    assert main(["rollout", "model.json", "-o", str(outside)]) == 2
-    err = capsys.readouterr().err
-    assert "does not exist and is outside the current folder" in err and "--parents" in err
-    assert not (tmp_path / "missing").exists()
-    assert main(["rollout", "model.json", "-o", str(outside), "--parents"]) == 0
-    assert outside.is_file()
-    # inside the current folder a new folder is made as before
-    assert main(["rollout", "model.json", "-o", "new/x.csv"]) == 0
-    assert (here / "new" / "x.csv").is_file()
-
-
 def test_interrupted_reproduce_leaves_no_empty_folder(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

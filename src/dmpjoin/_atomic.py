@@ -88,6 +88,8 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w", **kwargs: Any) ->
     ------
     IsADirectoryError
         ``path`` is a folder (the message names ``path``, not the temporary file).
+    NotADirectoryError
+        A file stands where a folder of ``path`` would be made.
 
     Parameters
     ----------
@@ -104,7 +106,13 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w", **kwargs: Any) ->
     if target.is_dir():
         raise IsADirectoryError(_folder_message(target))
     directory = target.parent if str(target.parent) else Path(".")
-    directory.mkdir(parents=True, exist_ok=True)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        blocking = next(p for p in (directory, *directory.parents) if p.exists())
+        raise NotADirectoryError(
+            f"cannot write {target}: {blocking} is a file, not a folder"
+        ) from None
     remove_stale_temporaries(target)
     fd, tmp_name = tempfile.mkstemp(prefix=_temp_prefix(target.name), suffix=".tmp", dir=directory)
     # mkstemp creates the file 0600; give it the mode an ordinary open() would

@@ -47,21 +47,9 @@ def _vector(text: str) -> np.ndarray:
     return np.array(values)
 
 
-def _check_output(path: str, parents: bool) -> None:
-    """Refuse to create a missing folder outside the current one unless ``parents``."""
-    from pathlib import Path
-
-    from .errors import InvalidParameterError
-
-    folder = Path(path).absolute().parent
-    if parents or folder.is_dir():
-        return
-    if folder.resolve().is_relative_to(Path.cwd().resolve()):
-        return  # a new folder inside the current one is created by the write
-    raise InvalidParameterError(
-        f"folder {folder} does not exist and is outside the current folder; "
-        "create it, or pass --parents to have it created"
-    )
+def _parents(p: argparse.ArgumentParser) -> None:
+    """``--parents``: accepted and ignored (missing folders of an output are always made)."""
+    p.add_argument("--parents", action="store_true", help=argparse.SUPPRESS)
 
 
 def _fit(args: argparse.Namespace) -> int:
@@ -70,7 +58,6 @@ def _fit(args: argparse.Namespace) -> int:
     from .learning import fit
     from .primitive import ModifiedDMP, OriginalDMP
 
-    _check_output(args.output, args.parents)
     demo = read_demonstration(args.demo, dt=args.dt)
     if args.kind == "modified":
         config: ModifiedDMP | OriginalDMP = ModifiedDMP(n_kernels=args.kernels)
@@ -91,7 +78,6 @@ def _fit(args: argparse.Namespace) -> int:
 def _rollout(args: argparse.Namespace) -> int:
     from .io import load_primitive
 
-    _check_output(args.output, args.parents)
     primitive = load_primitive(args.model)
     trajectory = primitive.rollout(
         dt=args.dt,
@@ -116,7 +102,6 @@ def _join(args: argparse.Namespace) -> int:
     from .io import load_primitive, save
     from .joining import join, join_simple
 
-    _check_output(args.output, args.parents)
     primitives = [load_primitive(path) for path in args.models]
     if len(primitives) == 1:
         warnings.warn(
@@ -200,9 +185,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--kernels", type=int, default=15, help="number of kernels (default 15)")
     p.add_argument("--ridge", type=float, default=0.0, help="lstsq ridge term (default 0)")
     p.add_argument("--dt", type=float, default=None, help="sample interval if the file has no t")
-    p.add_argument(
-        "--parents", action="store_true", help="create missing folders of the output anywhere"
-    )
+    _parents(p)
     p.set_defaults(handler=_fit)
 
     p = sub.add_parser("rollout", help="integrate a model and write its trajectory as CSV")
@@ -214,9 +197,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tau", type=float, help="temporal scaling")
     p.add_argument("--dt", type=float, help="step in seconds (default: the demo's)")
     p.add_argument("--extra-time", type=float, default=0.0, help="seconds past the end")
-    p.add_argument(
-        "--parents", action="store_true", help="create missing folders of the output anywhere"
-    )
+    _parents(p)
     p.set_defaults(handler=_rollout)
 
     p = sub.add_parser("join", help="join models into one (overlap) or a trajectory (simple)")
@@ -226,9 +207,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--keep-positions", action="store_true", help="keep each model's own start and goal"
     )
-    p.add_argument(
-        "--parents", action="store_true", help="create missing folders of the output anywhere"
-    )
+    _parents(p)
     p.set_defaults(handler=_join)
 
     p = sub.add_parser("info", help="describe a model file")
