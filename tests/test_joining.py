@@ -404,3 +404,31 @@ def test_the_refit_is_continuous_in_the_parts_durations(
         rollouts.append(join([first, part]).rollout(dt=0.005).y)
     size = float(np.abs(rollouts[0]).max())
     np.testing.assert_allclose(rollouts[0], rollouts[1], rtol=0, atol=1e-10 * size)
+
+
+def test_a_joined_primitives_config_describes_its_kernels(
+    halves: tuple[Primitive, Primitive], demo_factory
+) -> None:
+    """config.n_kernels is the joined count, sigma the joined width (Eqs. 17-18)."""
+    joined = join(list(halves))
+    assert joined.config.n_kernels == joined.n_kernels == 100
+    assert joined.config.effective_sigma == pytest.approx(np.mean(joined.widths), rel=1e-12)
+    # gains are the parts', the parts' alpha_w is folded into the weights
+    assert joined.config.alpha_z == halves[0].config.alpha_z
+    assert joined.config.alpha_w == 1.0
+    # equal-length parts: every width is sigma * T_j / T', the config's sigma exactly
+    short = fit(demo_factory(n_dims=2, seed=3), ModifiedDMP(n_kernels=15))
+    twice = join([short, short])
+    np.testing.assert_allclose(twice.widths, twice.config.effective_sigma, rtol=1e-12)
+    assert twice.config.n_kernels == 30
+    # joining a joined primitive counts every kernel
+    assert join([twice, short]).config.n_kernels == 45
+
+
+def test_a_joined_config_survives_a_round_trip(
+    halves: tuple[Primitive, Primitive], tmp_path
+) -> None:
+    from dmpjoin import load, save
+
+    joined = join(list(halves))
+    assert load(save(joined, tmp_path / "j.json")).config == joined.config

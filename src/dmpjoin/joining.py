@@ -46,6 +46,17 @@ def _gains(p: Primitive) -> tuple[float, ...]:
     return (cfg.alpha_z, cfg.effective_beta_z, cfg.tau, steep)
 
 
+def _joined_config(cfg: ModifiedDMP, widths: FloatArray) -> ModifiedDMP:
+    """The first part's gains describing the joined kernels: their count and width.
+
+    ``alpha_w`` is 1 (each part's is folded into the weights); ``sigma`` is the joined
+    kernels' width, their mean when the parts' widths differ (``widths`` keeps each).
+    """
+    same = bool(np.allclose(widths, widths[0], rtol=1e-9, atol=0.0))
+    sigma = float(widths[0]) if same else float(np.mean(widths))
+    return dataclasses.replace(cfg, alpha_w=1.0, n_kernels=int(widths.shape[0]), sigma=sigma)
+
+
 def join(
     primitives: Sequence[Primitive],
     *,
@@ -78,7 +89,10 @@ def join(
         Duration ``T' = sum T_j``; centres ``(O_j + c_i T_j) / T'`` (Eqs. 15–16);
         widths ``sigma_i T_j / T'`` (Eqs. 17–18); weights refitted or concatenated (Eq. 19); the
         goal function's segments concatenated (Eq. 20); one gate at T'. ``join([p])``
-        is ``p``. Cost is linear in the number of primitives.
+        is ``p``. Cost is linear in the number of primitives. Its ``config`` has the
+        parts' gains, ``n_kernels`` the joined count (the sum of the parts'), ``sigma``
+        the joined width (the mean of ``widths`` when the parts' widths differ) and
+        ``alpha_w = 1`` (each part's ``alpha_w`` is folded into the weights).
 
     Raises
     ------
@@ -136,7 +150,7 @@ def join(
     else:
         starts_arr, goals_arr = np.concatenate(starts), np.concatenate(goals)
     joined = Primitive(
-        config=dataclasses.replace(cfg, alpha_w=1.0),
+        config=_joined_config(cfg, widths),
         weights=concatenated,
         centres=centres,
         widths=widths,
