@@ -86,6 +86,39 @@ def _mark_path(ax: Axes, y: FloatArray, t: FloatArray, junctions: FloatArray) ->
         ax.plot(*point, "o", markerfacecolor="none", markeredgecolor="k", markersize=8, zorder=6)
 
 
+#: Width and height of Fig. 2's path inset, and its gap to the frame (axes fractions).
+INSET_SIZE = (0.36, 0.55)
+INSET_PAD = 0.02
+
+
+def _free_inset(ax: Axes, x: FloatArray, y: FloatArray) -> tuple[float, float, float, float]:
+    """Bounds (axes fractions) of an inset that covers no point of the curve ``(x, y)``.
+
+    The first corner of lower right, upper right, lower left, upper left that no point
+    enters; when each would cover the curve, the y-limits grow below or above (whichever
+    grows less) until the lower or upper right corner is clear.
+    """
+    w, h = INSET_SIZE
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    u, v = (x - x0) / (x1 - x0), (y - y0) / (y1 - y0)
+    left, bottom = INSET_PAD, INSET_PAD
+    right, top = 1.0 - INSET_PAD - w, 1.0 - INSET_PAD - h
+    for cx, cy in ((right, bottom), (right, top), (left, bottom), (left, top)):
+        inside = (u >= cx - INSET_PAD) & (u <= cx + w + INSET_PAD)
+        inside &= (v >= cy - INSET_PAD) & (v <= cy + h + INSET_PAD)
+        if not inside.any():
+            return cx, cy, w, h
+    under = y[u >= right - INSET_PAD]  # the curve below and above the right-hand corners
+    f = INSET_PAD + h + 2 * INSET_PAD  # the inset's share of the height, with a gap
+    low = (under.min() - f * y1) / (1.0 - f)  # the lower limit that clears the bottom
+    high = (under.max() - f * y0) / (1.0 - f)  # the upper limit that clears the top
+    if y0 - low <= high - y1:
+        ax.set_ylim(low, y1)
+        return right, bottom, w, h
+    ax.set_ylim(y0, high)
+    return right, top, w, h
+
+
 # ---------------------------------------------------------------------------- Fig. 1
 def figure_1(signals: Fig1Signals, path: str | os.PathLike[str]) -> Path:
     """Fig. 1: goal functions (A) and gates (B) of the original and the modified DMP.
@@ -144,7 +177,7 @@ def figure_2(panels: Mapping[str, Fig2Signals], path: str | os.PathLike[str]) ->
         col[0].set_title(SETTINGS_TITLES.get(settings, settings), fontsize=9, loc="right")
         col[3].set_ylabel("mm")
         col[4].set(ylabel="mm/s", xlabel="t (s)")
-        inset = col[3].inset_axes((0.62, 0.08, 0.36, 0.55))
+        inset = col[3].inset_axes(_free_inset(col[3], s.t, s.position))
         inset.plot(s.path[:, 0], s.path[:, 1], color="k", linewidth=0.8)
         _mark_path(inset, s.path, s.t, s.junction_times)
         inset.set_aspect("equal")
@@ -339,7 +372,7 @@ def figure_5(
                 _mark_path(ax_pos, traj.y, traj.t, traj.junction_times)
                 ax_vel.plot(traj.t, traj.yd[:, 0], color="tab:blue", linewidth=0.9)
                 ax_vel.plot(traj.t, traj.yd[:, 1], color="tab:orange", linewidth=0.9)
-                ax_vel.plot(traj.t, traj.speed, color="k", linewidth=0.7, alpha=0.6)
+                ax_vel.plot(traj.t, traj.speed, color="k", linewidth=0.8)
                 for time in traj.junction_times:
                     ax_vel.axvline(time, color="0.5", linestyle=":", linewidth=0.8)
             ax_pos.set_aspect("equal", adjustable="datalim")
