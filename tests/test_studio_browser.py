@@ -193,6 +193,30 @@ def _learn(page) -> None:
         raise AssertionError(page.inner_text("#status")) from None
 
 
+def test_learn_lists_a_refused_file_and_learns_the_rest(recorded_project, page, studio) -> None:
+    broken = studio.project.root / "x.0.csv"
+    broken.write_text("t,x,y\n0,1\n", encoding="utf-8")
+    try:
+        _learn(page)
+        assert page.locator("#cards .card").count() == len(GLYPHS)
+        row = page.locator("#refused li[data-file='x.0.csv']")
+        row.wait_for()
+        assert page.is_visible("#refused")
+        assert "line 2 has 2 fields, the header has 3" in row.inner_text()
+        assert "1 refused" in page.inner_text("#learn-info")
+        _shot(page, "learn-refused")
+        row.locator("button").click()  # re-record that sample
+        assert page.is_visible("#panel-record")
+        assert page.inner_text("#prompt-char") == "x"
+        assert "sample 1" in page.inner_text("#prompt-sample")
+    finally:
+        broken.unlink()
+    _learn(page)
+    page.wait_for_selector("#refused", state="hidden")
+    page.click("#tab-record")
+    page.click("#glyph-strip button[data-glyph='n']")
+
+
 @pytest.mark.xfail(
     strict=False,
     reason="open: the mean of two samples of a form that starts or ends at rest can lie "

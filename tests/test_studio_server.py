@@ -84,6 +84,34 @@ def test_learn_is_letters_learn(server, tmp_path: Path) -> None:
     assert load_letters(tmp_path / "set.json").characters == "imn"
 
 
+def test_learn_lists_refused_files_and_learns_the_rest(server) -> None:
+    _record_glyphs(server, "ni")
+    root = server.project.root
+    (root / "u.0.csv").write_text("t,x,y\n0,1\n", encoding="utf-8")  # a broken sample file
+    status, report = request(server, "POST", "/api/learn")
+    assert status == 200, report
+    assert set(report["glyphs"]) == {"n", "i"}
+    assert report["characters"] == "in"
+    assert report["refused"] == [
+        {
+            "glyph": "u",
+            "char": "u",
+            "file": "u.0.csv",
+            "sample": 0,
+            "problem": "line 2 has 2 fields, the header has 3",
+        }
+    ]
+    assert load_letters(root / ".studio" / "letterset.json").characters == "in"
+    assert request(server, "POST", "/api/write", {"text": "nin"})[0] == 200
+    # nothing learnable: a 422 naming the reasons, and no letter set is replaced
+    for path in root.glob("[ni].*.csv"):
+        path.unlink()
+    status, out = request(server, "POST", "/api/learn")
+    assert status == 422
+    assert "no glyph could be learned (u.0.csv: line 2 has 2 fields" in out["error"]
+    assert load_letters(root / ".studio" / "letterset.json").characters == "in"
+
+
 def test_write_and_downloads(server) -> None:
     _record_glyphs(server, "nu")
     assert request(server, "POST", "/api/write", {"text": "nun"})[0] == 409  # not learned

@@ -101,6 +101,7 @@ from __future__ import annotations
 import os
 import re
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -125,7 +126,15 @@ from .letters import (
 )
 from .timing import TimingModel
 
-__all__ = ["GLYPH_NAMES", "LAYOUT_VERSION", "METADATA", "glyph_char", "learn_letters"]
+__all__ = [
+    "GLYPH_NAMES",
+    "LAYOUT_VERSION",
+    "METADATA",
+    "Refusal",
+    "glyph_char",
+    "learn_available",
+    "learn_letters",
+]
 
 METADATA = "letters.json"
 #: Names for characters that are awkward in file names.
@@ -225,44 +234,112 @@ def _numbered(items: dict[int, Any], what: str, where: str) -> list[Any]:
     return [items[i] for i in range(len(items))]
 
 
-def _stroke_files(directory: Path) -> dict[str, list[list[Path]]]:
-    """The stroke files of each glyph: ``files[glyph][stroke][sample]``."""
+@dataclass(frozen=True)
+class Refusal:
+    """A glyph that :func:`learn_available` could not learn, and why.
+
+    Parameters
+    ----------
+    glyph : str or None
+        Its name in the file names (``"a"``, ``"u0041"``); None for a file that names
+        no glyph.
+    file : str or None
+        The file at fault, relative to the folder (``"a.0.1.csv"``, ``"letters.json"``);
+        None when the problem is the glyph as a whole.
+    problem : str
+        The loader's message, without the file's path.
+    """
+
+    glyph: str | None
+    file: str | None
+    problem: str
+
+    def as_dict(self) -> dict[str, str | None]:
+        """The refusal as plain JSON values."""
+        return {"glyph": self.glyph, "file": self.file, "problem": self.problem}
+
+
+class _Refused(Exception):
+    """A glyph-level problem found while learning leniently (carries the Refusal)."""
+
+    def __init__(self, refusal: Refusal) -> None:
+        super().__init__(refusal.problem)
+        self.refusal = refusal
+
+
+def _refusal(directory: Path, glyph: str | None, exc: Exception, file: Path | None) -> Refusal:
+    """A Refusal from a loader error: the file its message starts with, else ``file``."""
+    message = str(exc)
+    head = f"{directory}{os.sep}"
+    name, sep, rest = message[len(head) :].partition(": ")
+    if message.startswith(head) and sep and os.sep not in name:
+        return Refusal(glyph, name, rest)
+    if message.startswith(f"{directory}: "):
+        message = message[len(str(directory)) + 2 :]
+    return Refusal(glyph, None if file is None else file.name, message)
+
+
+def _stroke_files(
+    directory: Path, refused: list[Refusal] | None = None
+) -> dict[str, list[list[Path]]]:
+    """The stroke files of each glyph: ``files[glyph][stroke][sample]``.
+
+    With ``refused`` (a list), a badly named file or a glyph whose files do not fit
+    the layout is left out and listed there instead of raising.
+    """
+
+    def problem(glyph: str | None, message: str, path: Path | None) -> None:
+        error = FileFormatError(message)
+        if refused is None:
+            raise error
+        refused.append(_refusal(directory, glyph, error, path))
+
     found: dict[str, dict[int, dict[int, Path]]] = {}
+    bad: set[str] = set()
     for path in sorted(directory.iterdir()):
         if path.name == METADATA or path.name.startswith(".") or not path.is_file():
             continue
         match = _FILE.match(path.name)
         if not match:
             if path.suffix.lower() in _SUFFIXES:
-                raise FileFormatError(
+                problem(
+                    None,
                     f"{path}: stroke files are named <glyph>.<index>.<ext> or "
-                    f"<glyph>.<index>.<sample>.<ext>, e.g. a.0.csv, a.0.1.csv"
+                    f"<glyph>.<index>.<sample>.<ext>, e.g. a.0.csv, a.0.1.csv",
+                    path,
                 )
             continue
         name, index = match.group("glyph"), int(match.group("index"))
         sample = int(match.group("sample") or 0)
         samples = found.setdefault(name, {}).setdefault(index, {})
         if sample in samples:
-            raise FileFormatError(
-                f"{path}: sample {sample} of stroke {index} of {name!r} given twice"
+            problem(
+                name, f"{path}: sample {sample} of stroke {index} of {name!r} given twice", path
             )
+            bad.add(name)
         samples[sample] = path
     out: dict[str, list[list[Path]]] = {}
     for name, strokes in found.items():
-        listed = [
-            _numbered(samples, f"samples of stroke {i} of glyph {name!r}", str(directory))
-            for i, samples in enumerate(
-                _numbered(strokes, f"strokes of glyph {name!r}", str(directory))
-            )
-        ]
-        counts = {len(samples) for samples in listed}
-        if len(counts) > 1:
-            raise FileFormatError(
-                f"{directory}: every stroke of glyph {name!r} needs the same number of "
-                f"samples, found {[len(samples) for samples in listed]}"
-            )
+        if name in bad:
+            continue
+        try:
+            listed = [
+                _numbered(samples, f"samples of stroke {i} of glyph {name!r}", str(directory))
+                for i, samples in enumerate(
+                    _numbered(strokes, f"strokes of glyph {name!r}", str(directory))
+                )
+            ]
+            counts = {len(samples) for samples in listed}
+            if len(counts) > 1:
+                raise FileFormatError(
+                    f"{directory}: every stroke of glyph {name!r} needs the same number of "
+                    f"samples, found {[len(samples) for samples in listed]}"
+                )
+        except FileFormatError as exc:
+            problem(name, str(exc), None)
+            continue
         out[name] = listed
-    if not out:
+    if not out and refused is None:
         raise FileFormatError(f"{directory}: no stroke files (<glyph>.<index>.csv|npy|npz|json)")
     return out
 
@@ -321,14 +398,16 @@ def _learn_samples(
     return {kind: d.mean() for kind, d in spread.items()}, spread.get("modified")
 
 
-def _recorded_speed(files: dict[str, list[list[Path]]], baseline: float) -> float:
+def _recorded_speed(mains: list[Demonstration]) -> float:
     """Mean pen speed (units/s) of the main strokes as recorded (sample 0, rest trimmed)."""
-    length = duration = 0.0
-    for strokes in files.values():
-        demo = _trimmed(_read_stroke(strokes[0][0], np.array([0.0, baseline])))
-        length += float(np.linalg.norm(np.diff(demo.y, axis=0), axis=1).sum())
-        duration += demo.duration
-    return length / duration
+    length = sum(float(np.linalg.norm(np.diff(d.y, axis=0), axis=1).sum()) for d in mains)
+    return length / sum(d.duration for d in mains)
+
+
+def _read_glyph(files: list[list[Path]], baseline: float) -> list[list[Demonstration]]:
+    """Every stroke file of a glyph read and trimmed of its at-rest ends: ``[stroke][sample]``."""
+    offset = np.array([0.0, baseline])
+    return [[_trimmed(_read_stroke(path, offset)) for path in samples] for samples in files]
 
 
 def _cut(demo: Demonstration, start: int, stop: int, path: Path) -> Demonstration:
@@ -390,8 +469,18 @@ def _forms(
     return pieces
 
 
+def _check_glyph_meta(char: str, meta: Any) -> None:
+    where = f"glyph {char!r} in {METADATA}"
+    if not isinstance(meta, dict):
+        raise FileFormatError(f"{where}: expected an object")
+    unknown = sorted(set(meta) - {"left", "advance", "joins", "entry", "exit"})
+    if unknown:
+        raise FileFormatError(f"{where}: unknown field(s) {', '.join(unknown)}")
+
+
 def _learn_glyph(
     char: str,
+    read: list[list[Demonstration]],
     files: list[list[Path]],
     meta: dict[str, Any],
     x_height: float,
@@ -400,18 +489,11 @@ def _learn_glyph(
     kernel_rate: float,
     stretch: float = 1.0,
 ) -> Letter:
+    """One glyph from its strokes as read (:func:`_read_glyph`), ``files`` naming them."""
     where = f"glyph {char!r} in {METADATA}"
-    if not isinstance(meta, dict):
-        raise FileFormatError(f"{where}: expected an object")
-    unknown = sorted(set(meta) - {"left", "advance", "joins", "entry", "exit"})
-    if unknown:
-        raise FileFormatError(f"{where}: unknown field(s) {', '.join(unknown)}")
-    baseline_offset = np.array([0.0, origin[1]])
+    _check_glyph_meta(char, meta)
     # raw[stroke][sample]
-    raw = [
-        [_slowed(_trimmed(_read_stroke(path, baseline_offset)), stretch) for path in samples]
-        for samples in files
-    ]
+    raw = [[_slowed(d, stretch) for d in samples] for samples in read]
     all_x = np.concatenate([d.y[:, 0] for samples in raw for d in samples])
     left = _number(meta["left"], f"{where}: left") if "left" in meta else float(all_x.min())
     shift = np.array([left, 0.0])
@@ -517,7 +599,57 @@ def learn_letters(
     FileNotFoundError, NotADirectoryError
         No such folder.
     """
-    folder = Path(directory)
+    return _learn_folder(Path(directory), extend, kernel_rate, cache_dir, None)
+
+
+def learn_available(
+    directory: str | os.PathLike[str],
+    *,
+    extend: bool | None = None,
+    kernel_rate: float = KERNEL_RATE,
+    cache_dir: str | os.PathLike[str] | None = None,
+) -> tuple[LetterSet, tuple[Refusal, ...]]:
+    """Learn every glyph of a folder that can be learned; list the others with the reason.
+
+    As :func:`learn_letters` (same parameters, same set when nothing is refused), but a
+    glyph whose files the loader refuses (unreadable, badly named or numbered, too long,
+    an entry after its exit, bad metadata for it) is left out and listed instead of
+    failing the whole set. The studio's Learn uses it.
+
+    Returns
+    -------
+    LetterSet, tuple of Refusal
+        The set of the learned glyphs, and the refused ones in file-name order.
+
+    Raises
+    ------
+    FileFormatError
+        What concerns the folder as a whole (a missing or malformed letters.json, two
+        file names for one character), or no glyph could be learned (the message lists
+        the reasons).
+    FileNotFoundError, NotADirectoryError
+        No such folder.
+    """
+    refused: list[Refusal] = []
+    letters = _learn_folder(Path(directory), extend, kernel_rate, cache_dir, refused)
+    return letters, tuple(refused)
+
+
+def _nothing_learned(folder: Path, refused: list[Refusal]) -> FileFormatError:
+    listed = "; ".join(f"{r.file or r.glyph}: {r.problem}" for r in refused[:5])
+    more = f"; and {len(refused) - 5} more" if len(refused) > 5 else ""
+    return FileFormatError(f"{folder}: no glyph could be learned ({listed}{more})")
+
+
+def _learn_folder(
+    folder: Path,
+    extend: bool | None,
+    kernel_rate: float,
+    cache_dir: str | os.PathLike[str] | None,
+    refused: list[Refusal] | None,
+) -> LetterSet:
+    """:func:`learn_letters` (``refused`` None: the first problem raises) or
+    :func:`learn_available` (glyph-level problems are appended to ``refused``)."""
     if not folder.exists():
         raise FileNotFoundError(f"no such letter folder: {folder}")
     if not folder.is_dir():
@@ -531,35 +663,67 @@ def learn_letters(
     if extends not in (None, "builtin"):
         raise FileFormatError(f"{folder / METADATA}: 'extends' must be \"builtin\" or null")
     extend = (extends == "builtin") if extend is None else bool(extend)
-    base = builtin_letters(cache=cache_dir) if extend else None
-    scale = 1.0 if base is None else base.x_height / x_height
     glyph_meta = meta.get("glyphs", {})
     if not isinstance(glyph_meta, dict):
         raise FileFormatError(f"{folder / METADATA}: 'glyphs' must be an object")
-    files = _stroke_files(folder)
-    chars = {name: glyph_char(name) for name in files}
+
+    def refuse(name: str | None, exc: DmpjoinError, file: Path | None) -> None:
+        if refused is None:
+            raise exc
+        refused.append(_refusal(folder, name, exc, file))
+
+    files = _stroke_files(folder, refused)
+    chars: dict[str, str] = {}
+    for name in list(files):
+        try:
+            chars[name] = glyph_char(name)
+        except FileFormatError as exc:
+            refuse(name, FileFormatError(f"{files[name][0][0]}: {exc}"), None)
+            del files[name]
     if len(set(chars.values())) != len(chars):
         raise FileFormatError(f"{folder}: two file names stand for the same character")
+    # (learning leniently, the metadata of a refused glyph is left unused)
     orphans = sorted(set(glyph_meta) - set(files))
-    if orphans:
+    if orphans and refused is None:
         raise FileFormatError(
             f"{folder / METADATA}: metadata for glyph(s) without stroke files: {', '.join(orphans)}"
         )
+    # every glyph's strokes, read once: read[glyph][stroke][sample]
+    read: dict[str, list[list[Demonstration]]] = {}
+    for name, paths in files.items():
+        try:
+            _check_glyph_meta(chars[name], glyph_meta.get(name, {}))
+            read[name] = _read_glyph(paths, baseline)
+        except DmpjoinError as exc:
+            refuse(name, exc, None)
+    if not read:
+        raise _nothing_learned(folder, refused or [])
+    base = builtin_letters(cache=cache_dir) if extend else None
+    scale = 1.0 if base is None else base.x_height / x_height
     letters: dict[str, Letter] = {}
     # learned slowly, written at the recorded tempo through tau (module doc, "Tempo")
-    stretch = max(1.0, _recorded_speed(files, baseline) / (LEARN_SPEED * x_height))
+    recorded = _recorded_speed([strokes[0][0] for strokes in read.values()])
+    stretch = max(1.0, recorded / (LEARN_SPEED * x_height))
     with single_threaded_blas():
-        for name, paths in files.items():
-            letters[chars[name]] = _learn_glyph(
-                chars[name],
-                paths,
-                glyph_meta.get(name, {}),
-                x_height,
-                (0.0, baseline),
-                scale,
-                kernel_rate,
-                stretch,
-            )
+        for name, strokes in read.items():
+            try:
+                letters[chars[name]] = _learn_glyph(
+                    chars[name],
+                    strokes,
+                    files[name],
+                    glyph_meta.get(name, {}),
+                    x_height,
+                    (0.0, baseline),
+                    scale,
+                    kernel_rate,
+                    stretch,
+                )
+            except DmpjoinError as exc:
+                refuse(name, exc, None)
+    if not letters:
+        raise _nothing_learned(folder, refused or [])
+    if refused is not None:
+        refused.sort(key=lambda r: (r.file or r.glyph or "", r.problem))
     mains = [letter.forms["isolated"]["modified"] for letter in letters.values()]
     lengths = []
     durations = []

@@ -49,9 +49,10 @@ from ..handwriting.userset import (
     GLYPH_NAMES,
     LAYOUT_VERSION,
     METADATA,
+    Refusal,
     _metadata,
     glyph_char,
-    learn_letters,
+    learn_available,
 )
 
 __all__ = [
@@ -447,31 +448,37 @@ class Project:
 
     # ------------------------------------------------------------------ learning
     def learn(self) -> tuple[LetterSet, dict[str, Any]]:
-        """Learn the set (:func:`~dmpjoin.handwriting.userset.learn_letters`) and review it.
+        """Learn the set (:func:`~dmpjoin.handwriting.userset.learn_available`) and review it.
+
+        Every glyph that can be learned is; a glyph whose files the loader refuses is
+        left out and listed with the file and the reason.
 
         Returns
         -------
         LetterSet, dict
             The set (also saved as ``.studio/letterset.json``) and per glyph: fit error
             (mean distance of the samples from the learned stroke, % of x-height),
-            thumbnail paths, entry/exit points, warnings per sample.
+            thumbnail paths, entry/exit points, warnings per sample; under
+            ``"refused"`` a list of ``{"glyph", "char", "file", "problem"}``.
 
         Raises
         ------
         ProjectError
-            No samples yet, or a file the loader refuses (its message).
+            No samples yet, or no glyph could be learned (the reasons).
         """
         with self.lock:
             meta = self.meta()
             if not self._files():
                 raise ProjectError("nothing to learn yet: record some glyphs first", 409)
             try:
-                letters = learn_letters(self.root, extend=False)
+                letters, refused = learn_available(self.root, extend=False)
             except DmpjoinError as exc:
                 raise ProjectError(str(exc)) from None
             save_letters(letters, self.root / LEARNED)
             self.learned = letters
-            return letters, review(self.root, letters, meta)
+            report = review(self.root, letters, meta)
+            report["refused"] = [_refused_json(r) for r in refused]
+            return letters, report
 
     # ------------------------------------------------------------------ archive
     def export(self) -> bytes:
@@ -581,6 +588,18 @@ class Project:
             _clear_dir(staging)
             self.learned = None
             return {"files": len(contents)}
+
+
+def _refused_json(refusal: Refusal) -> dict[str, Any]:
+    """A refused glyph for the page: its character when the name is valid, and the
+    sample of the file at fault when it is a stroke file (for a one-click re-record)."""
+    try:
+        char = glyph_char(refusal.glyph) if refusal.glyph is not None else None
+    except FileFormatError:
+        char = None
+    match = _STROKE_FILE.match(refusal.file or "")
+    sample = int(match.group("sample") or 0) if match else None
+    return {**refusal.as_dict(), "char": char, "sample": sample}
 
 
 def _clear_dir(path: Path) -> None:

@@ -334,13 +334,50 @@ async function learn() {
     studio.report = await api("POST", "/api/learn");
     const seconds = ((performance.now() - started) / 1000).toFixed(1);
     const n = Object.keys(studio.report.glyphs).length;
-    $("learn-info").textContent = `${n} glyphs learned in ${seconds} s: ${studio.report.characters}`;
+    const refused = studio.report.refused.length;
+    $("learn-info").textContent =
+      `${n} glyphs learned in ${seconds} s: ${studio.report.characters}` +
+      (refused ? `; ${refused} refused (below)` : "");
+    renderRefused();
     renderCards();
-    status("learned");
+    status(refused ? `learned ${n} glyphs; ${refused} file(s) refused: see the list` : "learned");
     await refresh();
   } catch (error) {
     status(`learning failed: ${error.message}`, true);
   }
+}
+
+// the glyphs the loader refused: file and reason, with a re-record for a sample file
+function renderRefused() {
+  const box = $("refused");
+  const refused = studio.report.refused;
+  box.innerHTML = "";
+  box.classList.toggle("hidden", !refused.length);
+  if (!refused.length) return;
+  const title = document.createElement("h4");
+  title.textContent = `Not learned (${refused.length}): fix or re-record, then learn again`;
+  const list = document.createElement("ul");
+  for (const item of refused) {
+    const row = document.createElement("li");
+    row.dataset.glyph = item.glyph || "";
+    row.dataset.file = item.file || "";
+    const what = document.createElement("b");
+    what.textContent = item.char !== null ? item.char : item.glyph || "?";
+    const file = document.createElement("code");
+    file.textContent = item.file || "(glyph)";
+    row.append(what, " ", file, `: ${item.problem}`);
+    if (item.char !== null) {
+      const again = document.createElement("button");
+      again.textContent = "re-record";
+      again.addEventListener("click", () => {
+        showTab("record");
+        select(item.glyph, item.sample === null ? 0 : item.sample);
+      });
+      row.appendChild(again);
+    }
+    list.appendChild(row);
+  }
+  box.append(title, list);
 }
 
 const SVG = "http://www.w3.org/2000/svg";

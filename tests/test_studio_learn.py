@@ -1,0 +1,110 @@
+"""Learning what can be learned: a refused glyph is listed (file, problem), the rest learned."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dmpjoin.errors import FileFormatError
+from dmpjoin.handwriting import write
+from dmpjoin.handwriting.userset import Refusal, learn_available, learn_letters
+from recorded import make_folder
+
+
+@pytest.fixture(scope="module")
+def clean(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return make_folder(tmp_path_factory.mktemp("clean") / "hand", "niu", samples=2, variation=0.03)
+
+
+def _copy(src: Path, dst: Path) -> Path:
+    dst.mkdir()
+    for path in src.iterdir():
+        (dst / path.name).write_bytes(path.read_bytes())
+    return dst
+
+
+def test_nothing_refused_is_learn_letters(clean: Path) -> None:
+    letters, refused = learn_available(clean)
+    assert refused == ()
+    strict = learn_letters(clean)
+    assert letters.characters == strict.characters == "inu"
+    np.testing.assert_array_equal(
+        write("nun in", letters).strokes[0].trajectory.y,
+        write("nun in", strict).strokes[0].trajectory.y,
+    )
+
+
+def test_refused_files_are_listed_and_the_rest_learned(clean: Path, tmp_path: Path) -> None:
+    folder = _copy(clean, tmp_path / "hand")
+    (folder / "u.0.1.csv").write_text("t,x,y\n0,1\n", encoding="utf-8")  # malformed
+    (folder / "i.1.1.csv").unlink()  # the dot of sample 1 missing
+    (folder / "zz.0.csv").write_text("t,x,y\n0,1,2\n", encoding="utf-8")  # not a glyph
+    (folder / "bad name.csv").write_text("t,x,y\n", encoding="utf-8")
+    letters, refused = learn_available(folder)
+    assert letters.characters == "n"
+    assert [(r.glyph, r.file) for r in refused] == [
+        (None, "bad name.csv"),
+        ("i", None),
+        ("u", "u.0.1.csv"),
+        ("zz", "zz.0.csv"),
+    ]
+    problems = {r.file or r.glyph: r.problem for r in refused}
+    assert problems["u.0.1.csv"] == "line 2 has 2 fields, the header has 3"
+    assert "every stroke of glyph 'i' needs the same number of samples" in problems["i"]
+    assert problems["zz.0.csv"].startswith("unknown glyph name 'zz'")
+    assert problems["bad name.csv"].startswith("stroke files are named")
+    # no message carries the folder's path
+    assert all(str(folder) not in r.problem for r in refused)
+    # the learned glyph is the one the strict loader learns alone
+    only_n = tmp_path / "only-n"
+    only_n.mkdir()
+    for path in folder.glob("n.*"):
+        (only_n / path.name).write_bytes(path.read_bytes())
+    (only_n / "letters.json").write_bytes((folder / "letters.json").read_bytes())
+    np.testing.assert_array_equal(
+        write("nn", letters).strokes[0].trajectory.y,
+        write("nn", learn_letters(only_n)).strokes[0].trajectory.y,
+    )
+    # the strict loader still refuses the folder, naming the first problem
+    with pytest.raises(FileFormatError, match="bad name.csv: stroke files are named"):
+        learn_letters(folder)
+
+
+def test_glyph_level_learning_errors_are_refusals(clean: Path, tmp_path: Path) -> None:
+    folder = _copy(clean, tmp_path / "hand")
+    meta = json.loads((folder / "letters.json").read_text(encoding="utf-8"))
+    # an entry after the exit, and an unknown field: both problems of one glyph each
+    meta["glyphs"] = {"n": {"entry": [8.5, 4.2], "exit": [1.5, 4.2]}, "u": {"colour": "red"}}
+    (folder / "letters.json").write_text(json.dumps(meta), encoding="utf-8")
+    letters, refused = learn_available(folder)
+    assert letters.characters == "i"
+    assert refused == (
+        Refusal("n", None, "glyph 'n' in letters.json: the entry point comes after the exit point"),
+        Refusal("u", None, "glyph 'u' in letters.json: unknown field(s) colour"),
+    )
+    assert refused[0].as_dict() == {
+        "glyph": "n",
+        "file": None,
+        "problem": "glyph 'n' in letters.json: the entry point comes after the exit point",
+    }
+
+
+def test_nothing_learnable(clean: Path, tmp_path: Path) -> None:
+    folder = tmp_path / "hand"
+    folder.mkdir()
+    (folder / "letters.json").write_bytes((clean / "letters.json").read_bytes())
+    (folder / "n.0.csv").write_text("t,x,y\n0,1\n", encoding="utf-8")
+    with pytest.raises(
+        FileFormatError, match=r"no glyph could be learned \(n.0.csv: line 2 has 2 fields"
+    ):
+        learn_available(folder)
+    (folder / "n.0.csv").unlink()
+    with pytest.raises(FileFormatError, match=r"no glyph could be learned \(\)"):
+        learn_available(folder)
+    # the folder as a whole is still checked first
+    (folder / "letters.json").write_text("{", encoding="utf-8")
+    with pytest.raises(FileFormatError, match="letters.json"):
+        learn_available(folder)
