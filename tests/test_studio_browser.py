@@ -186,11 +186,16 @@ def test_saved_samples_equal_the_replayed_ones(recorded_project, studio) -> None
 
 def _learn(page) -> None:
     page.click("#tab-learn")
+    # wait for this Learn's answer, not the cards of an earlier one
+    page.evaluate("window.studio.report = null")
     page.click("#learn")
-    try:
-        page.wait_for_selector("#cards .card[data-glyph='u']")
-    except Exception:
-        raise AssertionError(page.inner_text("#status")) from None
+    page.wait_for_function(
+        "window.studio.report !== null || document.getElementById('status').className === 'error'"
+    )
+    if page.evaluate("window.studio.report === null"):
+        raise AssertionError(page.inner_text("#status"))
+    page.wait_for_selector("#cards .card[data-glyph='u']")
+    page.wait_for_function("document.getElementById('status').textContent.startsWith('learned')")
 
 
 def test_learn_lists_a_refused_file_and_learns_the_rest(recorded_project, page, studio) -> None:
@@ -292,6 +297,33 @@ def test_write_animates_and_offers_downloads(recorded_project, page, studio, tmp
     target = tmp_path / "letterset.json"
     info.value.save_as(target)
     assert load_letters(target).characters == "".join(sorted(GLYPHS))
+
+
+def test_write_lists_the_characters_left_out(recorded_project, page, studio) -> None:
+    _learn(page)
+    page.click("#tab-write")
+    page.uncheck("#compare")
+    page.fill("#text", "nun zin?")
+    page.click("#write")
+    page.wait_for_selector("#missing button[data-char='z']")
+    assert page.evaluate("window.studio.written.missing") == ["z", "?"]
+    text = page.inner_text("#missing")
+    assert "Left out (2), not in your letter set" in text
+    assert page.locator("#missing button").all_inner_texts() == ["z", "?"]
+    page.wait_for_function(
+        "document.getElementById('view-overlap').dataset.done === '1'", timeout=60_000
+    )
+    _shot(page, "write-missing")
+    page.click("#missing button[data-char='z']")  # record it
+    assert page.is_visible("#panel-record")
+    assert page.inner_text("#prompt-char") == "z"
+    # a text the set fully covers clears the list
+    page.click("#tab-write")
+    page.fill("#text", "nun")
+    page.click("#write")
+    page.wait_for_selector("#missing", state="hidden")
+    page.click("#tab-record")
+    page.click("#glyph-strip button[data-glyph='n']")
 
 
 def test_reload_keeps_everything(recorded_project, page, studio) -> None:

@@ -69,7 +69,7 @@ def test_refused_files_are_listed_and_the_rest_learned(clean: Path, tmp_path: Pa
         write("nn", learn_letters(only_n)).strokes[0].trajectory.y,
     )
     # the strict loader still refuses the folder, naming the first problem
-    with pytest.raises(FileFormatError, match="bad name.csv: stroke files are named"):
+    with pytest.raises(FileFormatError, match=r"bad name\.csv: stroke files are named"):
         learn_letters(folder)
 
 
@@ -106,5 +106,5 @@ def test_nothing_learnable(clean: Path, tmp_path: Path) -> None:
         learn_available(folder)
     # the folder as a whole is still checked first
     (folder / "letters.json").write_text("{", encoding="utf-8")
-    with pytest.raises(FileFormatError, match="letters.json"):
+    with pytest.raises(FileFormatError, match=r"letters\.json"):
         learn_available(folder)

@@ -133,6 +133,29 @@ def test_write_and_downloads(server) -> None:
         assert status == 200 and magic in payload, fmt
     status, out = request(server, "POST", "/api/write", {"text": "nun", "variation": -1})
     assert status == 422 and "variation must be finite and >= 0" in out["error"]
+    assert out_missing(server, "nun un") == []
+
+
+def out_missing(server, text: str) -> list[str]:
+    status, out = request(server, "POST", "/api/write", {"text": text})
+    assert status == 200, out
+    return out["missing"]
+
+
+def test_write_lists_the_characters_left_out(server) -> None:
+    _record_glyphs(server, "nu")
+    assert request(server, "POST", "/api/learn")[0] == 200
+    status, out = request(server, "POST", "/api/write", {"text": "nux unQ? x", "compare": True})
+    assert status == 200
+    assert out["missing"] == ["x", "Q", "?"]
+    # what is written is the text without them: the same as writing "nu un"
+    _, plain = request(server, "POST", "/api/write", {"text": "nu un"})
+    assert out["overlap"]["strokes"] == plain["overlap"]["strokes"]
+    status, out = request(server, "POST", "/api/write", {"text": "xyz ?"})
+    assert status == 422
+    assert out["error"] == (
+        "no character of the text has a glyph in the letter set: 'x', 'y', 'z', '?'"
+    )
 
 
 @pytest.mark.parametrize(

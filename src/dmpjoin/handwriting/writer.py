@@ -48,7 +48,14 @@ from .letters import KINDS, LetterSet, builtin_letters, form_of, load_letters
 from .model import Handwriting, Layout, PenStroke
 from .quality import count_letters
 
-__all__ = ["DEFAULT_LINE_SPACING", "METHODS", "default_speed", "resolve_letters", "write"]
+__all__ = [
+    "DEFAULT_LINE_SPACING",
+    "METHODS",
+    "default_speed",
+    "missing_characters",
+    "resolve_letters",
+    "write",
+]
 
 METHODS = ("overlap", "simple")
 #: Baseline-to-baseline distance in x-heights (the font spans 3.7 x-heights).
@@ -91,12 +98,19 @@ class _Placed:
     origin: FloatArray
 
 
+def missing_characters(text: str, letters: LetterSet) -> str:
+    """The characters of ``text`` that ``letters`` has no glyph for, each once, in order
+    of appearance (white space is never missing): what ``write(..., skip_unknown=True)``
+    leaves out."""
+    return "".join(dict.fromkeys(c for c in text if not c.isspace() and c not in letters))
+
+
 def _check_text(text: str, letters: LetterSet, skip_unknown: bool) -> str:
     if not isinstance(text, str):
         raise TypeError(f"text must be a str, got {type(text).__name__}")
     if not text.strip():
         raise InvalidParameterError("nothing to write: the text is empty")
-    unknown = "".join(dict.fromkeys(c for c in text if not c.isspace() and c not in letters))
+    unknown = missing_characters(text, letters)
     if unknown:
         if not skip_unknown:
             raise UnknownCharacterError(

@@ -36,7 +36,7 @@ from ..handwriting import write
 from ..handwriting.letters import letters_to_dict
 from ..handwriting.model import Handwriting
 from ..handwriting.quality import junction_speed_ratios
-from ..handwriting.writer import default_speed
+from ..handwriting.writer import default_speed, missing_characters
 from .project import LIMITS, Project, ProjectError
 
 __all__ = ["MAX_ARCHIVE", "MAX_BODY", "Guard", "create_app"]
@@ -275,6 +275,10 @@ def create_app(project: Project, token: str, port: int) -> Any:
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
             raise ProjectError("seed must be an integer or null")
         letters = letters_of()
+        missing = missing_characters(text, letters)
+        if all(c.isspace() or c in missing for c in text):
+            listed = ", ".join(map(repr, missing))
+            raise ProjectError(f"no character of the text has a glyph in the letter set: {listed}")
         x_height = 10.0
         # the person's own tempo: as many x-heights per second as recorded
         speed = default_speed(letters) / letters.x_height * x_height
@@ -342,7 +346,9 @@ def create_app(project: Project, token: str, port: int) -> Any:
     def post_write(request: Request, raw: bytes) -> Any:
         data = _strict_json(raw)
         options = write_options(data)
-        out = {"overlap": handwriting_json(written(options))}
+        out: dict[str, Any] = {"overlap": handwriting_json(written(options))}
+        # the characters the set has no glyph for, left out of the writing (the page lists them)
+        out["missing"] = list(missing_characters(options["text"], options["letters"]))
         if isinstance(data, dict) and data.get("compare"):
             simple = {**options, "method": "simple", "kind": "original"}
             if "original" not in options["letters"].kinds():

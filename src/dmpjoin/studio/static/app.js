@@ -483,14 +483,40 @@ async function writeText() {
   try {
     if (!studio.project.learned) await learn();
     studio.written = await api("POST", "/api/write", options);
+    renderMissing(studio.written.missing);
     $("view-simple").classList.toggle("hidden", !studio.written.simple);
     animate($("view-overlap"), studio.written.overlap);
     if (studio.written.simple) animate($("view-simple"), studio.written.simple);
     updateDownloads();
-    status("writing at the real speed of the primitives");
+    const left = studio.written.missing.length;
+    status(left ? `writing at the real speed; ${left} character(s) left out: not in the letter set` : "writing at the real speed of the primitives");
   } catch (error) {
+    renderMissing([]);
     status(`cannot write: ${error.message}`, true);
   }
+}
+
+// characters the letter set has no glyph for: left out of the writing, listed here
+function renderMissing(missing) {
+  const box = $("missing");
+  box.innerHTML = "";
+  box.classList.toggle("hidden", !missing.length);
+  if (!missing.length) return;
+  box.append(`Left out (${missing.length}), not in your letter set: `);
+  missing.forEach((char, k) => {
+    const item = document.createElement("button");
+    item.className = "glyph-link";
+    item.dataset.char = char;
+    item.textContent = char;
+    item.title = `record ${char}`;
+    item.addEventListener("click", () => {
+      if (!subset().includes(char)) $("subset").value += char;
+      showTab("record");
+      select(fileName(char));
+    });
+    box.append(k ? " " : "", item);
+  });
+  box.append(" (click one to record it, then learn again)");
 }
 
 function updateDownloads() {
