@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from dmpjoin import read_demonstration
 from dmpjoin.errors import FileFormatError, InvalidParameterError, UnsupportedVersionError
-from dmpjoin.handwriting import load_letters, quality, save_letters, write
+from dmpjoin.handwriting import load_letters, quality, recording, save_letters, write
 from dmpjoin.handwriting.userset import learn_letters
 from recorded import make_folder, record, write_csv
 
@@ -147,3 +148,40 @@ def test_cli_write_variation(sampled: Path, tmp_path: Path, capsys) -> None:
     ]
     assert main(argv) == 2
     assert "variation must be finite and >= 0" in capsys.readouterr().err
+
+
+def test_kernels_of_several_samples_follow_their_mean_duration() -> None:
+    from dmpjoin import Demonstration
+    from dmpjoin.handwriting.userset import _learn_samples
+
+    t = np.linspace(0.0, 1.0, 201)
+    shape = np.column_stack([t, np.sin(np.pi * t)])
+    demos = [Demonstration(t * k, shape) for k in (1.0, 1.4, 2.2)]
+    learned, spread = _learn_samples(demos, 30.0)
+    mean = (1.0 + 1.4 + 2.2) / 3
+    # ceil(30 x 1.533) = 46 kernels, not sample 0's ceil(30 x 1.0) = 30
+    assert learned["modified"].config.n_kernels == 46
+    assert learned["original"].config.n_kernels == 46
+    assert learned["original"].config.alpha_v == pytest.approx(3.0 / mean)
+    assert spread is not None and spread.template.config.n_kernels == 46
+
+
+def test_letter_kernels_from_the_mean_duration_of_its_samples(tmp_path: Path) -> None:
+    one = make_folder(tmp_path / "one", "n")
+    several = make_folder(tmp_path / "several", "n")
+    table = np.loadtxt(one / "n.0.csv", delimiter=",", skiprows=1)
+    # the same sample played 1.5 and 2 times slower: mean duration 1.5 x sample 0's
+    for k, slower in ((1, 1.5), (2, 2.0)):
+        write_csv(several / f"n.0.{k}.csv", np.column_stack([table[:, 0] * slower, table[:, 1:]]))
+    alone = learn_letters(one)["n"].forms["isolated"]["modified"]
+    together = learn_letters(several)["n"].forms["isolated"]["modified"]
+    # the samples as learned: at-rest ends trimmed, all played slower by the same factor
+    # (from sample 0, the same in both folders), so alone.duration / trimmed[0] is it
+    trimmed = [
+        recording.trim_rest(read_demonstration(several / name), strict=False).duration
+        for name in ("n.0.csv", "n.0.1.csv", "n.0.2.csv")
+    ]
+    assert trimmed[2] > 1.5 * trimmed[0]
+    mean = float(np.mean(trimmed)) * alone.duration / trimmed[0]
+    assert together.config.n_kernels == int(np.ceil(30.0 * mean))
+    assert together.config.n_kernels > alone.config.n_kernels

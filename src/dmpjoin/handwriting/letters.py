@@ -85,6 +85,8 @@ __all__ = [
     "learn_letter",
     "learn_primitives",
     "load_letters",
+    "mean_duration",
+    "primitive_configs",
     "save_letters",
 ]
 
@@ -343,6 +345,40 @@ def _kernels(duration: float, rate: float) -> int:
     return max(MIN_KERNELS, int(np.ceil(rate * duration)))
 
 
+def primitive_configs(
+    duration: float, kinds: tuple[str, ...] = KINDS, kernel_rate: float = KERNEL_RATE
+) -> dict[str, ModifiedDMP | OriginalDMP]:
+    """The configuration of each kind of DMP for a stroke of ``duration`` seconds.
+
+    ``max(MIN_KERNELS, ceil(kernel_rate * duration))`` kernels; the original DMP's phase
+    falls to ``exp(-ORIGINAL_PHASE_END)`` at ``duration`` (module doc).
+
+    Returns
+    -------
+    dict of str to ModifiedDMP or OriginalDMP
+    """
+    n = _kernels(duration, kernel_rate)
+    out: dict[str, ModifiedDMP | OriginalDMP] = {}
+    if "modified" in kinds:
+        out["modified"] = ModifiedDMP(n_kernels=n)
+    if "original" in kinds:
+        out["original"] = OriginalDMP(
+            n_kernels=n,
+            h=None,
+            alpha_v=ORIGINAL_PHASE_END / duration,
+            alpha_g=ORIGINAL_ALPHA_G,
+            rate_unit="second",
+        )
+    return out
+
+
+def mean_duration(demos: Demonstration | Sequence[Demonstration]) -> float:
+    """The duration of one demonstration, or the mean duration of several (seconds)."""
+    if isinstance(demos, Demonstration):
+        return demos.duration
+    return float(np.mean([d.duration for d in demos]))
+
+
 def learn_primitives(
     demo: Demonstration | Sequence[Demonstration],
     kinds: tuple[str, ...] = KINDS,
@@ -363,25 +399,8 @@ def learn_primitives(
     -------
     dict of str to Primitive
     """
-    duration = (
-        demo.duration
-        if isinstance(demo, Demonstration)
-        else float(np.mean([d.duration for d in demo]))
-    )
-    n = _kernels(duration, kernel_rate)
-    out: dict[str, Primitive] = {}
-    if "modified" in kinds:
-        out["modified"] = fit(demo, ModifiedDMP(n_kernels=n))
-    if "original" in kinds:
-        config = OriginalDMP(
-            n_kernels=n,
-            h=None,
-            alpha_v=ORIGINAL_PHASE_END / duration,
-            alpha_g=ORIGINAL_ALPHA_G,
-            rate_unit="second",
-        )
-        out["original"] = fit(demo, config)
-    return out
+    configs = primitive_configs(mean_duration(demo), kinds, kernel_rate)
+    return {kind: fit(demo, config) for kind, config in configs.items()}
 
 
 def _end_spec(point: FloatArray, anchor: FloatArray, moving: bool, x_height: float) -> EndSpec:

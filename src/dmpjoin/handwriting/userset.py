@@ -123,6 +123,8 @@ from .letters import (
     LetterSet,
     builtin_letters,
     learn_primitives,
+    mean_duration,
+    primitive_configs,
 )
 from .timing import TimingModel
 
@@ -386,15 +388,16 @@ def _learn_samples(
 ) -> tuple[dict[str, Primitive], PrimitiveDistribution | None]:
     """Every kind of primitive of one stroke, and its modified DMP's distribution.
 
-    One sample: :func:`~dmpjoin.handwriting.letters.learn_primitives`. Several: the same
-    configurations (from sample 0), each kind's :func:`dmpjoin.fit_distribution` over
-    the samples, and its mean (each sample fitted alone, then averaged in parameter
-    space: every sample is reproduced to the fit's accuracy, and so is their mean shape).
+    One sample: :func:`~dmpjoin.handwriting.letters.learn_primitives`. Several: each
+    kind's :func:`dmpjoin.fit_distribution` over the samples, with the configuration
+    for their mean duration (:func:`~dmpjoin.handwriting.letters.primitive_configs`),
+    and its mean (each sample fitted alone, then averaged in parameter space: every
+    sample is reproduced to the fit's accuracy, and so is their mean shape).
     """
-    single = learn_primitives(demos[0], KINDS, kernel_rate)
     if len(demos) == 1:
-        return single, None
-    spread = {kind: fit_distribution(demos, p.config) for kind, p in single.items()}
+        return learn_primitives(demos[0], KINDS, kernel_rate), None
+    configs = primitive_configs(mean_duration(demos), KINDS, kernel_rate)
+    spread = {kind: fit_distribution(demos, config) for kind, config in configs.items()}
     return {kind: d.mean() for kind, d in spread.items()}, spread.get("modified")
 
 
