@@ -198,10 +198,10 @@ def test_letters_share_connectors(letters: LetterSet) -> None:
     # "aoa" holds every pair of "oa oa": the second text learns no connector (on its own
     # as well as after other tests, which share the session's letter set)
     write("aoa", letters)
-    before = len(letters._connectors)
+    before = len(letters.connector_cache)
     assert before > 0
     write("oa oa", letters)
-    assert len(letters._connectors) == before
+    assert len(letters.connector_cache) == before
 
 
 # --------------------------------------------------------------------------- files

@@ -15,7 +15,7 @@ from dmpjoin.handwriting import cli as hw_cli
 from dmpjoin.handwriting import load_letters, quality, recording, write
 from dmpjoin.handwriting.quality import polyline_distance
 from dmpjoin.handwriting.userset import learn_letters
-from dmpjoin.handwriting.writer import _layout, _run_primitives, _runs
+from dmpjoin.handwriting.writer import _layout, _plan, _runs
 from recorded import BASELINE, X_HEIGHT, make_folder, record
 
 #: Words of letters that each were recorded alone.
@@ -196,7 +196,7 @@ def _body_errors(text: str, folder: Path) -> list[tuple[str, float]]:
             for _ in range(sum(len(letters[p.char].extras) for run in runs for p in run)):
                 next(strokes)
             for run, stroke in mains:
-                prims, _ = _run_primitives(run, letters, "modified")
+                prims = _plan([[run]], letters, "modified")[0].prims
                 t = stroke.trajectory.t
                 bounds = np.concatenate([[t[0]], stroke.junction_times, [np.inf]])
                 placed_letters = iter(run)

@@ -7,7 +7,11 @@ two letters' directions of motion there (tangent length: the chord); it is timed
 letter (two-thirds power law, :func:`~dmpjoin.handwriting.timing.time_path`) with the
 exit and entry velocities as boundary velocities, so it moves at both ends and its
 duration follows from its length and the writing speed. It is then learned as a
-primitive and joined like a letter.
+primitive and joined like a letter. :func:`connector_paths` times many connectors in one
+vectorised pass (:func:`~dmpjoin.handwriting.timing.time_paths`);
+:meth:`~dmpjoin.handwriting.letters.LetterSet.connectors` learns the ones a text needs in
+one batch and keeps them in the set's explicit
+:class:`~dmpjoin.handwriting.letters.ConnectorCache`.
 
 **Travel** (pen up) is a minimum-jerk move, at rest at both ends, lasting
 ``TRAVEL_BASE + distance / (TRAVEL_SPEED_FACTOR * writing speed)``.
@@ -15,18 +19,21 @@ primitive and joined like a letter.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validation import FloatArray
 from ..trajectory import Trajectory
-from .timing import EndSpec, TimedPath, TimingModel, time_path
+from .timing import EndSpec, TimedPath, TimingModel, time_paths
 
 __all__ = [
     "MIN_CONNECTOR",
     "TRAVEL_BASE",
     "TRAVEL_SPEED_FACTOR",
     "connector_path",
+    "connector_paths",
     "hermite",
     "travel",
 ]
@@ -97,14 +104,30 @@ def connector_path(
     -------
     TimedPath
     """
-    v0 = np.asarray(exit_velocity, dtype=float)
-    v1 = np.asarray(entry_velocity, dtype=float)
-    p0 = np.asarray(exit_point, dtype=float)
-    p1 = np.asarray(entry_point, dtype=float)
-    chord = p1 - p0
-    d0 = v0 if np.linalg.norm(v0) > 0 else chord
-    d1 = v1 if np.linalg.norm(v1) > 0 else chord
-    points = hermite(p0, d0, p1, d1)
+    ends = (exit_point, exit_velocity, entry_point, entry_velocity)
+    return connector_paths([ends], model, gain)[0]
+
+
+def connector_paths(
+    ends: Sequence[tuple[ArrayLike, ArrayLike, ArrayLike, ArrayLike]],
+    model: TimingModel,
+    gain: float,
+) -> list[TimedPath]:
+    """:func:`connector_path` of many connectors in one vectorised pass.
+
+    Parameters
+    ----------
+    ends : sequence of (exit_point, exit_velocity, entry_point, entry_velocity)
+    model : TimingModel
+    gain : float
+
+    Returns
+    -------
+    list of TimedPath
+        One per item of ``ends``, equal to :func:`connector_path` of it (the paths are
+        timed together by :func:`~dmpjoin.handwriting.timing.time_paths`).
+    """
+    paths, starts, stops = [], [], []
 
     def spec(velocity: FloatArray, direction: FloatArray) -> EndSpec:
         speed = float(np.linalg.norm(velocity))
@@ -112,7 +135,18 @@ def connector_path(
             return EndSpec(False)
         return EndSpec(True, direction / np.linalg.norm(direction), speed)
 
-    return time_path(points, model, gain, spec(v0, d0), spec(v1, d1))
+    for exit_point, exit_velocity, entry_point, entry_velocity in ends:
+        v0 = np.asarray(exit_velocity, dtype=float)
+        v1 = np.asarray(entry_velocity, dtype=float)
+        p0 = np.asarray(exit_point, dtype=float)
+        p1 = np.asarray(entry_point, dtype=float)
+        chord = p1 - p0
+        d0 = v0 if np.linalg.norm(v0) > 0 else chord
+        d1 = v1 if np.linalg.norm(v1) > 0 else chord
+        paths.append(hermite(p0, d0, p1, d1))
+        starts.append(spec(v0, d0))
+        stops.append(spec(v1, d1))
+    return time_paths(paths, model, gain, starts, stops)
 
 
 def travel(start: ArrayLike, end: ArrayLike, t0: float, duration: float, rate: float) -> Trajectory:

@@ -50,7 +50,7 @@ import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -66,8 +66,15 @@ from ..io import primitive_from_dict, primitive_to_dict
 from ..learning import fit
 from ..primitive import ModifiedDMP, OriginalDMP, Primitive
 from . import font
-from .connectors import MIN_CONNECTOR, connector_path
-from .timing import JUNCTION_DIRECTION, EndSpec, TimingModel, power_law_gain, time_path
+from .connectors import MIN_CONNECTOR, connector_paths
+from .timing import (
+    JUNCTION_DIRECTION,
+    EndSpec,
+    TimedPath,
+    TimingModel,
+    power_law_gain,
+    time_path,
+)
 
 __all__ = [
     "CACHE_ENV",
@@ -75,6 +82,7 @@ __all__ = [
     "FORMS",
     "KINDS",
     "VERSION",
+    "ConnectorCache",
     "Letter",
     "LetterCacheWarning",
     "LetterSet",
@@ -233,7 +241,13 @@ class LetterSet:
         Kernels per second for connectors (and the letters).
     info : dict
         Free-form description (source, parameters).
+    connector_cache : ConnectorCache, optional
+        The connectors learned so far (:meth:`connectors`); a new set starts empty.
+        Not part of the set's value (not compared, not saved).
     """
+
+    #: Whether :meth:`connectors` keeps what it learns in :attr:`connector_cache`.
+    remembers_connectors: ClassVar[bool] = True
 
     name: str
     letters: Mapping[str, Letter]
@@ -244,8 +258,8 @@ class LetterSet:
     gain: float
     kernel_rate: float = KERNEL_RATE
     info: dict[str, Any] = field(default_factory=dict, compare=False)
-    _connectors: dict[tuple[Any, ...], dict[str, Primitive] | None] = field(
-        default_factory=dict, compare=False, repr=False
+    connector_cache: ConnectorCache = field(
+        default_factory=lambda: ConnectorCache(), compare=False, repr=False
     )
 
     @property
@@ -272,55 +286,143 @@ class LetterSet:
     ) -> dict[str, Primitive] | None:
         """The connector primitives from an exit to an entry, or None where they meet.
 
-        Learned on first use and remembered (keyed by the geometry, positions rounded
-        to 1e-6 and velocities to 0.1 units/s): with the built-in set every exit is the
-        same, so there are few.
-
         Returns
         -------
         dict of str to Primitive or None
-            ``{kind: primitive}`` for every kind of the set.
+            ``{kind: primitive}`` for every kind of the set (:meth:`connectors`).
         """
-        delta, v0, v1 = connector_ends(exit_point, exit_velocity, entry_point, entry_velocity)
-        # positions to 1 micro-unit, velocities to 0.1 unit/s: the exits of different
-        # letters differ by less than a sample's rounding of their durations
-        key = tuple(np.round(delta, 6).tolist() + np.round(np.concatenate([v0, v1]), 1).tolist())
-        if key in self._connectors:
-            return self._connectors[key]
-        result = self._learn_connector(delta, v0, v1)
-        self._connectors[key] = result
-        return result
+        ends = [(exit_point, exit_velocity, entry_point, entry_velocity)]
+        found = {kind: self.connectors(ends, kind)[0] for kind in self.kinds()}
+        if any(p is None for p in found.values()):
+            return None
+        return {kind: p for kind, p in found.items() if p is not None}
 
-    def _learn_connector(
-        self, delta: FloatArray, exit_velocity: FloatArray, entry_velocity: FloatArray
-    ) -> dict[str, Primitive] | None:
-        """Learn the connector to an entry ``delta`` away from the exit (None if too short).
+    def connectors(
+        self,
+        ends: Sequence[tuple[ArrayLike, ArrayLike, ArrayLike, ArrayLike]],
+        kind: str,
+    ) -> list[Primitive | None]:
+        """The ``kind`` connector of each junction, None where exit and entry meet.
+
+        The connectors not yet in :attr:`connector_cache` are timed in one vectorised
+        pass (:func:`~dmpjoin.handwriting.connectors.connector_paths`) and learned, then
+        kept there (keyed by the geometry, positions rounded to 1e-6 and velocities to
+        0.1 units/s; with the built-in set every exit is the same, so there are few).
+        :func:`~dmpjoin.handwriting.write` asks for all the connectors of a text at once.
 
         Parameters
         ----------
-        delta : array of shape (2,)
-            Entry point minus exit point.
-        exit_velocity, entry_velocity : array of shape (2,)
+        ends : sequence of (exit_point, exit_velocity, entry_point, entry_velocity)
+            Each an array of shape (2,), in the set's units.
+        kind : {"modified", "original"}
 
         Returns
         -------
-        dict of str to Primitive or None
-            :meth:`_learn` of the timed connector path, each primitive's ``info`` holding
-            the path as ``"reference"``.
+        list of Primitive or None
+            One per junction; each primitive's ``info["reference"]`` is the connector's
+            smooth path, relative to the exit point.
         """
-        if float(np.linalg.norm(delta)) <= MIN_CONNECTOR * self.x_height:
-            return None
-        timed = connector_path(
-            np.zeros(2), exit_velocity, delta, entry_velocity, self.timing, self.gain
-        )
-        return {
-            kind: dataclasses.replace(p, info={**p.info, "reference": timed.smooth.tolist()})
-            for kind, p in self._learn(timed.demo).items()
-        }
+        geometry = [connector_ends(*item) for item in ends]
+        keys = [_connector_key(*g) for g in geometry]
+        cache = self.connector_cache if self.remembers_connectors else ConnectorCache()
+        # the first junction of each geometry not known yet stands for it (as learned alone)
+        missing: dict[tuple[float, ...], tuple[FloatArray, FloatArray, FloatArray]] = {}
+        for key, g in zip(keys, geometry, strict=True):
+            if key not in missing and not cache.has(key, kind):
+                missing[key] = g
+        new = [key for key in missing if not cache.timed(key)]
+        far = [
+            k for k in new if float(np.linalg.norm(missing[k][0])) > MIN_CONNECTOR * self.x_height
+        ]
+        ends_far = [(np.zeros(2), missing[k][1], missing[k][0], missing[k][2]) for k in far]
+        timed = connector_paths(ends_far, self.timing, self.gain) if far else []
+        cache.add_timed(dict(zip(far, timed, strict=True)), new)
+        for key in missing:
+            path = cache.path(key)
+            if path is not None:
+                learned = self._learn(path.demo, (kind,))[kind]
+                reference = frozen(np.asarray(path.smooth))
+                info = {**learned.info, "reference": reference}
+                cache.add_primitive(key, kind, dataclasses.replace(learned, info=info))
+        found = [cache.get(key, kind) for key in keys]
+        cache.trim()
+        return found
 
-    def _learn(self, demo: Demonstration) -> dict[str, Primitive]:
-        """Learn a connector's demonstration as every kind of the set."""
-        return learn_primitives(demo, self.kinds(), self.kernel_rate)
+    def _learn(self, demo: Demonstration, kinds: tuple[str, ...]) -> dict[str, Primitive]:
+        """Learn a connector's demonstration as each of ``kinds``."""
+        return learn_primitives(demo, kinds, self.kernel_rate)
+
+
+def _connector_key(
+    delta: FloatArray, exit_velocity: FloatArray, entry_velocity: FloatArray
+) -> tuple[float, ...]:
+    """A connector's geometry as a cache key: positions to 1 micro-unit, velocities to
+    0.1 unit/s (the exits of different letters differ by less than a sample's rounding of
+    their durations): ``(dx, dy, v0x, v0y, v1x, v1y)``."""
+    return tuple(
+        np.round(delta, 6).tolist()
+        + np.round(np.concatenate([exit_velocity, entry_velocity]), 1).tolist()
+    )
+
+
+class ConnectorCache:
+    """The connectors a :class:`LetterSet` has learned, by geometry (explicit, bounded).
+
+    Each entry holds the timed path (:class:`~dmpjoin.handwriting.timing.TimedPath`, or
+    None where exit and entry meet) and the primitives learned from it so far, one per
+    kind. At most ``max_size`` geometries are kept; the oldest are dropped first (a
+    write with ``variation`` draws new junctions every time).
+
+    Parameters
+    ----------
+    max_size : int, default=4096
+    """
+
+    def __init__(self, max_size: int = 4096) -> None:
+        self.max_size = int(max_size)
+        self._paths: dict[tuple[float, ...], TimedPath | None] = {}
+        self._primitives: dict[tuple[float, ...], dict[str, Primitive]] = {}
+
+    def __len__(self) -> int:
+        return len(self._paths)
+
+    def clear(self) -> None:
+        """Forget every connector."""
+        self._paths.clear()
+        self._primitives.clear()
+
+    def has(self, key: tuple[float, ...], kind: str) -> bool:
+        """Whether the ``kind`` connector of this geometry is known (None counts)."""
+        return key in self._paths and (self._paths[key] is None or kind in self._primitives[key])
+
+    def timed(self, key: tuple[float, ...]) -> bool:
+        """Whether this geometry's path has been timed."""
+        return key in self._paths
+
+    def path(self, key: tuple[float, ...]) -> TimedPath | None:
+        return self._paths[key]
+
+    def get(self, key: tuple[float, ...], kind: str) -> Primitive | None:
+        path = self._paths[key]
+        return None if path is None else self._primitives[key][kind]
+
+    def add_timed(
+        self, timed: Mapping[tuple[float, ...], TimedPath], keys: Sequence[tuple[float, ...]]
+    ) -> None:
+        """Enter the geometries ``keys``: their timed paths, None where not in ``timed``."""
+        for key in keys:
+            self._paths[key] = timed.get(key)
+            self._primitives[key] = {}
+
+    def trim(self) -> None:
+        """Drop the oldest geometries beyond ``max_size``."""
+        while len(self._paths) > self.max_size:
+            oldest = next(iter(self._paths))
+            del self._paths[oldest], self._primitives[oldest]
+
+    def add_primitive(self, key: tuple[float, ...], kind: str, primitive: Primitive) -> None:
+        if key in self._primitives:
+            self._primitives[key][kind] = primitive
 
 
 def connector_ends(

@@ -57,12 +57,12 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.interpolate import CubicSpline, PchipInterpolator
 
 from .._validation import FloatArray, positive_float
 from ..demonstration import Demonstration
@@ -75,11 +75,16 @@ __all__ = [
     "TimedPath",
     "TimingModel",
     "time_path",
+    "time_paths",
 ]
 
 #: Revision of the timing algorithm (part of the built-in letter cache's key): bump it
 #: whenever :func:`time_path` times a path differently for the same parameters.
 TIMING_REVISION = 2
+
+#: Paths timed together as rows of one array by :func:`time_paths` (more rows gain nothing
+#: and cost memory: each row is a dense path of about 50 samples per polyline point).
+BATCH_ROWS = 64
 
 #: Exponent p of the smooth speed limits (:func:`_speed_factor`).
 LIMIT_SHARPNESS = 4.0
@@ -236,60 +241,115 @@ def _cusps(points: FloatArray, angle: float) -> list[int]:
     return [int(i) + 1 for i in np.flatnonzero(cos < np.cos(np.radians(angle)))]
 
 
-def _spline_piece(
-    points: FloatArray, start_dir: FloatArray | None, end_dir: FloatArray | None, n_per: int
+def _spline_pieces(
+    points: FloatArray, start_dir: FloatArray, end_dir: FloatArray, n_per: int
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Dense samples, first and second derivatives of a centripetal cubic spline."""
-    chords = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    if len(points) == 2 and start_dir is None and end_dir is None:
-        u = np.linspace(0.0, 1.0, n_per + 1)
-        pts = points[0] + u[:, None] * (points[1] - points[0])
-        d1 = np.broadcast_to(points[1] - points[0], pts.shape).copy()
-        return pts, d1, np.zeros_like(pts)
-    knots = np.concatenate([[0.0], np.cumsum(np.sqrt(chords))])
+    """Dense samples, first and second derivatives of centripetal cubic splines, a row each.
 
-    def boundary(direction: FloatArray | None, index: int) -> tuple[int, FloatArray]:
-        if direction is None:
-            return (2, np.zeros(2))
-        seg = 0 if index == 0 else len(chords) - 1
-        magnitude = chords[seg] / (knots[seg + 1] - knots[seg])
-        return (1, np.asarray(direction, dtype=float) * magnitude)
-
-    spline = CubicSpline(knots, points, bc_type=(boundary(start_dir, 0), boundary(end_dir, -1)))
-    # n_per samples per interval (its left end included), then the last knot: one
-    # vectorised grid instead of a linspace per interval
+    ``points`` is ``(B, m, 2)``: B polylines of m points. An end is clamped to its row of
+    ``start_dir`` / ``end_dir`` ``(B, 2)`` (the first derivative there, of the length of
+    the chord over its knot step), or natural (zero second derivative) where that row is
+    NaN. The slopes at the knots solve the usual tridiagonal system of a cubic spline
+    (as :class:`scipy.interpolate.CubicSpline` sets it up), all rows in one batched
+    solve; each interval is sampled at ``n_per`` points (its left end included), then
+    the last knot. Two points and free ends: the straight segment, ``n_per + 1`` samples.
+    """
+    b, m, _ = points.shape
+    chords = np.linalg.norm(np.diff(points, axis=1), axis=2)
+    knots = np.concatenate([np.zeros((b, 1)), np.cumsum(np.sqrt(chords), axis=1)], axis=1)
+    dx = np.diff(knots, axis=1)
+    dxr = dx[:, :, None]
+    slope = np.diff(points, axis=1) / dxr
+    clamp0 = ~np.isnan(start_dir[:, 0])
+    clamp1 = ~np.isnan(end_dir[:, 0])
+    system = np.zeros((b, m, m))
+    rhs = np.empty((b, m, 2))
+    i = np.arange(1, m - 1)
+    system[:, i, i] = 2 * (dx[:, :-1] + dx[:, 1:])
+    system[:, i, i + 1] = dx[:, :-1]
+    system[:, i, i - 1] = dx[:, 1:]
+    rhs[:, 1:-1] = 3 * (dxr[:, 1:] * slope[:, :-1] + dxr[:, :-1] * slope[:, 1:])
+    system[:, 0, 0] = np.where(clamp0, 1.0, 2 * dx[:, 0])
+    system[:, 0, 1] = np.where(clamp0, 0.0, dx[:, 0])
+    system[:, -1, -1] = np.where(clamp1, 1.0, 2 * dx[:, -1])
+    system[:, -1, -2] = np.where(clamp1, 0.0, dx[:, -1])
+    with np.errstate(invalid="ignore"):
+        rhs[:, 0] = np.where(
+            clamp0[:, None],
+            start_dir * (chords[:, :1] / dx[:, :1]),
+            3 * (points[:, 1] - points[:, 0]),
+        )
+        rhs[:, -1] = np.where(
+            clamp1[:, None],
+            end_dir * (chords[:, -1:] / dx[:, -1:]),
+            3 * (points[:, -1] - points[:, -2]),
+        )
+    slopes = np.linalg.solve(system, rhs)
+    # the cubic of each interval in powers of the local parameter h (as scipy's PPoly)
+    t = (slopes[:, :-1] + slopes[:, 1:] - 2 * slope) / dxr
+    c0, c1, c2, c3 = t / dxr, (slope - slopes[:, :-1]) / dxr - t, slopes[:, :-1], points[:, :-1]
     steps = np.arange(n_per) / n_per
-    u = np.concatenate([(knots[:-1, None] + np.diff(knots)[:, None] * steps).ravel(), knots[-1:]])
-    return spline(u), spline(u, 1), spline(u, 2)
+    # every interval at its n_per samples (broadcast over the block), then the last knot
+    # in the last interval
+    u = knots[:, :-1, None] + dx[:, :, None] * steps
+    h = np.concatenate([(u - knots[:, :-1, None]).reshape(b, -1), dx[:, -1:]], axis=1)[:, :, None]
+    c0, c1, c2, c3 = (
+        np.concatenate([np.repeat(c, n_per, axis=1), c[:, -1:]], axis=1) for c in (c0, c1, c2, c3)
+    )
+    hh = h * h
+    pos = c3 + c2 * h + c1 * hh + c0 * (hh * h)
+    d1 = c2 + (c1 * h) * 2 + (c0 * hh) * 3
+    d2 = c1 * 2 + (c0 * h) * 6
+    if m == 2:
+        # a straight segment between free ends: sampled along it, no curvature
+        line = ~clamp0 & ~clamp1
+        w = np.linspace(0.0, 1.0, n_per + 1)[:, None]
+        delta = points[:, 1] - points[:, 0]
+        pos[line] = points[line, :1] + w * delta[line, None]
+        d1[line] = delta[line, None]
+        d2[line] = 0.0
+    return pos, d1, d2
 
 
 def _smooth(
-    points: FloatArray, start: EndSpec, end: EndSpec, cusp_angle: float, n_per: int = 48
+    points: FloatArray,
+    start_dir: FloatArray,
+    end_dir: FloatArray,
+    cusps: list[int],
+    n_per: int = 48,
 ) -> tuple[FloatArray, FloatArray, FloatArray, list[int], tuple[FloatArray, FloatArray]]:
-    """The smooth path: positions, arc length, curvature (dense), cusp sample indices and
-    the tangents at both ends."""
-    cut = [0, *_cusps(points, cusp_angle), len(points) - 1]
+    """The smooth paths of B polylines ``(B, m, 2)`` with the same cusps: positions
+    ``(B, N, 2)``, arc length and curvature ``(B, N)``, cusp sample indices and the
+    tangents ``(B, 2)`` at both ends. The splines are cut at the cusps; an end is clamped
+    to its row of ``start_dir`` / ``end_dir`` (NaN: free)."""
+    cut = [0, *cusps, points.shape[1] - 1]
+    free = np.full_like(start_dir, np.nan)
     pieces: list[FloatArray] = []
     kappas: list[FloatArray] = []
     ends: list[FloatArray] = []
     for k in range(len(cut) - 1):
-        piece = points[cut[k] : cut[k + 1] + 1]
-        start_dir = start.direction if (k == 0 and start.moving) else None
-        end_dir = end.direction if (k == len(cut) - 2 and end.moving) else None
-        pos, d1, d2 = _spline_piece(piece, start_dir, end_dir, n_per)
-        speed = np.linalg.norm(d1, axis=1)
-        cross = np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
+        piece = points[:, cut[k] : cut[k + 1] + 1]
+        first, last = start_dir if k == 0 else free, end_dir if k == len(cut) - 2 else free
+        pos, d1, d2 = _spline_pieces(piece, first, last, n_per)
+        speed = np.linalg.norm(d1, axis=2)
+        cross = np.abs(d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0])
         kappa = cross / np.maximum(speed, 1e-12) ** 3
-        ends.extend([d1[0], d1[-1]])
+        ends.extend([d1[:, 0], d1[:, -1]])
         if pieces:
-            pos, kappa = pos[1:], kappa[1:]
+            pos, kappa = pos[:, 1:], kappa[:, 1:]
         pieces.append(pos)
         kappas.append(kappa)
-    dense = np.concatenate(pieces)
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
-    sizes = np.cumsum([len(p) for p in pieces])
+    dense = np.concatenate(pieces, axis=1)
+    s = np.concatenate(
+        [
+            np.zeros((len(dense), 1)),
+            np.cumsum(np.linalg.norm(np.diff(dense, axis=1), axis=2), axis=1),
+        ],
+        axis=1,
+    )
+    sizes = np.cumsum([p.shape[1] for p in pieces])
     cusp_samples = [int(i) - 1 for i in sizes[:-1]]
-    return dense, s, np.concatenate(kappas), cusp_samples, (ends[0], ends[-1])
+    return dense, s, np.concatenate(kappas, axis=1), cusp_samples, (ends[0], ends[-1])
 
 
 def _smooth_along(
@@ -319,10 +379,11 @@ def _smooth_along(
 
 
 def _acceleration_ceiling(
-    factor: FloatArray, x: FloatArray, stops: list[int], rate: float, floor: float
+    factor: FloatArray, x: FloatArray, stops: FloatArray, rate: float, floor: float
 ) -> FloatArray:
     """The power-law factor bounded so that its square changes by at most ``2 rate`` per
-    x-height of path, and falls to ``floor`` at every stop.
+    x-height of path, and falls to ``floor`` at every stop (mask ``stops``), along the
+    last axis.
 
     ``w = factor**2`` is the squared speed in units of ``A**2``; ``dw/dx <= 2 rate`` (x the
     arc length in x-heights) bounds the tangential acceleration by ``rate A**2 / h``, as
@@ -334,16 +395,16 @@ def _acceleration_ceiling(
     top of a straight stroke, the speed has a rounded peak instead of a corner.
     """
     w = factor**2
-    w[stops] = np.minimum(w[stops], floor**2)
+    w = np.where(stops, np.minimum(w, floor**2), w)
     slope = 2.0 * rate * x
-    forward = slope + np.minimum.accumulate(w - slope)
-    backward = -slope + np.minimum.accumulate((w + slope)[::-1])[::-1]
+    forward = slope + np.minimum.accumulate(w - slope, axis=-1)
+    backward = -slope + np.minimum.accumulate((w + slope)[..., ::-1], axis=-1)[..., ::-1]
     q = CEILING_SHARPNESS
     return np.asarray(np.sqrt((forward**-q + backward**-q) ** (-1.0 / q)))
 
 
 def _speed_factor(
-    kappa: FloatArray, s: FloatArray, stops: list[int], model: TimingModel
+    kappa: FloatArray, s: FloatArray, stops: FloatArray, model: TimingModel
 ) -> FloatArray:
     """Speed over the gain ``A`` along the path, before smoothing (module doc, step 2).
 
@@ -366,8 +427,8 @@ def _stroke_modulation(
     y: FloatArray,
     s: FloatArray,
     cusps: list[int],
-    open_start: bool,
-    open_end: bool,
+    open_start: FloatArray,
+    open_end: FloatArray,
     model: TimingModel,
 ) -> FloatArray:
     """A bell per elementary stroke: ``1 - depth * cos^2(pi u)``, u in [0, 1] across it.
@@ -377,29 +438,83 @@ def _stroke_modulation(
     and down-strokes) or stops; the factor is ``1 - depth`` at its ends and 1 in its
     middle, with zero slope at both. A stroke that ends at a moving end (a junction,
     which lies in the middle of the connecting up-stroke) is half a bell: it rises to 1
-    at that end.
+    at that end. ``y``, ``s``: ``(B, N)``, a path per row; ``open_start``, ``open_end``:
+    ``(B,)`` booleans, whether each path's ends are moving.
     """
-    dy = np.diff(y)
-    sign = np.sign(dy)
-    # carry the last non-zero direction through flat runs, then find where it flips
-    nonzero = np.flatnonzero(sign)
-    if nonzero.size:
-        sign = sign[
-            nonzero[np.maximum(np.searchsorted(nonzero, np.arange(sign.size), "right") - 1, 0)]
-        ]
-    turns = (np.flatnonzero(sign[1:] * sign[:-1] < 0) + 1).tolist()
-    bounds = sorted({0, *cusps, *turns, len(s) - 1})
-    u = np.zeros_like(s)
-    last = len(bounds) - 2
-    for k, (a, b) in enumerate(itertools.pairwise(bounds)):
-        span = s[b] - s[a]
-        if span <= 0:
-            continue
-        # u runs 0 -> 1 across a stroke; an open (moving) end is the bell's top, u = 1/2
-        u0 = 0.5 if k == 0 and open_start else 0.0
-        u1 = 0.5 if k == last and open_end else 1.0
-        u[a : b + 1] = u0 + (u1 - u0) * (s[a : b + 1] - s[a]) / span
+    rows, n = s.shape
+    index = np.broadcast_to(np.arange(n), (rows, n))
+    sign = np.sign(np.diff(y, axis=1))
+    # carry the last non-zero direction through flat runs (the first one before it),
+    # then find where it flips
+    nonzero = sign != 0
+    last = np.maximum.accumulate(np.where(nonzero, index[:, :-1], -1), axis=1)
+    last = np.where(last < 0, np.argmax(nonzero, axis=1)[:, None], last)
+    sign = np.take_along_axis(sign, last, axis=1)
+    bound = np.zeros((rows, n), dtype=bool)
+    bound[:, [0, *cusps, n - 1]] = True
+    bound[:, 1:-1] |= sign[:, 1:] * sign[:, :-1] < 0
+    # each sample's stroke: from the last bound at or before it (the last sample: the
+    # last stroke's) to the next bound after it
+    starts = bound.copy()
+    starts[:, -1] = False
+    a = np.maximum.accumulate(np.where(starts, index, 0), axis=1)
+    after = np.where(bound, index, n - 1)[:, ::-1]
+    b = np.concatenate(
+        [np.minimum.accumulate(after[:, :-1], axis=1)[:, ::-1], np.full((rows, 1), n - 1)],
+        axis=1,
+    )
+    stroke = np.cumsum(starts, axis=1) - 1
+    s_a = np.take_along_axis(s, a, axis=1)
+    span = np.take_along_axis(s, b, axis=1) - s_a
+    # u runs 0 -> 1 across a stroke; an open (moving) end is the bell's top, u = 1/2
+    u0 = np.where((stroke == 0) & open_start[:, None], 0.5, 0.0)
+    u1 = np.where((stroke == stroke[:, -1:]) & open_end[:, None], 0.5, 1.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        u = np.where(span > 0, u0 + (u1 - u0) * (s - s_a) / span, 0.0)
     return np.asarray(1.0 - model.stroke_depth * np.cos(np.pi * u) ** 2)
+
+
+def _pchip_slopes(x: FloatArray, y: FloatArray) -> FloatArray:
+    """Slopes at the knots of the monotone cubic (PCHIP, Fritsch-Butland) through (x, y),
+    along the last axis (as :class:`scipy.interpolate.PchipInterpolator` finds them).
+
+    Inside, the weighted harmonic mean of the neighbouring chord slopes, 0 where they
+    differ in sign or one is 0; at the ends a one-sided three-point estimate kept to the
+    sign of the end chord (and at most three times it where the chords change sign).
+    """
+    h = np.diff(x, axis=-1)
+    m = np.diff(y, axis=-1) / h
+    if y.shape[-1] == 2:
+        return np.concatenate([m, m], axis=-1)
+    w1 = 2 * h[..., 1:] + h[..., :-1]
+    w2 = h[..., 1:] + 2 * h[..., :-1]
+    flat = (np.sign(m[..., 1:]) != np.sign(m[..., :-1])) | (m[..., 1:] == 0) | (m[..., :-1] == 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inner = np.where(flat, 0.0, 1.0 / ((w1 / m[..., :-1] + w2 / m[..., 1:]) / (w1 + w2)))
+
+    def edge(h0: FloatArray, h1: FloatArray, m0: FloatArray, m1: FloatArray) -> FloatArray:
+        d = ((2 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+        wrong = np.sign(d) != np.sign(m0)
+        steep = (np.sign(m0) != np.sign(m1)) & (np.abs(d) > 3.0 * np.abs(m0))
+        return np.where(wrong, 0.0, np.where(steep, 3.0 * m0, d))
+
+    first = edge(h[..., 0], h[..., 1], m[..., 0], m[..., 1])
+    last = edge(h[..., -1], h[..., -2], m[..., -1], m[..., -2])
+    return np.concatenate([first[..., None], inner, last[..., None]], axis=-1)
+
+
+def _pchip(x: FloatArray, y: FloatArray, slopes: FloatArray, q: FloatArray) -> FloatArray:
+    """The cubic Hermite interpolant of (x, y) with ``slopes`` at ``q`` (1-D, x increasing;
+    the end intervals extend beyond the ends)."""
+    i = np.clip(np.searchsorted(x, q, side="right") - 1, 0, len(x) - 2)
+    dx = x[i + 1] - x[i]
+    chord = (y[i + 1] - y[i]) / dx
+    t = (slopes[i] + slopes[i + 1] - 2 * chord) / dx
+    h = q - x[i]
+    hh = h * h
+    return np.asarray(
+        y[i] + slopes[i] * h + ((chord - slopes[i]) / dx - t) * hh + t / dx * (hh * h)
+    )
 
 
 def _smoothstep_integral(x: FloatArray) -> FloatArray:
@@ -492,64 +607,184 @@ def time_path(
     InvalidParameterError
         Fewer than two distinct points.
     """
-    pts = _clean(np.asarray(points, dtype=float))
-    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2:
-        raise InvalidParameterError("a path needs at least two distinct (x, y) points")
-    dense, s, kappa, cusps, tangents = _smooth(pts, start, end, model.cusp_angle)
+    return time_paths([points], model, gain, [start], [end])[0]
+
+
+def time_paths(
+    paths: Sequence[ArrayLike],
+    model: TimingModel,
+    gain: float,
+    starts: Sequence[EndSpec],
+    ends: Sequence[EndSpec],
+) -> list[TimedPath]:
+    """:func:`time_path` of many polylines at once (the same results, path by path).
+
+    Paths with the same number of points and the same cusps (e.g. every connector,
+    :func:`~dmpjoin.handwriting.connectors.connector_paths`) go through the splines,
+    the speed profile and the time integration together, as rows of arrays
+    (``BATCH_ROWS`` at a time); only the smoothing along the path and the sampling,
+    whose lengths differ, are done a path at a time.
+
+    Parameters
+    ----------
+    paths : sequence of array of shape (n_points, 2)
+    model : TimingModel
+    gain : float
+    starts, ends : sequence of EndSpec
+        One per path.
+
+    Returns
+    -------
+    list of TimedPath
+        In the order of ``paths``.
+
+    Raises
+    ------
+    InvalidParameterError
+        A path with fewer than two distinct points, or ``starts``/``ends`` of another
+        length than ``paths``.
+    """
+    if not len(starts) == len(ends) == len(paths):
+        raise InvalidParameterError("time_paths needs one start and one end per path")
+    groups: dict[tuple[int, tuple[int, ...]], list[int]] = {}
+    cleaned = []
+    for k, points in enumerate(paths):
+        pts = _clean(np.asarray(points, dtype=float))
+        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2:
+            raise InvalidParameterError("a path needs at least two distinct (x, y) points")
+        cleaned.append(pts)
+        groups.setdefault((len(pts), tuple(_cusps(pts, model.cusp_angle))), []).append(k)
+    out: list[TimedPath | None] = [None] * len(paths)
+    chunks = [
+        (cusps, members[i : i + BATCH_ROWS])
+        for (_, cusps), members in groups.items()
+        for i in range(0, len(members), BATCH_ROWS)
+    ]
+    for cusps, members in chunks:
+        timed = _time_group(
+            np.stack([cleaned[k] for k in members]),
+            list(cusps),
+            model,
+            gain,
+            [starts[k] for k in members],
+            [ends[k] for k in members],
+        )
+        for k, item in zip(members, timed, strict=True):
+            out[k] = item
+    return [item for item in out if item is not None]
+
+
+def _directions(specs: list[EndSpec]) -> FloatArray:
+    """The clamped direction of each end, a row each (NaN: free)."""
+    rows = np.full((len(specs), 2), np.nan)
+    for k, spec in enumerate(specs):
+        if spec.moving and spec.direction is not None:
+            rows[k] = spec.direction
+    return rows
+
+
+def _end_velocity(spec: EndSpec, tangent: FloatArray, speed: float, stretch: float) -> FloatArray:
+    """The velocity at an end: zero at rest, else ``speed / stretch`` along the given
+    direction or the path's own ``tangent``."""
+    if not spec.moving:
+        return np.zeros(2)
+    direction = tangent if spec.direction is None else np.asarray(spec.direction, dtype=float)
+    return np.asarray(direction / np.linalg.norm(direction) * speed / stretch)
+
+
+def _time_group(
+    points: FloatArray,
+    cusps: list[int],
+    model: TimingModel,
+    gain: float,
+    starts: list[EndSpec],
+    ends: list[EndSpec],
+) -> list[TimedPath]:
+    """:func:`time_paths` of B polylines ``(B, m, 2)`` with the same cusps."""
+    dense, s, kappa, cusp_samples, tangents = _smooth(
+        points, _directions(starts), _directions(ends), cusps
+    )
+    rows, n_dense = s.shape
     h = model.x_height
-    stops = [*cusps, *([0] if not start.moving else []), *([len(s) - 1] if not end.moving else [])]
+    moving_start = np.array([spec.moving for spec in starts])
+    moving_end = np.array([spec.moving for spec in ends])
+    stops = np.zeros((rows, n_dense), dtype=bool)
+    stops[:, cusp_samples] = True
+    stops[:, 0] |= ~moving_start
+    stops[:, -1] |= ~moving_end
     factor = _speed_factor(kappa, s, stops, model)
-    factor = factor * _stroke_modulation(dense[:, 1], s, cusps, start.moving, end.moving, model)
-    v = gain * _smooth_along(np.log(factor), s, model.smoothing * h, cusps)
-    length = float(s[-1])
+    factor = factor * _stroke_modulation(
+        dense[..., 1], s, cusp_samples, moving_start, moving_end, model
+    )
+    width = model.smoothing * h
+    v = gain * np.stack(
+        [_smooth_along(f, x, width, cusp_samples) for f, x in zip(np.log(factor), s, strict=True)]
+    )
     blend = model.blend * h
-    for spec, distance in ((start, s), (end, length - s)):
-        if spec.moving:
-            target = model.junction_speed * gain if spec.speed is None else spec.speed
-            x = np.clip(distance / blend, 0.0, 1.0)
-            weight = 1.0 - (3 * x**2 - 2 * x**3)
-            v = v + weight * (target - v)
+    for specs, moving, distance in (
+        (starts, moving_start, s),
+        (ends, moving_end, s[:, -1:] - s),
+    ):
+        target = np.array(
+            [model.junction_speed * gain if spec.speed is None else spec.speed for spec in specs]
+        )[:, None]
+        x = np.clip(distance / blend, 0.0, 1.0)
+        weight = 1.0 - (3 * x**2 - 2 * x**3)
+        v = np.where(moving[:, None], v + weight * (target - v), v)
     v = np.maximum(v, 1e-3 * gain)
     # steady time along the path, split at the stops
-    ds = np.diff(s)
-    tau = np.concatenate([[0.0], np.cumsum(ds * 0.5 * (1.0 / v[1:] + 1.0 / v[:-1]))])
-    bounds = [0, *cusps, len(s) - 1]
-    steady = np.diff(tau[bounds])
-    stops_at = [
-        (k > 0 or not start.moving, k < len(bounds) - 2 or not end.moving)
-        for k in range(len(bounds) - 1)
-    ]
-    durations, ramps = _warp(steady, stops_at, model.stop_time)
-    total = float(durations.sum())
-    n = max(4, int(np.ceil(total * model.rate - 1e-9)) + 1)
-    stretch = (n - 1) / model.rate / total
-    t = np.linspace(0.0, total, n)
-    steady_t = _steady_time(t, durations, ramps, stops_at, steady)
-    steady_t[-1] = tau[-1]
-    # arc length at the sample times: a monotone cubic through (tau, s), so that the speed
-    # is continuous (linear interpolation would hold it constant between dense points)
-    step = np.concatenate([[True], np.diff(tau) > 0])
-    arc = PchipInterpolator(tau[step], s[step])(np.clip(steady_t, 0.0, tau[-1]))
-    xy = np.column_stack([np.interp(arc, s, dense[:, 0]), np.interp(arc, s, dense[:, 1])])
+    ds = np.diff(s, axis=1)
+    tau = np.concatenate(
+        [np.zeros((rows, 1)), np.cumsum(ds * 0.5 * (1.0 / v[:, 1:] + 1.0 / v[:, :-1]), axis=1)],
+        axis=1,
+    )
+    bounds = [0, *cusp_samples, n_dense - 1]
+    steady = np.diff(tau[:, bounds], axis=1)
+    increasing = np.asarray((np.diff(tau, axis=1) > 0).all(axis=1))
+    slopes = _pchip_slopes(tau, s)
+    out = []
+    for row in range(rows):
+        start, end = starts[row], ends[row]
+        stops_at = [
+            (k > 0 or not start.moving, k < len(bounds) - 2 or not end.moving)
+            for k in range(len(bounds) - 1)
+        ]
+        durations, ramps = _warp(steady[row], stops_at, model.stop_time)
+        total = float(durations.sum())
+        n = max(4, int(np.ceil(total * model.rate - 1e-9)) + 1)
+        stretch = (n - 1) / model.rate / total
+        t = np.linspace(0.0, total, n)
+        steady_t = _steady_time(t, durations, ramps, stops_at, steady[row])
+        steady_t[-1] = tau[row, -1]
+        # arc length at the sample times: a monotone cubic through (tau, s), so that the
+        # speed is continuous (linear interpolation would hold it constant between dense
+        # points)
+        knots, arc_lengths, knot_slopes = tau[row], s[row], slopes[row]
+        if not increasing[row]:
+            keep = np.concatenate([[True], np.diff(knots) > 0])
+            knots, arc_lengths = knots[keep], arc_lengths[keep]
+            knot_slopes = _pchip_slopes(knots, arc_lengths)
+        arc = _pchip(knots, arc_lengths, knot_slopes, np.clip(steady_t, 0.0, knots[-1]))
+        path = dense[row]
+        xy = np.column_stack(
+            [np.interp(arc, s[row], path[:, 0]), np.interp(arc, s[row], path[:, 1])]
+        )
 
-    def velocity(spec: EndSpec, index: int) -> FloatArray:
-        if not spec.moving:
-            return np.zeros(2)
-        tangent = tangents[0 if index == 0 else 1]
-        if spec.direction is not None:
-            tangent = np.asarray(spec.direction, dtype=float)
-        tangent = tangent / np.linalg.norm(tangent)
-        return np.asarray(tangent * v[index] / stretch)
-
-    t = t * stretch
-    if not end.moving and model.hold > 0:
-        # the pen rests a moment before it lifts: the learned primitive then ends at rest
-        # too (least squares on positions alone leaves the end velocity free)
-        extra = max(1, round(model.hold * model.rate))
-        t = np.concatenate([t, t[-1] + np.arange(1, extra + 1) / model.rate])
-        xy = np.concatenate([xy, np.repeat(xy[-1:], extra, axis=0)])
-    demo = Demonstration(t, xy, start_velocity=velocity(start, 0), end_velocity=velocity(end, -1))
-    return TimedPath(demo, dense)
+        t = t * stretch
+        if not end.moving and model.hold > 0:
+            # the pen rests a moment before it lifts: the learned primitive then ends at
+            # rest too (least squares on positions alone leaves the end velocity free)
+            extra = max(1, round(model.hold * model.rate))
+            t = np.concatenate([t, t[-1] + np.arange(1, extra + 1) / model.rate])
+            xy = np.concatenate([xy, np.repeat(xy[-1:], extra, axis=0)])
+        demo = Demonstration(
+            t,
+            xy,
+            start_velocity=_end_velocity(start, tangents[0][row], v[row, 0], stretch),
+            end_velocity=_end_velocity(end, tangents[1][row], v[row, -1], stretch),
+        )
+        out.append(TimedPath(demo, path))
+    return out
 
 
 def power_law_gain(

@@ -202,14 +202,19 @@ def _plan(
     variation: float = 0.0,
     rng: np.random.Generator | None = None,
 ) -> list[_Planned]:
-    """Every pen-down stroke in writing order: each run, then the word's extra strokes."""
-    plan: list[_Planned] = []
+    """Every pen-down stroke in writing order: each run, then the word's extra strokes.
+
+    The letters are drawn first (in writing order), then every connector of the text is
+    asked for at once (:meth:`~dmpjoin.handwriting.letters.LetterSet.connectors`: the new
+    ones are timed and learned in one batch).
+    """
+    rng = rng or np.random.default_rng(0)
+    order: list[list[tuple[_Placed, Primitive]] | _Planned] = []
     for line in lines:
         for word in line:
             extras: list[_Planned] = []
             for run in _runs(word, letters):
-                prims, refs = _run_primitives(run, letters, kind, variation, rng)
-                plan.append(_Planned(prims, refs, "".join(p.char for p in run), True))
+                order.append(_draw_run(run, letters, kind, variation, rng))
                 for placed in run:
                     letter = letters[placed.char]
                     for j, extra in enumerate(letter.extras):
@@ -222,8 +227,50 @@ def _plan(
                                 False,
                             )
                         )
-            plan.extend(extras)
+            order.extend(extras)
+    junctions = [
+        (a.origin + p.goal, p.end_velocity, b.origin + q.start, q.start_velocity)
+        for item in order
+        if isinstance(item, list)
+        for (a, p), (b, q) in itertools.pairwise(item)
+    ]
+    links = iter(letters.connectors(junctions, kind))
+    plan: list[_Planned] = []
+    for item in order:
+        if isinstance(item, _Planned):
+            plan.append(item)
+            continue
+        prims: list[Primitive] = []
+        refs: list[FloatArray] = []
+        for index, (placed, p) in enumerate(item):
+            if index > 0:
+                link = next(links)
+                if link is not None:
+                    exit_point = item[index - 1][0].origin + item[index - 1][1].goal
+                    prims.append(link)
+                    refs.append(np.asarray(link.info["reference"]) + exit_point)
+            prims.append(_translated(p, placed.origin) if not prims else p)
+            reference = letters[placed.char].main_reference(index > 0)
+            if reference is not None:
+                refs.append(reference + placed.origin)
+        plan.append(_Planned(prims, refs, "".join(placed.char for placed, _ in item), True))
     return plan
+
+
+def _draw_run(
+    run: list[_Placed],
+    letters: LetterSet,
+    kind: str,
+    variation: float,
+    rng: np.random.Generator,
+) -> list[tuple[_Placed, Primitive]]:
+    """The letters of a run, each in the form its place needs, drawn with ``variation``."""
+    last = len(run) - 1
+    drawn = []
+    for index, placed in enumerate(run):
+        form = form_of(index > 0, index < last) if len(run) > 1 else "isolated"
+        drawn.append((placed, letters[placed.char].draw(form, kind, variation, rng)))
+    return drawn
 
 
 def _travel_time(distance: float, letters: LetterSet) -> float:
@@ -263,37 +310,6 @@ def _translated(p: Primitive, offset: FloatArray) -> Primitive:
 
 def _scaled(traj: Trajectory, k: float, t0: float) -> Trajectory:
     return Trajectory(traj.t + t0, traj.y * k, traj.yd * k, traj.ydd * k, traj.junction_times + t0)
-
-
-def _run_primitives(
-    run: list[_Placed],
-    letters: LetterSet,
-    kind: str,
-    variation: float = 0.0,
-    rng: np.random.Generator | None = None,
-) -> tuple[list[Primitive], list[FloatArray]]:
-    """Letters (in their forms, drawn with ``variation``) and connectors of a run, first
-    one placed; references."""
-    prims: list[Primitive] = []
-    refs: list[FloatArray] = []
-    previous: tuple[FloatArray, FloatArray] | None = None  # exit point, exit velocity
-    last = len(run) - 1
-    for index, placed in enumerate(run):
-        letter = letters[placed.char]
-        form = form_of(index > 0, index < last) if len(run) > 1 else "isolated"
-        p = letter.draw(form, kind, variation, rng or np.random.default_rng(0))
-        entry = placed.origin + p.start
-        if previous is not None:
-            link = letters.connector(previous[0], previous[1], entry, p.start_velocity)
-            if link is not None:
-                prims.append(link[kind])
-                refs.append(np.asarray(link[kind].info["reference"]) + previous[0])
-        prims.append(_translated(p, placed.origin) if not prims else p)
-        reference = letter.main_reference(index > 0)
-        if reference is not None:
-            refs.append(reference + placed.origin)
-        previous = (placed.origin + p.goal, p.end_velocity)
-    return prims, refs
 
 
 def _pen_down_seconds(text: str, letters: LetterSet, kind: str) -> float:

@@ -21,7 +21,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from .._validation import FloatArray
 from ..demonstration import Demonstration
@@ -110,7 +109,7 @@ def paper_letter_set(characters: str, base: LetterSet) -> LetterSet:
 
 @functools.lru_cache(maxsize=1)
 def _paper_letter_set_class() -> type:
-    from ..handwriting.letters import LetterSet, connector_ends
+    from ..handwriting.letters import LetterSet
 
     @dataclasses.dataclass(frozen=True)
     class PaperLetterSet(LetterSet):
@@ -119,17 +118,9 @@ def _paper_letter_set_class() -> type:
         They are learned anew at every call (the built-in set remembers them).
         """
 
-        def connector(
-            self,
-            exit_point: ArrayLike,
-            exit_velocity: ArrayLike,
-            entry_point: ArrayLike,
-            entry_velocity: ArrayLike,
-        ) -> dict[str, Primitive] | None:
-            ends = connector_ends(exit_point, exit_velocity, entry_point, entry_velocity)
-            return self._learn_connector(*ends)
+        remembers_connectors = False
 
-        def _learn(self, demo: Demonstration) -> dict[str, Primitive]:
+        def _learn(self, demo: Demonstration, kinds: tuple[str, ...]) -> dict[str, Primitive]:
             return {"modified": _fit_paper(demo, paper_methods()[2])}
 
     return PaperLetterSet
