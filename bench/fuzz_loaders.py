@@ -4,7 +4,9 @@ Each loader gets ``--n`` mutated inputs (default 10,000) made from a valid seed 
 byte-level mutations (bit flips, hostile bytes, deleted, repeated or truncated ranges,
 spliced tokens such as ``1e999``, ``[[[[``, ``true``) and structure-aware ones (a value
 in the JSON replaced by a bool, a string, ``1e300``, ``-1``, ``1e-300``, a deep list, a
-5,000-digit integer; arrays of another dtype or shape; hostile glyph file names). One
+5,000-digit integer; arrays of another dtype or shape; hostile glyph file names; in the
+plotter files, SVG, G-code and path CSV, a number replaced or a construct inserted from
+``PLOTTER_TOKENS``: ``1e999``, curve commands, ``transform``, entities, ``G20``). One
 worker process per loader runs the inputs in order under ``RLIMIT_AS`` = 4 GiB; the
 parent kills a worker that spends more than 10 s on one input (a *hang*) and restarts it
 at the next input.
@@ -13,7 +15,8 @@ An outcome is one of
 
 ``accepted``      loaded, and its use is finite (a primitive's rollout, a distribution's
                   mean and a sample rolled out, a demonstration's fitted rollout, every
-                  primitive of a letter set rolled out);
+                  primitive of a letter set rolled out, every polyline read back
+                  from a plotter file);
 ``refused``       a documented error: ``FileFormatError``, ``InvalidDemonstrationError``
                   (and subclasses), ``ResourceLimitError``, ``UnstableStepError``;
                   for the CLI, exit status 2 with one ``dmpjoin: error:`` line;
@@ -185,6 +188,30 @@ def seed_folder(directory: Path) -> Path:
     return folder
 
 
+def _small_writing() -> Any:
+    from dmpjoin.handwriting import write
+
+    return write("ai ia", _small_letters(), width=12.0)
+
+
+def seed_svg(directory: Path) -> Path:
+    from dmpjoin.render import write_svg
+
+    return write_svg(_small_writing(), directory / "seed.svg")
+
+
+def seed_gcode(directory: Path) -> Path:
+    from dmpjoin.render import write_gcode
+
+    return write_gcode(_small_writing(), directory / "seed.gcode")
+
+
+def seed_path_csv(directory: Path) -> Path:
+    from dmpjoin.render import write_path_csv
+
+    return write_path_csv(_small_writing(), directory / "seed.csv")
+
+
 # ----------------------------------------------------------------------------- mutations
 def mutate_bytes(data: bytes, rng: np.random.Generator) -> bytes:
     """One to four byte-level edits of ``data``."""
@@ -322,6 +349,58 @@ def mutate_csv(data: bytes, rng: np.random.Generator) -> bytes:
     return ("\n".join(lines) + "\n").encode()
 
 
+#: Hostile pieces of plotter files: numbers, path commands, XML and G-code constructs.
+PLOTTER_TOKENS = (
+    "1e999",
+    "-1e999",
+    "nan",
+    "1e-320",
+    "9" * 400,
+    "-",
+    ".",
+    "1e",
+    " C 1 2 3 4 5 6",
+    " A 1 1 0 0 1 2 2",
+    " Z 3",
+    " M",
+    ' transform="scale(2)"',
+    "<g>" * 200,
+    '<!DOCTYPE s [<!ENTITY a "aaaaaaaaaa"><!ENTITY b "&a;&a;&a;&a;&a;&a;&a;&a;">]>',
+    "&b;",
+    "<![CDATA[",
+    "\nG20\n",
+    "\nG91\n",
+    "\nG2 X1 Y1 I1 J0\n",
+    "\nM3 S1000\n",
+    "\nM5\n",
+    "\nG1 X\n",
+    "\nG1 X1e999 Y-1e999\n",
+    "\n$H\n",
+    " (comment",
+    " ; comment",
+    "\u2028",
+    "\x00",
+)
+
+
+def mutate_text(data: bytes, rng: np.random.Generator) -> bytes:
+    """Plotter text (SVG, G-code, path CSV) with a number replaced by a hostile one, or a
+    hostile construct inserted, one to three times."""
+    import re
+
+    text = data.decode()
+    for _ in range(int(rng.integers(1, 4))):
+        numbers = list(re.finditer(r"-?\d+(?:\.\d+)?", text))
+        token = PLOTTER_TOKENS[int(rng.integers(0, len(PLOTTER_TOKENS)))]
+        if numbers and rng.random() < 0.5:
+            m = numbers[int(rng.integers(0, len(numbers)))]
+            text = text[: m.start()] + token + text[m.end() :]
+        else:
+            i = int(rng.integers(0, len(text) + 1))
+            text = text[:i] + token + text[i:]
+    return text.encode("utf-8", "surrogatepass")
+
+
 def mutation(data: bytes, rng: np.random.Generator, kind: str) -> bytes:
     """Byte-level half of the time, structure-aware otherwise.
 
@@ -335,6 +414,8 @@ def mutation(data: bytes, rng: np.random.Generator, kind: str) -> bytes:
             return mutate_array_file(data, rng, kind)
         if kind == "csv":
             return mutate_csv(data, rng)
+        if kind == "text":
+            return mutate_text(data, rng)
         return mutate_json(data, rng)
     except Exception:  # the mutator's own failure, not the loader's
         return mutate_bytes(data, rng)
@@ -412,6 +493,32 @@ def check_folder(path: Path) -> str:
     return "accepted" if _set_finite(learn_letters(path, extend=False)) else "absurd"
 
 
+def _finite_polylines(polylines: Any) -> bool:
+    return all(p.ndim == 2 and p.shape[1] == 2 and np.isfinite(p).all() for p in polylines)
+
+
+def check_svg(path: Path) -> str:
+    from dmpjoin.render import read_svg_paths
+
+    return "accepted" if _finite_polylines(read_svg_paths(path)) else "absurd"
+
+
+def check_gcode(path: Path) -> str:
+    """The program's text (undecodable bytes replaced: parse_gcode reads text) parsed."""
+    from dmpjoin.render import parse_gcode
+
+    text = path.read_bytes().decode("utf-8", errors="replace")
+    return "accepted" if _finite_polylines(parse_gcode(text)) else "absurd"
+
+
+def check_path_csv(path: Path) -> str:
+    from dmpjoin.render import read_path_csv
+
+    t, xy, pen = read_path_csv(path)
+    ok = all(np.isfinite(a).all() for a in (t, xy, pen)) and xy.shape == (len(t), 2)
+    return "accepted" if ok and np.isin(pen, (0.0, 1.0)).all() else "absurd"
+
+
 class CacheHarness:
     """The letter cache with a fast builder: a 2-glyph set stands in for the built-in one."""
 
@@ -473,6 +580,11 @@ def check_cli(path: Path, command: str) -> str:
 
 
 # ----------------------------------------------------------------------------- loaders
+PLOTTER_CHECKS: dict[str, Callable[[Path], str]] = {
+    "svg-paths": check_svg,
+    "gcode": check_gcode,
+    "path-csv": check_path_csv,
+}
 LOADERS: dict[str, tuple[Callable[[Path], Path], str, str]] = {
     # name: (seed maker, mutation kind, suffix)
     "primitive-json": (seed_primitive, "json", ".json"),
@@ -488,6 +600,9 @@ LOADERS: dict[str, tuple[Callable[[Path], Path], str, str]] = {
     "cli-rollout": (seed_primitive, "json", ".json"),
     "cli-write": (seed_letters, "json", ".json"),
     "cli-learn": (seed_folder, "folder", ""),
+    "svg-paths": (seed_svg, "text", ".svg"),
+    "gcode": (seed_gcode, "text", ".gcode"),
+    "path-csv": (seed_path_csv, "csv", ".csv"),
 }
 GLYPH_NAMES = (
     "u110000",
@@ -558,6 +673,8 @@ def worker(name: str, start: int, count: int, seed: int, work: Path) -> None:
                         outcome = check_primitive(path)
                     elif name == "letters-json":
                         outcome = check_letters(path)
+                    elif name in PLOTTER_CHECKS:
+                        outcome = PLOTTER_CHECKS[name](path)
                     else:
                         outcome = check_demo(path)
             detail = ""

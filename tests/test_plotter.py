@@ -14,14 +14,23 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
+from dmpjoin import limits
 from dmpjoin.cli import main
-from dmpjoin.errors import InvalidParameterError
+from dmpjoin.errors import FileFormatError, InvalidParameterError, ResourceLimitError
 from dmpjoin.handwriting import LetterSet
 from dmpjoin.handwriting.cli import DEMO_SENTENCE
 from dmpjoin.handwriting.model import Handwriting
 from dmpjoin.handwriting.writer import write
-from dmpjoin.render import handwriting_to_gcode, handwriting_to_svg, parse_gcode, read_svg_paths
+from dmpjoin.render import (
+    handwriting_to_gcode,
+    handwriting_to_svg,
+    parse_gcode,
+    read_path_csv,
+    read_svg_paths,
+)
 from dmpjoin.render.page import OVERHANG, PAGES, check_width, default_width, page_size
 
 DEMO_TEXTS = ("dmp demo", DEMO_SENTENCE)
@@ -284,3 +293,180 @@ def test_vpype_plugin_reports_errors(tmp_path: Path) -> None:
     assert done.returncode != 0
     assert "mm more than the width 5 mm" in done.stderr and "Traceback" not in done.stderr
     assert not (tmp_path / "y.svg").exists()
+
+
+# --------------------------------------------------------------- hostile plotter files
+HOSTILE = settings(
+    max_examples=60,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+    database=None,
+    derandomize=True,  # the same examples in every run; bench/fuzz_loaders.py explores
+)
+_PATH_TOKENS = st.sampled_from(
+    [
+        "M",
+        "m",
+        "L",
+        "l",
+        "H",
+        "h",
+        "V",
+        "v",
+        "Z",
+        "z",
+        "C",
+        "A",
+        "e",
+        "1e999",
+        "-1e999",
+        "9" * 400,
+        "1e-320",
+        "0",
+        "-1.5",
+        ".5",
+        "1.",
+        "+3",
+        ",",
+        " ",
+        "#",
+        "nan",
+        "-",
+    ]
+)
+
+
+def _polylines_ok(polylines: list[np.ndarray]) -> bool:
+    return all(p.ndim == 2 and p.shape[1] == 2 and np.isfinite(p).all() for p in polylines)
+
+
+@HOSTILE
+@given(st.lists(_PATH_TOKENS, max_size=40))
+def test_svg_path_data_fuzz(tokens: list[str]) -> None:
+    svg = f'<svg xmlns="http://www.w3.org/2000/svg"><path d="{" ".join(tokens)}"/></svg>'
+    try:
+        polylines = read_svg_paths(svg)
+    except FileFormatError:
+        return
+    assert _polylines_ok(polylines)
+
+
+@HOSTILE
+@given(st.binary(max_size=400), st.integers(min_value=0, max_value=2000))
+def test_svg_file_fuzz(tmp_path: Path, noise: bytes, at: int) -> None:
+    seed = (
+        b'<svg xmlns="http://www.w3.org/2000/svg" data-origin-x="1">'
+        b'<path d="M 0 0 L 1 2 h 3 Z"/></svg>'
+    )
+    path = tmp_path / "in.svg"
+    path.write_bytes(seed[:at] + noise + seed[at:])
+    try:
+        polylines = read_svg_paths(path)
+    except FileFormatError:
+        return
+    assert _polylines_ok(polylines)
+
+
+@HOSTILE
+@given(
+    st.lists(
+        st.sampled_from(
+            [
+                "G0 X1 Y2",
+                "G1 X-3.5 Y.5 F600",
+                "M3 S1000",
+                "M5",
+                "G21",
+                "G90",
+                "G20",
+                "G91",
+                "G2 X1 Y1 I1",
+                "X1e999",
+                "G1 X" + "9" * 400,
+                "G1 X1 Y",
+                "(note) G1 X2",
+                "; c",
+                "$H",
+                "g1 x4 y4",
+                "G1 X--1",
+                "\u2028",
+                "\x00",
+                "G1 X1 Y2 Z3 Q",
+            ]
+        ),
+        max_size=30,
+    )
+)
+def test_gcode_fuzz(lines: list[str]) -> None:
+    try:
+        polylines = parse_gcode("\n".join(lines))
+    except FileFormatError:
+        return
+    assert _polylines_ok(polylines)
+
+
+@HOSTILE
+@given(st.binary(max_size=300), st.integers(min_value=0, max_value=60))
+def test_path_csv_fuzz(tmp_path: Path, noise: bytes, at: int) -> None:
+    seed = b"t,x,y,pen\n0.0,1.0,2.0,1\n0.005,1.5,2.5,1\n0.01,2.0,2.0,0\n"
+    path = tmp_path / "path.csv"
+    path.write_bytes(seed[:at] + noise + seed[at:])
+    try:
+        t, xy, pen = read_path_csv(path)
+    except FileFormatError:
+        return
+    assert np.isfinite(t).all() and np.isfinite(xy).all() and xy.shape == (len(t), 2)
+    assert np.isin(pen, (0.0, 1.0)).all() and (np.diff(t) >= 0).all()
+
+
+def test_plotter_readers_refuse_what_the_fuzzing_found(tmp_path: Path) -> None:
+    # bytes that are not UTF-8 (was a UnicodeDecodeError)
+    (tmp_path / "bad.svg").write_bytes(b'<svg xmlns="http://www.w3.org/2000/svg">\xff</svg>')
+    with pytest.raises(FileFormatError, match=r"cannot read SVG file \(UnicodeDecodeError"):
+        read_svg_paths(tmp_path / "bad.svg")
+    (tmp_path / "bad.csv").write_bytes(b"t,x,y,pen\n0,1,\xff,1\n")
+    with pytest.raises(FileFormatError, match=r"cannot read path CSV \(UnicodeDecodeError"):
+        read_path_csv(tmp_path / "bad.csv")
+    # numbers that overflow to inf were accepted as coordinates
+    svg = '<svg xmlns="http://www.w3.org/2000/svg"><path d="M 0 0 L 1e999 2"/></svg>'
+    with pytest.raises(FileFormatError, match="'1e999' is not a finite number"):
+        read_svg_paths(svg)
+    origin = '<svg xmlns="http://www.w3.org/2000/svg" data-origin-x="1e400"><path d="M0 0"/></svg>'
+    with pytest.raises(FileFormatError, match="data-origin-x: '1e400' is not a finite number"):
+        read_svg_paths(origin)
+    with pytest.raises(FileFormatError, match=r"G-code line 2: '9999.* is not a finite number"):
+        parse_gcode("M3 S1000\nG1 X" + "9" * 400 + " Y0\nM5")
+    # sizes: files and texts above limits.max_file_bytes, paths above max_samples points
+    with limits.override(max_file_bytes=100):
+        with pytest.raises(ResourceLimitError, match="max_file_bytes = 100"):
+            read_svg_paths(svg + " " * 100)
+        with pytest.raises(ResourceLimitError, match="max_file_bytes = 100"):
+            parse_gcode("G1 X1 Y1\n" * 20)
+        (tmp_path / "big.csv").write_text("t,x,y,pen\n" + "0,1,2,1\n" * 20, encoding="utf-8")
+        with pytest.raises(ResourceLimitError, match="max_file_bytes = 100"):
+            read_path_csv(tmp_path / "big.csv")
+    with limits.override(max_samples=3):
+        long_path = '<svg xmlns="http://www.w3.org/2000/svg"><path d="M0 0 L1 1 2 2 3 3"/></svg>'
+        with pytest.raises(ResourceLimitError, match="max_samples = 3"):
+            read_svg_paths(long_path)
+
+
+def test_svg_path_data_as_before() -> None:
+    d = "M 1 2 L 3 4 5 6 h 1 v -2 z m 1 1 2 2 H 0 V 9 Z M 7 7"
+    svg = f'<svg xmlns="http://www.w3.org/2000/svg" data-origin-y="10"><path d="{d}"/></svg>'
+    a, b, c = read_svg_paths(svg)
+    expected = [[1, 2], [3, 4], [5, 6], [6, 6], [6, 4], [1, 2]]
+    np.testing.assert_array_equal(a, np.array(expected) * [1, -1] + [0, 10])
+    np.testing.assert_array_equal(
+        b, np.array([[2, 3], [4, 5], [0, 5], [0, 9], [2, 3]]) * [1, -1] + [0, 10]
+    )
+    np.testing.assert_array_equal(c, [[7, 3]])
+    for bad, message in (
+        ("L 1", "ends or breaks inside a command"),
+        ("1 2", "must start with a move"),
+        ("M 1 2 C 1 2 3 4 5 6", "'C' is not supported"),
+        ("M 1 2 Z 3", "numbers after a close-path command"),
+        ("M 1 2 L", "ends or breaks inside a command"),
+    ):
+        with pytest.raises(FileFormatError, match=message):
+            read_svg_paths(f'<svg xmlns="http://www.w3.org/2000/svg"><path d="{bad}"/></svg>')

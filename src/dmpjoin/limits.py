@@ -42,6 +42,7 @@ from .errors import InvalidParameterError, ResourceLimitError
 
 __all__ = [
     "Limits",
+    "check_bytes",
     "check_characters",
     "check_file_size",
     "check_fit",
@@ -246,8 +247,19 @@ def check_file_size(path: str | os.PathLike[str], *, limit: int | None = None) -
     ResourceLimitError
         The file is larger than the limit.
     """
+    return check_bytes(os.stat(path).st_size, f"reading {os.fspath(path)}", limit=limit)
+
+
+def check_bytes(n_bytes: int, what: str, *, limit: int | None = None) -> int:
+    """Refuse ``n_bytes`` of input (a file, or text given in memory) above
+    ``max_file_bytes``; returns ``n_bytes``.
+
+    Raises
+    ------
+    ResourceLimitError
+        More bytes than the limit.
+    """
     bound = current().max_file_bytes if limit is None else limit
-    size = os.stat(path).st_size
-    if size > bound:
-        raise _refuse(f"reading {os.fspath(path)}", size, "max_file_bytes", bound, "bytes")
-    return size
+    if n_bytes > bound:
+        raise _refuse(what, n_bytes, "max_file_bytes", bound, "bytes")
+    return n_bytes

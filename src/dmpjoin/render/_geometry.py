@@ -1,17 +1,62 @@
-"""Shared helpers of the output adapters: polyline simplification, number formatting."""
+"""Shared helpers of the output adapters: polyline simplification, number formatting,
+reading the plotter files back."""
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import limits
+from .._strict import read_bytes, reading
 from .._validation import FloatArray
-from ..errors import InvalidParameterError, MissingDependencyError
+from ..errors import FileFormatError, InvalidParameterError, MissingDependencyError
 
-__all__ = ["bounding_box", "check_decimals", "format_number", "simplify_indices"]
+__all__ = [
+    "bounding_box",
+    "check_decimals",
+    "check_text",
+    "finite_number",
+    "format_number",
+    "read_text",
+    "simplify_indices",
+]
+
+
+def read_text(path: str | os.PathLike[str], what: str) -> str:
+    """A UTF-8 text file, its size checked before it is read (``limits.max_file_bytes``).
+
+    Raises
+    ------
+    FileFormatError
+        Not UTF-8.
+    ResourceLimitError
+        Larger than the limit.
+    FileNotFoundError
+        No such file.
+    """
+    data = read_bytes(Path(path), what)
+    with reading(path, what):
+        return data.decode("utf-8")
+
+
+def check_text(text: str, what: str) -> str:
+    """Text given in memory, refused above ``limits.max_file_bytes`` characters."""
+    limits.check_bytes(len(text), what)
+    return text
+
+
+def finite_number(token: str, where: str) -> float:
+    """A number of a plotter file: finite (``1e999`` or 400 digits overflow to inf)."""
+    value = float(token)
+    if not np.isfinite(value):
+        raise FileFormatError(f"{where}: {token[:40]!r} is not a finite number")
+    return value
+
 
 IntArray = NDArray[np.intp]
 

@@ -12,7 +12,7 @@ from .._atomic import atomic_write_text
 from .._validation import FloatArray
 from ..errors import FileFormatError
 from ..handwriting.model import Handwriting
-from ._geometry import check_decimals
+from ._geometry import check_decimals, read_text
 
 __all__ = ["HEADER", "read_path_csv", "write_path_csv"]
 
@@ -70,13 +70,15 @@ def read_path_csv(path: str | os.PathLike[str]) -> tuple[FloatArray, FloatArray,
     ------
     FileFormatError
         Wrong header, a row without exactly four fields, a value that is not a finite
-        number, a pen value other than 0 or 1, decreasing time, or a file that does not
-        end with a newline (truncated).
+        number, a pen value other than 0 or 1, decreasing time, a file that does not
+        end with a newline (truncated), or one that is not UTF-8.
+    ResourceLimitError
+        A file larger than ``limits.max_file_bytes``.
     OSError
         The file cannot be read.
     """
     name = str(path)
-    text = Path(path).read_text(encoding="utf-8")
+    text = read_text(path, "path CSV")
     if not text:
         raise FileFormatError(f"{name}: empty file, expected a {HEADER!r} header")
     if not text.endswith("\n"):

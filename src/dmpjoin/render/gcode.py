@@ -24,7 +24,7 @@ from .._atomic import atomic_write_text
 from .._validation import FloatArray, positive_float
 from ..errors import FileFormatError, InvalidParameterError
 from ..handwriting.model import Handwriting
-from ._geometry import check_decimals, format_number, simplify_indices
+from ._geometry import check_decimals, check_text, finite_number, format_number, simplify_indices
 from .page import FIT_SLACK, MachineFrame, Page, place
 
 __all__ = [
@@ -399,8 +399,12 @@ def parse_gcode(text: str, *, pen_up: str = "M5", pen_down: str = "M3 S1000") ->
     ------
     FileFormatError
         Inches (``G20``), relative coordinates (``G91``) or arcs (``G2``/``G3``), which
-        this reader does not handle, or a malformed word.
+        this reader does not handle, a malformed word, or a coordinate that is not
+        finite (400 digits).
+    ResourceLimitError
+        A program longer than ``limits.max_file_bytes`` characters.
     """
+    check_text(text, "parsing G-code")
     up = _normalise(pen_up)
     down = _normalise(pen_down)
     x = y = 0.0
@@ -437,8 +441,9 @@ def parse_gcode(text: str, *, pen_up: str = "M5", pen_down: str = "M3 S1000") ->
             if g in (0.0, 1.0):
                 motion = int(g)
         if motion is not None and ("X" in codes or "Y" in codes):
-            x = float(codes.get("X", x))
-            y = float(codes.get("Y", y))
+            where = f"G-code line {number}"
+            x = finite_number(codes["X"], where) if "X" in codes else x
+            y = finite_number(codes["Y"], where) if "Y" in codes else y
             if pen_is_down:
                 current.append((x, y))
     if pen_is_down:

@@ -7,9 +7,11 @@ into the coordinates, so no ``transform`` is needed.
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import xml.etree.ElementTree as ET
+from array import array
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -17,11 +19,19 @@ from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
+from .. import limits
 from .._atomic import atomic_write_text
 from .._validation import FloatArray, positive_float
 from ..errors import FileFormatError
 from ..handwriting.model import Handwriting
-from ._geometry import check_decimals, format_number, simplify_indices
+from ._geometry import (
+    check_decimals,
+    check_text,
+    finite_number,
+    format_number,
+    read_text,
+    simplify_indices,
+)
 from .page import Page, place
 
 __all__ = ["handwriting_to_svg", "read_svg_paths", "write_svg"]
@@ -145,63 +155,72 @@ _TOKEN = re.compile(r"[MmLlHhVvZz]|[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[A-
 
 
 def _parse_d(d: str, where: str) -> list[FloatArray]:
-    """Sub-paths of an SVG path ``d`` made of straight lines (M, L, H, V, Z)."""
-    tokens = [tok for tok in _TOKEN.findall(d)]
-    subpaths: list[list[tuple[float, float]]] = []
-    current: list[tuple[float, float]] = []
+    """Sub-paths of an SVG path ``d`` made of straight lines (M, L, H, V, Z).
+
+    The tokens are read one at a time (no list of them) and the points kept as 8-byte
+    floats, so memory is 16 bytes a point and time linear in the text; at most
+    ``limits.max_samples`` points in all.
+    """
+    bound = limits.current().max_samples
+    subpaths: list[FloatArray] = []
+    current = array("d")  # x0, y0, x1, y1, ... of the sub-path being read
     x = y = 0.0
     command = ""
-    i = 0
+    group: list[float] = []  # the numbers of the command's group being read
+    groups = 0  # complete groups of the current command
+    total = 0
 
-    def number() -> float:
-        nonlocal i
-        if i >= len(tokens) or tokens[i].isalpha():
-            raise FileFormatError(f"{where}: path data ends or breaks inside a command")
-        value = float(tokens[i])
-        i += 1
-        return value
+    def broken() -> FileFormatError:
+        return FileFormatError(f"{where}: path data ends or breaks inside a command")
 
-    while i < len(tokens):
-        token = tokens[i]
+    for match in _TOKEN.finditer(d):
+        token = match.group()
         if token.isalpha():
+            if command and command not in "Zz" and (group or not groups):
+                raise broken()
             if token not in "MmLlHhVvZz":
                 raise FileFormatError(
                     f"{where}: path command {token!r} is not supported (only straight "
                     "lines: M, L, H, V, Z)"
                 )
-            command = token
-            i += 1
-            if command in "Zz":
-                if current:
-                    current.append(current[0])
-                    x, y = current[0]
-                continue
-        elif not command:
+            command, groups = token, 0
+            if command in "Zz" and current:
+                x, y = current[0], current[1]
+                current.extend((x, y))
+            continue
+        if not command:
             raise FileFormatError(f"{where}: path data must start with a move (M)")
+        if command in "Zz":
+            raise FileFormatError(f"{where}: numbers after a close-path command")
+        value = float(token)
+        if not math.isfinite(value):
+            raise FileFormatError(f"{where}: {token[:40]!r} is not a finite number")
+        group.append(value)
+        if len(group) < (2 if command in "MmLl" else 1):
+            continue
         if command in "Mm":
-            dx, dy = number(), number()
-            x, y = (x + dx, y + dy) if command == "m" else (dx, dy)
+            x, y = (x + group[0], y + group[1]) if command == "m" else (group[0], group[1])
             if current:
-                subpaths.append(current)
-            current = [(x, y)]
+                subpaths.append(np.frombuffer(current, dtype=float).reshape(-1, 2).copy())
+            current = array("d")
             command = "l" if command == "m" else "L"  # later pairs are implicit lines
         elif command in "Ll":
-            dx, dy = number(), number()
-            x, y = (x + dx, y + dy) if command == "l" else (dx, dy)
-            current.append((x, y))
+            x, y = (x + group[0], y + group[1]) if command == "l" else (group[0], group[1])
         elif command in "Hh":
-            dx = number()
-            x = x + dx if command == "h" else dx
-            current.append((x, y))
-        elif command in "Vv":
-            dy = number()
-            y = y + dy if command == "v" else dy
-            current.append((x, y))
-        else:  # Z followed by numbers
-            raise FileFormatError(f"{where}: numbers after a close-path command")
+            x = x + group[0] if command == "h" else group[0]
+        else:
+            y = y + group[0] if command == "v" else group[0]
+        current.extend((x, y))
+        group.clear()
+        groups += 1
+        total += 1
+        if total > bound:
+            limits.check_samples(total, f"{where}: reading the path points")
+    if command and command not in "Zz" and (group or not groups):
+        raise broken()
     if current:
-        subpaths.append(current)
-    return [np.array(sub, dtype=float).reshape(-1, 2) for sub in subpaths]
+        subpaths.append(np.frombuffer(current, dtype=float).reshape(-1, 2).copy())
+    return subpaths
 
 
 def read_svg_paths(source: str | os.PathLike[str]) -> list[FloatArray]:
@@ -222,16 +241,18 @@ def read_svg_paths(source: str | os.PathLike[str]) -> list[FloatArray]:
     Raises
     ------
     FileFormatError
-        Not XML, not an SVG, a path with curves, or a ``transform`` attribute (which
-        this reader does not apply).
+        Not UTF-8, not XML, not an SVG, a path with curves, a number that is not finite
+        (``1e999``), or a ``transform`` attribute (which this reader does not apply).
+    ResourceLimitError
+        A file (or text) larger than ``limits.max_file_bytes``.
     OSError
         The file cannot be read.
     """
     if isinstance(source, str) and source.lstrip().startswith("<"):
-        text, where = source, "SVG text"
+        text, where = check_text(source, "reading SVG text"), "SVG text"
     else:
         where = str(source)
-        text = Path(source).read_text(encoding="utf-8")
+        text = read_text(source, "SVG file")
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
@@ -239,8 +260,10 @@ def read_svg_paths(source: str | os.PathLike[str]) -> list[FloatArray]:
     if root.tag not in (f"{{{SVG_NS}}}svg", "svg"):
         raise FileFormatError(f"{where}: root element is {root.tag!r}, not an SVG <svg>")
     try:
-        origin_x = float(root.get("data-origin-x", "0"))
-        origin_y = float(root.get("data-origin-y", "0"))
+        origin_x = finite_number(root.get("data-origin-x", "0"), f"{where}: data-origin-x")
+        origin_y = finite_number(root.get("data-origin-y", "0"), f"{where}: data-origin-y")
+    except FileFormatError:
+        raise
     except ValueError:
         raise FileFormatError(f"{where}: data-origin-x/-y are not numbers") from None
     for element in root.iter():
