@@ -377,3 +377,12 @@ def test_cli_bad_port(capsys) -> None:
 
 
 del PX
+
+
+def test_studio_limits_do_not_shadow_the_library_limits() -> None:
+    from dmpjoin import limits
+    from dmpjoin.studio import project
+
+    assert isinstance(project.LIMITS, project.StudioLimits)
+    assert "Limits" not in project.__all__ and not hasattr(project, "Limits")
+    assert project.StudioLimits is not limits.Limits

@@ -59,9 +59,9 @@ __all__ = [
     "GUIDES",
     "LIMITS",
     "Guides",
-    "Limits",
     "Project",
     "ProjectError",
+    "StudioLimits",
     "file_name",
 ]
 
@@ -89,8 +89,12 @@ class Guides:
 
 
 @dataclass(frozen=True)
-class Limits:
-    """What one request may hold."""
+class StudioLimits:
+    """What one studio request may hold (sizes of samples, texts and archives).
+
+    Not :class:`dmpjoin.limits.Limits`, which bounds what the library computes and reads
+    (samples, kernels, file bytes); these bound what the page may send.
+    """
 
     strokes: int = 12
     points: int = 20_000
@@ -106,7 +110,7 @@ class Limits:
 
 
 GUIDES = Guides()
-LIMITS = Limits()
+LIMITS = StudioLimits()
 
 _REVERSE_NAMES = {char: name for name, char in GLYPH_NAMES.items()}
 _NAME = re.compile(r"^(?:[a-z0-9]|u[0-9a-f]{4,6}|[a-z]+)$")
