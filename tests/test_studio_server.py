@@ -88,19 +88,22 @@ def test_learn_lists_refused_files_and_learns_the_rest(server) -> None:
     _record_glyphs(server, "ni")
     root = server.project.root
     (root / "u.0.csv").write_text("t,x,y\n0,1\n", encoding="utf-8")  # a broken sample file
+    (root / "zz.0.csv").write_bytes((root / "n.0.csv").read_bytes())  # no glyph's name
     status, report = request(server, "POST", "/api/learn")
     assert status == 200, report
     assert set(report["glyphs"]) == {"n", "i"}
     assert report["characters"] == "in"
-    assert report["refused"] == [
-        {
-            "glyph": "u",
-            "char": "u",
-            "file": "u.0.csv",
-            "sample": 0,
-            "problem": "line 2 has 2 fields, the header has 3",
-        }
-    ]
+    assert report["refused"][0] == {
+        "glyph": "u",
+        "char": "u",
+        "file": "u.0.csv",
+        "sample": 0,
+        "problem": "line 2 has 2 fields, the header has 3",
+    }
+    assert report["refused"][1]["file"] == "zz.0.csv" and report["refused"][1]["char"] is None
+    assert report["refused"][1]["problem"].startswith("unknown glyph name 'zz'")
+    assert len(report["refused"]) == 2
+    (root / "zz.0.csv").unlink()
     assert load_letters(root / ".studio" / "letterset.json").characters == "in"
     assert request(server, "POST", "/api/write", {"text": "nin"})[0] == 200
     # nothing learnable: a 422 naming the reasons, and no letter set is replaced

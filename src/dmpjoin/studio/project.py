@@ -679,7 +679,10 @@ def review(root: Path, letters: LetterSet, meta: dict[str, Any]) -> dict[str, An
             files.setdefault(match.group("glyph"), {})[int(match.group("sample") or 0)] = path
     glyphs: dict[str, Any] = {}
     for name, samples in sorted(files.items()):
-        char = glyph_char(name)
+        try:
+            char = glyph_char(name)
+        except FileFormatError:
+            continue  # not a glyph's file: listed among the refused ones
         letter = letters.letters.get(char)
         if letter is None:
             continue
