@@ -400,9 +400,11 @@ class ConnectorCache:
         return key in self._paths
 
     def path(self, key: tuple[float, ...]) -> TimedPath | None:
+        """The timed path of a geometry entered with :meth:`add_timed` (None: no connector)."""
         return self._paths[key]
 
     def get(self, key: tuple[float, ...], kind: str) -> Primitive | None:
+        """The ``kind`` connector of a geometry (None where exit and entry meet)."""
         path = self._paths[key]
         return None if path is None else self._primitives[key][kind]
 
@@ -421,6 +423,7 @@ class ConnectorCache:
             del self._paths[oldest], self._primitives[oldest]
 
     def add_primitive(self, key: tuple[float, ...], kind: str, primitive: Primitive) -> None:
+        """Keep the ``kind`` connector learned from a geometry's timed path."""
         if key in self._primitives:
             self._primitives[key][kind] = primitive
 
