@@ -389,7 +389,8 @@ class Primitive:
     @property
     def base_duration(self) -> float:
         """T' (sum of the segment durations) in seconds at tau = 1."""
-        return float(self.segment_durations.sum())
+        durations = self.segment_durations
+        return float(durations[0] if durations.shape[0] == 1 else durations.sum())
 
     @property
     def duration(self) -> float:
@@ -430,8 +431,8 @@ class Primitive:
         if isinstance(self.config, OriginalDMP):
             sigmas = np.sqrt(0.5 / self.widths[::-1])
             return self.gate(t, tau), self.centres[::-1], sigmas
-        x = np.minimum(t * (1.0 / (tau * self.base_duration)), 1.0)
-        return x, self.centres, self.widths
+        x = t * (1.0 / (tau * self.base_duration))
+        return np.minimum(x, 1.0, out=x), self.centres, self.widths
 
     def _kernel_weights(self) -> FloatArray:
         """The weights in the order of :meth:`_kernel_axis`'s centres."""
@@ -473,12 +474,12 @@ class Primitive:
         tau = self.config.tau if tau is None else tau
         times = np.asarray(t, dtype=float).reshape(-1)
         x, centres, sigmas = self._kernel_axis(times, tau)
-        f = kernels.kernel_sums(x, centres, sigmas, self._kernel_weights())
         scale = self.gate(times, tau)
         if isinstance(self.config, ModifiedDMP):
-            scale *= self.config.alpha_w if alpha_w is None else alpha_w
-        f *= scale[:, None]
-        return f
+            factor = self.config.alpha_w if alpha_w is None else alpha_w
+            if factor != 1.0:
+                scale *= factor
+        return kernels.kernel_sums(x, centres, sigmas, self._kernel_weights(), scale=scale)
 
     def system_input(
         self, t: ArrayLike, tau: float | None = None, alpha_w: float | None = None
@@ -503,14 +504,16 @@ class Primitive:
             return self
         new_start = self.start if start is None else as_vector(start, self.n_dims, "start")
         new_goal = self.goal if goal is None else as_vector(goal, self.n_dims, "goal")
+        if self.n_segments == 1:  # Eq. 7: the ramp runs from the new start to the new goal
+            return self._replace_trusted(
+                segment_starts=new_start[None, :], segment_goals=new_goal[None, :]
+            )
         shift_start = new_start - self.start
         ramp = new_goal - self.goal - shift_start
         ends = np.cumsum(self.segment_durations) / self.base_duration
         begins = ends - self.segment_durations / self.base_duration
         starts = self.segment_starts + shift_start + begins[:, None] * ramp
         goals = self.segment_goals + shift_start + ends[:, None] * ramp
-        if self.n_segments == 1:  # Eq. 7: the ramp runs from the new start to the new goal
-            starts, goals = new_start[None, :], new_goal[None, :]
         return self._replace_trusted(segment_starts=starts, segment_goals=goals)
 
     # ------------------------------------------------------------------ rollout
