@@ -108,3 +108,25 @@ def test_nothing_learnable(clean: Path, tmp_path: Path) -> None:
     (folder / "letters.json").write_text("{", encoding="utf-8")
     with pytest.raises(FileFormatError, match=r"letters\.json"):
         learn_available(folder)
+
+
+def test_cli_letters_learn_skip_invalid(clean: Path, tmp_path: Path, capsys) -> None:
+    from dmpjoin.cli import main
+    from dmpjoin.handwriting import load_letters
+
+    folder = _copy(clean, tmp_path / "hand")
+    (folder / "u.0.1.csv").write_text("t,x,y\n0,1\n", encoding="utf-8")
+    target = tmp_path / "set.json"
+    # strict by default: the first problem is the error
+    assert main(["letters", "learn", str(folder), "-o", str(target)]) == 2
+    assert "u.0.1.csv: line 2 has 2 fields, the header has 3" in capsys.readouterr().err
+    assert not target.exists()
+    assert main(["letters", "learn", str(folder), "-o", str(target), "--skip-invalid"]) == 0
+    out, err = capsys.readouterr()
+    assert err == "dmpjoin: skipped u.0.1.csv: line 2 has 2 fields, the header has 3\n"
+    assert "2 glyphs (in)" in out
+    letters, _ = learn_available(folder)
+    np.testing.assert_array_equal(
+        write("nin", load_letters(target)).strokes[0].trajectory.y,
+        write("nin", letters).strokes[0].trajectory.y,
+    )

@@ -6,6 +6,7 @@ Heavy work (learning, rendering, matplotlib) is imported inside the handlers.
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -149,9 +150,15 @@ def _demo(args: argparse.Namespace) -> int:
 
 def _learn(args: argparse.Namespace) -> int:
     from .letters import save_letters
-    from .userset import learn_letters
+    from .userset import learn_available, learn_letters
 
-    letters = learn_letters(args.directory, extend=args.extend)
+    if args.skip_invalid:
+        letters, refused = learn_available(args.directory, extend=args.extend)
+        for item in refused:
+            where = item.file or f"glyph {item.glyph}"
+            print(f"dmpjoin: skipped {where}: {item.problem}", file=sys.stderr)
+    else:
+        letters = learn_letters(args.directory, extend=args.extend)
     path = save_letters(letters, args.output)
     print(
         f"{path}: letter set {letters.name!r}, {len(letters.letters)} glyphs "
@@ -323,6 +330,12 @@ def register(subparsers: Any) -> None:
     )
     group.add_argument(
         "--no-extend", dest="extend", action="store_false", help="the folder's glyphs only"
+    )
+    p.add_argument(
+        "--skip-invalid",
+        action="store_true",
+        help="learn every glyph that can be learned and list the refused ones on stderr "
+        "(as the studio's Learn does) instead of failing on the first",
     )
     p.set_defaults(handler=_learn)
     p = sub.add_parser("show", help="draw every glyph of a letter set on a PNG sheet")
