@@ -84,6 +84,37 @@ def test_learn_is_letters_learn(server, tmp_path: Path) -> None:
     assert load_letters(tmp_path / "set.json").characters == "imn"
 
 
+def test_learn_lists_refused_files_and_learns_the_rest(server) -> None:
+    _record_glyphs(server, "ni")
+    root = server.project.root
+    (root / "u.0.csv").write_text("t,x,y\n0,1\n", encoding="utf-8")  # a broken sample file
+    (root / "zz.0.csv").write_bytes((root / "n.0.csv").read_bytes())  # no glyph's name
+    status, report = request(server, "POST", "/api/learn")
+    assert status == 200, report
+    assert set(report["glyphs"]) == {"n", "i"}
+    assert report["characters"] == "in"
+    assert report["refused"][0] == {
+        "glyph": "u",
+        "char": "u",
+        "file": "u.0.csv",
+        "sample": 0,
+        "problem": "line 2 has 2 fields, the header has 3",
+    }
+    assert report["refused"][1]["file"] == "zz.0.csv" and report["refused"][1]["char"] is None
+    assert report["refused"][1]["problem"].startswith("unknown glyph name 'zz'")
+    assert len(report["refused"]) == 2
+    (root / "zz.0.csv").unlink()
+    assert load_letters(root / ".studio" / "letterset.json").characters == "in"
+    assert request(server, "POST", "/api/write", {"text": "nin"})[0] == 200
+    # nothing learnable: a 422 naming the reasons, and no letter set is replaced
+    for path in root.glob("[ni].*.csv"):
+        path.unlink()
+    status, out = request(server, "POST", "/api/learn")
+    assert status == 422
+    assert "no glyph could be learned (u.0.csv: line 2 has 2 fields" in out["error"]
+    assert load_letters(root / ".studio" / "letterset.json").characters == "in"
+
+
 def test_write_and_downloads(server) -> None:
     _record_glyphs(server, "nu")
     assert request(server, "POST", "/api/write", {"text": "nun"})[0] == 409  # not learned
@@ -105,6 +136,29 @@ def test_write_and_downloads(server) -> None:
         assert status == 200 and magic in payload, fmt
     status, out = request(server, "POST", "/api/write", {"text": "nun", "variation": -1})
     assert status == 422 and "variation must be finite and >= 0" in out["error"]
+    assert out_missing(server, "nun un") == []
+
+
+def out_missing(server, text: str) -> list[str]:
+    status, out = request(server, "POST", "/api/write", {"text": text})
+    assert status == 200, out
+    return out["missing"]
+
+
+def test_write_lists_the_characters_left_out(server) -> None:
+    _record_glyphs(server, "nu")
+    assert request(server, "POST", "/api/learn")[0] == 200
+    status, out = request(server, "POST", "/api/write", {"text": "nux unQ? x", "compare": True})
+    assert status == 200
+    assert out["missing"] == ["x", "Q", "?"]
+    # what is written is the text without them: the same as writing "nu un"
+    _, plain = request(server, "POST", "/api/write", {"text": "nu un"})
+    assert out["overlap"]["strokes"] == plain["overlap"]["strokes"]
+    status, out = request(server, "POST", "/api/write", {"text": "xyz ?"})
+    assert status == 422
+    assert out["error"] == (
+        "no character of the text has a glyph in the letter set: 'x', 'y', 'z', '?'"
+    )
 
 
 @pytest.mark.parametrize(
@@ -326,3 +380,12 @@ def test_cli_bad_port(capsys) -> None:
 
 
 del PX
+
+
+def test_studio_limits_do_not_shadow_the_library_limits() -> None:
+    from dmpjoin import limits
+    from dmpjoin.studio import project
+
+    assert isinstance(project.LIMITS, project.StudioLimits)
+    assert "Limits" not in project.__all__ and not hasattr(project, "Limits")
+    assert project.StudioLimits is not limits.Limits
