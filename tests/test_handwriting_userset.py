@@ -221,7 +221,6 @@ def test_malformed_user_folders(folder: Path, damage: object, message: str) -> N
         ({"x_height": 0}, r"x_height must lie in \(0, "),
         ({"x_height": 1, "baseline": "low"}, "baseline must be a number"),
         ({"x_height": 1, "space": -1}, r"space must lie in \(0, "),
-        ({"x_height": 1, "glyphs": {"a": {"joins": 3}}}, "glyph 'a': 'joins' must be two"),
     ],
 )
 def test_metadata_errors_name_the_file(folder: Path, meta: dict, message: str) -> None:

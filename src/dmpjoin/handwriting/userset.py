@@ -476,12 +476,8 @@ def _forms(
     return pieces
 
 
-def _glyph_where(meta_path: Path, char: str) -> str:
-    """How errors name a glyph's entry in the folder's metadata file."""
-    return f"{meta_path}: glyph {char!r}"
-
-
-def _check_glyph_meta(char: str, meta: Any, where: str) -> None:
+def _check_glyph_meta(char: str, meta: Any) -> None:
+    where = f"glyph {char!r} in {METADATA}"
     if not isinstance(meta, dict):
         raise FileFormatError(f"{where}: expected an object")
     unknown = sorted(set(meta) - {"left", "advance", "joins", "entry", "exit"})
@@ -501,8 +497,8 @@ def _learn_glyph(
     stretch: float = 1.0,
 ) -> Letter:
     """One glyph from its strokes as read (:func:`_read_glyph`), ``files`` naming them."""
-    where = _glyph_where(files[0][0].parent / METADATA, char)
-    _check_glyph_meta(char, meta, where)
+    where = f"glyph {char!r} in {METADATA}"
+    _check_glyph_meta(char, meta)
     # raw[stroke][sample]
     raw = [[_slowed(d, stretch) for d in samples] for samples in read]
     all_x = np.concatenate([d.y[:, 0] for samples in raw for d in samples])
@@ -704,9 +700,7 @@ def _learn_folder(
     read: dict[str, list[list[Demonstration]]] = {}
     for name, paths in files.items():
         try:
-            _check_glyph_meta(
-                chars[name], glyph_meta.get(name, {}), _glyph_where(meta_path, chars[name])
-            )
+            _check_glyph_meta(chars[name], glyph_meta.get(name, {}))
             read[name] = _read_glyph(paths, baseline)
         except DmpjoinError as exc:
             refuse(name, exc, None)
