@@ -38,13 +38,19 @@ from ..errors import InvalidDemonstrationError, InvalidParameterError
 __all__ = [
     "JOIN_SPEED",
     "MAX_CLIMB",
+    "MAX_SMOOTHING",
+    "NOISE_WINDOW",
     "REST_RADIUS",
     "SMOOTHING",
+    "VELOCITY_NOISE",
     "cut",
+    "denoise",
     "join_points",
     "moving_span",
+    "noise_level",
     "smooth_speed",
     "smoothed_velocity",
+    "smoothing_window",
     "speed",
     "trim_rest",
 ]
@@ -57,6 +63,27 @@ JOIN_SPEED = 0.75
 MAX_CLIMB = 0.15
 #: Seconds over which positions are averaged to estimate the pen's speed.
 SMOOTHING = 0.05
+#: A jittery recording is smoothed until its velocity's noise is at most this fraction
+#: of the pen's median speed while it moves (:func:`denoise`).
+VELOCITY_NOISE = 0.1
+#: ... but over no more than this many seconds (the limit: heavier jitter stays).
+MAX_SMOOTHING = 0.15
+#: Samples of the local cubic fit whose residuals measure the jitter (:func:`noise_level`).
+NOISE_WINDOW = 7
+
+
+def _local_cubic(y: FloatArray, window: int, dt: float, deriv: int = 0) -> FloatArray:
+    """Savitzky-Golay filter of the columns of ``y``: a cubic fitted over ``window``
+    samples around each (``scipy.signal.savgol_filter``, polynomial ends), its value
+    (``deriv=0``) or its first derivative (``deriv=1``, units/s)."""
+    from scipy.signal import savgol_filter
+
+    return np.asarray(savgol_filter(y, window, 3, deriv=deriv, delta=dt, axis=0, mode="interp"))
+
+
+def _base_window(demo: Demonstration) -> int:
+    """Odd number of samples in about ``SMOOTHING`` seconds (at least 5)."""
+    return max(5, 2 * round(SMOOTHING / demo.dt / 2) + 1)
 
 
 def smoothed_velocity(demo: Demonstration) -> FloatArray:
@@ -72,13 +99,105 @@ def smoothed_velocity(demo: Demonstration) -> FloatArray:
     -------
     array of shape (n_samples, n_dims)
     """
-    from scipy.signal import savgol_filter
-
-    window = max(5, 2 * round(SMOOTHING / demo.dt / 2) + 1)
+    window = _base_window(demo)
     if demo.n_samples < window:
         return np.asarray(demo.velocity)
-    return np.asarray(
-        savgol_filter(demo.y, window, 3, deriv=1, delta=demo.dt, axis=0, mode="interp")
+    return _local_cubic(demo.y, window, demo.dt, deriv=1)
+
+
+def noise_level(demo: Demonstration) -> float:
+    """Standard deviation of the jitter on the positions (units, per coordinate).
+
+    Returns
+    -------
+    float
+        0 for a stroke shorter than ``NOISE_WINDOW`` + 2 samples.
+
+    Notes
+    -----
+    The residuals ``r`` of a local cubic fit over ``NOISE_WINDOW`` samples
+    (:func:`_local_cubic`) carry the jitter and almost nothing of a pen path sampled
+    a hundred times a second or more (the fit is exact for a locally cubic path). For
+    white noise of standard deviation ``s`` a residual has variance
+    ``s**2 (1 - c0)``, ``c0`` the fit's weight of the sample itself; the median of
+    ``|r|`` over all coordinates and samples but the ends gives
+    ``s = median|r| / 0.6745 / sqrt(1 - c0)``, robust to the few samples at a sharp
+    turn. A clean synthetic recording gives about 0.01 % of its x-height; resampled
+    irregular stamps (:class:`~dmpjoin.Demonstration`) smooth white jitter a little, so
+    the estimate is 10-20 % below the jitter added before resampling.
+    """
+    from scipy.signal import savgol_coeffs
+
+    half = NOISE_WINDOW // 2
+    if demo.n_samples < NOISE_WINDOW + 2:
+        return 0.0
+    residual = demo.y - _local_cubic(demo.y, NOISE_WINDOW, demo.dt)
+    c0 = float(savgol_coeffs(NOISE_WINDOW, 3)[half])
+    return float(np.median(np.abs(residual[half:-half])) / 0.6745 / np.sqrt(1.0 - c0))
+
+
+def smoothing_window(demo: Demonstration) -> int:
+    """Samples of the local cubic fit that takes the jitter out of a recording.
+
+    Returns
+    -------
+    int
+        1 when the recording needs no smoothing: the jitter (:func:`noise_level`) puts
+        noise of at most ``VELOCITY_NOISE`` times the pen's median speed into the
+        velocity of raw differences. Otherwise the smallest odd window (at least 5
+        samples) whose fitted velocity has noise at most that, but no longer than
+        ``MAX_SMOOTHING`` seconds.
+
+    Notes
+    -----
+    The median speed is :func:`speed`'s over the moving part (:func:`moving_span`);
+    the noise of a fitted velocity is ``sqrt(n_dims) s |h|``, ``s`` the jitter and
+    ``h`` the fit's derivative weights (``scipy.signal.savgol_coeffs``); for raw
+    differences ``|h| = sqrt(2) / dt``. A stroke that barely moves needs none.
+    """
+    from scipy.signal import savgol_coeffs
+
+    sigma = noise_level(demo)
+    if sigma == 0.0:
+        return 1
+    try:
+        first, last = moving_span(demo)
+    except InvalidDemonstrationError:
+        return 1
+    allowed = VELOCITY_NOISE * float(np.median(speed(demo)[first : last + 1]))
+    scale = np.sqrt(demo.n_dims) * sigma
+    if scale * np.sqrt(2.0) / demo.dt <= allowed:
+        return 1
+    longest = min(
+        max(5, 2 * int(MAX_SMOOTHING / demo.dt / 2) + 1),
+        demo.n_samples - (1 - demo.n_samples % 2),
+    )
+    window = 5
+    while window < longest:
+        gain = float(np.linalg.norm(savgol_coeffs(window, 3, deriv=1, delta=demo.dt)))
+        if scale * gain <= allowed:
+            break
+        window += 2
+    return min(window, longest)
+
+
+def denoise(demo: Demonstration) -> Demonstration:
+    """The recording with its jitter smoothed out, or ``demo`` itself if it has none.
+
+    Positions come from a local cubic fit over :func:`smoothing_window` samples (the
+    same time stamps), boundary velocities from its derivative at the ends. A clean
+    recording is returned as it is.
+
+    Returns
+    -------
+    Demonstration
+    """
+    window = smoothing_window(demo)
+    if window < 5:
+        return demo
+    velocity = _local_cubic(demo.y, window, demo.dt, deriv=1)
+    return Demonstration(
+        demo.t, _local_cubic(demo.y, window, demo.dt), velocity[0], velocity[-1], demo.names
     )
 
 
@@ -209,13 +328,14 @@ def trim_rest(
     InvalidDemonstrationError
         A stroke that barely moves (with ``strict``).
     """
+    smooth = denoise(demo)
     try:
-        first, last = moving_span(demo, rest_radius)
+        first, last = moving_span(smooth, rest_radius)
     except InvalidDemonstrationError:
         if strict:
             raise
         return demo
-    return cut(demo, first, last)
+    return cut(smooth, first, last)
 
 
 def _climb(v: FloatArray, start: int, step: int, stop: int) -> int:

@@ -1,0 +1,198 @@
+"""Letters recorded with a jittery pen still join: the jitter is measured and smoothed out.
+
+Jitter is white noise on every sample (at rest too) with a standard deviation given as a
+fraction of the x-height (0.25 % is a quarter of a pixel at the studio's 100 px guide),
+added like ``test_studio_letters.test_jittery_recordings_still_join`` does. The shape is
+compared with the same letters recorded without jitter: what the person wrote.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import recorded
+import test_studio_letters
+from dmpjoin import Demonstration, read_demonstration
+from dmpjoin.errors import InvalidParameterError
+from dmpjoin.handwriting import LetterSet, quality, recording, write
+from dmpjoin.handwriting.quality import polyline_distance
+from dmpjoin.handwriting.userset import learn_letters
+from recorded import X_HEIGHT, make_folder, record
+from test_studio_letters import WORDS, _body_errors
+
+#: Jitter levels (standard deviation, fraction of the x-height).
+LEVELS = (0.0, 0.0025, 0.005, 0.0075, 0.01)
+
+
+def _jittery(table: np.ndarray, level: float, seed: int) -> np.ndarray:
+    noisy = table.copy()
+    rng = np.random.default_rng(seed + 17)
+    noisy[:, 1:] += rng.normal(0.0, level * X_HEIGHT, noisy[:, 1:].shape)
+    return noisy
+
+
+def _demo(table: np.ndarray) -> Demonstration:
+    return Demonstration(table[:, 0], table[:, 1:])
+
+
+def _folder(root: Path, level: float) -> Path:
+    """``make_folder`` of "nimua" with jitter of ``level`` on every sample."""
+
+    def jittery(*args: object, **kwargs: object) -> np.ndarray:
+        seed = kwargs.get("seed", 0)
+        assert isinstance(seed, int)
+        return _jittery(record(*args, **kwargs), level, seed)  # type: ignore[arg-type]
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(recorded, "record", jittery)
+        return make_folder(root, "nimua")
+
+
+@pytest.fixture(scope="module")
+def clean_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return _folder(tmp_path_factory.mktemp("clean") / "hand", 0.0)
+
+
+@pytest.fixture(scope="module", params=LEVELS, ids=lambda v: f"jitter {100 * v:g}%")
+def learned(
+    request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
+) -> Iterator[tuple[float, Path, LetterSet]]:
+    level = float(request.param)
+    folder = _folder(tmp_path_factory.mktemp("jitter") / "hand", level)
+    yield level, folder, learn_letters(folder)
+
+
+class _SameInstants:
+    """Stands in for ``recording`` in ``_body_errors``: the jitter-free recording of a
+    letter is cut at the instants where the letter learned from the jittery recording
+    was cut (same time stamps, jitter only on the positions), so that the comparison
+    measures the shape, not which sample an automatic point fell on (one sample at the
+    pen's speed is about 6 % of the x-height)."""
+
+    def __init__(self, clean: Path, jittery: Path, letters: LetterSet) -> None:
+        self.trim_rest = recording.trim_rest
+        self.cuts: list[tuple[np.ndarray, tuple[int, int]]] = []
+        for char in letters.letters:
+            raw = read_demonstration(jittery / f"{char}.0.csv")
+            first = recording.moving_span(recording.denoise(raw))[0]
+            trimmed = recording.trim_rest(raw)
+            # the learned forms start at the recording's samples, shifted to the glyph
+            shift = trimmed.y[0] - letters[char].primitive("isolated", "modified").start
+            medial = letters[char].primitive("medial", "modified")
+            entry, exit_ = (
+                int(np.argmin(np.linalg.norm(trimmed.y - (point + shift), axis=1)))
+                for point in (medial.start, medial.goal)
+            )
+            reference = read_demonstration(clean / f"{char}.0.csv")
+            offset = first - recording.moving_span(reference)[0]
+            self.cuts.append(
+                (recording.trim_rest(reference).y[0], (entry + offset, exit_ + offset))
+            )
+
+    def join_points(self, demo: Demonstration) -> tuple[int, int]:
+        return next(cut for start, cut in self.cuts if np.array_equal(start, demo.y[0]))
+
+
+def _shape_errors(
+    text: str, letters: LetterSet, jittery: Path, clean: Path
+) -> list[tuple[str, float]]:
+    """``_body_errors`` of the letters learned from a jittery recording against the
+    same letters recorded without jitter, cut at the same instants."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(test_studio_letters, "learn_letters", lambda _: letters)
+        patch.setattr(test_studio_letters, "recording", _SameInstants(clean, jittery, letters))
+        return _body_errors(text, clean)
+
+
+@pytest.mark.parametrize("char", "nimua")
+@pytest.mark.parametrize("level", [0.001, 0.0025, 0.005, 0.0075, 0.01])
+def test_noise_level_measures_the_jitter(char: str, level: float) -> None:
+    """Within 30 % of the jitter added (the resampling of the irregular time stamps
+    smooths white noise a little, so the estimate is low rather than high)."""
+    table = record(char)
+    sigma = recording.noise_level(_demo(_jittery(table, level, 0)))
+    assert 0.7 * level * X_HEIGHT <= sigma <= 1.05 * level * X_HEIGHT
+
+
+@pytest.mark.parametrize("char", "nimua")
+def test_a_clean_recording_is_kept_as_it_is(char: str) -> None:
+    demo = _demo(record(char))
+    assert recording.noise_level(demo) < 0.0002 * X_HEIGHT
+    assert recording.smoothing_window(demo) == 1
+    assert recording.denoise(demo) is demo
+    # and trimmed as before: its own samples
+    trimmed = recording.trim_rest(demo)
+    first, _ = recording.moving_span(demo)
+    np.testing.assert_array_equal(trimmed.y, demo.y[first : first + trimmed.n_samples])
+
+
+def test_the_smoothing_follows_the_jitter() -> None:
+    """More jitter, a longer fit; never longer than ``MAX_SMOOTHING``."""
+    table = record("n")
+    windows = [recording.smoothing_window(_demo(_jittery(table, v, 0))) for v in LEVELS]
+    assert windows[0] == 1
+    assert (np.diff(windows) >= 0).all()
+    assert windows[-1] > windows[1] >= 5
+    dt = _demo(table).dt
+    huge = recording.smoothing_window(_demo(_jittery(table, 0.2, 0)))
+    assert huge * dt <= recording.MAX_SMOOTHING + dt
+    assert huge == max(5, 2 * int(recording.MAX_SMOOTHING / dt / 2) + 1)
+
+
+@pytest.mark.parametrize("level", [0.0025, 0.005, 0.0075, 0.01])
+def test_denoised_velocity_is_the_pens(level: float) -> None:
+    """The velocity of the denoised recording is that of the pen without jitter, to about
+    ``VELOCITY_NOISE`` of the median speed while it moves; the raw (central) differences
+    are further off, twice as far from 0.75 % on."""
+    table = record("m")
+    clean = _demo(table)
+    noisy = _demo(_jittery(table, level, 0))
+    smooth = recording.denoise(noisy)
+    assert smooth is not noisy and np.array_equal(smooth.t, noisy.t)
+    first, last = recording.moving_span(clean)
+    truth = recording.smoothed_velocity(clean)[first : last + 1]
+    median = float(np.median(np.linalg.norm(truth, axis=1)))
+
+    def rms(velocity: np.ndarray) -> float:
+        error = np.linalg.norm(velocity[first : last + 1] - truth, axis=1)
+        return float(np.sqrt(np.mean(error**2))) / median
+
+    assert rms(smooth.velocity) <= 1.5 * recording.VELOCITY_NOISE
+    assert rms(noisy.velocity) >= (2.0 if level >= 0.0075 else 1.2) * rms(smooth.velocity)
+    # the positions stay on the pen's path: well within 3 % of the x-height
+    assert polyline_distance(smooth.y, clean.y).max() <= 0.02 * X_HEIGHT
+
+
+def test_denoise_leaves_short_and_still_strokes() -> None:
+    t = np.linspace(0.0, 1.0, 50)
+    short = Demonstration(t[:6], np.column_stack([t[:6], t[:6] ** 2]))
+    assert recording.noise_level(short) == 0.0
+    assert recording.denoise(short) is short
+
+
+def test_jittery_rest_errors_still_raise() -> None:
+    demo = _demo(_jittery(record("n"), 0.0075, 0))
+    with pytest.raises(InvalidParameterError, match=r"rest_radius must be a number in \(0, 1\)"):
+        recording.trim_rest(demo, rest_radius=0.0)
+    with pytest.raises(InvalidParameterError, match=r"join_speed must be a number in \(0, 1\)"):
+        recording.join_points(recording.trim_rest(demo), join_speed=1.0)
+
+
+@pytest.mark.parametrize("text", WORDS)
+def test_jittery_letters_join_at_speed_and_keep_their_shape(
+    learned: tuple[float, Path, LetterSet], clean_folder: Path, text: str
+) -> None:
+    """At every jitter level up to 1 % of the x-height: lowest junction speed at least
+    half the stroke's median, and each letter within 3 % of the x-height of the same
+    letter recorded without jitter outside the connecting parts, up to 0.75 %. At 1 %
+    the shape reaches that bound (3.0 % measured, docs/studio.md "Pen jitter"): the
+    limit, held here at 3.5 %."""
+    level, folder, letters = learned
+    ratio = quality(write(text, letters)).min_junction_ratio
+    errors = _shape_errors(text, letters, folder, clean_folder)
+    assert ratio >= 0.5, (level, ratio)
+    assert max(e for _, e in errors) <= (0.03 if level <= 0.0075 else 0.035), (level, errors)
