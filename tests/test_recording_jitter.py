@@ -28,9 +28,9 @@ from test_studio_letters import WORDS, _body_errors
 LEVELS = (0.0, 0.0025, 0.005, 0.0075, 0.01)
 
 
-def _jittery(table: np.ndarray, level: float, seed: int) -> np.ndarray:
+def _jittery(table: np.ndarray, level: float, seed: int, shift: int = 17) -> np.ndarray:
     noisy = table.copy()
-    rng = np.random.default_rng(seed + 17)
+    rng = np.random.default_rng(seed + shift)
     noisy[:, 1:] += rng.normal(0.0, level * X_HEIGHT, noisy[:, 1:].shape)
     return noisy
 
@@ -39,13 +39,14 @@ def _demo(table: np.ndarray) -> Demonstration:
     return Demonstration(table[:, 0], table[:, 1:])
 
 
-def _folder(root: Path, level: float) -> Path:
-    """``make_folder`` of "nimua" with jitter of ``level`` on every sample."""
+def _folder(root: Path, level: float, shift: int = 17) -> Path:
+    """``make_folder`` of "nimua" with jitter of ``level`` on every sample (seeded by
+    the sample's seed plus ``shift``)."""
 
     def jittery(*args: object, **kwargs: object) -> np.ndarray:
         seed = kwargs.get("seed", 0)
         assert isinstance(seed, int)
-        return _jittery(record(*args, **kwargs), level, seed)  # type: ignore[arg-type]
+        return _jittery(record(*args, **kwargs), level, seed, shift)  # type: ignore[arg-type]
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(recorded, "record", jittery)
@@ -186,13 +187,14 @@ def test_jittery_rest_errors_still_raise() -> None:
 def test_jittery_letters_join_at_speed_and_keep_their_shape(
     learned: tuple[float, Path, LetterSet], clean_folder: Path, text: str
 ) -> None:
-    """At every jitter level up to 1 % of the x-height: lowest junction speed at least
-    half the stroke's median, and each letter within 3 % of the x-height of the same
-    letter recorded without jitter outside the connecting parts, up to 0.75 %. At 1 %
-    the shape reaches that bound (3.0 % measured, docs/studio.md "Pen jitter"): the
-    limit, held here at 3.5 %."""
+    """At every jitter level up to 1 % of the x-height the lowest junction speed is at
+    least half the stroke's median; up to 0.75 % each letter stays within 3 % of the
+    x-height of the same letter recorded without jitter, outside the connecting parts.
+    At 1 % the shape is the limit: 2.8-3.8 % over three jitter seeds
+    (bench/bench_jitter.py, docs/studio.md "Pen jitter"), held here at 4 % (without
+    the smoothing: 4.7 % and written letters nowhere near their recorded bodies)."""
     level, folder, letters = learned
     ratio = quality(write(text, letters)).min_junction_ratio
     errors = _shape_errors(text, letters, folder, clean_folder)
     assert ratio >= 0.5, (level, ratio)
-    assert max(e for _, e in errors) <= (0.03 if level <= 0.0075 else 0.035), (level, errors)
+    assert max(e for _, e in errors) <= (0.03 if level <= 0.0075 else 0.04), (level, errors)

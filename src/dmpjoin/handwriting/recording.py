@@ -1,8 +1,19 @@
-"""Strokes recorded by a person: rest trimming and automatic entry and exit points.
+"""Strokes recorded by a person: jitter, rest trimming and automatic entry and exit points.
 
 A letter written alone on a tablet starts and ends at rest: the pen touches down, waits,
-accelerates, writes, slows down and waits again before it lifts. Two things follow.
+accelerates, writes, slows down and waits again before it lifts. Its positions jitter
+(a hand, a digitiser's resolution). Three things follow.
 
+* **Jitter** (:func:`denoise`, the first step of :func:`trim_rest`). Learned as it is,
+  jitter of 0.75 % of the x-height (standard deviation) puts noise of about 33 % of
+  the median speed into the sample-to-sample velocity; the primitives reproduce part of it,
+  and the written words dip to 2-23 % of their median speed at the junctions (the
+  boundary velocities and the automatic points themselves were found well: their
+  smoothing already averages the jitter out). So the jitter is measured
+  (:func:`noise_level`) and, where it would put more than ``VELOCITY_NOISE`` of the
+  median speed into that velocity, the positions are replaced by a local cubic fit
+  whose window grows with the measured jitter (:func:`smoothing_window`), up to
+  ``MAX_SMOOTHING`` seconds. A clean recording is kept sample for sample.
 * **Rest trimming** (:func:`trim_rest`). The samples at the start and at the end where
   the pen stays where it touched down (lifted), within ``REST_RADIUS`` of the stroke's
   extent, its positions averaged over ``SMOOTHING`` seconds so that the jitter of a
@@ -23,7 +34,7 @@ accelerates, writes, slows down and waits again before it lifts. Two things foll
   (:mod:`~dmpjoin.handwriting.connectors`) is timed from the velocities at the cuts, so
   the pen keeps its speed through the junction.
 
-Both are pure functions of a :class:`~dmpjoin.Demonstration`; the user letter-set
+All are pure functions of a :class:`~dmpjoin.Demonstration`; the user letter-set
 loader (:mod:`~dmpjoin.handwriting.userset`) and the studio use them.
 """
 
@@ -144,7 +155,7 @@ def smoothing_window(demo: Demonstration) -> int:
     int
         1 when the recording needs no smoothing: the jitter (:func:`noise_level`) puts
         noise of at most ``VELOCITY_NOISE`` times the pen's median speed into the
-        velocity of raw differences. Otherwise the smallest odd window (at least 5
+        velocity from one sample to the next. Otherwise the smallest odd window (at least 5
         samples) whose fitted velocity has noise at most that, but no longer than
         ``MAX_SMOOTHING`` seconds.
 
@@ -152,8 +163,8 @@ def smoothing_window(demo: Demonstration) -> int:
     -----
     The median speed is :func:`speed`'s over the moving part (:func:`moving_span`);
     the noise of a fitted velocity is ``sqrt(n_dims) s |h|``, ``s`` the jitter and
-    ``h`` the fit's derivative weights (``scipy.signal.savgol_coeffs``); for raw
-    differences ``|h| = sqrt(2) / dt``. A stroke that barely moves needs none.
+    ``h`` the fit's derivative weights (``scipy.signal.savgol_coeffs``); from one
+    sample to the next ``|h| = sqrt(2) / dt``. A stroke that barely moves needs none.
     """
     from scipy.signal import savgol_coeffs
 
@@ -302,7 +313,8 @@ def cut(demo: Demonstration, first: int, last: int) -> Demonstration:
 def trim_rest(
     demo: Demonstration, rest_radius: float = REST_RADIUS, *, strict: bool = True
 ) -> Demonstration:
-    """The stroke without the at-rest parts at its start and end.
+    """The stroke without the at-rest parts at its start and end, its jitter smoothed
+    out first (:func:`denoise`; a clean recording keeps its samples).
 
     Parameters
     ----------
