@@ -49,18 +49,19 @@ from ..handwriting.userset import (
     GLYPH_NAMES,
     LAYOUT_VERSION,
     METADATA,
+    Refusal,
     _metadata,
     glyph_char,
-    learn_letters,
+    learn_available,
 )
 
 __all__ = [
     "GUIDES",
     "LIMITS",
     "Guides",
-    "Limits",
     "Project",
     "ProjectError",
+    "StudioLimits",
     "file_name",
 ]
 
@@ -88,8 +89,12 @@ class Guides:
 
 
 @dataclass(frozen=True)
-class Limits:
-    """What one request may hold."""
+class StudioLimits:
+    """What one studio request may hold (sizes of samples, texts and archives).
+
+    Not :class:`dmpjoin.limits.Limits`, which bounds what the library computes and reads
+    (samples, kernels, file bytes); these bound what the page may send.
+    """
 
     strokes: int = 12
     points: int = 20_000
@@ -105,7 +110,7 @@ class Limits:
 
 
 GUIDES = Guides()
-LIMITS = Limits()
+LIMITS = StudioLimits()
 
 _REVERSE_NAMES = {char: name for name, char in GLYPH_NAMES.items()}
 _NAME = re.compile(r"^(?:[a-z0-9]|u[0-9a-f]{4,6}|[a-z]+)$")
@@ -447,31 +452,37 @@ class Project:
 
     # ------------------------------------------------------------------ learning
     def learn(self) -> tuple[LetterSet, dict[str, Any]]:
-        """Learn the set (:func:`~dmpjoin.handwriting.userset.learn_letters`) and review it.
+        """Learn the set (:func:`~dmpjoin.handwriting.userset.learn_available`) and review it.
+
+        Every glyph that can be learned is; a glyph whose files the loader refuses is
+        left out and listed with the file and the reason.
 
         Returns
         -------
         LetterSet, dict
             The set (also saved as ``.studio/letterset.json``) and per glyph: fit error
             (mean distance of the samples from the learned stroke, % of x-height),
-            thumbnail paths, entry/exit points, warnings per sample.
+            thumbnail paths, entry/exit points, warnings per sample; under
+            ``"refused"`` a list of ``{"glyph", "char", "file", "problem"}``.
 
         Raises
         ------
         ProjectError
-            No samples yet, or a file the loader refuses (its message).
+            No samples yet, or no glyph could be learned (the reasons).
         """
         with self.lock:
             meta = self.meta()
             if not self._files():
                 raise ProjectError("nothing to learn yet: record some glyphs first", 409)
             try:
-                letters = learn_letters(self.root, extend=False)
+                letters, refused = learn_available(self.root, extend=False)
             except DmpjoinError as exc:
                 raise ProjectError(str(exc)) from None
             save_letters(letters, self.root / LEARNED)
             self.learned = letters
-            return letters, review(self.root, letters, meta)
+            report = review(self.root, letters, meta)
+            report["refused"] = [_refused_json(r) for r in refused]
+            return letters, report
 
     # ------------------------------------------------------------------ archive
     def export(self) -> bytes:
@@ -583,6 +594,18 @@ class Project:
             return {"files": len(contents)}
 
 
+def _refused_json(refusal: Refusal) -> dict[str, Any]:
+    """A refused glyph for the page: its character when the name is valid, and the
+    sample of the file at fault when it is a stroke file (for a one-click re-record)."""
+    try:
+        char = glyph_char(refusal.glyph) if refusal.glyph is not None else None
+    except FileFormatError:
+        char = None
+    match = _STROKE_FILE.match(refusal.file or "")
+    sample = int(match.group("sample") or 0) if match else None
+    return {**refusal.as_dict(), "char": char, "sample": sample}
+
+
 def _clear_dir(path: Path) -> None:
     if not path.is_dir():
         return
@@ -656,7 +679,10 @@ def review(root: Path, letters: LetterSet, meta: dict[str, Any]) -> dict[str, An
             files.setdefault(match.group("glyph"), {})[int(match.group("sample") or 0)] = path
     glyphs: dict[str, Any] = {}
     for name, samples in sorted(files.items()):
-        char = glyph_char(name)
+        try:
+            char = glyph_char(name)
+        except FileFormatError:
+            continue  # not a glyph's file: listed among the refused ones
         letter = letters.letters.get(char)
         if letter is None:
             continue
