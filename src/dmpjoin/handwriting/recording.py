@@ -135,7 +135,7 @@ def noise_level(demo: Demonstration) -> float:
     ``s = median|r| / 0.6745 / sqrt(1 - c0)``, robust to the few samples at a sharp
     turn. A clean synthetic recording gives about 0.01 % of its x-height; resampled
     irregular stamps (:class:`~dmpjoin.Demonstration`) smooth white jitter a little, so
-    the estimate is 10-20 % below the jitter added before resampling.
+    the estimate is up to 25 % below the jitter added before resampling.
     """
     from scipy.signal import savgol_coeffs
 
