@@ -7,7 +7,7 @@ accelerates, writes, slows down and waits again before it lifts. Its positions j
 * **Jitter** (:func:`denoise`, the first step of :func:`trim_rest`). Learned as it is,
   jitter of 0.75 % of the x-height (standard deviation) puts noise of about 33 % of
   the median speed into the sample-to-sample velocity; the primitives reproduce part of it,
-  and the written words dip to 2-23 % of their median speed at the junctions (the
+  and the written words dip to 2-21 % of their median speed at the junctions (the
   boundary velocities and the automatic points themselves were found well: their
   smoothing already averages the jitter out). So the jitter is measured
   (:func:`noise_level`) and, where it would put more than ``VELOCITY_NOISE`` of the
