@@ -240,7 +240,7 @@ def test_the_studio_letter_set_is_the_cli_one(run, rest_folder: Path, tmp_path: 
 def test_jittery_recordings_still_join(tmp_path: Path) -> None:
     """Pen jitter of 0.25 % of the x-height (standard deviation, 0.25 px at the studio's
     100 px guide) on every sample, at rest too: the rest is still found and the letters
-    still join at speed. (At 0.75 % they do not: 0.02-0.23.)"""
+    still join at speed. Heavier jitter: tests/test_recording_jitter.py."""
     import recorded
 
     def jittery(*args, **kwargs):
