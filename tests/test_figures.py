@@ -10,6 +10,7 @@ from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 
 from dmpjoin.paper import figures
+from dmpjoin.render.plot import SIGNALS_INSET_SIZE, free_inset
 
 
 def _covered(ax, bounds, x, y) -> int:
@@ -29,14 +30,16 @@ def _covered(ax, bounds, x, y) -> int:
         lambda t: 20 + 0 * t,  # flat through the middle
     ],
 )
-def test_the_fig2_inset_covers_no_point_of_the_curve(curve) -> None:
+@pytest.mark.parametrize("size", [figures.INSET_SIZE, SIGNALS_INSET_SIZE])
+def test_the_path_inset_covers_no_point_of_the_curve(curve, size) -> None:
+    """Fig. 2's inset and ``dmpjoin plot``'s (one function places both)."""
     t = np.linspace(0.0, 3.7, 500)
     y = curve(t)
     ax = Figure().subplots()
     ax.plot(t, y)
-    bounds = figures._free_inset(ax, t, y)
+    bounds = free_inset(ax, t, y, size)
     assert _covered(ax, bounds, t, y) == 0
-    assert bounds[2:] == figures.INSET_SIZE
+    assert bounds[2:] == size
 
 
 def test_fig5_draws_the_speed_in_black_as_its_caption_says(

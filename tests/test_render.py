@@ -788,6 +788,34 @@ def test_plot_signals_draws_the_panels_of_fig2(joined: dmpjoin.Primitive) -> Non
     assert len(ax_y.child_axes) == 1  # the inset path
 
 
+@pytest.fixture(scope="module")
+def docs_ab() -> dmpjoin.Primitive:
+    """``ab.json`` of docs/cli.md: the two halves of its 2 s demonstration, joined."""
+    t = np.linspace(0.0, 2.0, 401)
+    y = np.c_[30 * np.sin(np.pi * t) + 10 * t, 20 * np.cos(np.pi * t)]
+    config = dmpjoin.ModifiedDMP(n_kernels=50)
+    halves = [dmpjoin.Demonstration(t[k] - t[k][0], y[k]) for k in (slice(0, 201), slice(200, 401))]
+    return dmpjoin.join([dmpjoin.fit(demo, config) for demo in halves])
+
+
+@pytest.mark.parametrize("dim", [0, 1])
+def test_plot_signals_inset_covers_no_point_of_panel_d(
+    docs_ab: dmpjoin.Primitive, dim: int
+) -> None:
+    axes = plot_signals(docs_ab, dim=dim)
+    ax_y = axes[3]
+    (inner,) = ax_y.child_axes
+    ax_y.figure.draw_without_rendering()  # the layout (constrained) and the inset's place
+    box = inner.get_window_extent()
+    (curve,) = [line for line in ax_y.lines if np.ptp(line.get_xdata()) > 0]
+    points = ax_y.transData.transform(curve.get_xydata())
+    inside = (points[:, 0] >= box.x0) & (points[:, 0] <= box.x1)
+    inside &= (points[:, 1] >= box.y0) & (points[:, 1] <= box.y1)
+    assert not inside.any()
+    assert ax_y.get_ylim()[0] <= curve.get_ydata().min()  # the whole curve stays in view
+    assert ax_y.get_ylim()[1] >= curve.get_ydata().max()
+
+
 def test_plot_signals_on_given_axes_and_errors(joined: dmpjoin.Primitive) -> None:
     from matplotlib.figure import Figure
 

@@ -18,6 +18,7 @@ import numpy as np
 from .._atomic import atomic_write_bytes
 from .._validation import FloatArray
 from ..errors import MissingDependencyError
+from ..render.plot import free_inset
 from .experiments import Case, Fig1Signals, Fig2Signals, Study
 from .methods import METHOD_KEYS
 
@@ -86,37 +87,8 @@ def _mark_path(ax: Axes, y: FloatArray, t: FloatArray, junctions: FloatArray) ->
         ax.plot(*point, "o", markerfacecolor="none", markeredgecolor="k", markersize=8, zorder=6)
 
 
-#: Width and height of Fig. 2's path inset, and its gap to the frame (axes fractions).
+#: Width and height of Fig. 2's path inset (axes fractions).
 INSET_SIZE = (0.36, 0.55)
-INSET_PAD = 0.02
-
-
-def _free_inset(ax: Axes, x: FloatArray, y: FloatArray) -> tuple[float, float, float, float]:
-    """Bounds (axes fractions) of an inset that covers no point of the curve ``(x, y)``.
-
-    The first corner of lower right, upper right, lower left, upper left that no point
-    enters; when each would cover the curve, the y-limits grow below or above (whichever
-    grows less) until the lower or upper right corner is clear.
-    """
-    w, h = INSET_SIZE
-    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
-    u, v = (x - x0) / (x1 - x0), (y - y0) / (y1 - y0)
-    left, bottom = INSET_PAD, INSET_PAD
-    right, top = 1.0 - INSET_PAD - w, 1.0 - INSET_PAD - h
-    for cx, cy in ((right, bottom), (right, top), (left, bottom), (left, top)):
-        inside = (u >= cx - INSET_PAD) & (u <= cx + w + INSET_PAD)
-        inside &= (v >= cy - INSET_PAD) & (v <= cy + h + INSET_PAD)
-        if not inside.any():
-            return cx, cy, w, h
-    under = y[u >= right - INSET_PAD]  # the curve below and above the right-hand corners
-    f = INSET_PAD + h + 2 * INSET_PAD  # the inset's share of the height, with a gap
-    low = (under.min() - f * y1) / (1.0 - f)  # the lower limit that clears the bottom
-    high = (under.max() - f * y0) / (1.0 - f)  # the upper limit that clears the top
-    if y0 - low <= high - y1:
-        ax.set_ylim(low, y1)
-        return right, bottom, w, h
-    ax.set_ylim(y0, high)
-    return right, top, w, h
 
 
 # ---------------------------------------------------------------------------- Fig. 1
@@ -177,7 +149,7 @@ def figure_2(panels: Mapping[str, Fig2Signals], path: str | os.PathLike[str]) ->
         col[0].set_title(SETTINGS_TITLES.get(settings, settings), fontsize=9, loc="right")
         col[3].set_ylabel("mm")
         col[4].set(ylabel="mm/s", xlabel="t (s)")
-        inset = col[3].inset_axes(_free_inset(col[3], s.t, s.position))
+        inset = col[3].inset_axes(free_inset(col[3], s.t, s.position, INSET_SIZE))
         inset.plot(s.path[:, 0], s.path[:, 1], color="k", linewidth=0.8)
         _mark_path(inset, s.path, s.t, s.junction_times)
         inset.set_aspect("equal")

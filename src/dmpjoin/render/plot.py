@@ -39,6 +39,8 @@ VELOCITY_COLORS = ("tab:blue", "tab:orange")
 JUNCTION_COLOR = "tab:red"
 #: A stroke spanning less than this (mm) is drawn as a dot on the path.
 DOT_SIZE_MM = 0.05
+#: Width and height of :func:`plot_signals`' path inset in panel D (axes fractions).
+SIGNALS_INSET_SIZE = (0.2, 0.55)
 
 
 def _new_figure(**kwargs: Any) -> Figure:
@@ -74,6 +76,51 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], *, dpi: float = 150.0
 def _interp_rows(t_query: FloatArray, t: FloatArray, y: FloatArray) -> FloatArray:
     """Linear interpolation of each column of ``y`` (n, d) at ``t_query`` (k,)."""
     return np.column_stack([np.interp(t_query, t, y[:, d]) for d in range(y.shape[1])])
+
+
+def free_inset(
+    ax: Axes, x: FloatArray, y: FloatArray, size: tuple[float, float], pad: float = 0.02
+) -> tuple[float, float, float, float]:
+    """Bounds (axes fractions) of an inset of ``size`` that covers no point of ``(x, y)``.
+
+    Parameters
+    ----------
+    ax : Axes
+        The axes the curve is drawn on, its limits final (read with ``get_xlim``).
+    x, y : ndarray
+        The curve, in data units of ``ax``.
+    size : (float, float)
+        Width and height of the inset (axes fractions).
+    pad : float, default=0.02
+        Gap between the inset and the frame, and between the inset and the curve.
+
+    Returns
+    -------
+    (float, float, float, float)
+        ``(x0, y0, width, height)`` for :meth:`~matplotlib.axes.Axes.inset_axes`: the first
+        corner of lower right, upper right, lower left, upper left that no point enters.
+        When each would cover the curve, the y-limits of ``ax`` grow below or above
+        (whichever grows less) until the lower or upper right corner is clear.
+    """
+    w, h = size
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    u, v = (x - x0) / (x1 - x0), (y - y0) / (y1 - y0)
+    left, bottom = pad, pad
+    right, top = 1.0 - pad - w, 1.0 - pad - h
+    for cx, cy in ((right, bottom), (right, top), (left, bottom), (left, top)):
+        inside = (u >= cx - pad) & (u <= cx + w + pad)
+        inside &= (v >= cy - pad) & (v <= cy + h + pad)
+        if not inside.any():
+            return cx, cy, w, h
+    under = y[u >= right - pad]  # the curve below and above the right-hand corners
+    f = pad + h + 2 * pad  # the inset's share of the height, with a gap
+    low = (under.min() - f * y1) / (1.0 - f)  # the lower limit that clears the bottom
+    high = (under.max() - f * y0) / (1.0 - f)  # the upper limit that clears the top
+    if y0 - low <= high - y1:
+        ax.set_ylim(low, y1)
+        return right, bottom, w, h
+    ax.set_ylim(y0, high)
+    return right, top, w, h
 
 
 def _mark_junctions(axes: Sequence[Axes], times: FloatArray) -> None:
@@ -320,7 +367,9 @@ def plot_signals(
     extra_time : float, optional
         Seconds shown past the end; default 10 % of the duration.
     inset : bool, default=True
-        For two or more dimensions, draw the path (dims 0 and 1) as an inset of D.
+        For two or more dimensions, draw the path (dims 0 and 1) as an inset of D, in a
+        corner the position curve does not enter (:func:`free_inset`; D's y-limits grow
+        when no corner is free).
 
     Returns
     -------
@@ -360,7 +409,7 @@ def plot_signals(
         axis.text(0.01, 0.92, letter, transform=axis.transAxes, fontweight="bold", va="top")
     _mark_junctions(axes, primitive.junction_times)
     if inset and primitive.n_dims >= 2:
-        inner = ax_y.inset_axes((0.78, 0.06, 0.21, 0.88))
+        inner = ax_y.inset_axes(free_inset(ax_y, t, traj.y[:, dim], SIGNALS_INSET_SIZE))
         inner.plot(traj.y[:, 0], traj.y[:, 1], color=PEN_COLOR, linewidth=0.8)
         if primitive.junction_times.size:
             points = _interp_rows(primitive.junction_times, t, traj.y[:, :2])
