@@ -14,6 +14,7 @@ import pytest
 
 import dmpjoin
 from dmpjoin.errors import FileFormatError, InvalidParameterError
+from dmpjoin.handwriting import LetterSet, write
 from dmpjoin.handwriting.model import Handwriting, Layout, PenStroke
 from dmpjoin.render import (
     handwriting_to_gcode,
@@ -742,6 +743,28 @@ def test_plot_handwriting_one_line_has_x_and_y_panels(hw: Handwriting) -> None:
     for ax in (ax_vx, ax_vy):
         vertical = [line for line in ax.lines if np.ptp(line.get_xdata()) == 0]
         assert [line.get_xdata()[0] for line in vertical] == pytest.approx([0.4, 0.8])
+
+
+@pytest.mark.parametrize("width", [None, 80.0])  # one line of text; two lines
+def test_plot_handwriting_legends_sit_on_no_ink_and_no_curve(
+    letters: LetterSet, width: float | None
+) -> None:
+    hw = (
+        write("hello world", letters)
+        if width is None
+        else write("hello world", letters, width=width)
+    )
+    fig = plot_handwriting(hw)
+    fig.draw_without_rendering()  # the layout (constrained) and the legends' places
+    legends = [ax for ax in fig.axes if ax.get_legend() is not None]
+    assert fig.axes[0] in legends and len(legends) == (1 if width is None else 2)
+    for ax in legends:
+        box = ax.get_legend().get_window_extent()
+        for line in ax.lines:
+            points = ax.transData.transform(line.get_xydata())
+            inside = (points[:, 0] >= box.x0) & (points[:, 0] <= box.x1)
+            inside &= (points[:, 1] >= box.y0) & (points[:, 1] <= box.y1)
+            assert not inside.any(), f"the legend covers {line.get_label()!r}"
 
 
 def test_plots_do_not_touch_pyplot(hw: Handwriting) -> None:

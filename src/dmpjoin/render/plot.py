@@ -39,6 +39,13 @@ VELOCITY_COLORS = ("tab:blue", "tab:orange")
 JUNCTION_COLOR = "tab:red"
 #: A stroke spanning less than this (mm) is drawn as a dot on the path.
 DOT_SIZE_MM = 0.05
+#: Legends of :func:`plot_handwriting`: right of their axes, never on the ink or the curves.
+LEGEND_OUTSIDE: dict[str, Any] = {
+    "loc": "upper left",
+    "bbox_to_anchor": (1.0, 1.0),
+    "fontsize": "small",
+    "frameon": False,
+}
 #: Width and height of :func:`plot_signals`' path inset in panel D (axes fractions).
 SIGNALS_INSET_SIZE = (0.2, 0.55)
 
@@ -161,7 +168,8 @@ def plot_handwriting(
         dots, junctions as red dots), then for each line of text one panel with ``ẋ(t)``
         and ``ẏ(t)`` (mm/s) of that line's pen-down strokes over that line's time, with
         pen-up time shaded and a dotted vertical line at every junction time (one line:
-        two panels, ``ẋ`` and ``ẏ``, as in the paper's Fig. 5).
+        two panels, ``ẋ`` and ``ẏ``, as in the paper's Fig. 5). The legends sit right of
+        their axes, never on the ink or the curves.
     """
     from .page import stroke_lines
 
@@ -231,7 +239,7 @@ def plot_handwriting(
     ax_path.set_xlabel("x (mm)")
     ax_path.set_ylabel("y (mm)")
     if hw.strokes:
-        ax_path.legend(loc="upper right", fontsize="small", frameon=False)
+        ax_path.legend(**LEGEND_OUTSIDE)
     if single:
         for ax, name in zip(panels, ("ẋ (mm/s)", "ẏ (mm/s)"), strict=True):
             ax.set_ylabel(name)
@@ -241,7 +249,7 @@ def plot_handwriting(
             ax.set_ylabel(f"line {line + 1}\n(mm/s)")
             if line in spans:
                 ax.set_xlim(*spans[line])
-        panels[0].legend(loc="upper right", fontsize="small", frameon=False, ncols=2)
+        panels[0].legend(**LEGEND_OUTSIDE)
     for ax in panels:
         ax.axhline(0.0, color="0.85", linewidth=0.6, zorder=0)
     panels[-1].set_xlabel("time (s)")
