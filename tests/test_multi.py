@@ -238,6 +238,17 @@ def test_sample_scale_zero_is_the_mean(dist: PrimitiveDistribution) -> None:
     assert dist.sample(3) != dist.sample(4)
 
 
+def test_sample_refuses_a_bad_seed_by_name(dist: PrimitiveDistribution) -> None:
+    with pytest.raises(InvalidParameterError, match=r"rng must be a non-negative integer, got -1"):
+        dist.sample(-1)
+    with pytest.raises(InvalidParameterError, match="rng must be a non-negative integer"):
+        dist.sample(np.int64(-3))
+    for bad in (True, 1.5, "0"):
+        with pytest.raises(TypeError, match="rng must be a non-negative integer or a numpy"):
+            dist.sample(bad)  # type: ignore[arg-type]
+    assert dist.sample(np.random.default_rng(5)) == dist.sample(5)  # a Generator or its seed
+
+
 def _theta(p: Primitive) -> np.ndarray:
     """A sample's parameter vector (weights, start, goal, log duration)."""
     return np.concatenate(

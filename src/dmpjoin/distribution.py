@@ -36,7 +36,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import limits
-from ._validation import FloatArray, as_float_array, as_vector, frozen, positive_float
+from ._validation import (
+    FloatArray,
+    as_float_array,
+    as_vector,
+    frozen,
+    positive_float,
+    random_generator,
+)
 from .demonstration import Demonstration
 from .errors import InvalidParameterError, ShapeMismatchError
 from .learning import _LinearResponse, _lstsq
@@ -308,6 +315,7 @@ class PrimitiveDistribution:
         Parameters
         ----------
         rng : numpy Generator or int seed, optional
+            A seed is a non-negative integer (:func:`numpy.random.default_rng`).
         scale : float, default=1.0
             Spread of the draw in standard deviations: 0 gives the mean, 1 a draw from
             the estimated distribution.
@@ -322,7 +330,9 @@ class PrimitiveDistribution:
         Raises
         ------
         InvalidParameterError
-            A negative or non-finite ``scale``.
+            A negative or non-finite ``scale``, or a negative integer ``rng`` seed.
+        TypeError
+            An ``rng`` that is not None, an integer or a numpy Generator.
 
         Notes
         -----
@@ -331,7 +341,7 @@ class PrimitiveDistribution:
         differs by rounding draws the same samples to rounding).
         """
         spread = positive_float(scale, "scale", allow_zero=True)
-        generator = np.random.default_rng(rng)
+        generator = random_generator(rng, "rng")
         z = generator.standard_normal(self.n_params)
         return self._primitive(self.mean_vector + spread * (self._factor @ z))
 
