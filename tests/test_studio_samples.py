@@ -9,7 +9,12 @@ import numpy as np
 import pytest
 
 from dmpjoin import read_demonstration
-from dmpjoin.errors import FileFormatError, InvalidParameterError, UnsupportedVersionError
+from dmpjoin.errors import (
+    FileFormatError,
+    InvalidParameterError,
+    NoVariationWarning,
+    UnsupportedVersionError,
+)
 from dmpjoin.handwriting import load_letters, quality, recording, save_letters, write
 from dmpjoin.handwriting.userset import learn_letters
 from recorded import make_folder, record, write_csv
@@ -74,7 +79,10 @@ def test_negative_variation(sampled: Path) -> None:
 def test_one_sample_folders_read_as_before(tmp_path: Path) -> None:
     letters = learn_letters(make_folder(tmp_path / "one", "nu"))
     assert not letters["n"].distributions
-    assert write("nu", letters, variation=1.0, seed=0).strokes[0].trajectory.y == pytest.approx(
+    # Asking for variation where no glyph has a spread says so, and writes the mean letters.
+    with pytest.warns(NoVariationWarning, match="variation 1 changes nothing: no letter"):
+        varied = write("nu", letters, variation=1.0, seed=0)
+    assert varied.strokes[0].trajectory.y == pytest.approx(
         write("nu", letters).strokes[0].trajectory.y
     )
 
