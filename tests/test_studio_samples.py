@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dmpjoin import read_demonstration
+from dmpjoin import Demonstration, read_demonstration
 from dmpjoin.errors import (
     FileFormatError,
     InvalidParameterError,
@@ -16,6 +16,7 @@ from dmpjoin.errors import (
     UnsupportedVersionError,
 )
 from dmpjoin.handwriting import load_letters, quality, recording, save_letters, write
+from dmpjoin.handwriting.quality import polyline_distance
 from dmpjoin.handwriting.userset import learn_letters
 from recorded import make_folder, record, write_csv
 
@@ -193,3 +194,40 @@ def test_letter_kernels_from_the_mean_duration_of_its_samples(tmp_path: Path) ->
     mean = float(np.mean(trimmed)) * alone.duration / trimmed[0]
     assert together.config.n_kernels == int(np.ceil(30.0 * mean))
     assert together.config.n_kernels > alone.config.n_kernels
+
+
+@pytest.mark.parametrize("char", "nium")
+@pytest.mark.parametrize("rest", [0.1, 0.25])
+def test_samples_are_cut_where_the_pen_starts_and_stops(char: str, rest: float) -> None:
+    """Every sample of a glyph loses its rest the same way, so their mean is their shape.
+
+    The smoothed speed at rest is not exactly zero (it falls towards the rest's far end):
+    trimming once followed it into the rest, keeping 60-140 ms of it in some samples and
+    none in others, and the mean of such samples (averaged in normalised time) cut the
+    corners of an "n" by twice the samples' own distance.
+    """
+    for seed in range(6):
+        table = record(char, seed=seed, variation=0.03, rest=rest)
+        demo = Demonstration(table[:, 0], table[:, 1:])
+        moving = np.flatnonzero(np.any(table[:, 1:] != table[0, 1:], axis=1))
+        still = np.flatnonzero(np.any(table[:, 1:] != table[-1, 1:], axis=1))
+        onset, stop = table[moving[0] - 1, 0], table[still[-1] + 1, 0]  # the synthetic pen's
+        first, last = recording.moving_span(demo)  # samples of demo (resampled uniformly)
+        assert abs(demo.t[first] - onset) < 0.03, (seed, demo.t[first] - onset)
+        assert abs(demo.t[last] - stop) < 0.03, (seed, demo.t[last] - stop)
+        trimmed = recording.trim_rest(demo)
+        assert trimmed.duration == pytest.approx(demo.t[last] - demo.t[first])
+
+
+def test_the_mean_of_two_samples_lies_between_them(tmp_path: Path) -> None:
+    letters = learn_letters(make_folder(tmp_path / "two", "n", samples=2, variation=0.03, rest=0.1))
+    mean = letters["n"].primitive("isolated", "modified").rollout().y
+    demos = [
+        recording.trim_rest(read_demonstration(tmp_path / "two" / name))
+        for name in ("n.0.csv", "n.0.1.csv")
+    ]
+    left = min(d.y[:, 0].min() for d in demos)
+    between = polyline_distance(demos[0].y, demos[1].y).mean()
+    for demo in demos:
+        # about half the samples' distance from each (was 1.07 times it)
+        assert polyline_distance(demo.y, mean + np.array([left, 2.0])).mean() < 0.6 * between

@@ -52,6 +52,7 @@ __all__ = [
     "MAX_SMOOTHING",
     "NOISE_WINDOW",
     "REST_RADIUS",
+    "REST_SPEED",
     "SMOOTHING",
     "VELOCITY_NOISE",
     "cut",
@@ -68,6 +69,9 @@ __all__ = [
 
 #: The pen is at rest within this fraction of the stroke's extent of where it touched down.
 REST_RADIUS = 0.01
+#: The pen is at rest while its speed is at most this fraction of its median speed while
+#: it moves (where :func:`moving_span` stops following the speed down into the rest).
+REST_SPEED = 0.001
 #: Automatic entry and exit: where the pen reaches this fraction of the median speed.
 JOIN_SPEED = 0.75
 #: ... and then on to the speed's first peak, but not beyond this fraction of the length.
@@ -272,11 +276,15 @@ def moving_span(demo: Demonstration, rest_radius: float = REST_RADIUS) -> tuple[
     left_end = np.flatnonzero(np.linalg.norm(y - y[-1], axis=1) > radius)
     if left_start.size == 0 or left_end.size == 0:
         raise InvalidDemonstrationError("the stroke barely moves: it never leaves where it began")
-    # back from where the pen leaves the rest radius to where its speed was lowest: the
-    # last sample at rest, the pen's own boundary (its velocity is data)
+    # back from where the pen leaves the rest radius while its speed falls, to the last
+    # sample at rest (the pen's own boundary: its velocity is data). The smoothed speed
+    # at rest is not exactly zero (1e-9 to 1e-5 of the moving speed, still falling
+    # towards the rest's far end): without the floor the cut would follow it into the
+    # rest by an arbitrary amount (up to 140 ms), different for every sample of a glyph.
     v = speed(demo)
-    first = _climb(-v, int(left_start[0]), -1, 0)
-    last = _climb(-v, int(left_end[-1]), 1, demo.n_samples - 1)
+    floor = REST_SPEED * float(np.median(v[left_start[0] : left_end[-1] + 1]))
+    first = _climb(-v, int(left_start[0]), -1, 0, below=-floor)
+    last = _climb(-v, int(left_end[-1]), 1, demo.n_samples - 1, below=-floor)
     if last - first + 1 < MIN_SAMPLES or demo.t[last] - demo.t[first] < 2 * SMOOTHING:
         raise InvalidDemonstrationError(
             f"the stroke barely moves: it moves for {demo.t[last] - demo.t[first]:.3f} s, "
@@ -322,7 +330,10 @@ def trim_rest(
     rest_radius : float, default=0.01
         The pen is at rest while it stays within this fraction of the stroke's extent
         (the diagonal of its bounding box) of where it touched down (lifted), its
-        positions averaged over ``SMOOTHING`` seconds.
+        positions averaged over ``SMOOTHING`` seconds. The cut is then moved back
+        (forward) while the speed falls, down to ``REST_SPEED`` times its median while
+        the pen moves: a recording of its rest whose smoothed speed is not exactly zero
+        is cut where the pen starts (stops), the same way for every sample.
     strict : bool, default=True
         False returns a stroke that barely moves (a dot tapped with the pen: too little
         motion to tell from rest) as it is, instead of raising.
@@ -350,10 +361,11 @@ def trim_rest(
     return cut(smooth, first, last)
 
 
-def _climb(v: FloatArray, start: int, step: int, stop: int) -> int:
-    """From ``start``, move by ``step`` while ``v`` keeps rising, not past ``stop``."""
+def _climb(v: FloatArray, start: int, step: int, stop: int, below: float = np.inf) -> int:
+    """From ``start``, move by ``step`` while ``v`` keeps rising and is ``< below``, not
+    past ``stop``."""
     i = start
-    while i != stop and v[i + step] > v[i]:
+    while i != stop and v[i] < below and v[i + step] > v[i]:
         i += step
     return i
 
