@@ -222,17 +222,15 @@ def test_learn_lists_a_refused_file_and_learns_the_rest(recorded_project, page, 
     page.click("#glyph-strip button[data-glyph='n']")
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="open: the mean of two samples of a form that starts or ends at rest can lie "
-    "5-6 % of the x-height from both (data-dependent: 1-3 % in other runs of the same "
-    "replay); each sample alone is fitted to 0.02 px",
-)
 def test_learn_reproduces_the_samples(recorded_project, page, studio) -> None:
     _learn(page)
     assert page.locator("#cards .card").count() == len(GLYPHS)
-    fit = page.locator("#cards .card[data-glyph='n'] .fit").inner_text()
-    assert float(fit.split()[0]) < 5.0
+    # the mean of two samples lies between them: about half their distance from each
+    # (0.3-0.8 %; 2.7 % for the n, and 5-6 % in some runs, while the rest trimming kept
+    # part of the rest in some samples and none in others)
+    for char in GLYPHS:
+        fit = page.locator(f"#cards .card[data-glyph='{char}'] .fit").inner_text()
+        assert float(fit.split()[0]) < 1.5, (char, fit)
     _shot(page, "learn")
     letters = load_letters(studio.project.root / ".studio" / "letterset.json")
     root = studio.project.root
@@ -245,7 +243,7 @@ def test_learn_reproduces_the_samples(recorded_project, page, studio) -> None:
             left = min(read_demonstration(p).y[:, 0].min() for p in root.glob(f"{char}.*.csv"))
             shape = demo.y - [left, 0.0]
             # the mean of two samples lies within the samples' own spread of each one
-            assert polyline_distance(shape, mean).mean() / h < 0.05, (char, sample)
+            assert polyline_distance(shape, mean).mean() / h < 0.02, (char, sample)
 
 
 def test_write_animates_and_offers_downloads(recorded_project, page, studio, tmp_path) -> None:
