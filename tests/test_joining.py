@@ -404,3 +404,63 @@ def test_the_refit_is_continuous_in_the_parts_durations(
         rollouts.append(join([first, part]).rollout(dt=0.005).y)
     size = float(np.abs(rollouts[0]).max())
     np.testing.assert_allclose(rollouts[0], rollouts[1], rtol=0, atol=1e-10 * size)
+
+
+def test_the_refit_grid_and_layout_chunk_by_chunk_equal_them_whole() -> None:
+    rng = np.random.default_rng(3)
+    parts = [modified_primitive(40 + j, 6, 2, float(rng.uniform(0.2, 1.2))) for j in range(30)]
+    total = float(sum(p.base_duration for p in parts))
+    grid = joining._RefitGrid(parts, total)
+    every = grid.times(np.arange(grid.n_samples))
+    # the grid as one sum: part j's samples O_j + k T_j / n_j, then one at the total
+    counts = [round(max(p.base_duration / p.dt, 4 * p.n_kernels)) for p in parts]
+    offsets = np.concatenate([[0.0], np.cumsum([p.base_duration for p in parts])[:-1]])
+    expected = np.concatenate(
+        [o + np.arange(n) * (p.base_duration / n) for p, o, n in zip(parts, offsets, counts)]
+        + [[total]]
+    )
+    np.testing.assert_array_equal(every, expected)
+    own = joining._OwnLayout(parts)
+    x_all, gate_all = own.at(every)
+    cuts = np.unique(np.concatenate([[0, grid.n_samples], rng.integers(1, grid.n_samples, 25)]))
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        t = grid.times(np.arange(a, b))
+        np.testing.assert_array_equal(t, every[a:b])
+        x, gate = own.at(t)
+        np.testing.assert_array_equal(x, x_all[a:b])
+        np.testing.assert_array_equal(gate, gate_all[a:b])
+    # every part's first sample is its own (local time 0), the last sample the end of the last
+    starts = np.cumsum([0, *counts[:-1]])
+    np.testing.assert_array_equal(x_all[starts], np.arange(len(parts)) * own.gap)
+    assert x_all[-1] == pytest.approx((len(parts) - 1) * own.gap + 1.0, abs=1e-12)
+
+
+def test_a_refit_of_many_chunks_is_the_least_squares_solution() -> None:
+    # 12 parts of 6000 refit samples: three chunks of kernels.CHUNK samples
+    from dmpjoin import kernels
+
+    rng = np.random.default_rng(9)
+    parts = []
+    for j in range(12):
+        p = modified_primitive(70 + j, 5, 2, float(rng.uniform(1.0, 1.6)))
+        parts.append(dataclasses.replace(p, dt=p.base_duration / 6000))
+    refit = join(parts)
+    t = joining._refit_grid(parts, refit.base_duration)
+    assert t.shape[0] > 2 * kernels.CHUNK
+    # each part's own forcing on the joined axis, a part at a time (a sample at a part's
+    # end belongs to the next part, as in reference.own_forcing)
+    durations = np.array([p.base_duration for p in parts])
+    ends = np.cumsum(durations)
+    part = np.minimum(np.searchsorted(ends, t, side="right"), len(parts) - 1)
+    own = np.empty((t.shape[0], 2))
+    for j, p in enumerate(parts):
+        rows = part == j
+        local = np.clip(t[rows] - (ends[j] - durations[j]), 0.0, durations[j])
+        own[rows] = reference.forcing(p, local, 1.0)
+    basis = refit.basis(t)
+    normal = basis.T @ basis
+    normal[np.diag_indices_from(normal)] += 1e-10 * np.mean(np.diag(normal))
+    best = np.linalg.solve(normal, basis.T @ own)
+    np.testing.assert_allclose(
+        basis @ refit.weights, basis @ best, rtol=0, atol=1e-6 * np.abs(own).max()
+    )

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.special import softmax
 
-from dmpjoin import InvalidParameterError, ModifiedDMP, fit, join, kernels
+from dmpjoin import Demonstration, InvalidParameterError, ModifiedDMP, fit, join, kernels
 from dmpjoin.engine import COMPILED, IMPLEMENTATIONS
 from dmpjoin.kernels import (
     BAND,
@@ -467,3 +467,44 @@ def test_kernel_rows_with_a_scale_equal_the_rows_times_it(uneven: bool) -> None:
     out = np.full((25, 400), np.nan)
     kernels.kernel_rows(x, centres, sigmas, out=out, scale=scale)
     np.testing.assert_allclose(out, expected, rtol=1e-15, atol=0)
+
+
+@pytest.mark.parametrize("implementation", BUILT)
+def test_kernel_sums_of_the_kernels_a_range_reaches_equal_all_kernels(implementation) -> None:
+    # a joined layout (parts of different widths, centres meeting at the junctions) and a
+    # layout whose centres leave [0, 1] uncovered at both ends
+    rng = np.random.default_rng(5)
+    joined = join(
+        [
+            fit(Demonstration(t, np.stack([np.sin(3 * t), t**2], axis=1)), ModifiedDMP())
+            for t in (np.linspace(0, d, 200) for d in rng.uniform(0.3, 1.5, 40))
+        ],
+        weights="concatenate",
+    )
+    inner = modified_centres(12) * 0.6 + 0.2
+    for centres, sigmas in ((joined.centres, joined.widths), (inner, np.full(12, 0.03))):
+        weights = rng.normal(size=(centres.shape[0], 2))
+        x = np.linspace(0.0, 1.0, 5001)
+        whole = kernels.kernel_sums(x, centres, sigmas, weights, implementation=implementation)
+        bands = kernels.Bands(centres, sigmas, 0.0, 1.0)
+        cuts = np.unique(np.concatenate([[0, x.shape[0]], rng.integers(1, x.shape[0], 40)]))
+        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+            near, options = bands.near(float(x[a]), float(x[b - 1]))
+            if x[a] < centres[0] or x[b - 1] > centres[-1]:  # past the ends: every kernel
+                assert near == slice(0, centres.shape[0])
+                if implementation == "numpy":  # its band is loose there (docs/concepts.md)
+                    continue
+            part = kernels.kernel_sums(
+                x[a:b], centres[near], sigmas[near], weights[near], implementation=implementation
+            )
+            # compiled: each sample sums its band, the same kernels either way; numpy: a
+            # tile holds kernels beyond the band too (each below exp(-BAND^2 / 2) of the
+            # largest), and the slice's tiles are cut differently
+            cut = 2 * np.exp(-(BAND**2) / 2) * np.abs(weights).max()
+            tolerance = 1e-13 * np.abs(whole).max() if implementation == "compiled" else cut
+            np.testing.assert_allclose(part, whole[a:b], rtol=0, atol=tolerance)
+            tiles = normalised_kernels(x[a:b], centres[near], sigmas[near], **options)
+            every = normalised_kernels(x[a:b], centres, sigmas, shift=bands.shift)
+            np.testing.assert_allclose(
+                tiles.dot(weights[near]), every.dot(weights), rtol=0, atol=cut
+            )

@@ -167,3 +167,100 @@ def test_basis_rows_into_out_equal_the_basis(config) -> None:
     scale = config.alpha_w if isinstance(config, ModifiedDMP) else 1.0
     cut = 2 * np.exp(-(kernels.BAND**2) / 2) * np.abs(p.weights).max()
     np.testing.assert_allclose(scale * expected @ p.weights, p.forcing(t), rtol=1e-10, atol=cut)
+
+
+# ---------------------------------------------------------------------------- rollout in blocks
+from dmpjoin import InvalidParameterError, _native, join  # noqa: E402
+
+
+#: How closely a rollout in blocks equals one block: to rounding with the compiled kernel
+#: sums (each sample sums its band); numpy's tiles are cut differently per block, each
+#: leaving out kernels below exp(-BAND^2 / 2) of the largest (docs/concepts.md).
+BLOCKED = 1e-12 if _native.resolve(None) == "compiled" else 1e-8
+
+
+def _blocked_against_one_block(p, tau, integrator, moved, seed, block) -> None:
+    """simulate in blocks of ``block`` steps equals one block (BLOCKED) and the reference."""
+    rng = np.random.default_rng(seed + 2)
+    start = rng.normal(size=p.n_dims) if moved else None
+    goal = rng.normal(size=p.n_dims) if moved else None
+    t = p.rollout(tau=tau, extra_time=0.1, integrator=integrator).t
+    z0 = p.config.tau * p.start_velocity
+    target = p.moved(start, goal)
+    blocked = target.simulate(t, tau, z0, integrator, block=block)
+    whole = target.simulate(t, tau, z0, integrator, block=t.shape[0])
+    assert t.shape[0] > block + 1  # more than one block
+    for name in ("y", "yd", "ydd"):
+        one = getattr(whole, name)
+        np.testing.assert_allclose(
+            getattr(blocked, name), one, rtol=0, atol=BLOCKED * float(np.abs(one).max())
+        )
+    np.testing.assert_array_equal(blocked.t, t)
+    np.testing.assert_array_equal(blocked.junction_times, whole.junction_times)
+    y, _, _ = reference.rollout(p, t, tau, z0, start, goal, integrator)
+    np.testing.assert_allclose(blocked.y, y, rtol=0, atol=1e-8 * scale(p))
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(
+    seed=seeds,
+    n=n_kernels,
+    dims=n_dims,
+    m=hst.integers(min_value=1, max_value=5),
+    tau=taus,
+    integrator=integrators,
+    moved=hst.booleans(),
+    block=hst.integers(min_value=1, max_value=150),
+)
+def test_modified_rollout_in_blocks_equals_one_block_and_the_reference(
+    seed, n, dims, m, tau, integrator, moved, block
+) -> None:
+    rng = np.random.default_rng(seed)
+    parts = [
+        modified_primitive(seed + j, n, dims, float(rng.uniform(0.2, 1.0))) for j in range(m)
+    ]
+    p = join(parts, weights="concatenate")
+    _blocked_against_one_block(p, tau, integrator, moved, seed, block)
+
+
+@settings(max_examples=15, deadline=None, derandomize=True)
+@given(
+    seed=seeds,
+    n=n_kernels,
+    dims=n_dims,
+    duration=durations,
+    tau=taus,
+    block=hst.integers(min_value=1, max_value=150),
+)
+def test_original_rollout_in_blocks_equals_one_block_and_the_reference(
+    seed, n, dims, duration, tau, block
+) -> None:
+    p = original_primitive(seed, n, dims, duration)
+    _blocked_against_one_block(p, tau, "exact", True, seed, block)
+
+
+def test_a_long_rollout_runs_in_default_blocks(demo: Demonstration) -> None:
+    # 3 x 10^5 samples (10 blocks of ROLLOUT_BLOCK): the default blocks equal one block
+    from dmpjoin.primitive import ROLLOUT_BLOCK
+
+    p = fit(demo, ModifiedDMP(n_kernels=30))
+    t = p.rollout(dt=p.duration / 300_000, extra_time=0.2).t
+    assert t.shape[0] > 9 * ROLLOUT_BLOCK
+    z0 = p.config.tau * p.start_velocity
+    blocked = p.simulate(t, 1.0, z0)
+    whole = p.simulate(t, 1.0, z0, block=t.shape[0])
+    for name in ("y", "yd", "ydd"):
+        one = getattr(whole, name)
+        np.testing.assert_allclose(
+            getattr(blocked, name), one, rtol=0, atol=BLOCKED * float(np.abs(one).max())
+        )
+
+
+@pytest.mark.parametrize("block", [0, -3, 2.5, True, "64"])
+def test_simulate_refuses_a_block_that_is_not_a_positive_integer(
+    demo: Demonstration, block
+) -> None:
+    p = fit(demo, ModifiedDMP())
+    t = np.linspace(0.0, p.duration, 50)
+    with pytest.raises(InvalidParameterError, match="block must be a positive integer"):
+        p.simulate(t, 1.0, np.zeros(p.n_dims), block=block)

@@ -50,3 +50,33 @@ def test_phase_and_delayed_goal_equal_the_reference() -> None:
         reference.delayed_goal(t, s, g, 4.0, 0.7),
         rtol=1e-14,
     )
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(
+    seed=seeds,
+    m=st.integers(min_value=1, max_value=40),
+    dims=st.integers(1, 3),
+    tau=taus,
+    n_blocks=st.integers(min_value=1, max_value=30),
+)
+def test_the_goal_in_blocks_of_the_segments_they_reach_is_the_whole_goal(
+    seed, m, dims, tau, n_blocks
+) -> None:
+    rng = np.random.default_rng(seed)
+    durations = rng.uniform(0.05, 1.0, m)
+    starts, goals = rng.normal(size=(m, dims)), rng.normal(size=(m, dims))
+    ends = np.cumsum(durations)
+    # samples exactly at segment ends too (they belong to the segment that ends there)
+    t = np.sort(np.concatenate([rng.uniform(0, tau * ends[-1] + 0.3, 400), tau * ends]))
+    whole = systems.piecewise_linear_goal(t, durations, starts, goals, tau)
+    cuts = np.unique(np.concatenate([[0, t.shape[0]], rng.integers(1, t.shape[0], n_blocks)]))
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        near = systems.reached_segments(ends, t[a] / tau, t[b - 1] / tau)
+        part = systems.piecewise_linear_goal(
+            t[a:b], durations[near], starts[near], goals[near], tau, segment_ends=ends[near]
+        )
+        if m > 1:  # the same operations on the same numbers
+            np.testing.assert_array_equal(part, whole[a:b])
+        else:  # the whole goal took the one-segment branch (x * (1 / T) for x / T)
+            np.testing.assert_allclose(part, whole[a:b], rtol=0, atol=1e-15)

@@ -10,6 +10,7 @@ import numpy as np
 from . import kernels, limits, systems
 from ._validation import FloatArray, as_vector, positive_float
 from .errors import DimensionMismatchError, InvalidParameterError
+from .kernels import IntArray
 from .primitive import ModifiedDMP, Primitive
 from .trajectory import Trajectory
 
@@ -171,77 +172,117 @@ def _refit_weights(items: list[Primitive], joined: Primitive) -> FloatArray:
     rhs = np.zeros((n_kernels, joined.n_dims))
     # upper banded storage of the symmetric normal matrix: banded[u + i - j, j] = N[i, j]
     banded = np.zeros((bandwidth + 1, n_kernels))
-    t = _refit_grid(items, total)
-    x = np.minimum(t / total, 1.0)
-    gate = joined.gate(t, 1.0)
-    own = _OwnLayout(items, t)
-    # the same chunks of samples on both layouts (their samples are sorted alike)
-    chunked = zip(
-        kernels.chunks(x, joined.centres, joined.widths),
-        kernels.chunks(own.x, own.centres, own.widths),
-        strict=True,
-    )
-    for (rows, near, options), (_, own_near, own_options) in chunked:
+    grid = _RefitGrid(items, total)
+    own = _OwnLayout(items)
+    # every chunk of samples computes its own times, gates and kernel positions (its
+    # temporaries stay cache-sized) and evaluates only the kernels it reaches
+    ends = grid.times(np.array([0, grid.n_samples - 1]))
+    own_ends = own.at(ends)[0]
+    joined_bands = kernels.Bands(joined.centres, joined.widths, 0.0, 1.0)
+    own_bands = kernels.Bands(own.centres, own.widths, own_ends[0], own_ends[1])
+    for begin in range(0, grid.n_samples, kernels.CHUNK):
+        t = grid.times(np.arange(begin, min(begin + kernels.CHUNK, grid.n_samples)))
+        own_x, own_gate = own.at(t)
+        own_near, own_options = own_bands.near(float(own_x[0]), float(own_x[-1]))
         own_tiles = kernels.normalised_kernels(
-            own.x[rows], own.centres[own_near], own.widths[own_near], **own_options
+            own_x, own.centres[own_near], own.widths[own_near], **own_options
         )
-        target = own_tiles.dot(own.weights[own_near]) * own.gate[rows, None]
+        target = own_tiles.dot(own.weights[own_near]) * own_gate[:, None]
+        x = np.minimum(t / total, 1.0)
+        near, options = joined_bands.near(float(x[0]), float(x[-1]))
         centres, widths = joined.centres[near], joined.widths[near]
-        tiles = kernels.normalised_kernels(x[rows], centres, widths, **options)
-        _accumulate_normal_equations(tiles, near.start, gate[rows], target, bandwidth, banded, rhs)
+        tiles = kernels.normalised_kernels(x, centres, widths, **options)
+        gate = joined.gate(t, 1.0)
+        _accumulate_normal_equations(tiles, near.start, gate, target, bandwidth, banded, rhs)
     banded[bandwidth] += REFIT_RIDGE * float(banded[bandwidth].mean())
     return np.asarray(linalg.solveh_banded(banded, rhs)).reshape(joined.weights.shape)
 
 
 def _refit_grid(items: list[Primitive], total: float) -> FloatArray:
+    """The refit's sample times, all of them (:class:`_RefitGrid`)."""
+    grid = _RefitGrid(items, total)
+    return grid.times(np.arange(grid.n_samples))
+
+
+class _RefitGrid:
     """The refit's sample times: each part on its own grid, so cost follows the parts' samples.
 
     Part j gets ``max(round(T_j / dt_j), REFIT_SAMPLES_PER_KERNEL * n_kernels_j)`` even
     intervals: its own sample rate, and enough rows to pin each of its kernels. (One grid
     at the smallest ``dt`` over the whole duration would let one finely sampled part make
-    every other part's refit arbitrarily expensive.) Sorted, ending exactly at ``total``.
+    every other part's refit arbitrarily expensive.) Sorted, ending exactly at ``total``;
+    :meth:`times` gives any run of them, so the refit never holds them all.
     """
-    durations = np.array([p.base_duration for p in items])
-    steps = np.array([p.dt for p in items])
-    kernels_per = np.array([p.n_kernels for p in items], dtype=float)
-    wanted = np.maximum(durations / steps, REFIT_SAMPLES_PER_KERNEL * kernels_per)
-    limits.check_samples(float(wanted.sum()) + 1.0, f"the join refit of {len(items)} primitives")
-    counts = np.maximum(1, np.round(wanted)).astype(np.int64)
-    first = np.cumsum(counts) - counts
-    local = np.arange(int(counts.sum()), dtype=np.float64) - np.repeat(first, counts)
-    # each part starts exactly where the one before ends (``cumsum - durations`` can be an
-    # ulp below it): a part's first sample then belongs to it, not to the end of the part
-    # before, whatever the rounding (_OwnLayout assigns t == end to the next part)
-    offsets = np.concatenate([[0.0], np.cumsum(durations)[:-1]])
-    grid = np.repeat(offsets, counts) + local * np.repeat(durations / counts, counts)
-    return np.append(grid, total)
+
+    def __init__(self, items: list[Primitive], total: float) -> None:
+        durations = np.array([p.base_duration for p in items])
+        steps = np.array([p.dt for p in items])
+        kernels_per = np.array([p.n_kernels for p in items], dtype=float)
+        wanted = np.maximum(durations / steps, REFIT_SAMPLES_PER_KERNEL * kernels_per)
+        limits.check_samples(
+            float(wanted.sum()) + 1.0, f"the join refit of {len(items)} primitives"
+        )
+        counts = np.maximum(1, np.round(wanted)).astype(np.int64)
+        #: each part's first sample
+        self.first = np.cumsum(counts) - counts
+        # each part starts exactly where the one before ends (``cumsum - durations`` can
+        # be an ulp below it): a part's first sample then belongs to it, not to the end of
+        # the part before, whatever the rounding (_OwnLayout assigns t == end to the next)
+        self.offsets = np.concatenate([[0.0], np.cumsum(durations)[:-1]])
+        self.spacing = durations / counts
+        #: the parts' samples and one at ``total``
+        self.n_samples = int(counts.sum()) + 1
+        self.total = total
+
+    def times(self, k: IntArray) -> FloatArray:
+        """The times of the sorted sample indices ``k`` (each below :attr:`n_samples`)."""
+        part = np.searchsorted(self.first, k, side="right") - 1
+        t = np.take(self.offsets, part) + (k - np.take(self.first, part)) * np.take(
+            self.spacing, part
+        )
+        t[k == self.n_samples - 1] = self.total
+        return np.asarray(t)
 
 
 class _OwnLayout:
-    """Where each part's own forcing is evaluated at the joined times ``t`` (the target).
+    """Where each part's own forcing is evaluated at joined times (the refit's target).
 
-    Part j's kernels sit on their own copy of normalised time, ``j * gap + t_local / T_j``
-    (``x``), far enough apart that parts never meet: each is normalised alone, and all
-    are evaluated together; ``gate`` is each part's own gate times its ``alpha_w``.
+    Part j's kernels sit on their own copy of normalised time, ``j * gap + t_local / T_j``,
+    far enough apart that parts never meet: each is normalised alone, and all are
+    evaluated together (:meth:`at`).
     """
 
-    def __init__(self, items: list[Primitive], t: FloatArray) -> None:
-        durations = np.array([p.base_duration for p in items])
-        ends = np.cumsum(durations)
+    def __init__(self, items: list[Primitive]) -> None:
+        self.durations = np.array([p.base_duration for p in items])
+        self.ends = np.cumsum(self.durations)
+        self.begins = self.ends - self.durations
         n_per = np.array([p.n_kernels for p in items])
         self.widths = np.concatenate([p.widths for p in items])
-        gap = 2.0 + 2.0 * kernels.BAND * float(self.widths.max())
-        self.centres = np.repeat(np.arange(len(items)) * gap, n_per) + np.concatenate(
+        self.gap = 2.0 + 2.0 * kernels.BAND * float(self.widths.max())
+        self.centres = np.repeat(np.arange(len(items)) * self.gap, n_per) + np.concatenate(
             [p.centres for p in items]
         )
         self.weights = np.concatenate([p.weights for p in items])
-        steepness = np.array([p.config.gate_steepness for p in items])  # type: ignore[union-attr]
-        alpha_w = np.array([p.config.alpha_w for p in items])  # type: ignore[union-attr]
-        part = np.clip(np.searchsorted(ends, t, side="right"), 0, ends.shape[0] - 1)
-        duration = durations[part]
-        local_t = np.clip(t - (ends - durations)[part], 0.0, duration)
-        self.x = part * gap + local_t / duration
-        self.gate = alpha_w[part] * systems.sigmoid_gate(local_t, duration, steepness[part])
+        self.steepness = np.array([p.config.gate_steepness for p in items])  # type: ignore[union-attr]
+        self.alpha_w = np.array([p.config.alpha_w for p in items])  # type: ignore[union-attr]
+
+    def at(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Kernel positions ``x`` and each part's own gate times its ``alpha_w`` at sorted ``t``.
+
+        A sample at a part's end belongs to the next part; only the parts ``t`` reaches
+        are searched.
+        """
+        ends = self.ends
+        first = int(np.searchsorted(ends, t[0], side="right"))
+        last = int(np.searchsorted(ends, t[-1], side="right"))
+        part = np.searchsorted(ends[first:last], t, side="right") + first
+        np.minimum(part, ends.shape[0] - 1, out=part)
+        duration = np.take(self.durations, part)
+        local_t = np.clip(t - np.take(self.begins, part), 0.0, duration)
+        x = part * self.gap + local_t / duration
+        steep = np.take(self.steepness, part)
+        gate = np.take(self.alpha_w, part) * systems.sigmoid_gate(local_t, duration, steep)
+        return x, gate
 
 
 def _accumulate_normal_equations(

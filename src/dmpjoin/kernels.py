@@ -25,6 +25,7 @@ IntArray = NDArray[np.intp]
 __all__ = [
     "BAND",
     "REFERENCE_OVERLAP",
+    "Bands",
     "Tiles",
     "band_edges",
     "band_reach",
@@ -423,6 +424,51 @@ def band_reach(centres: FloatArray, sigmas: FloatArray) -> tuple[FloatArray, Flo
     return np.maximum.accumulate(right), np.minimum.accumulate(left[::-1])[::-1]
 
 
+class Bands:
+    """The kernels' bands, set up once, to find the kernels of many ranges of samples.
+
+    A long sequence of sorted samples is evaluated range by range (chunks of a refit,
+    blocks of a rollout); :meth:`near` finds a range's kernels by two binary searches,
+    so the work per range does not grow with the total number of kernels.
+
+    Parameters
+    ----------
+    centres, sigmas : arrays of shape (n_kernels,)
+        As for :func:`normalised_kernels` (centres non-decreasing).
+    x_first, x_last : float
+        The first and last of all the samples: whether they need the underflow shift is
+        decided once, for every range alike.
+    """
+
+    def __init__(self, centres: FloatArray, sigmas: FloatArray, x_first: float, x_last: float):
+        self.centres = centres
+        #: :func:`band_reach` of the kernels
+        self.reach = band_reach(centres, sigmas)
+        #: the ``shift`` option of :func:`normalised_kernels` for every range
+        self.shift = _needs_shift(x_first, x_last, centres, sigmas)
+
+    def near(self, low: float, high: float) -> tuple[slice, dict[str, Any]]:
+        """The kernels that samples from ``low`` to ``high`` need.
+
+        Returns
+        -------
+        kernels : slice
+            Every kernel whose band reaches ``[low, high]`` and one more on either side,
+            so that the slice's kernels have the bands (:func:`band_edges`) they have
+            among all; every kernel when the range leaves the centres' span (there
+            :func:`kernel_sums` counts every kernel).
+        options : dict
+            Keywords of :func:`normalised_kernels` for ``centres[kernels]``.
+        """
+        ends_by, begins_by = self.reach
+        if low < self.centres[0] or high > self.centres[-1]:
+            near = slice(0, self.centres.shape[0])
+        else:
+            first = max(int(np.searchsorted(ends_by, low, side="left")) - 1, 0)
+            near = slice(first, int(np.searchsorted(begins_by, high, side="right")) + 1)
+        return near, {"reach": (ends_by[near], begins_by[near]), "shift": self.shift}
+
+
 def chunks(
     x: FloatArray, centres: FloatArray, sigmas: FloatArray
 ) -> Iterator[tuple[slice, slice, dict[str, Any]]]:
@@ -430,24 +476,18 @@ def chunks(
 
     Yields ``(samples, kernels, options)``: ``normalised_kernels(x[samples],
     centres[kernels], sigmas[kernels], **options)`` gives the chunk's tiles (kernel
-    indices from ``kernels.start``); the set-up is done once for all chunks, so the work
-    per chunk does not grow with the total number of kernels.
+    indices from ``kernels.start``; :meth:`Bands.near`).
     """
-    ends_by, begins_by = band_reach(centres, sigmas)
-    if x.shape[0] <= CHUNK:  # one chunk: every kernel, the shift decided if needed
-        yield slice(0, x.shape[0]), slice(0, centres.shape[0]), {"reach": (ends_by, begins_by)}
+    n_samples = x.shape[0]
+    if n_samples <= CHUNK:  # one chunk: every kernel, the shift decided if needed
+        reach = band_reach(centres, sigmas)
+        yield slice(0, n_samples), slice(0, centres.shape[0]), {"reach": reach}
         return
-    shift = _needs_shift(float(x[0]), float(x[-1]), centres, sigmas)
-    starts = x[::CHUNK]
-    lasts = x[CHUNK - 1 :: CHUNK]
-    if lasts.shape[0] < starts.shape[0]:
-        lasts = np.append(lasts, x[-1])
-    lows = np.maximum(np.searchsorted(ends_by, starts, side="left") - 1, 0)
-    highs = np.searchsorted(begins_by, lasts, side="right") + 1
-    for i, (low, high) in enumerate(zip(lows.tolist(), highs.tolist(), strict=True)):
-        near = slice(low, high)
-        options = {"reach": (ends_by[near], begins_by[near]), "shift": shift}
-        yield slice(i * CHUNK, (i + 1) * CHUNK), near, options
+    bands = Bands(centres, sigmas, float(x[0]), float(x[-1]))
+    for begin in range(0, n_samples, CHUNK):
+        end = min(begin + CHUNK, n_samples)
+        near, options = bands.near(float(x[begin]), float(x[end - 1]))
+        yield slice(begin, end), near, options
 
 
 def kernel_sums(

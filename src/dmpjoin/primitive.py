@@ -31,6 +31,9 @@ RateUnit = Literal["second", "sample", "duration"]
 #: within 92 ms around T and is below 5e-5 at T + 0.1 s, so the end point is reached
 #: (|g - y| small) a few tenths of a second after T, set by alpha_z (see README).
 DEFAULT_GATE_STEEPNESS = 100.0
+#: Default steps per block of :meth:`Primitive.simulate` (its ``block`` argument): 2^15
+#: samples make each temporary 256 kB, cache-sized (docs/concepts.md has the timings).
+ROLLOUT_BLOCK = 1 << 15
 
 
 def _check_gains(alpha_z: float, beta_z: float | None, tau: float, integrator: str) -> None:
@@ -405,12 +408,22 @@ class Primitive:
     # ------------------------------------------------------------------ signals
     def goal_function(self, t: ArrayLike, tau: float | None = None) -> FloatArray:
         """Goal function r(t), shape (n_steps, n_dims) (Eqs. 3, 7, 20)."""
-        tau = self.config.tau if tau is None else tau
-        times = np.asarray(t, dtype=float)
+        return self._goal(np.asarray(t, dtype=float), self.config.tau if tau is None else tau)
+
+    def _goal(self, times: FloatArray, tau: float, ends: FloatArray | None = None) -> FloatArray:
+        """:meth:`goal_function` on ``times``; with ``ends``, a sorted block of them.
+
+        ``ends`` (the cumulative segment durations) makes the block search only the
+        segments it reaches (:func:`~dmpjoin.systems.reached_segments`).
+        """
         if isinstance(self.config, OriginalDMP):
             return systems.delayed_goal(times, self.start, self.goal, self.config.alpha_g, tau)
+        durations, starts, goals = self.segment_durations, self.segment_starts, self.segment_goals
+        if ends is None:
+            return systems.piecewise_linear_goal(times, durations, starts, goals, tau)
+        near = systems.reached_segments(ends, times[0] / tau, times[-1] / tau)
         return systems.piecewise_linear_goal(
-            times, self.segment_durations, self.segment_starts, self.segment_goals, tau
+            times, durations[near], starts[near], goals[near], tau, segment_ends=ends[near]
         )
 
     def gate(self, t: ArrayLike, tau: float | None = None) -> FloatArray:
@@ -421,27 +434,31 @@ class Primitive:
             return systems.exponential_decay(times, self.config.alpha_v, tau)
         return systems.sigmoid_gate(times, self.base_duration, self.config.gate_steepness, tau)
 
-    def _kernel_axis(self, t: FloatArray, tau: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Where the kernels are evaluated, and their centres and widths in that variable.
+    def _kernel_x(self, t: FloatArray, tau: float) -> FloatArray:
+        """Where the kernels are evaluated (a new array).
 
         Modified DMP: normalised time ``t / (tau T)``, held at 1 after the end (Eq. 10).
-        Original DMP: the phase (Eq. 4), the centres in increasing order and
-        ``sigma_i = 1 / sqrt(2 h_i)`` (Eq. 6).
+        Original DMP: the phase (Eq. 4).
         """
         if isinstance(self.config, OriginalDMP):
-            sigmas = np.sqrt(0.5 / self.widths[::-1])
-            return self.gate(t, tau), self.centres[::-1], sigmas
+            return self.gate(t, tau)
         x = t * (1.0 / (tau * self.base_duration))
-        return np.minimum(x, 1.0, out=x), self.centres, self.widths
+        return np.minimum(x, 1.0, out=x)
 
-    def _kernel_weights(self) -> FloatArray:
-        """The weights in the order of :meth:`_kernel_axis`'s centres."""
-        return self.weights[::-1] if isinstance(self.config, OriginalDMP) else self.weights
+    def _kernel_layout(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Centres, widths ``sigma_i`` and weights along :meth:`_kernel_x`, centres increasing.
+
+        The original DMP's in reverse order, with ``sigma_i = 1 / sqrt(2 h_i)`` (Eq. 6).
+        """
+        if isinstance(self.config, OriginalDMP):
+            return self.centres[::-1], np.sqrt(0.5 / self.widths[::-1]), self.weights[::-1]
+        return self.centres, self.widths, self.weights
 
     def kernel_matrix(self, t: ArrayLike, tau: float | None = None) -> FloatArray:
         """Normalised kernels ``psi_i / sum_j psi_j`` on ``t``, shape (n_steps, n_kernels)."""
         times = np.asarray(t, dtype=float).reshape(-1)
-        x, centres, sigmas = self._kernel_axis(times, self.config.tau if tau is None else tau)
+        x = self._kernel_x(times, self.config.tau if tau is None else tau)
+        centres, sigmas, _ = self._kernel_layout()
         matrix = kernels.kernel_matrix(x, centres, sigmas)
         return matrix[:, ::-1] if isinstance(self.config, OriginalDMP) else matrix
 
@@ -461,7 +478,8 @@ class Primitive:
         """
         times = np.asarray(t, dtype=float).reshape(-1)
         tau = self.config.tau if tau is None else tau
-        x, centres, sigmas = self._kernel_axis(times, tau)
+        x = self._kernel_x(times, tau)
+        centres, sigmas, _ = self._kernel_layout()
         reverse = isinstance(self.config, OriginalDMP)  # centres in increasing phase
         into = None if out is None else (out[::-1] if reverse else out)
         rows = kernels.kernel_rows(x, centres, sigmas, into, scale=self.gate(times, tau))
@@ -471,25 +489,56 @@ class Primitive:
         self, t: ArrayLike, tau: float | None = None, alpha_w: float | None = None
     ) -> FloatArray:
         """Forcing term f(t), shape (n_steps, n_dims) (Eq. 5 or Eq. 9)."""
-        tau = self.config.tau if tau is None else tau
         times = np.asarray(t, dtype=float).reshape(-1)
-        x, centres, sigmas = self._kernel_axis(times, tau)
-        scale = self.gate(times, tau)
+        return self._forcing(times, self.config.tau if tau is None else tau, alpha_w)
+
+    def _forcing(
+        self,
+        times: FloatArray,
+        tau: float,
+        alpha_w: float | None,
+        bands: kernels.Bands | None = None,
+    ) -> FloatArray:
+        """:meth:`forcing` on ``times``; with ``bands``, a sorted block of them.
+
+        ``bands`` (of :meth:`_kernel_layout`'s kernels) makes the block evaluate only
+        the kernels it reaches (:meth:`~dmpjoin.kernels.Bands.near`).
+        """
+        x = self._kernel_x(times, tau)
+        centres, sigmas, weights = self._kernel_layout()
         if isinstance(self.config, ModifiedDMP):
+            scale = self.gate(times, tau)
             factor = self.config.alpha_w if alpha_w is None else alpha_w
             if factor != 1.0:
                 scale *= factor
-        return kernels.kernel_sums(x, centres, sigmas, self._kernel_weights(), scale=scale)
+        else:  # the phase is both the kernels' axis and the gate (Eq. 5)
+            scale = x
+        if bands is not None:
+            low, high = (x[0], x[-1]) if x[0] <= x[-1] else (x[-1], x[0])
+            near, _ = bands.near(float(low), float(high))
+            centres, sigmas, weights = centres[near], sigmas[near], weights[near]
+        return kernels.kernel_sums(x, centres, sigmas, weights, scale=scale)
 
     def system_input(
         self, t: ArrayLike, tau: float | None = None, alpha_w: float | None = None
     ) -> FloatArray:
         """Input ``u = alpha_z beta_z r + f`` of Eqs. 1–2, shape (n_steps, n_dims)."""
+        times = np.asarray(t, dtype=float).reshape(-1)
+        return self._input(times, self.config.tau if tau is None else tau, alpha_w)
+
+    def _input(
+        self,
+        times: FloatArray,
+        tau: float,
+        alpha_w: float | None,
+        ends: FloatArray | None = None,
+        bands: kernels.Bands | None = None,
+    ) -> FloatArray:
+        """:meth:`system_input` on ``times`` (a sorted block of them with ``ends``, ``bands``)."""
         cfg = self.config
-        r = self.goal_function(t, tau)
-        return dynamics.system_input(
-            r, self.forcing(t, tau, alpha_w), cfg.alpha_z, cfg.effective_beta_z
-        )
+        r = self._goal(times, tau, ends)
+        f = self._forcing(times, tau, alpha_w, bands)
+        return dynamics.system_input(r, f, cfg.alpha_z, cfg.effective_beta_z)
 
     # ------------------------------------------------------------------ generalisation
     def moved(self, start: ArrayLike | None = None, goal: ArrayLike | None = None) -> Primitive:
@@ -606,6 +655,8 @@ class Primitive:
         z0: FloatArray,
         integrator: str | None = None,
         alpha_w: float | None = None,
+        *,
+        block: int = ROLLOUT_BLOCK,
     ) -> Trajectory:
         """Eqs. 1–2 from ``(start, z0)`` on the evenly spaced grid ``t`` (from 0), open loop.
 
@@ -617,37 +668,56 @@ class Primitive:
             Scaled initial velocity ``tau * ydot(0)``.
         integrator : {"exact", "euler"}, optional
         alpha_w : float, optional
+        block : int, default=ROLLOUT_BLOCK
+            Steps per block. A longer grid is run block by block: goal, gate, forcing,
+            input and recurrence of one block (``block + 1`` samples, sharing its end
+            sample with the next), the state carried over. Every temporary then stays
+            the size of a block (it stays in cache), and each block searches only the
+            goal segments and kernels it reaches, so the cost is linear in the number
+            of samples. The result equals one block's to rounding (~1e-15 relative);
+            a grid of at most ``block + 1`` samples is one call of each function.
+
+        Raises
+        ------
+        InvalidParameterError
+            ``block`` not a positive integer.
         """
+        if isinstance(block, bool) or not isinstance(block, int | np.integer) or block < 1:
+            raise InvalidParameterError(f"block must be a positive integer, got {block!r}")
         cfg = self.config
         beta_z = cfg.effective_beta_z
         disc = dynamics.discretise(
             cfg.alpha_z, beta_z, tau, float(t[1] - t[0]), integrator or cfg.integrator
         )
         n_steps = t.shape[0]
-        u = self.system_input(t, tau, alpha_w)
-        if n_steps <= kernels.CHUNK + 1:  # one chunk: the engine's rows, transposed
-            u_rows = np.ascontiguousarray(u.T)
+        if n_steps <= block + 1:  # one block: the engine's rows, transposed
+            u_rows = np.ascontiguousarray(self._input(t, tau, alpha_w).T)
             y_rows, z_rows = engine.run_recurrence(disc, self.start, z0, u_rows)
             assert z_rows is not None
             ydd_rows = dynamics.acceleration(u_rows, y_rows, z_rows, cfg.alpha_z, beta_z, tau)
             z_rows *= 1.0 / tau
             return Trajectory._trusted(t, y_rows.T, z_rows.T, ydd_rows.T, self._junction_times(tau))
-        y, yd, ydd = (np.empty((n_steps, self.n_dims)) for _ in range(3))
+        # set up once: the segments' ends and the kernels' bands, searched per block
+        many = isinstance(cfg, ModifiedDMP) and self.n_segments > 1
+        ends = np.cumsum(self.segment_durations) if many else None
+        centres, sigmas, _ = self._kernel_layout()
+        ends_x = self._kernel_x(t[[0, -1]], tau)
+        bands = kernels.Bands(centres, sigmas, float(ends_x.min()), float(ends_x.max()))
+        y, yd, ydd = (np.empty((self.n_dims, n_steps)) for _ in range(3))  # a row per dim
         state = (self.start, z0)
         a = 0
-        while True:  # chunks of samples sharing their end samples: temporaries stay small
-            b = min(n_steps, a + kernels.CHUNK + 1)
-            rows = slice(a, b)
-            u_rows = np.ascontiguousarray(u[rows].T)  # a row per dimension
+        while True:
+            b = min(n_steps, a + block + 1)
+            u_rows = np.ascontiguousarray(self._input(t[a:b], tau, alpha_w, ends, bands).T)
             y_rows, z_rows = engine.run_recurrence(disc, state[0], state[1], u_rows)
             assert z_rows is not None
-            ydd[rows] = dynamics.acceleration(u_rows, y_rows, z_rows, cfg.alpha_z, beta_z, tau).T
-            y[rows], yd[rows] = y_rows.T, z_rows.T
+            ydd[:, a:b] = dynamics.acceleration(u_rows, y_rows, z_rows, cfg.alpha_z, beta_z, tau)
+            y[:, a:b] = y_rows
+            np.multiply(z_rows, 1.0 / tau, out=yd[:, a:b])
             if b == n_steps:
                 break
             state, a = (y_rows[:, -1], z_rows[:, -1]), b - 1
-        yd *= 1.0 / tau
-        return Trajectory._trusted(t, y, yd, ydd, self._junction_times(tau))
+        return Trajectory._trusted(t, y.T, yd.T, ydd.T, self._junction_times(tau))
 
     def _junction_times(self, tau: float) -> FloatArray:
         if self.segment_durations.shape[0] == 1:

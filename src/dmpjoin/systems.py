@@ -12,7 +12,13 @@ from numpy.typing import ArrayLike
 
 from ._validation import FloatArray
 
-__all__ = ["delayed_goal", "exponential_decay", "piecewise_linear_goal", "sigmoid_gate"]
+__all__ = [
+    "delayed_goal",
+    "exponential_decay",
+    "piecewise_linear_goal",
+    "reached_segments",
+    "sigmoid_gate",
+]
 
 
 def piecewise_linear_goal(
@@ -21,6 +27,8 @@ def piecewise_linear_goal(
     segment_starts: FloatArray,
     segment_goals: FloatArray,
     tau: float = 1.0,
+    *,
+    segment_ends: FloatArray | None = None,
 ) -> FloatArray:
     """Piecewise-linear goal function r (Eq. 7 for one segment, Eq. 20 for several).
 
@@ -38,6 +46,12 @@ def piecewise_linear_goal(
     segment_starts, segment_goals : array of shape (m, n_dims)
         ``s_j`` and ``g_j``.
     tau : float, default=1.0
+    segment_ends : array of shape (m,), optional
+        ``O_j + T_j`` (at tau = 1), the cumulative sum of all segments' durations. Given,
+        the segments may be consecutive ones of a longer goal function (those that
+        :func:`reached_segments` finds for ``t``): a rollout evaluated block by block
+        passes each block the segments it reaches, with their ends from the whole sum,
+        so every block computes what one call over the whole grid would.
 
     Returns
     -------
@@ -45,7 +59,7 @@ def piecewise_linear_goal(
     """
     # built a row per dimension (long inner loops; a (n, 2) broadcast is ~3x slower) and
     # returned as its transpose, shape (n_steps, n_dims)
-    if segment_durations.shape[0] == 1:  # one segment: no search for the segment
+    if segment_ends is None and segment_durations.shape[0] == 1:  # no search for the segment
         fraction = np.divide(t, tau, dtype=np.float64)
         fraction *= 1.0 / segment_durations[0]
         np.maximum(fraction, 0.0, out=fraction)  # clip to [0, 1] (two ufuncs: no wrapper)
@@ -54,7 +68,7 @@ def piecewise_linear_goal(
         r += segment_starts[0][:, None]
         return np.asarray(r.T)
     s = np.asarray(t, dtype=np.float64) / tau
-    ends = np.cumsum(segment_durations)
+    ends = np.cumsum(segment_durations) if segment_ends is None else segment_ends
     j = np.searchsorted(ends[:-1], s, side="left")  # the segment of each sample
     fraction = s - np.take(ends - segment_durations, j)
     fraction /= np.take(segment_durations, j)
@@ -62,6 +76,30 @@ def piecewise_linear_goal(
     r = np.take(segment_starts.T, j, axis=1)
     r += fraction * np.take((segment_goals - segment_starts).T, j, axis=1)
     return np.asarray(r.T)
+
+
+def reached_segments(segment_ends: FloatArray, s_first: float, s_last: float) -> slice:
+    """The goal segments that samples from ``s_first`` to ``s_last`` (``t / tau``) fall in.
+
+    Parameters
+    ----------
+    segment_ends : array of shape (m,)
+        Cumulative sum of the segment durations (at tau = 1).
+    s_first, s_last : float
+        The first and last sample of a sorted block, divided by tau as
+        :func:`piecewise_linear_goal` divides them.
+
+    Returns
+    -------
+    slice
+        Consecutive segments; with their ends (``segment_ends=segment_ends[slice]``)
+        :func:`piecewise_linear_goal` puts every sample of the block in the segment a
+        search over all ``m`` would (a sample at ``O_j + T_j`` belongs to segment j).
+        Two binary searches: a long rollout's blocks never search all segments.
+    """
+    inner = segment_ends[:-1]
+    first = int(np.searchsorted(inner, s_first, side="left"))
+    return slice(first, int(np.searchsorted(inner, s_last, side="left")) + 1)
 
 
 def sigmoid_gate(
