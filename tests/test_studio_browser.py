@@ -186,11 +186,40 @@ def test_saved_samples_equal_the_replayed_ones(recorded_project, studio) -> None
 
 def _learn(page) -> None:
     page.click("#tab-learn")
+    # wait for this Learn's answer, not the cards of an earlier one
+    page.evaluate("window.studio.report = null")
     page.click("#learn")
+    page.wait_for_function(
+        "window.studio.report !== null || document.getElementById('status').className === 'error'"
+    )
+    if page.evaluate("window.studio.report === null"):
+        raise AssertionError(page.inner_text("#status"))
+    page.wait_for_selector("#cards .card[data-glyph='u']")
+    page.wait_for_function("document.getElementById('status').textContent.startsWith('learned')")
+
+
+def test_learn_lists_a_refused_file_and_learns_the_rest(recorded_project, page, studio) -> None:
+    broken = studio.project.root / "x.0.csv"
+    broken.write_text("t,x,y\n0,1\n", encoding="utf-8")
     try:
-        page.wait_for_selector("#cards .card[data-glyph='u']")
-    except Exception:
-        raise AssertionError(page.inner_text("#status")) from None
+        _learn(page)
+        assert page.locator("#cards .card").count() == len(GLYPHS)
+        row = page.locator("#refused li[data-file='x.0.csv']")
+        row.wait_for()
+        assert page.is_visible("#refused")
+        assert "line 2 has 2 fields, the header has 3" in row.inner_text()
+        assert "1 refused" in page.inner_text("#learn-info")
+        _shot(page, "learn-refused")
+        row.locator("button").click()  # re-record that sample
+        assert page.is_visible("#panel-record")
+        assert page.inner_text("#prompt-char") == "x"
+        assert "sample 1" in page.inner_text("#prompt-sample")
+    finally:
+        broken.unlink()
+    _learn(page)
+    page.wait_for_selector("#refused", state="hidden")
+    page.click("#tab-record")
+    page.click("#glyph-strip button[data-glyph='n']")
 
 
 @pytest.mark.xfail(
@@ -268,6 +297,33 @@ def test_write_animates_and_offers_downloads(recorded_project, page, studio, tmp
     target = tmp_path / "letterset.json"
     info.value.save_as(target)
     assert load_letters(target).characters == "".join(sorted(GLYPHS))
+
+
+def test_write_lists_the_characters_left_out(recorded_project, page, studio) -> None:
+    _learn(page)
+    page.click("#tab-write")
+    page.uncheck("#compare")
+    page.fill("#text", "nun zin?")
+    page.click("#write")
+    page.wait_for_selector("#missing button[data-char='z']")
+    assert page.evaluate("window.studio.written.missing") == ["z", "?"]
+    text = page.inner_text("#missing")
+    assert "Left out (2), not in your letter set" in text
+    assert page.locator("#missing button").all_inner_texts() == ["z", "?"]
+    page.wait_for_function(
+        "document.getElementById('view-overlap').dataset.done === '1'", timeout=60_000
+    )
+    _shot(page, "write-missing")
+    page.click("#missing button[data-char='z']")  # record it
+    assert page.is_visible("#panel-record")
+    assert page.inner_text("#prompt-char") == "z"
+    # a text the set fully covers clears the list
+    page.click("#tab-write")
+    page.fill("#text", "nun")
+    page.click("#write")
+    page.wait_for_selector("#missing", state="hidden")
+    page.click("#tab-record")
+    page.click("#glyph-strip button[data-glyph='n']")
 
 
 def test_reload_keeps_everything(recorded_project, page, studio) -> None:

@@ -73,12 +73,23 @@ def remove_stale_temporaries(target: str | os.PathLike[str]) -> list[Path]:
     return removed
 
 
+def _folder_message(target: Path) -> str:
+    return f"{target} is a folder; give the name of a file to write"
+
+
 @contextlib.contextmanager
 def atomic_open(path: str | os.PathLike[str], mode: str = "w", **kwargs: Any) -> Iterator[IO[Any]]:
     """Open a temporary file beside ``path``; on success it replaces ``path`` atomically.
 
     If the body raises, the temporary file is removed and ``path`` is left untouched,
     so a failed write never leaves a partial output file.
+
+    Raises
+    ------
+    IsADirectoryError
+        ``path`` is a folder (the message names ``path``, not the temporary file).
+    NotADirectoryError
+        A file stands where a folder of ``path`` would be made.
 
     Parameters
     ----------
@@ -92,8 +103,16 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w", **kwargs: Any) ->
     if mode not in ("w", "wb"):
         raise ValueError(f"atomic_open mode must be 'w' or 'wb', not {mode!r}")
     target = Path(path)
+    if target.is_dir():
+        raise IsADirectoryError(_folder_message(target))
     directory = target.parent if str(target.parent) else Path(".")
-    directory.mkdir(parents=True, exist_ok=True)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        blocking = next(p for p in (directory, *directory.parents) if p.exists())
+        raise NotADirectoryError(
+            f"cannot write {target}: {blocking} is a file, not a folder"
+        ) from None
     remove_stale_temporaries(target)
     fd, tmp_name = tempfile.mkstemp(prefix=_temp_prefix(target.name), suffix=".tmp", dir=directory)
     # mkstemp creates the file 0600; give it the mode an ordinary open() would
@@ -107,7 +126,10 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w", **kwargs: Any) ->
             yield handle
             handle.flush()
             os.fsync(handle.fileno())
-        os.replace(tmp_name, target)
+        try:
+            os.replace(tmp_name, target)
+        except IsADirectoryError:  # a folder made there meanwhile: name it, not the temporary
+            raise IsADirectoryError(_folder_message(target)) from None
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp_name)

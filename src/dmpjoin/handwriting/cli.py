@@ -6,6 +6,7 @@ Heavy work (learning, rendering, matplotlib) is imported inside the handlers.
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -98,10 +99,18 @@ def _plotter_options(args: argparse.Namespace) -> tuple[dict[str, Any], float | 
     return options, default_width(page, args.margin, args.x_height)
 
 
-def _write_one(
-    text: str, outdir: Path, formats: tuple[str, ...], args: argparse.Namespace, **kw: Any
-) -> Handwriting:
-    from ..render import write_outputs
+def _prepare(
+    text: str, formats: tuple[str, ...], args: argparse.Namespace, **kw: Any
+) -> tuple[Handwriting, dict[str, Any]]:
+    """Write ``text`` in memory and run every check of the chosen outputs; no file yet.
+
+    The page, bed, margins and pen commands of the SVG and G-code are checked by
+    building their text (:func:`~dmpjoin.render.handwriting_to_svg`,
+    :func:`~dmpjoin.render.handwriting_to_gcode`), so a refused option leaves no
+    partial output behind. Unknown format names are refused by
+    :func:`~dmpjoin.render.write_outputs` before it writes its first file.
+    """
+    from ..render import handwriting_to_gcode, handwriting_to_svg
     from ..render.page import check_width
     from .writer import write
 
@@ -123,35 +132,69 @@ def _write_one(
     )
     check_width(hw, width)
     chosen = {name: value for name, value in options.items() if name in formats}
+    if "svg" in chosen:
+        handwriting_to_svg(hw, **chosen["svg"])
+    if "gcode" in chosen:
+        handwriting_to_gcode(hw, **chosen["gcode"])
+    return hw, chosen
+
+
+def _emit(
+    text: str, hw: Handwriting, outdir: Path, formats: tuple[str, ...], chosen: dict[str, Any]
+) -> None:
+    from ..render import write_outputs
+
     paths = write_outputs(hw, outdir, formats, **chosen)
     for name, path in paths.items():
         print(f"{path}  ({name})")
     print(f"{text!r} ({hw.method}, {hw.kind} DMPs): {_figures(hw)}")
-    return hw
+
+
+def _check_folder(output: str) -> Path:
+    """The output folder ``-o``: refused early if it names an existing file."""
+    folder = Path(output)
+    if folder.exists() and not folder.is_dir():
+        raise NotADirectoryError(
+            f"{output} is a file; -o names the folder the outputs are written into"
+        )
+    return folder
 
 
 def _write(args: argparse.Namespace) -> int:
-    _write_one(args.text, Path(args.output), args.format, args)
+    _check_folder(args.output)
+    hw, chosen = _prepare(args.text, args.format, args)
+    _emit(args.text, hw, Path(args.output), args.format, chosen)
     return 0
 
 
 def _demo(args: argparse.Namespace) -> int:
-    out = Path(args.output)
+    out = _check_folder(args.output)
     jobs = [
         ("dmp demo", "dmp-demo", {}),
         ("dmp demo", "dmp-demo-simple-original", {"method": "simple", "kind": "original"}),
         (DEMO_SENTENCE, "sentence", {}),
     ]
-    for text, folder, options in jobs:
-        _write_one(text, out / folder, args.format, args, **options)
+    # every job is written and checked before the first file, so a refused option
+    # (a bed, a page) leaves none of the three folders half written
+    prepared = [
+        (text, folder, *_prepare(text, args.format, args, **kw)) for text, folder, kw in jobs
+    ]
+    for text, folder, hw, chosen in prepared:
+        _emit(text, hw, out / folder, args.format, chosen)
     return 0
 
 
 def _learn(args: argparse.Namespace) -> int:
     from .letters import save_letters
-    from .userset import learn_letters
+    from .userset import learn_available, learn_letters
 
-    letters = learn_letters(args.directory, extend=args.extend)
+    if args.skip_invalid:
+        letters, refused = learn_available(args.directory, extend=args.extend)
+        for item in refused:
+            where = item.file or f"glyph {item.glyph}"
+            print(f"dmpjoin: skipped {where}: {item.problem}", file=sys.stderr)
+    else:
+        letters = learn_letters(args.directory, extend=args.extend)
     path = save_letters(letters, args.output)
     print(
         f"{path}: letter set {letters.name!r}, {len(letters.letters)} glyphs "
@@ -328,6 +371,12 @@ def register(subparsers: Any) -> None:
     )
     group.add_argument(
         "--no-extend", dest="extend", action="store_false", help="the folder's glyphs only"
+    )
+    p.add_argument(
+        "--skip-invalid",
+        action="store_true",
+        help="learn every glyph that can be learned and list the refused ones on stderr "
+        "(as the studio's Learn does) instead of failing on the first",
     )
     p.set_defaults(handler=_learn)
     p = sub.add_parser("show", help="draw every glyph of a letter set on a PNG sheet")
