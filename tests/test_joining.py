@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import warnings
 
 import numpy as np
@@ -416,14 +417,17 @@ def test_the_refit_grid_and_layout_chunk_by_chunk_equal_them_whole() -> None:
     counts = [round(max(p.base_duration / p.dt, 4 * p.n_kernels)) for p in parts]
     offsets = np.concatenate([[0.0], np.cumsum([p.base_duration for p in parts])[:-1]])
     expected = np.concatenate(
-        [o + np.arange(n) * (p.base_duration / n) for p, o, n in zip(parts, offsets, counts)]
+        [
+            o + np.arange(n) * (p.base_duration / n)
+            for p, o, n in zip(parts, offsets, counts, strict=True)
+        ]
         + [[total]]
     )
     np.testing.assert_array_equal(every, expected)
     own = joining._OwnLayout(parts)
     x_all, gate_all = own.at(every)
     cuts = np.unique(np.concatenate([[0, grid.n_samples], rng.integers(1, grid.n_samples, 25)]))
-    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+    for a, b in itertools.pairwise(cuts):
         t = grid.times(np.arange(a, b))
         np.testing.assert_array_equal(t, every[a:b])
         x, gate = own.at(t)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from scipy.special import softmax
@@ -488,7 +490,7 @@ def test_kernel_sums_of_the_kernels_a_range_reaches_equal_all_kernels(implementa
         whole = kernels.kernel_sums(x, centres, sigmas, weights, implementation=implementation)
         bands = kernels.Bands(centres, sigmas, 0.0, 1.0)
         cuts = np.unique(np.concatenate([[0, x.shape[0]], rng.integers(1, x.shape[0], 40)]))
-        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        for a, b in itertools.pairwise(cuts):
             near, options = bands.near(float(x[a]), float(x[b - 1]))
             if x[a] < centres[0] or x[b - 1] > centres[-1]:  # past the ends: every kernel
                 assert near == slice(0, centres.shape[0])

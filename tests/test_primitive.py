@@ -172,7 +172,6 @@ def test_basis_rows_into_out_equal_the_basis(config) -> None:
 # ---------------------------------------------------------------------------- rollout in blocks
 from dmpjoin import InvalidParameterError, _native, join  # noqa: E402
 
-
 #: How closely a rollout in blocks equals one block: to rounding with the compiled kernel
 #: sums (each sample sums its band); numpy's tiles are cut differently per block, each
 #: leaving out kernels below exp(-BAND^2 / 2) of the largest (docs/concepts.md).
@@ -216,9 +215,7 @@ def test_modified_rollout_in_blocks_equals_one_block_and_the_reference(
     seed, n, dims, m, tau, integrator, moved, block
 ) -> None:
     rng = np.random.default_rng(seed)
-    parts = [
-        modified_primitive(seed + j, n, dims, float(rng.uniform(0.2, 1.0))) for j in range(m)
-    ]
+    parts = [modified_primitive(seed + j, n, dims, float(rng.uniform(0.2, 1.0))) for j in range(m)]
     p = join(parts, weights="concatenate")
     _blocked_against_one_block(p, tau, integrator, moved, seed, block)
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -71,7 +73,7 @@ def test_the_goal_in_blocks_of_the_segments_they_reach_is_the_whole_goal(
     t = np.sort(np.concatenate([rng.uniform(0, tau * ends[-1] + 0.3, 400), tau * ends]))
     whole = systems.piecewise_linear_goal(t, durations, starts, goals, tau)
     cuts = np.unique(np.concatenate([[0, t.shape[0]], rng.integers(1, t.shape[0], n_blocks)]))
-    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+    for a, b in itertools.pairwise(cuts):
         near = systems.reached_segments(ends, t[a] / tau, t[b - 1] / tau)
         part = systems.piecewise_linear_goal(
             t[a:b], durations[near], starts[near], goals[near], tau, segment_ends=ends[near]
