@@ -379,7 +379,11 @@ def test_join_equals_eqs_15_to_20(seed, m, n, dims) -> None:
     refit = join(parts)
     # the refit's samples: each part on its own grid (cost follows the parts' samples)
     t = joining._refit_grid(parts, refit.base_duration)
-    own = reference.own_forcing(parts, t)
+    _assert_least_squares(refit, t, reference.own_forcing(parts, t))
+
+
+def _assert_least_squares(refit: Primitive, t: np.ndarray, own: np.ndarray) -> None:
+    """The refit's forcing is the dense least-squares fit of ``own`` on its basis at ``t``."""
     basis = refit.basis(t)
     # dense normal equations with the refit's relative ridge (1e-10 of the mean diagonal)
     normal = basis.T @ basis
@@ -461,13 +465,7 @@ def test_a_refit_of_many_chunks_is_the_least_squares_solution() -> None:
         rows = part == j
         local = np.clip(t[rows] - (ends[j] - durations[j]), 0.0, durations[j])
         own[rows] = reference.forcing(p, local, 1.0)
-    basis = refit.basis(t)
-    normal = basis.T @ basis
-    normal[np.diag_indices_from(normal)] += 1e-10 * np.mean(np.diag(normal))
-    best = np.linalg.solve(normal, basis.T @ own)
-    np.testing.assert_allclose(
-        basis @ refit.weights, basis @ best, rtol=0, atol=1e-6 * np.abs(own).max()
-    )
+    _assert_least_squares(refit, t, own)
 
 
 def test_a_joined_primitives_config_describes_its_kernels(
