@@ -19,8 +19,6 @@ __all__ = ["WEIGHT_MODES", "join", "join_simple"]
 WEIGHT_MODES = ("refit", "concatenate")
 #: Relative ridge of the refit's normal equations (guards kernels with little support).
 REFIT_RIDGE = 1e-10
-#: Samples per chunk of the refit (its temporaries stay a few MB however long the sequence).
-REFIT_CHUNK = 1 << 17
 #: Fewest refit samples per kernel of a part (keeps each part's kernels determined).
 REFIT_SAMPLES_PER_KERNEL = 4
 
