@@ -186,6 +186,7 @@ def _blocked_against_one_block(p, tau, integrator, moved, seed, block) -> None:
     t = p.rollout(tau=tau, extra_time=0.1, integrator=integrator).t
     z0 = p.config.tau * p.start_velocity
     target = p.moved(start, goal)
+    block = min(block, t.shape[0] - 2)  # the grid's length is drawn too: keep two blocks
     blocked = target.simulate(t, tau, z0, integrator, block=block)
     whole = target.simulate(t, tau, z0, integrator, block=t.shape[0])
     assert t.shape[0] > block + 1  # more than one block
