@@ -262,3 +262,30 @@ def test_simulate_refuses_a_block_that_is_not_a_positive_integer(
     t = np.linspace(0.0, p.duration, 50)
     with pytest.raises(InvalidParameterError, match="block must be a positive integer"):
         p.simulate(t, 1.0, np.zeros(p.n_dims), block=block)
+
+
+def test_a_rollout_in_blocks_sums_the_segment_durations_once(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # T' is the sum of m durations: a long join's blocks share one sum, not one per block
+    from dmpjoin import Primitive
+
+    rng = np.random.default_rng(5)
+    parts = [modified_primitive(5 + j, 8, 2, float(rng.uniform(0.2, 0.4))) for j in range(30)]
+    p = join(parts, weights="concatenate")
+    t = p.rollout(extra_time=0.1).t
+    z0 = p.config.tau * p.start_velocity
+    whole = p.simulate(t, 1.0, z0)
+    sums = 0
+    base_duration = Primitive.base_duration
+
+    def counted(self: Primitive) -> float:
+        nonlocal sums
+        sums += 1
+        return base_duration.fget(self)
+
+    monkeypatch.setattr(Primitive, "base_duration", property(counted))
+    blocked = p.simulate(t, 1.0, z0, block=100)
+    monkeypatch.undo()
+    assert t.shape[0] > 20 * 100 and sums == 1
+    np.testing.assert_allclose(blocked.y, whole.y, rtol=0, atol=BLOCKED * np.abs(whole.y).max())

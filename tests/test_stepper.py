@@ -266,3 +266,83 @@ def test_goal_change_at_the_start_equals_a_moved_rollout(kind: str, modified, or
         np.testing.assert_allclose(np.array(ys)[: expected.shape[0]], expected, atol=1e-9)
     else:
         assert np.all(np.isfinite(ys))
+
+
+# ---------------------------------------------------------------------------- long joins
+from hypothesis import strategies as hst  # noqa: E402
+
+from dmpjoin import join, kernels, stepper, systems  # noqa: E402
+
+
+def long_join(seed: int, m: int, n: int, dims: int) -> Primitive:
+    """``m`` random modified DMPs of ``n`` kernels each, joined end to end (Eqs. 15-20)."""
+    rng = np.random.default_rng(seed)
+    parts = [
+        modified_primitive(seed + j, n, dims, float(rng.uniform(0.05, 0.15))) for j in range(m)
+    ]
+    return join(parts, weights="concatenate")
+
+
+@settings(max_examples=8, deadline=None, derandomize=True)
+@given(
+    seed=seeds,
+    m=hst.integers(min_value=20, max_value=40),
+    n=hst.integers(min_value=2, max_value=15),
+    dims=n_dims,
+    tau=taus,
+)
+def test_stepper_on_a_long_join_equals_the_reference_and_the_rollout(seed, m, n, dims, tau) -> None:
+    # each chunk of CHUNK steps reaches a few of the m segments and their kernels only
+    p = long_join(seed, m, n, dims)
+    trajectory = p.rollout(tau=tau, extra_time=0.1)
+    dt = float(trajectory.t[1] - trajectory.t[0])
+    assert trajectory.n_steps > 8 * stepper.CHUNK  # many chunks
+    run = Stepper(p, dt=dt, tau=tau)
+    ys = [run.y]
+    for _ in range(trajectory.n_steps - 1):
+        assert run.step() is None
+        ys.append(run.y)
+    y = np.array(ys)
+    z0 = p.config.tau * p.start_velocity
+    expected, _, _ = reference.rollout(p, trajectory.t, tau, z0)
+    np.testing.assert_allclose(y, expected, rtol=0, atol=1e-8 * scale(p))
+    np.testing.assert_allclose(y, trajectory.y, rtol=0, atol=1e-10 * scale(p))
+
+
+@pytest.mark.parametrize("tau", [1.0, 1.3])
+def test_each_chunk_evaluates_only_the_kernels_and_segments_it_reaches(
+    monkeypatch: pytest.MonkeyPatch, tau: float
+) -> None:
+    m, n = 60, 15
+    p = long_join(3, m, n, 2)
+    kernel_counts: list[int] = []
+    segment_counts: list[int] = []
+    kernel_sums, goal = kernels.kernel_sums, systems.piecewise_linear_goal
+
+    def counting_sums(x, centres, *args, **kwargs):
+        kernel_counts.append(centres.shape[0])
+        return kernel_sums(x, centres, *args, **kwargs)
+
+    def counting_goal(t, durations, *args, **kwargs):
+        segment_counts.append(durations.shape[0])
+        return goal(t, durations, *args, **kwargs)
+
+    monkeypatch.setattr(kernels, "kernel_sums", counting_sums)
+    monkeypatch.setattr(systems, "piecewise_linear_goal", counting_goal)
+    run = Stepper(p, tau=tau)
+    inputs = [(run._chunk_start, run._u.copy())]
+    while run.t < tau * p.base_duration + 0.5:  # past the end, where x is held at 1
+        run.step()
+        if run._chunk_start != inputs[-1][0]:
+            inputs.append((run._chunk_start, run._u.copy()))
+    monkeypatch.undo()
+    chunks = len(inputs)
+    assert chunks > 20 and len(kernel_counts) == len(segment_counts) == chunks
+    # a chunk spans CHUNK * dt, under 2 segments of >= 0.05 s here: a few segments' kernels
+    assert max(kernel_counts) <= 4 * n + 2 and max(segment_counts) <= 4
+    # and its input is the one the whole primitive gives (bands cut below exp(-BAND^2 / 2))
+    cut = 2 * np.exp(-(kernels.BAND**2) / 2) * np.abs(p.weights).max()
+    for first, u in inputs:
+        t = np.arange(first, first + stepper.CHUNK + 1) * run.dt
+        whole = p.system_input(t, tau)
+        np.testing.assert_allclose(u, whole, rtol=1e-12, atol=cut)

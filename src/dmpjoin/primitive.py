@@ -429,20 +429,23 @@ class Primitive:
     def gate(self, t: ArrayLike, tau: float | None = None) -> FloatArray:
         """Gate v(t): sigmoid (Eq. 8) or exponential phase (Eq. 4), shape (n_steps,)."""
         tau = self.config.tau if tau is None else tau
-        times = np.asarray(t, dtype=float)
+        return self._gate(np.asarray(t, dtype=float), tau, self.base_duration)
+
+    def _gate(self, times: FloatArray, tau: float, base: float) -> FloatArray:
+        """:meth:`gate` on ``times``; ``base`` is :attr:`base_duration` (:meth:`_forcing`)."""
         if isinstance(self.config, OriginalDMP):
             return systems.exponential_decay(times, self.config.alpha_v, tau)
-        return systems.sigmoid_gate(times, self.base_duration, self.config.gate_steepness, tau)
+        return systems.sigmoid_gate(times, base, self.config.gate_steepness, tau)
 
-    def _kernel_x(self, t: FloatArray, tau: float) -> FloatArray:
-        """Where the kernels are evaluated (a new array).
+    def _kernel_x(self, t: FloatArray, tau: float, base: float) -> FloatArray:
+        """Where the kernels are evaluated (a new array); ``base`` is :attr:`base_duration`.
 
         Modified DMP: normalised time ``t / (tau T)``, held at 1 after the end (Eq. 10).
         Original DMP: the phase (Eq. 4).
         """
         if isinstance(self.config, OriginalDMP):
-            return self.gate(t, tau)
-        x = t * (1.0 / (tau * self.base_duration))
+            return self._gate(t, tau, base)
+        x = t * (1.0 / (tau * base))
         return np.minimum(x, 1.0, out=x)
 
     def _kernel_layout(self) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -457,7 +460,7 @@ class Primitive:
     def kernel_matrix(self, t: ArrayLike, tau: float | None = None) -> FloatArray:
         """Normalised kernels ``psi_i / sum_j psi_j`` on ``t``, shape (n_steps, n_kernels)."""
         times = np.asarray(t, dtype=float).reshape(-1)
-        x = self._kernel_x(times, self.config.tau if tau is None else tau)
+        x = self._kernel_x(times, self.config.tau if tau is None else tau, self.base_duration)
         centres, sigmas, _ = self._kernel_layout()
         matrix = kernels.kernel_matrix(x, centres, sigmas)
         return matrix[:, ::-1] if isinstance(self.config, OriginalDMP) else matrix
@@ -478,11 +481,12 @@ class Primitive:
         """
         times = np.asarray(t, dtype=float).reshape(-1)
         tau = self.config.tau if tau is None else tau
-        x = self._kernel_x(times, tau)
+        base = self.base_duration
+        x = self._kernel_x(times, tau, base)
         centres, sigmas, _ = self._kernel_layout()
         reverse = isinstance(self.config, OriginalDMP)  # centres in increasing phase
         into = None if out is None else (out[::-1] if reverse else out)
-        rows = kernels.kernel_rows(x, centres, sigmas, into, scale=self.gate(times, tau))
+        rows = kernels.kernel_rows(x, centres, sigmas, into, scale=self._gate(times, tau, base))
         return rows[::-1] if reverse else rows
 
     def forcing(
@@ -490,24 +494,28 @@ class Primitive:
     ) -> FloatArray:
         """Forcing term f(t), shape (n_steps, n_dims) (Eq. 5 or Eq. 9)."""
         times = np.asarray(t, dtype=float).reshape(-1)
-        return self._forcing(times, self.config.tau if tau is None else tau, alpha_w)
+        tau = self.config.tau if tau is None else tau
+        return self._forcing(times, tau, alpha_w, self.base_duration)
 
     def _forcing(
         self,
         times: FloatArray,
         tau: float,
         alpha_w: float | None,
+        base: float,
         bands: kernels.Bands | None = None,
     ) -> FloatArray:
         """:meth:`forcing` on ``times``; with ``bands``, a sorted block of them.
 
-        ``bands`` (of :meth:`_kernel_layout`'s kernels) makes the block evaluate only
-        the kernels it reaches (:meth:`~dmpjoin.kernels.Bands.near`).
+        ``base`` is :attr:`base_duration`, summed once by the caller (a long rollout's
+        blocks and a :class:`~dmpjoin.Stepper`'s chunks share it). ``bands`` (of
+        :meth:`_kernel_layout`'s kernels) makes the block evaluate only the kernels it
+        reaches (:meth:`~dmpjoin.kernels.Bands.near`).
         """
-        x = self._kernel_x(times, tau)
+        x = self._kernel_x(times, tau, base)
         centres, sigmas, weights = self._kernel_layout()
         if isinstance(self.config, ModifiedDMP):
-            scale = self.gate(times, tau)
+            scale = self._gate(times, tau, base)
             factor = self.config.alpha_w if alpha_w is None else alpha_w
             if factor != 1.0:
                 scale *= factor
@@ -524,20 +532,25 @@ class Primitive:
     ) -> FloatArray:
         """Input ``u = alpha_z beta_z r + f`` of Eqs. 1–2, shape (n_steps, n_dims)."""
         times = np.asarray(t, dtype=float).reshape(-1)
-        return self._input(times, self.config.tau if tau is None else tau, alpha_w)
+        tau = self.config.tau if tau is None else tau
+        return self._input(times, tau, alpha_w, self.base_duration)
 
     def _input(
         self,
         times: FloatArray,
         tau: float,
         alpha_w: float | None,
+        base: float,
         ends: FloatArray | None = None,
         bands: kernels.Bands | None = None,
     ) -> FloatArray:
-        """:meth:`system_input` on ``times`` (a sorted block of them with ``ends``, ``bands``)."""
+        """:meth:`system_input` on ``times`` (a sorted block of them with ``ends``, ``bands``).
+
+        ``base`` is :attr:`base_duration` (:meth:`_forcing`).
+        """
         cfg = self.config
         r = self._goal(times, tau, ends)
-        f = self._forcing(times, tau, alpha_w, bands)
+        f = self._forcing(times, tau, alpha_w, base, bands)
         return dynamics.system_input(r, f, cfg.alpha_z, cfg.effective_beta_z)
 
     # ------------------------------------------------------------------ generalisation
@@ -690,25 +703,22 @@ class Primitive:
             cfg.alpha_z, beta_z, tau, float(t[1] - t[0]), integrator or cfg.integrator
         )
         n_steps = t.shape[0]
+        base = self.base_duration  # T', summed once for every block
         if n_steps <= block + 1:  # one block: the engine's rows, transposed
-            u_rows = np.ascontiguousarray(self._input(t, tau, alpha_w).T)
+            u_rows = np.ascontiguousarray(self._input(t, tau, alpha_w, base).T)
             y_rows, z_rows = engine.run_recurrence(disc, self.start, z0, u_rows)
             assert z_rows is not None
             ydd_rows = dynamics.acceleration(u_rows, y_rows, z_rows, cfg.alpha_z, beta_z, tau)
             z_rows *= 1.0 / tau
             return Trajectory._trusted(t, y_rows.T, z_rows.T, ydd_rows.T, self._junction_times(tau))
-        # set up once: the segments' ends and the kernels' bands, searched per block
-        many = isinstance(cfg, ModifiedDMP) and self.n_segments > 1
-        ends = np.cumsum(self.segment_durations) if many else None
-        centres, sigmas, _ = self._kernel_layout()
-        ends_x = self._kernel_x(t[[0, -1]], tau)
-        bands = kernels.Bands(centres, sigmas, float(ends_x.min()), float(ends_x.max()))
+        ends_x = self._kernel_x(t[[0, -1]], tau, base)
+        ends, bands = self._block_search(float(ends_x.min()), float(ends_x.max()))
         y, yd, ydd = (np.empty((self.n_dims, n_steps)) for _ in range(3))  # a row per dim
         state = (self.start, z0)
         a = 0
         while True:
             b = min(n_steps, a + block + 1)
-            u_rows = np.ascontiguousarray(self._input(t[a:b], tau, alpha_w, ends, bands).T)
+            u_rows = np.ascontiguousarray(self._input(t[a:b], tau, alpha_w, base, ends, bands).T)
             y_rows, z_rows = engine.run_recurrence(disc, state[0], state[1], u_rows)
             assert z_rows is not None
             ydd[:, a:b] = dynamics.acceleration(u_rows, y_rows, z_rows, cfg.alpha_z, beta_z, tau)
@@ -718,6 +728,27 @@ class Primitive:
                 break
             state, a = (y_rows[:, -1], z_rows[:, -1]), b - 1
         return Trajectory._trusted(t, y.T, yd.T, ydd.T, self._junction_times(tau))
+
+    def _block_search(self, x_low: float, x_high: float) -> tuple[FloatArray | None, kernels.Bands]:
+        """Set up once what each block of a long sorted grid searches (:meth:`_input`).
+
+        Parameters
+        ----------
+        x_low, x_high : float
+            The least and greatest :meth:`_kernel_x` of the whole grid.
+
+        Returns
+        -------
+        ends : array of shape (m,) or None
+            The segments' cumulative durations (None when the goal needs no search: one
+            segment, or the original DMP's delayed goal).
+        bands : kernels.Bands
+            The bands of :meth:`_kernel_layout`'s kernels.
+        """
+        many = isinstance(self.config, ModifiedDMP) and self.n_segments > 1
+        ends = np.cumsum(self.segment_durations) if many else None
+        centres, sigmas, _ = self._kernel_layout()
+        return ends, kernels.Bands(centres, sigmas, x_low, x_high)
 
     def _junction_times(self, tau: float) -> FloatArray:
         if self.segment_durations.shape[0] == 1:

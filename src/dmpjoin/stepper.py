@@ -6,7 +6,9 @@ the interface of :class:`scipy.integrate.OdeSolver` where it fits: attributes ``
 ``step_size`` and a ``step()`` that returns None or a message on failure. Without
 interference it agrees with :meth:`Primitive.rollout` to numerical precision: the same
 input signal (:meth:`Primitive.system_input`, evaluated a chunk of steps ahead, since it
-depends on time only) and the same discretisation.
+depends on time only) and the same discretisation. Each chunk evaluates only the goal
+segments and kernels it reaches (as :meth:`Primitive.simulate`'s blocks do), so a step
+costs the same on a join of a thousand primitives as on one.
 """
 
 from __future__ import annotations
@@ -76,7 +78,11 @@ class Stepper:
             cfg.alpha_z, self._beta_z, self.tau, self.dt, integrator or cfg.integrator
         )
         self._phi, self._g0, self._g1 = disc.phi, disc.g0[:, None], disc.g1[:, None]
-        self.t_bound = self.tau * self.primitive.base_duration
+        # set up once, searched per chunk: T', the segments' ends and the kernels' bands
+        # (normalised time, Eq. 10, and the phase, Eq. 4, both lie in [0, 1])
+        self._base = self.primitive.base_duration
+        self._ends, self._bands = self.primitive._block_search(0.0, 1.0)
+        self.t_bound = self.tau * self._base
         self._n = 0
         self.t = 0.0
         z0 = self.primitive.initial_velocity(start_velocity, self.tau)
@@ -142,7 +148,7 @@ class Stepper:
     def _goal_function(self, t: FloatArray) -> FloatArray:
         """r(t) with the goal changes so far, shape (n_steps, n_dims)."""
         p = self.primitive
-        r = p.goal_function(t, self.tau)
+        r = p._goal(t, self.tau, self._ends)
         for t_change, delta in self._goal_changes:
             since = t - t_change
             if isinstance(p.config, OriginalDMP):
@@ -160,7 +166,7 @@ class Stepper:
         """The input ``u`` at steps ``n .. n + CHUNK`` (one more for the step's end)."""
         t = np.arange(n, n + CHUNK + 1, dtype=np.float64) * self.dt
         r = self._goal_function(t)
-        f = self.primitive.forcing(t, self.tau)
+        f = self.primitive._forcing(t, self.tau, None, self._base, self._bands)
         self._u = dynamics.system_input(r, f, self._alpha_z, self._beta_z)
         self._chunk_start = n
 
