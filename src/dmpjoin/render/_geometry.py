@@ -3,6 +3,7 @@ reading the plotter files back."""
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Iterable
 from pathlib import Path
@@ -53,7 +54,7 @@ def check_text(text: str, what: str) -> str:
 def finite_number(token: str, where: str) -> float:
     """A number of a plotter file: finite (``1e999`` or 400 digits overflow to inf)."""
     value = float(token)
-    if not np.isfinite(value):
+    if not math.isfinite(value):
         raise FileFormatError(f"{where}: {token[:40]!r} is not a finite number")
     return value
 

@@ -7,7 +7,6 @@ into the coordinates, so no ``transform`` is needed.
 
 from __future__ import annotations
 
-import math
 import os
 import re
 import xml.etree.ElementTree as ET
@@ -192,10 +191,7 @@ def _parse_d(d: str, where: str) -> list[FloatArray]:
             raise FileFormatError(f"{where}: path data must start with a move (M)")
         if command in "Zz":
             raise FileFormatError(f"{where}: numbers after a close-path command")
-        value = float(token)
-        if not math.isfinite(value):
-            raise FileFormatError(f"{where}: {token[:40]!r} is not a finite number")
-        group.append(value)
+        group.append(finite_number(token, where))
         if len(group) < (2 if command in "MmLl" else 1):
             continue
         if command in "Mm":
