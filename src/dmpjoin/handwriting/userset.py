@@ -265,14 +265,6 @@ class Refusal:
         return {"glyph": self.glyph, "file": self.file, "problem": self.problem}
 
 
-class _Refused(Exception):
-    """A glyph-level problem found while learning leniently (carries the Refusal)."""
-
-    def __init__(self, refusal: Refusal) -> None:
-        super().__init__(refusal.problem)
-        self.refusal = refusal
-
-
 def _refusal(directory: Path, glyph: str | None, exc: Exception, file: Path | None) -> Refusal:
     """A Refusal from a loader error: the file its message starts with, else ``file``."""
     message = str(exc)
