@@ -277,6 +277,19 @@ def _refusal(directory: Path, glyph: str | None, exc: Exception, file: Path | No
     return Refusal(glyph, None if file is None else file.name, message)
 
 
+def _refuse(
+    refused: list[Refusal] | None,
+    directory: Path,
+    glyph: str | None,
+    exc: DmpjoinError,
+    file: Path | None = None,
+) -> None:
+    """Raise ``exc`` (``refused`` None: strict loading) or list it in ``refused``."""
+    if refused is None:
+        raise exc
+    refused.append(_refusal(directory, glyph, exc, file))
+
+
 def _stroke_files(
     directory: Path, refused: list[Refusal] | None = None
 ) -> dict[str, list[list[Path]]]:
@@ -286,12 +299,6 @@ def _stroke_files(
     the layout is left out and listed there instead of raising.
     """
 
-    def problem(glyph: str | None, message: str, path: Path | None) -> None:
-        error = FileFormatError(message)
-        if refused is None:
-            raise error
-        refused.append(_refusal(directory, glyph, error, path))
-
     found: dict[str, dict[int, dict[int, Path]]] = {}
     bad: set[str] = set()
     for path in sorted(directory.iterdir()):
@@ -300,10 +307,14 @@ def _stroke_files(
         match = _FILE.match(path.name)
         if not match:
             if path.suffix.lower() in _SUFFIXES:
-                problem(
+                _refuse(
+                    refused,
+                    directory,
                     None,
-                    f"{path}: stroke files are named <glyph>.<index>.<ext> or "
-                    f"<glyph>.<index>.<sample>.<ext>, e.g. a.0.csv, a.0.1.csv",
+                    FileFormatError(
+                        f"{path}: stroke files are named <glyph>.<index>.<ext> or "
+                        f"<glyph>.<index>.<sample>.<ext>, e.g. a.0.csv, a.0.1.csv"
+                    ),
                     path,
                 )
             continue
@@ -311,9 +322,8 @@ def _stroke_files(
         sample = int(match.group("sample") or 0)
         samples = found.setdefault(name, {}).setdefault(index, {})
         if sample in samples:
-            problem(
-                name, f"{path}: sample {sample} of stroke {index} of {name!r} given twice", path
-            )
+            message = f"{path}: sample {sample} of stroke {index} of {name!r} given twice"
+            _refuse(refused, directory, name, FileFormatError(message), path)
             bad.add(name)
         samples[sample] = path
     out: dict[str, list[list[Path]]] = {}
@@ -334,7 +344,7 @@ def _stroke_files(
                     f"samples, found {[len(samples) for samples in listed]}"
                 )
         except FileFormatError as exc:
-            problem(name, str(exc), None)
+            _refuse(refused, directory, name, exc)
             continue
         out[name] = listed
     if not out and refused is None:
@@ -667,18 +677,13 @@ def _learn_folder(
     if not isinstance(glyph_meta, dict):
         raise FileFormatError(f"{folder / METADATA}: 'glyphs' must be an object")
 
-    def refuse(name: str | None, exc: DmpjoinError, file: Path | None) -> None:
-        if refused is None:
-            raise exc
-        refused.append(_refusal(folder, name, exc, file))
-
     files = _stroke_files(folder, refused)
     chars: dict[str, str] = {}
     for name in list(files):
         try:
             chars[name] = glyph_char(name)
         except FileFormatError as exc:
-            refuse(name, FileFormatError(f"{files[name][0][0]}: {exc}"), None)
+            _refuse(refused, folder, name, FileFormatError(f"{files[name][0][0]}: {exc}"))
             del files[name]
     if len(set(chars.values())) != len(chars):
         raise FileFormatError(f"{folder}: two file names stand for the same character")
@@ -695,7 +700,7 @@ def _learn_folder(
             _check_glyph_meta(chars[name], glyph_meta.get(name, {}))
             read[name] = _read_glyph(paths, baseline)
         except DmpjoinError as exc:
-            refuse(name, exc, None)
+            _refuse(refused, folder, name, exc)
     if not read:
         raise _nothing_learned(folder, refused or [])
     base = builtin_letters(cache=cache_dir) if extend else None
@@ -719,7 +724,7 @@ def _learn_folder(
                     stretch,
                 )
             except DmpjoinError as exc:
-                refuse(name, exc, None)
+                _refuse(refused, folder, name, exc)
     if not letters:
         raise _nothing_learned(folder, refused or [])
     if refused is not None:
