@@ -498,9 +498,9 @@ def _learn_glyph(
     kernel_rate: float,
     stretch: float = 1.0,
 ) -> Letter:
-    """One glyph from its strokes as read (:func:`_read_glyph`), ``files`` naming them."""
+    """One glyph from its strokes as read (:func:`_read_glyph`), ``files`` naming them;
+    ``meta`` already checked (:func:`_check_glyph_meta`)."""
     where = f"glyph {char!r} in {METADATA}"
-    _check_glyph_meta(char, meta)
     # raw[stroke][sample]
     raw = [[_slowed(d, stretch) for d in samples] for samples in read]
     all_x = np.concatenate([d.y[:, 0] for samples in raw for d in samples])
