@@ -241,6 +241,17 @@ def _cusps(points: FloatArray, angle: float) -> list[int]:
     return [int(i) + 1 for i in np.flatnonzero(cos < np.cos(np.radians(angle)))]
 
 
+def _hermite_coefficients(
+    y0: FloatArray, chord: FloatArray, m0: FloatArray, m1: FloatArray, dx: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The cubic Hermite interpolant of an interval in powers of the local parameter h
+    (as scipy's PPoly): ``c3 + c2 h + c1 h**2 + c0 h**3`` with ``(c0, c1, c2, c3)``
+    returned, from its left value ``y0``, chord slope ``chord``, end slopes ``m0``,
+    ``m1`` and width ``dx`` (all broadcast)."""
+    t = (m0 + m1 - 2 * chord) / dx
+    return t / dx, (chord - m0) / dx - t, m0, y0
+
+
 def _spline_pieces(
     points: FloatArray, start_dir: FloatArray, end_dir: FloatArray, n_per: int
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -284,10 +295,10 @@ def _spline_pieces(
             end_dir * (chords[:, -1:] / dx[:, -1:]),
             3 * (points[:, -1] - points[:, -2]),
         )
-    slopes = np.linalg.solve(system, rhs)
-    # the cubic of each interval in powers of the local parameter h (as scipy's PPoly)
-    t = (slopes[:, :-1] + slopes[:, 1:] - 2 * slope) / dxr
-    c0, c1, c2, c3 = t / dxr, (slope - slopes[:, :-1]) / dxr - t, slopes[:, :-1], points[:, :-1]
+    slopes = np.asarray(np.linalg.solve(system, rhs), dtype=float)
+    c0, c1, c2, c3 = _hermite_coefficients(
+        points[:, :-1], slope, slopes[:, :-1], slopes[:, 1:], dxr
+    )
     steps = np.arange(n_per) / n_per
     # every interval at its n_per samples (broadcast over the block), then the last knot
     # in the last interval
@@ -508,13 +519,12 @@ def _pchip(x: FloatArray, y: FloatArray, slopes: FloatArray, q: FloatArray) -> F
     the end intervals extend beyond the ends)."""
     i = np.clip(np.searchsorted(x, q, side="right") - 1, 0, len(x) - 2)
     dx = x[i + 1] - x[i]
-    chord = (y[i + 1] - y[i]) / dx
-    t = (slopes[i] + slopes[i + 1] - 2 * chord) / dx
+    c0, c1, c2, c3 = _hermite_coefficients(
+        y[i], (y[i + 1] - y[i]) / dx, slopes[i], slopes[i + 1], dx
+    )
     h = q - x[i]
     hh = h * h
-    return np.asarray(
-        y[i] + slopes[i] * h + ((chord - slopes[i]) / dx - t) * hh + t / dx * (hh * h)
-    )
+    return np.asarray(c3 + c2 * h + c1 * hh + c0 * (hh * h))
 
 
 def _smoothstep_integral(x: FloatArray) -> FloatArray:
