@@ -234,7 +234,8 @@ def _plan(
         if isinstance(item, list)
         for (a, p), (b, q) in itertools.pairwise(item)
     ]
-    links = iter(letters.connectors(junctions, kind))
+    # each junction's exit point with its connector, in writing order
+    links = iter(zip(junctions, letters.connectors(junctions, kind), strict=True))
     plan: list[_Planned] = []
     for item in order:
         if isinstance(item, _Planned):
@@ -244,9 +245,8 @@ def _plan(
         refs: list[FloatArray] = []
         for index, (placed, p) in enumerate(item):
             if index > 0:
-                link = next(links)
+                (exit_point, *_), link = next(links)
                 if link is not None:
-                    exit_point = item[index - 1][0].origin + item[index - 1][1].goal
                     prims.append(link)
                     refs.append(np.asarray(link.info["reference"]) + exit_point)
             prims.append(_translated(p, placed.origin) if not prims else p)
