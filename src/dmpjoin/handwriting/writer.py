@@ -125,7 +125,10 @@ def _check_text(text: str, letters: LetterSet, skip_unknown: bool) -> str:
         )
         text = "".join(c for c in text if c.isspace() or c in letters)
         if not text.strip():
-            raise InvalidParameterError("nothing to write: no character of the text has a glyph")
+            raise InvalidParameterError(
+                "no character of the text has a glyph in the letter set: "
+                f"{', '.join(map(repr, unknown))}"
+            )
     return text
 
 

@@ -275,10 +275,6 @@ def create_app(project: Project, token: str, port: int) -> Any:
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
             raise ProjectError("seed must be an integer or null")
         letters = letters_of()
-        missing = missing_characters(text, letters)
-        if all(c.isspace() or c in missing for c in text):
-            listed = ", ".join(map(repr, missing))
-            raise ProjectError(f"no character of the text has a glyph in the letter set: {listed}")
         x_height = 10.0
         # the person's own tempo: as many x-heights per second as recorded
         speed = default_speed(letters) / letters.x_height * x_height
