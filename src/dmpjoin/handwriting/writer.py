@@ -125,7 +125,10 @@ def _check_text(text: str, letters: LetterSet, skip_unknown: bool) -> str:
         )
         text = "".join(c for c in text if c.isspace() or c in letters)
         if not text.strip():
-            raise InvalidParameterError("nothing to write: no character of the text has a glyph")
+            raise InvalidParameterError(
+                "no character of the text has a glyph in the letter set: "
+                f"{', '.join(map(repr, unknown))}"
+            )
     return text
 
 
@@ -234,7 +237,8 @@ def _plan(
         if isinstance(item, list)
         for (a, p), (b, q) in itertools.pairwise(item)
     ]
-    links = iter(letters.connectors(junctions, kind))
+    # each junction's exit point with its connector, in writing order
+    links = iter(zip(junctions, letters.connectors(junctions, kind), strict=True))
     plan: list[_Planned] = []
     for item in order:
         if isinstance(item, _Planned):
@@ -244,9 +248,8 @@ def _plan(
         refs: list[FloatArray] = []
         for index, (placed, p) in enumerate(item):
             if index > 0:
-                link = next(links)
+                (exit_point, *_), link = next(links)
                 if link is not None:
-                    exit_point = item[index - 1][0].origin + item[index - 1][1].goal
                     prims.append(link)
                     refs.append(np.asarray(link.info["reference"]) + exit_point)
             prims.append(_translated(p, placed.origin) if not prims else p)
