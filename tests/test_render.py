@@ -23,6 +23,7 @@ from dmpjoin.render import (
     plot_handwriting,
     plot_signals,
     plot_trajectory,
+    prepare_outputs,
     read_path_csv,
     read_svg_paths,
     summary,
@@ -688,6 +689,26 @@ def test_write_outputs_rejects_bad_arguments(
 ) -> None:
     with pytest.raises((InvalidParameterError, TypeError), match=match):
         write_outputs(hw, tmp_path, **kwargs)
+
+
+def test_write_outputs_checks_the_gcode_before_the_first_file(
+    hw: Handwriting, tmp_path: Path
+) -> None:
+    """A bed the text leaves is refused before the SVG (written first) exists."""
+    out = tmp_path / "out"
+    with pytest.raises(InvalidParameterError, match="would leave the machine area"):
+        write_outputs(hw, out, formats=("svg", "csv", "gcode"), gcode={"bed": (0.0, 0.0, 5.0, 5.0)})
+    assert not out.exists()
+
+
+def test_prepared_outputs_write_what_write_outputs_writes(hw: Handwriting, tmp_path: Path) -> None:
+    prepared = prepare_outputs(hw, ("gcode", "svg"), gcode={"page": "fit"})
+    assert prepared.formats == ("gcode", "svg", "summary")
+    assert set(prepared.texts) == {"gcode", "svg"}
+    written = prepared.write(tmp_path / "a")
+    again = write_outputs(hw, tmp_path / "b", ("gcode", "svg"), gcode={"page": "fit"})
+    for name in ("gcode", "svg", "summary"):
+        assert written[name].read_bytes() == again[name].read_bytes()
 
 
 # --------------------------------------------------------------------------- plots

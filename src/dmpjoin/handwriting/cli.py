@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from ..render import PreparedOutputs
     from .model import Handwriting
 
 __all__ = ["DEMO_SENTENCE", "register"]
@@ -101,16 +102,14 @@ def _plotter_options(args: argparse.Namespace) -> tuple[dict[str, Any], float | 
 
 def _prepare(
     text: str, formats: tuple[str, ...], args: argparse.Namespace, **kw: Any
-) -> tuple[Handwriting, dict[str, Any]]:
-    """Write ``text`` in memory and run every check of the chosen outputs; no file yet.
+) -> PreparedOutputs:
+    """Write ``text`` in memory and check every chosen output; no file yet.
 
-    The page, bed, margins and pen commands of the SVG and G-code are checked by
-    building their text (:func:`~dmpjoin.render.handwriting_to_svg`,
-    :func:`~dmpjoin.render.handwriting_to_gcode`), so a refused option leaves no
-    partial output behind. Unknown format names are refused by
-    :func:`~dmpjoin.render.write_outputs` before it writes its first file.
+    :func:`~dmpjoin.render.prepare_outputs` builds the SVG and G-code (page, bed,
+    margins, pen commands) and refuses unknown formats, so a refused option leaves no
+    partial output behind.
     """
-    from ..render import handwriting_to_gcode, handwriting_to_svg
+    from ..render import prepare_outputs
     from ..render.page import check_width
     from .writer import write
 
@@ -132,21 +131,13 @@ def _prepare(
     )
     check_width(hw, width)
     chosen = {name: value for name, value in options.items() if name in formats}
-    if "svg" in chosen:
-        handwriting_to_svg(hw, **chosen["svg"])
-    if "gcode" in chosen:
-        handwriting_to_gcode(hw, **chosen["gcode"])
-    return hw, chosen
+    return prepare_outputs(hw, formats, **chosen)
 
 
-def _emit(
-    text: str, hw: Handwriting, outdir: Path, formats: tuple[str, ...], chosen: dict[str, Any]
-) -> None:
-    from ..render import write_outputs
-
-    paths = write_outputs(hw, outdir, formats, **chosen)
-    for name, path in paths.items():
+def _emit(text: str, prepared: PreparedOutputs, outdir: Path) -> None:
+    for name, path in prepared.write(outdir).items():
         print(f"{path}  ({name})")
+    hw = prepared.hw
     print(f"{text!r} ({hw.method}, {hw.kind} DMPs): {_figures(hw)}")
 
 
@@ -162,8 +153,7 @@ def _check_folder(output: str) -> Path:
 
 def _write(args: argparse.Namespace) -> int:
     _check_folder(args.output)
-    hw, chosen = _prepare(args.text, args.format, args)
-    _emit(args.text, hw, Path(args.output), args.format, chosen)
+    _emit(args.text, _prepare(args.text, args.format, args), Path(args.output))
     return 0
 
 
@@ -177,10 +167,10 @@ def _demo(args: argparse.Namespace) -> int:
     # every job is written and checked before the first file, so a refused option
     # (a bed, a page) leaves none of the three folders half written
     prepared = [
-        (text, folder, *_prepare(text, args.format, args, **kw)) for text, folder, kw in jobs
+        (text, folder, _prepare(text, args.format, args, **kw)) for text, folder, kw in jobs
     ]
-    for text, folder, hw, chosen in prepared:
-        _emit(text, hw, out / folder, args.format, chosen)
+    for text, folder, outputs in prepared:
+        _emit(text, outputs, out / folder)
     return 0
 
 

@@ -1,16 +1,19 @@
 """Outputs of written handwriting and plots of the core: SVG, G-code, CSV, PNG, JSON.
 
-:func:`write_outputs` writes a chosen set of files into a directory; each format also
-has its own function. Plotting imports matplotlib only when a plot is drawn.
+:func:`write_outputs` writes a chosen set of files into a directory
+(:func:`prepare_outputs` then :meth:`PreparedOutputs.write`); each format also has its own
+function. Plotting imports matplotlib only when a plot is drawn.
 """
 
 from __future__ import annotations
 
 import os
 from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .._atomic import atomic_write_text
 from ..errors import InvalidParameterError
 from ..handwriting.model import Handwriting
 from .csv import read_path_csv, write_path_csv
@@ -22,12 +25,14 @@ from .svg import handwriting_to_svg, read_svg_paths, write_svg
 __all__ = [
     "FILE_NAMES",
     "FORMATS",
+    "PreparedOutputs",
     "handwriting_to_gcode",
     "handwriting_to_svg",
     "parse_gcode",
     "plot_handwriting",
     "plot_signals",
     "plot_trajectory",
+    "prepare_outputs",
     "read_path_csv",
     "read_svg_paths",
     "save_figure",
@@ -80,6 +85,8 @@ def write_outputs(
 ) -> dict[str, Path]:
     """Write ``hw`` in several formats into ``outdir`` (created if missing).
 
+    ``prepare_outputs(hw, formats, **options).write(outdir)``.
+
     Parameters
     ----------
     hw : Handwriting
@@ -102,11 +109,90 @@ def write_outputs(
     Raises
     ------
     InvalidParameterError
+        As :func:`prepare_outputs` (before any file is written), and the errors of the
+        PNG, CSV and summary writers (:meth:`PreparedOutputs.write`).
+    """
+    return prepare_outputs(hw, formats, **options).write(outdir)
+
+
+#: The formats whose whole text :func:`prepare_outputs` builds in memory.
+_TEXT_BUILDERS: dict[str, Any] = {"svg": handwriting_to_svg, "gcode": handwriting_to_gcode}
+
+
+@dataclass(frozen=True)
+class PreparedOutputs:
+    """Outputs checked and, for SVG and G-code, built in memory: :func:`prepare_outputs`.
+
+    Attributes
+    ----------
+    hw : Handwriting
+    formats : tuple of str
+        The formats in the order given, ``"summary"`` last.
+    options : dict
+        Each format's keyword arguments.
+    texts : dict of str to str
+        The SVG and G-code texts (those chosen).
+    """
+
+    hw: Handwriting
+    formats: tuple[str, ...]
+    options: dict[str, dict[str, Any]]
+    texts: dict[str, str]
+
+    def write(self, outdir: str | os.PathLike[str]) -> dict[str, Path]:
+        """Write the outputs into ``outdir`` (created if missing), each file atomically.
+
+        Returns
+        -------
+        dict of str to Path
+            The file written for each format, ``"summary"`` included.
+
+        Raises
+        ------
+        InvalidParameterError
+            The errors of the PNG, CSV and summary writers. Files written before an
+            error are kept, and a folder this call created is removed again if it is
+            still empty.
+        """
+        directory = Path(outdir)
+        created = not directory.exists()
+        directory.mkdir(parents=True, exist_ok=True)
+        written: dict[str, Path] = {}
+        try:
+            for name in self.formats:
+                target = directory / FILE_NAMES[name]
+                if name in self.texts:
+                    atomic_write_text(target, self.texts[name])
+                else:
+                    _WRITERS[name](self.hw, target, **self.options.get(name, {}))
+                written[name] = target
+        except BaseException:
+            if created and not any(directory.iterdir()):
+                directory.rmdir()  # leave no empty folder behind
+            raise
+        return written
+
+
+def prepare_outputs(
+    hw: Handwriting, formats: Iterable[str] = FORMATS, **options: Mapping[str, Any]
+) -> PreparedOutputs:
+    """Check the outputs of :func:`write_outputs` and build the SVG and G-code in memory.
+
+    Nothing is written: a refused format, option, page, margin, bed or pen command
+    (:func:`handwriting_to_svg`, :func:`handwriting_to_gcode`) is raised here, before
+    :meth:`PreparedOutputs.write` writes its first file.
+
+    Parameters
+    ----------
+    hw, formats, options
+        As for :func:`write_outputs`.
+
+    Raises
+    ------
+    InvalidParameterError
         An unknown format name (the message lists the valid ones), options for an
-        unknown format or options that are not a mapping, and the errors of each
-        writer (e.g. text that does not fit the page). Each file is written atomically;
-        files written before an error are kept, and a folder this call created is
-        removed again if it is still empty.
+        unknown format or options that are not a mapping, and the errors of the SVG and
+        G-code builders (e.g. text that does not fit the page).
     """
     chosen = [formats] if isinstance(formats, str) else list(formats)
     unknown = sorted({name for name in chosen if name not in FORMATS})
@@ -126,17 +212,11 @@ def write_outputs(
             raise InvalidParameterError(
                 f"options for {name!r} must be a dict of keyword arguments, got {value!r}"
             )
-    directory = Path(outdir)
-    created = not directory.exists()
-    directory.mkdir(parents=True, exist_ok=True)
-    written: dict[str, Path] = {}
-    try:
-        for name in [*dict.fromkeys(chosen), "summary"]:
-            target = directory / FILE_NAMES[name]
-            _WRITERS[name](hw, target, **dict(options.get(name, {})))
-            written[name] = target
-    except BaseException:
-        if created and not any(directory.iterdir()):
-            directory.rmdir()  # leave no empty folder behind
-        raise
-    return written
+    names = (*dict.fromkeys(chosen), "summary")
+    kwargs = {name: dict(options.get(name, {})) for name in names if name in options}
+    texts = {
+        name: _TEXT_BUILDERS[name](hw, **kwargs.get(name, {}))
+        for name in names
+        if name in _TEXT_BUILDERS
+    }
+    return PreparedOutputs(hw, names, kwargs, texts)
