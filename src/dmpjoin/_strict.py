@@ -44,6 +44,7 @@ __all__ = [
     "numbers",
     "parse_json",
     "read_bytes",
+    "read_text",
     "reading",
     "real",
 ]
@@ -155,6 +156,23 @@ def read_bytes(path: Path, what: str) -> bytes:
     with reading(path, what):
         limits.check_file_size(path)
         return path.read_bytes()
+
+
+def read_text(path: str | os.PathLike[str], what: str) -> str:
+    """A UTF-8 text file, its size checked before it is read (``limits.max_file_bytes``).
+
+    Raises
+    ------
+    FileFormatError
+        Not UTF-8 (``cannot read {what} (UnicodeDecodeError: ...)``).
+    ResourceLimitError
+        Larger than the limit.
+    FileNotFoundError
+        No such file.
+    """
+    data = read_bytes(Path(path), what)
+    with reading(path, what):
+        return data.decode("utf-8")
 
 
 def _json_scan(data: bytes) -> tuple[int, int]:

@@ -19,6 +19,7 @@ from ._strict import (
     numbers,
     parse_json,
     read_bytes,
+    read_text,
     reading,
     real,
 )
@@ -338,7 +339,7 @@ def read_demonstration(path: str | os.PathLike[str], *, dt: float | None = None)
 
 
 def _read_csv(source: Path, dt: float | None) -> Demonstration:
-    text = read_bytes(source, "demonstration file").decode("utf-8")
+    text = read_text(source, "demonstration file")
     reader = csv.reader(text.splitlines())
     numbered = [(reader.line_num, row) for row in reader if row and any(c.strip() for c in row)]
     rows = [row for _, row in numbered]

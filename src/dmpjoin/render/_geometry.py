@@ -4,16 +4,13 @@ reading the plotter files back."""
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Iterable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .. import limits
-from .._strict import read_bytes, reading
 from .._validation import FloatArray
 from ..errors import FileFormatError, InvalidParameterError, MissingDependencyError
 
@@ -23,26 +20,8 @@ __all__ = [
     "check_text",
     "finite_number",
     "format_number",
-    "read_text",
     "simplify_indices",
 ]
-
-
-def read_text(path: str | os.PathLike[str], what: str) -> str:
-    """A UTF-8 text file, its size checked before it is read (``limits.max_file_bytes``).
-
-    Raises
-    ------
-    FileFormatError
-        Not UTF-8.
-    ResourceLimitError
-        Larger than the limit.
-    FileNotFoundError
-        No such file.
-    """
-    data = read_bytes(Path(path), what)
-    with reading(path, what):
-        return data.decode("utf-8")
 
 
 def check_text(text: str, what: str) -> str:

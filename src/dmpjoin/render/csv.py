@@ -9,10 +9,11 @@ from pathlib import Path
 import numpy as np
 
 from .._atomic import atomic_write_text
+from .._strict import read_text
 from .._validation import FloatArray
 from ..errors import FileFormatError
 from ..handwriting.model import Handwriting
-from ._geometry import check_decimals, read_text
+from ._geometry import check_decimals
 
 __all__ = ["HEADER", "read_path_csv", "write_path_csv"]
 

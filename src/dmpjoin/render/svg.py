@@ -20,6 +20,7 @@ import numpy as np
 
 from .. import limits
 from .._atomic import atomic_write_text
+from .._strict import read_text
 from .._validation import FloatArray, positive_float
 from ..errors import FileFormatError
 from ..handwriting.model import Handwriting
@@ -28,7 +29,6 @@ from ._geometry import (
     check_text,
     finite_number,
     format_number,
-    read_text,
     simplify_indices,
 )
 from .page import Page, place
