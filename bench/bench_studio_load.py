@@ -25,6 +25,7 @@ Run: ``.venv/bin/python bench/bench_studio_load.py [--only load,page,...] [--jso
 from __future__ import annotations
 
 import argparse
+import contextlib
 import io
 import json
 import os
@@ -32,13 +33,16 @@ import random
 import resource
 import shutil
 import socket
+import subprocess
 import sys
 import tempfile
 import threading
 import time
+import types
 import urllib.error
 import urllib.request
 import zipfile
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -51,6 +55,41 @@ from studio_client import page_stroke, request, running  # noqa: E402
 
 ALPHABET = "abcdefghijklmnopqrstuvwxyz"
 TEXT_200 = ("the quick brown fox jumps over the lazy dog " * 5)[:200]
+
+
+SERVE = """
+import sys
+from dmpjoin.studio.app import start
+server = start(sys.argv[1])
+print(server.port, server.token, flush=True)
+sys.stdin.read()  # until the bench closes it
+server.stop()
+"""
+
+
+@contextlib.contextmanager
+def served(root: Path) -> Iterator[Any]:
+    """The studio in its own process, as ``dmpjoin studio`` serves it: the clients'
+    threads of this process do not share its interpreter lock."""
+    with subprocess.Popen(
+        [sys.executable, "-c", SERVE, str(root)],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    ) as child:
+        assert child.stdout is not None and child.stdin is not None
+        port, token = child.stdout.readline().split()
+        try:
+            yield types.SimpleNamespace(base=f"http://127.0.0.1:{port}", token=token, pid=child.pid)
+        finally:
+            child.stdin.close()
+            child.wait(timeout=60)
+
+
+def _cpu_seconds(pid: int) -> float:
+    """CPU time (user + system) of a process so far, its finished children included."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return sum(int(v) for v in fields[11:15]) / os.sysconf("SC_CLK_TCK")
 
 
 def _call(server: Any, method: str, path: str, body: Any = None) -> tuple[int, float, float]:
@@ -93,7 +132,7 @@ def bench_load(base: Path, seconds: float) -> dict[str, float]:
     root = base / "load"
     _project(root)
     stroke = page_stroke("n", 0, seed=3, variation=0.03)
-    with running(root) as server:
+    with served(root) as server:
         assert _call(server, "POST", "/api/learn")[0] == 200
         out["load_average_at_start"] = os.getloadavg()[0]
         for clients in (1, 8, 16):
@@ -103,6 +142,7 @@ def bench_load(base: Path, seconds: float) -> dict[str, float]:
             lock = threading.Lock()
             span = min(seconds, 20.0) if clients == 1 else seconds  # 1: the reference
             stop = time.perf_counter() + span
+            cpu = _cpu_seconds(server.pid)
 
             def client(
                 seed: int,
@@ -136,6 +176,7 @@ def bench_load(base: Path, seconds: float) -> dict[str, float]:
             for thread in threads:
                 thread.join()
             key = f"load_{clients}"
+            out[f"{key}_server_cores"] = (_cpu_seconds(server.pid) - cpu) / span
             out[f"{key}_requests"] = len(statuses)
             out[f"{key}_answers_500_or_more"] = sum(s >= 500 for s in statuses)
             out[f"{key}_write_p50_s"] = _pct(writes, 0.5)
@@ -148,7 +189,7 @@ def bench_load(base: Path, seconds: float) -> dict[str, float]:
 def bench_page(base: Path, seconds: float) -> dict[str, float]:
     root = base / "page"
     _project(root)
-    with running(root) as server:
+    with served(root) as server:
         assert _call(server, "POST", "/api/learn")[0] == 200
         stop = time.perf_counter() + seconds
         learns = [0]

@@ -122,3 +122,29 @@ def test_a_set_learned_again_keeps_the_connectors_of_the_last(hand: LetterSet) -
     assert share_connectors(again, None) is again
     other = dataclasses.replace(again, kernel_rate=hand.kernel_rate * 2)
     assert share_connectors(other, hand).connector_cache is not hand.connector_cache
+
+
+def test_joined_strokes_met_again_equal_their_plain_rollout(
+    hand: LetterSet, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """writer.JOINED: a word written again, elsewhere in the text or at another speed,
+    equals the same write with every stroke joined and rolled out afresh."""
+    import os
+
+    from dmpjoin.handwriting import write, writer
+
+    text = "noun on unon noun\nun noun on"
+    writer.JOINED.clear()
+    kept = [write(text, hand), write(text, hand, speed=2.0 * writer.default_speed(hand))]
+    assert sum(len(hw.strokes) for hw in kept) == 2 * len(text.split())
+    # one rollout per word and speed: the words met again were not joined again
+    assert len(writer.JOINED) == 2 * len(set(text.split()))
+    monkeypatch.setattr(writer, "_stroke_key", lambda *args: os.urandom(16))  # never met
+    fresh = [write(text, hand), write(text, hand, speed=2.0 * writer.default_speed(hand))]
+    for a, b in zip(kept, fresh, strict=True):
+        assert len(a.strokes) == len(b.strokes)
+        for s, u in zip(a.strokes, b.strokes, strict=True):
+            scale = float(np.abs(u.trajectory.y).max())
+            np.testing.assert_allclose(s.trajectory.t, u.trajectory.t, rtol=1e-13, atol=0)
+            np.testing.assert_allclose(s.trajectory.y, u.trajectory.y, rtol=0, atol=1e-12 * scale)
+            np.testing.assert_allclose(s.trajectory.yd, u.trajectory.yd, rtol=1e-12, atol=1e-9)

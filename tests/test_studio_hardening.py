@@ -225,7 +225,7 @@ def test_an_unexpected_error_is_a_json_500_with_an_id_in_the_log(
 def test_saves_keep_the_learned_set_usable_and_a_burst_is_learned_once(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from dmpjoin.studio import project as project_module
+    from dmpjoin.studio import learner
 
     with running(tmp_path / "p") as server:
         for char in "nu":
@@ -238,13 +238,13 @@ def test_saves_keep_the_learned_set_usable_and_a_burst_is_learned_once(
         assert got == 200 and out["stale"] is True  # the last set, not a 409
         assert request(server, "GET", "/api/project")[1]["stale"] is True
         calls = []
-        real = project_module.learn_report
+        real = learner.run
 
         def counted(*args, **kwargs):
             calls.append(1)
             return real(*args, **kwargs)
 
-        monkeypatch.setattr(project_module, "learn_report", counted)
+        monkeypatch.setattr(learner, "run", counted)
         answers: list[int] = []
         threads = [
             threading.Thread(

@@ -34,6 +34,7 @@ exact for DMPs (linear system; tau is exact time scaling).
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import inspect
 import itertools
 import os
@@ -51,6 +52,7 @@ from ..joining import join, join_simple
 from ..penpath import Handwriting, Layout, PenStroke
 from ..primitive import Primitive
 from ..trajectory import Trajectory
+from .cache import Memo
 from .connectors import TRAVEL_BASE, TRAVEL_SPEED_FACTOR, travel
 from .layout import check_text
 from .layout import layout as layout_text
@@ -453,7 +455,59 @@ def _time(plan: list[Planned], options: _Options) -> float:
 
 
 def _joined(item: Planned, tau: float, options: _Options) -> Trajectory:
-    """Step 5: one pen-down stroke's primitives joined and rolled out (set units)."""
+    """Step 5: one pen-down stroke's primitives joined and rolled out (set units).
+
+    A stroke is kept in :data:`JOINED` by its content relative to its start
+    (:func:`_stroke_key`); a stroke met again, at any place of this text or of a later
+    one, is its kept rollout moved there (the rollout is translation equivariant: only
+    the first primitive is placed, :func:`~dmpjoin.joining.join` moves each next one to
+    where the previous one ends), and at the same place it is the kept rollout itself.
+    """
+    origin = item.prims[0].start
+    key = _stroke_key(item, tau, options)
+    kept = JOINED.get(key)
+    if kept is None:
+        # read-only arrays (Trajectory freezes them), shared by every write that meets it
+        kept = (origin, _joined_rollout(item, tau, options))
+        JOINED.put(key, kept)
+    place, traj = kept
+    shift = origin - place
+    if not shift.any():
+        return traj
+    return Trajectory(traj.t, traj.y + shift, traj.yd, traj.ydd, traj.junction_times)
+
+
+#: Decimals (set units) of a stroke's relative goal function in its :data:`JOINED` key.
+KEY_DECIMALS = 9
+#: Joined strokes rolled out by recent writes, relative to their start (:func:`_joined`).
+JOINED: Memo[bytes, tuple[FloatArray, Trajectory]] = Memo(max_size=4096)
+
+
+def _stroke_key(item: Planned, tau: float, options: _Options) -> bytes:
+    """What a stroke's rollout depends on, the first primitive's place taken out: the
+    primitives' gains and arrays, tau, the method and the rate (SHA-256 of their bytes).
+
+    The first primitive's goal function relative to its start is taken to
+    :data:`KEY_DECIMALS` decimals (set units): the same letter placed elsewhere differs
+    there by rounding only, and a stroke so rounded is moved by less than that.
+    """
+    digest = hashlib.sha256(repr((options.method, options.rate, tau, item.joined)).encode())
+    origin = item.prims[0].start
+    for index, p in enumerate(item.prims):
+        digest.update(repr(p.config).encode())
+        starts, goals = p.segment_starts, p.segment_goals
+        if index == 0:
+            starts = np.round(starts - origin, KEY_DECIMALS)
+            goals = np.round(goals - origin, KEY_DECIMALS)
+        for array in (p.weights, p.centres, p.widths, p.segment_durations, starts, goals):
+            digest.update(np.ascontiguousarray(array).tobytes())
+        digest.update(np.ascontiguousarray(p.start_velocity).tobytes())
+        digest.update(np.ascontiguousarray(p.end_velocity).tobytes())
+    return digest.digest()
+
+
+def _joined_rollout(item: Planned, tau: float, options: _Options) -> Trajectory:
+    """A stroke's primitives timed, joined and rolled out (no memo)."""
     timed = [_retimed(p, tau) for p in item.prims]
     dt = 1.0 / options.rate
     if not item.joined:

@@ -33,11 +33,13 @@ from __future__ import annotations
 
 import itertools
 import json
+import os
 import shutil
 import threading
 from pathlib import Path
 from typing import Any
 
+from .._atomic import fsync_directory
 from ..demonstration import read_demonstration
 from ..errors import DmpjoinError
 from ..handwriting.cache import share_connectors
@@ -48,9 +50,8 @@ from ..handwriting.letterfolder import (
     read_metadata,
     stroke_file_name,
 )
-from ..handwriting.letters import LetterSet, save_letters
-from ..handwriting.userset import learn_report
-from . import archive
+from ..handwriting.letters import LetterSet, load_letters
+from . import archive, learner
 from .journal import Change, recover, scratch, snapshot
 from .records import (
     GUIDES,
@@ -68,7 +69,6 @@ from .records import (
     sample_index,
     stroke_csv,
 )
-from .review import refused_json, review
 
 
 class Project:
@@ -395,7 +395,7 @@ class Project:
         """
         with self._learning:
             with self.lock:
-                meta = self.meta()
+                self.meta()
                 current = self.fingerprint()
                 done = self._learned
                 if done is not None and done.fingerprint == current:
@@ -405,20 +405,21 @@ class Project:
                 if not self._files():
                     raise ProjectError("nothing to learn yet: record some glyphs first", 409)
                 folder, _ = self._snapshot("learn", raw=False)
+            out = folder.with_name(folder.name + ".out")
             try:
+                # in a child process, within LEARN_SECONDS and LEARN_MEMORY (learner)
                 try:
-                    letters, checked = learn_report(folder, extend=False)
-                except DmpjoinError as exc:
-                    error = ProjectError(str(exc).replace(str(folder), str(self.root)))
+                    report = learner.run(folder, out)
+                except learner.LearnFailed as exc:
+                    error = ProjectError(str(exc).replace(str(folder), str(self.root)), exc.status)
                     self._attempt = (current, error)
                     raise error from None
-                report = review(folder, letters, meta)
-                report["refused"] = [refused_json(r) for r in checked.refused]
-                # the samples left out as odd and every form's check (learncheck.LearnReport)
-                report["checks"] = {k: v for k, v in checked.to_dict().items() if k != "refused"}
-                save_letters(letters, self.root / LEARNED)
+                letters = load_letters(out / learner.LETTERS)
+                os.replace(out / learner.LETTERS, self.root / LEARNED)
+                fsync_directory(self.root / LEARNED.parent)
             finally:
                 shutil.rmtree(folder, ignore_errors=True)
+                shutil.rmtree(out, ignore_errors=True)
             self._learned = Learned(
                 share_connectors(letters, None if done is None else done.letters), current, report
             )
