@@ -10,6 +10,7 @@ import os
 import shutil
 import subprocess
 import threading
+import time
 import zipfile
 from pathlib import Path
 
@@ -470,3 +471,33 @@ def test_downloads_take_a_page_and_a_size(tmp_path: Path) -> None:
         assert get("svg", page="zz")[0] == 422
         status, png = get("png")
         assert status == 200 and png[:4] == b"\x89PNG"
+
+
+def test_a_request_longer_than_the_header_timeout_is_answered(tight_server) -> None:
+    """The header timeout stops at the blank line: a Learn taking longer than it (a child
+    process to start) is answered, and the next request on the connection too."""
+    import socket
+
+    port, token = tight_server
+    sample = json.dumps(_sample("n")).encode()
+    head = f"Host: 127.0.0.1:{port}\r\nX-Studio-Token: {token}\r\n"
+    with socket.create_connection(("127.0.0.1", port), timeout=30) as s:
+        s.sendall(
+            f"PUT /api/glyphs/n/samples/0 HTTP/1.1\r\n{head}Content-Length: {len(sample)}\r\n"
+            "Content-Type: application/json\r\n\r\n".encode()
+            + sample
+        )
+        assert s.recv(65536).startswith(b"HTTP/1.1 200")
+        started = time.perf_counter()
+        s.sendall(f"POST /api/learn HTTP/1.1\r\n{head}Content-Length: 0\r\n\r\n".encode())
+        chunks = b""
+        while b"\r\n\r\n" not in chunks:
+            chunks += s.recv(65536)
+        assert chunks.startswith(b"HTTP/1.1 200"), chunks[:200]
+        assert time.perf_counter() - started > 0.5  # longer than the header timeout
+        top, body = chunks.split(b"\r\n\r\n", 1)
+        length = int(top.lower().split(b"content-length: ")[1].split(b"\r\n")[0])
+        while len(body) < length:
+            body += s.recv(65536)
+        s.sendall(f"GET /api/project HTTP/1.1\r\n{head}\r\n".encode())
+        assert s.recv(65536).startswith(b"HTTP/1.1 200")

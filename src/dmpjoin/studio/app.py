@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import MissingDependencyError
+from . import workers
 from .project import Project
 
 HOST = "127.0.0.1"
@@ -116,5 +117,8 @@ def serve(
     print(f"dmpjoin studio: open {url}", flush=True)
     if open_browser:
         threading.Timer(0.5, webbrowser.open, args=(url,)).start()
-    _server(proj, chosen, token).run()
+    try:
+        _server(proj, chosen, token).run()
+    finally:
+        workers.shutdown()
     return 0

@@ -15,11 +15,11 @@ Every request, in :class:`Guard`, before any route runs:
   requests and no framing (``frame-ancestors 'none'``, and ``X-Frame-Options: DENY``),
   ``Referrer-Policy: no-referrer`` (the token is in the URL) and ``nosniff``.
 
-Every connection, in :func:`protocol` (uvicorn's h11 protocol with two limits, for
-clients with and without the token alike): at most ``MAX_CONNECTIONS`` open at once
-(more are answered 503 and closed), and the headers of each request must be complete
-within ``HEADER_TIMEOUT`` seconds of the connection opening or of the previous answer
-(else 408 and closed).
+Every connection, in :func:`protocol` (an asyncio protocol around uvicorn's h11 one,
+with two limits, for clients with and without the token alike): at most
+``MAX_CONNECTIONS`` open at once (more are answered 503 and closed), and the headers
+of each request must be complete within ``HEADER_TIMEOUT`` seconds of the connection
+opening or of the previous answer (else 408 and closed).
 """
 
 from __future__ import annotations
@@ -195,23 +195,53 @@ def _raw_answer(status: int, reason: str, message: str) -> bytes:
     return ("\r\n".join(head) + "\r\n\r\n").encode() + body
 
 
+class _Observed:
+    """A transport that tells its protocol wrapper when the server writes (an answer has
+    started); everything else is the transport's own (the asyncio transport interface)."""
+
+    def __init__(self, transport: asyncio.Transport, written: Callable[[], None]) -> None:
+        self._transport = transport
+        self._written = written
+
+    def write(self, data: bytes | bytearray | memoryview) -> None:
+        self._transport.write(data)
+        self._written()
+
+    def writelines(self, data: Any) -> None:
+        self._transport.writelines(data)
+        self._written()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._transport, name)
+
+
 def protocol(
     max_connections: int = MAX_CONNECTIONS, header_timeout: float = HEADER_TIMEOUT
 ) -> type[asyncio.Protocol]:
-    """uvicorn's h11 protocol with a connection limit and a header timeout (module doc),
-    for ``uvicorn.Config(http=...)``."""
+    """uvicorn's h11 protocol inside a wrapper that adds a connection limit and a header
+    timeout (module doc), for ``uvicorn.Config(http=...)``.
+
+    The wrapper is an :class:`asyncio.Protocol` around uvicorn's, and sees only what
+    asyncio's protocol and transport interfaces carry: the bytes each way. A request's
+    headers are complete at the first blank line; the time for the next request's
+    headers starts when the server writes its answer (browsers do not pipeline requests).
+    """
     from uvicorn.protocols.http.h11_impl import H11Protocol
 
     open_now: set[asyncio.Protocol] = set()
 
-    class Guarded(H11Protocol):
-        _refused = False
-        _timer: asyncio.TimerHandle | None = None
-        _head = b""
+    class Guarded(asyncio.Protocol):
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            self.inner = H11Protocol(*args, **kwargs)
+            self.transport: asyncio.Transport | None = None
+            self.refused = False
+            self.timer: asyncio.TimerHandle | None = None
+            self.head = b""  # what has come of the headers being waited for
 
-        def connection_made(self, transport: asyncio.Transport) -> None:  # type: ignore[override]
+        def connection_made(self, transport: asyncio.BaseTransport) -> None:
+            assert isinstance(transport, asyncio.Transport)
             if len(open_now) >= max_connections:
-                self._refused = True
+                self.refused = True
                 transport.write(
                     _raw_answer(503, "Service Unavailable", "too many connections; try again")
                 )
@@ -222,50 +252,62 @@ def protocol(
                 asyncio.get_running_loop().call_later(1.0, transport.close)
                 return
             open_now.add(self)
-            super().connection_made(transport)
-            self._arm()
+            self.transport = transport
+            self.inner.connection_made(_Observed(transport, self.answered))  # type: ignore[arg-type]
+            self.wait_for_headers()
 
-        def _arm(self) -> None:
-            self._head = b""
-            if self._timer is not None:
-                self._timer.cancel()
-            self._timer = self.loop.call_later(header_timeout, self._too_slow)
+        def wait_for_headers(self) -> None:
+            self.head = b""
+            if self.timer is not None:
+                self.timer.cancel()
+            self.timer = asyncio.get_running_loop().call_later(header_timeout, self.too_slow)
 
-        def _too_slow(self) -> None:
-            self._timer = None
-            cycle = getattr(self, "cycle", None)
-            busy = cycle is not None and not getattr(cycle, "response_complete", True)
-            if not busy and not self.transport.is_closing():
-                self.transport.write(
+        def answered(self) -> None:
+            if self.timer is None and not self.refused:  # headers were complete
+                self.wait_for_headers()
+
+        def too_slow(self) -> None:
+            self.timer = None
+            transport = self.transport
+            if transport is not None and not transport.is_closing():
+                transport.write(
                     _raw_answer(
                         408,
                         "Request Timeout",
                         f"request headers not received within {header_timeout:g} s",
                     )
                 )
-                self.transport.close()
+                transport.close()
 
         def data_received(self, data: bytes) -> None:
-            if self._refused:
+            if self.refused:
                 return
-            if self._timer is not None:
-                self._head = (self._head + data)[-(2**16) :]
-                if b"\r\n\r\n" in self._head:
-                    self._timer.cancel()
-                    self._timer = None
-            super().data_received(data)
+            if self.timer is not None:
+                self.head = (self.head + data)[-(2**16) :]
+                if b"\r\n\r\n" in self.head:
+                    self.timer.cancel()
+                    self.timer = None
+            self.inner.data_received(data)
 
-        def on_response_complete(self) -> None:
-            super().on_response_complete()
-            if not self.transport.is_closing():
-                self._arm()
+        def eof_received(self) -> None:
+            if not self.refused:
+                self.inner.eof_received()
+
+        def pause_writing(self) -> None:
+            if not self.refused:
+                self.inner.pause_writing()
+
+        def resume_writing(self) -> None:
+            if not self.refused:
+                self.inner.resume_writing()
 
         def connection_lost(self, exc: Exception | None) -> None:
-            if self._refused:
+            if self.refused:
                 return
             open_now.discard(self)
-            if self._timer is not None:
-                self._timer.cancel()
-            super().connection_lost(exc)
+            if self.timer is not None:
+                self.timer.cancel()
+                self.timer = None
+            self.inner.connection_lost(exc)
 
     return Guarded

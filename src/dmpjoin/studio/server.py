@@ -38,11 +38,13 @@ from ..errors import DmpjoinError, FileFormatError
 from ..handwriting import legibility, write
 from ..handwriting.letters import letters_to_dict
 from ..handwriting.quality import junction_speed_ratios
-from ..handwriting.writer import default_speed, missing_characters
+from ..handwriting.writer import default_speed
 from ..penpath import Handwriting
 from .downloads import DOWNLOADS, download_options, render_download
 from .guard import BodyRefused, Guard
 from .project import LIMITS, Project, ProjectError
+from .records import LEARNED
+from .workers import write_json
 
 logger = logging.getLogger("dmpjoin.studio")
 #: Largest ``variation`` of a write (standard deviations of the learned spread).
@@ -273,16 +275,13 @@ def create_app(project: Project, token: str, port: int) -> Any:
     def post_write(request: Request, raw: bytes) -> Any:
         data = _strict_json(raw)
         options = write_options(data)
-        out: dict[str, Any] = {"overlap": handwriting_json(written(options))}
-        # written with the last learned set; stale: the project changed since (Learn again)
-        out["stale"] = project.stale
-        # the characters the set has no glyph for, left out of the writing (the page lists them)
-        out["missing"] = list(missing_characters(options["text"], options["letters"]))
-        if isinstance(data, dict) and data.get("compare"):
-            simple = {**options, "method": "simple", "kind": "original"}
-            if "original" not in options["letters"].kinds():
-                simple["kind"] = "modified"
-            out["simple"] = handwriting_json(written(simple))
+        # written with the last learned set, in a worker process (studio.workers); the
+        # characters the set has no glyph for are left out and listed in "missing"
+        stale = project.stale
+        del options["letters"], options["speed"]  # the worker's, from the saved set
+        out = write_json(project.root / LEARNED, options, bool(data.get("compare")))
+        # stale: the project changed since the set was learned (Learn again)
+        out["stale"] = stale
         return out
 
     @answer

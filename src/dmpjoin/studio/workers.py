@@ -1,0 +1,114 @@
+"""The studio's writers: ``POST /api/write`` in a pool of worker processes.
+
+Writing is Python and numpy that holds the interpreter lock: in the server's own
+threads, 16 concurrent writes would take turns on one core however many the machine
+has. :func:`write_json` hands each write to one of :data:`WORKERS` processes (spawned,
+not forked: the server runs threads). A worker reads the learned set from its file
+(``.studio/letterset.json``, written atomically by each Learn) the first time it is
+asked for it and again when the file changed (its size, time and inode), and keeps its
+own connectors and joined strokes (:data:`dmpjoin.handwriting.writer.JOINED`) between
+requests. What goes to a worker and back is plain data: the request's options, and the
+JSON-ready answer.
+
+A worker that dies is replaced: its request answers 500 (with an id in the log), the
+next ones go to a fresh pool.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import threading
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
+from typing import Any
+
+#: Worker processes writing for the studio (at most the machine's cores, and 2).
+WORKERS = max(1, min(2, os.cpu_count() or 1))
+
+_LOCK = threading.Lock()
+_POOL: ProcessPoolExecutor | None = None
+#: In a worker: the letter sets it read, by path, with the file's identity.
+_SETS: dict[str, tuple[tuple[int, int, int], Any]] = {}
+
+
+def _identity(path: Path) -> tuple[int, int, int]:
+    info = path.stat()
+    return info.st_size, info.st_mtime_ns, info.st_ino
+
+
+def _start_worker() -> None:
+    from .._threads import limit_blas_threads
+
+    limit_blas_threads()  # many small products: one BLAS thread per worker
+
+
+def _letters(path: str) -> Any:
+    """The letter set saved at ``path`` (read again when the file changed)."""
+    from ..handwriting.cache import share_connectors
+    from ..handwriting.letters import load_letters
+
+    identity = _identity(Path(path))
+    kept = _SETS.get(path)
+    if kept is None or kept[0] != identity:
+        if len(_SETS) >= 4 and kept is None:
+            _SETS.clear()
+        # a set learned again keeps the connectors this worker learned for the last one
+        letters = share_connectors(load_letters(path), None if kept is None else kept[1])
+        kept = (identity, letters)
+        _SETS[path] = kept
+    return kept[1]
+
+
+def _write(letters_path: str, options: dict[str, Any], compare: bool) -> dict[str, Any]:
+    """In a worker: the answer of ``POST /api/write`` but ``stale`` (the server's)."""
+    from ..handwriting import write
+    from ..handwriting.writer import default_speed, missing_characters
+    from .server import handwriting_json
+
+    letters = _letters(letters_path)
+    chosen = {**options, "letters": letters}
+    # the person's own tempo: as many x-heights per second as recorded
+    chosen["speed"] = default_speed(letters, options["x_height"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        out: dict[str, Any] = {"overlap": handwriting_json(write(**chosen))}
+        out["missing"] = list(missing_characters(options["text"], letters))
+        if compare:
+            simple = {**chosen, "method": "simple", "kind": "original"}
+            if "original" not in letters.kinds():
+                simple["kind"] = "modified"
+            out["simple"] = handwriting_json(write(**simple))
+    return out
+
+
+def write_json(letters_path: Path, options: dict[str, Any], compare: bool) -> dict[str, Any]:
+    """Write in a worker process (module doc): the overlap (and, with ``compare``, the
+    simple) joining of ``options`` (:func:`~dmpjoin.handwriting.write`'s arguments but
+    ``letters`` and ``speed``) with the set saved at ``letters_path``; ``missing``."""
+    global _POOL
+    with _LOCK:
+        if _POOL is None:
+            _POOL = ProcessPoolExecutor(
+                WORKERS, multiprocessing.get_context("spawn"), initializer=_start_worker
+            )
+        pool = _POOL
+    try:
+        return pool.submit(_write, str(letters_path), options, compare).result()
+    except BrokenProcessPool:
+        with _LOCK:
+            if _POOL is pool:
+                _POOL = None
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+
+
+def shutdown() -> None:
+    """Stop the worker processes (they start again at the next write)."""
+    global _POOL
+    with _LOCK:
+        pool, _POOL = _POOL, None
+    if pool is not None:
+        pool.shutdown(wait=True, cancel_futures=True)
