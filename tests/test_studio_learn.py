@@ -146,3 +146,24 @@ def test_the_review_has_each_joined_form(clean: Path, tmp_path: Path) -> None:
             np.testing.assert_allclose(drawn[0], rollout[0], atol=0.01)
             np.testing.assert_allclose(drawn[-1], rollout[-1], atol=0.01)
             assert 20 <= len(drawn) <= 250
+
+
+def test_a_sample_learn_leaves_out_is_warned_with_learns_reasons(tmp_path: Path) -> None:
+    """The per-sample warnings of the Learn page name the reasons of Learn's own
+    odd-sample check (learncheck.odd_samples), for the sample it left out."""
+    from dmpjoin.studio.project import Project
+    from studio_client import page_stroke
+
+    project = Project(tmp_path / "p")
+    for k in range(3):
+        stroke = page_stroke("n", 0, seed=k, variation=0.03)
+        if k == 2:  # written three times slower
+            stroke["t"] = [3.0 * t for t in stroke["t"]]
+        project.save_sample("n", k, [stroke])
+    _, report = project.learn()
+    flags = report["checks"]["flags"]
+    assert [(f["glyph"], f["sample"]) for f in flags] == [("n", 2)]
+    warnings = report["glyphs"]["n"]["warnings"]
+    assert warnings[0] == warnings[1] == []
+    assert warnings[2] == [f"left out of the mean: {r}" for r in flags[0]["reasons"]]
+    assert "as long as its siblings" in warnings[2][0]

@@ -130,7 +130,7 @@ def main(argv: list[str]) -> int:
     try:
         meta = read_metadata(snapshot)
         letters, checked = learn_report(snapshot, extend=False)
-        report = review(snapshot, letters, meta)
+        report = review(snapshot, letters, meta, checked.flags)
         report["refused"] = [refused_json(r) for r in checked.refused]
         # the samples left out as odd and every form's check (learncheck.LearnReport)
         report["checks"] = {k: v for k, v in checked.to_dict().items() if k != "refused"}

@@ -11,6 +11,7 @@ import numpy as np
 from ..demonstration import Demonstration, read_demonstration
 from ..errors import FileFormatError
 from ..handwriting import recording
+from ..handwriting.learncheck import SampleFlag
 from ..handwriting.letterfolder import Refusal, glyph_char, glyph_left
 from ..handwriting.letters import FORMS, LetterSet
 from ..handwriting.quality import polyline_distance
@@ -30,32 +31,29 @@ def refused_json(refusal: Refusal) -> dict[str, Any]:
 
 
 # --------------------------------------------------------------------------- review
-def _arclength_resample(y: np.ndarray, n: int = 64) -> np.ndarray:
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(y, axis=0), axis=1))])
-    u = np.linspace(0.0, s[-1], n)
-    return np.column_stack([np.interp(u, s, y[:, k]) for k in range(y.shape[1])])
-
-
 def _thumbnail(y: np.ndarray, n: int = 120) -> list[list[float]]:
     step = max(1, len(y) // n)
     return np.round(np.concatenate([y[::step], y[-1:]]), 2).tolist()
 
 
 def sample_warnings(
-    demos: Sequence[Demonstration], x_height: float, guides: Guides = GUIDES
+    demos: Sequence[Demonstration],
+    x_height: float,
+    flags: Sequence[SampleFlag] = (),
+    guides: Guides = GUIDES,
 ) -> list[list[str]]:
     """Reasons why samples of a glyph's main stroke look wrong (one list per sample).
 
     * **too short**: less than 0.1 s or a path shorter than 0.3 x-heights;
     * **outside the guides**: above the ascender or below the descender by more than
       ``guides.margin`` x-heights;
-    * **far from the other samples**: with 3 or more samples, a mean distance from the
-      mean of the others (all resampled to 64 points by arc length) above 0.3 x-heights.
+    * **left out of the mean**: the reasons of Learn's odd-sample check
+      (:func:`dmpjoin.handwriting.learncheck.odd_samples`: duration, sample rate, shape,
+      jitter against the glyph's other samples), ``flags`` being the glyph's.
     """
     h = x_height
     scale = h / guides.x_height
     out: list[list[str]] = [[] for _ in demos]
-    shapes = []
     for k, demo in enumerate(demos):
         length = float(np.linalg.norm(np.diff(demo.y, axis=0), axis=1).sum())
         if demo.duration < 0.1 or length < 0.3 * h:
@@ -66,19 +64,17 @@ def sample_warnings(
             or bottom < (guides.descender - guides.margin * guides.x_height) * scale
         ):
             out[k].append("outside the guides (above the ascender or below the descender)")
-        shapes.append(_arclength_resample(demo.y))
-    if len(shapes) >= 3:
-        stack = np.array(shapes)
-        for k in range(len(shapes)):
-            others = np.delete(stack, k, axis=0).mean(axis=0)
-            distance = float(np.linalg.norm(stack[k] - others, axis=1).mean()) / h
-            if distance > 0.3:
-                out[k].append(f"far from the glyph's other samples ({distance:.2f} x-heights)")
+    for flag in flags:
+        if 0 <= flag.sample < len(out):
+            out[flag.sample].extend(f"left out of the mean: {r}" for r in flag.reasons)
     return out
 
 
-def review(root: Path, letters: LetterSet, meta: dict[str, Any]) -> dict[str, Any]:
-    """Per-glyph feedback on a learned project (see :meth:`Project.learn`)."""
+def review(
+    root: Path, letters: LetterSet, meta: dict[str, Any], flags: Sequence[SampleFlag] = ()
+) -> dict[str, Any]:
+    """Per-glyph feedback on a learned project (see :meth:`Project.learn`); ``flags``:
+    the samples Learn left out (:attr:`~dmpjoin.handwriting.learncheck.LearnReport.flags`)."""
     x_height = float(meta["x_height"])
     baseline = float(meta.get("baseline", 0.0))
     files: dict[str, dict[int, Path]] = {}
@@ -140,6 +136,6 @@ def review(root: Path, letters: LetterSet, meta: dict[str, Any]) -> dict[str, An
             "forms": forms,
             "recorded": [_thumbnail(d.y) for d in demos],
             "points": points,
-            "warnings": sample_warnings(demos, x_height),
+            "warnings": sample_warnings(demos, x_height, [f for f in flags if f.glyph == char]),
         }
     return {"glyphs": glyphs, "x_height": x_height, "characters": letters.characters}
