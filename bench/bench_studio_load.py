@@ -404,7 +404,8 @@ def bench_slow(base: Path) -> dict[str, float]:
 def _recorded_project(root: Path, chars: str) -> None:
     """A project recorded as the page records (page px, every stroke of each glyph)."""
     from dmpjoin.handwriting.font import font_glyphs
-    from dmpjoin.studio.project import Project, file_name
+    from dmpjoin.studio.project import Project
+    from dmpjoin.studio.records import file_name
 
     project = Project(root)
     for char in chars:

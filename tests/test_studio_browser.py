@@ -308,6 +308,14 @@ def test_write_animates_and_offers_downloads(recorded_project, page, studio, tmp
     target = tmp_path / "letterset.json"
     info.value.save_as(target)
     assert load_letters(target).characters == "".join(sorted(GLYPHS))
+    # a text that does not fit its page: the refusal is shown, with the x-height that fits
+    page.fill("#text", " ".join(["nun in"] * 40))
+    page.fill("#size", "20")
+    page.click("#downloads a[data-fmt='svg']")
+    page.wait_for_function("document.getElementById('status').className === 'error'")
+    shown = page.inner_text("#status")
+    assert "SVG not made" in shown and "does not fit page 'a4'" in shown
+    assert "mm fits it on this page" in shown
 
 
 def test_write_lists_the_characters_left_out(recorded_project, page, studio) -> None:

@@ -460,6 +460,10 @@ def test_downloads_take_a_page_and_a_size(tmp_path: Path) -> None:
         status, out = get("svg", page="a4", size=10)
         assert status == 422 and "does not fit page 'a4'" in out["error"]
         assert "page 'fit' takes any text" in out["error"]
+        # the x-height it names was written and fits: that download is made
+        size = float(out["error"].split("x-height ")[-1].split(" mm fits it")[0])
+        assert 1.0 <= size < 10.0
+        assert get("svg", page="a4", size=size)[0] == 200
         for fmt, magic in (("svg", b"<svg"), ("gcode", b"G1")):
             status, payload = get(fmt, page="fit")
             assert status == 200 and magic in payload

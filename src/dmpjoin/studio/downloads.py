@@ -11,7 +11,8 @@
 The lines are wrapped to the page's width less its margins
 (:func:`dmpjoin.render.page.default_width`), so a long text takes more lines instead of
 being refused; a text taller than the page is refused (422) with a message that names
-the page and suggests ``fit`` or a smaller size.
+the page, the x-height that fits the text on it (:func:`fitting_size`) and ``fit``. The
+page shows the message (it fetches each download before saving it).
 
 The PNG is the ink alone (pen-down strokes, no velocity panels), at most
 ``PNG_MAX_PIXELS`` pixels on its long side, drawn as one line collection, so it stays
@@ -23,6 +24,7 @@ from __future__ import annotations
 
 import io
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -39,6 +41,8 @@ DOWNLOADS = {
 }
 #: Pixels on the long side of a PNG download, at most.
 PNG_MAX_PIXELS = 3000
+#: Writes at most to find an x-height that fits a page (:func:`fitting_size`).
+FIT_TRIES = 3
 #: Pixels per mm of a PNG download (before the cap).
 PNG_PX_PER_MM = 8.0
 
@@ -78,13 +82,58 @@ def download_options(params: dict[str, str]) -> dict[str, Any]:
     return {"page": page, "x_height": x_height, "margin_mm": margin, "width": width}
 
 
-def render_download(hw: Handwriting, fmt: str, options: dict[str, Any]) -> bytes:
-    """The bytes of one download of ``hw`` (module doc).
+def fitting_size(
+    hw: Handwriting, options: dict[str, Any], rewrite: Callable[[float], Handwriting]
+) -> float | None:
+    """The largest x-height (mm, a multiple of 0.5, at least 1) found to fit the text
+    on the page, or None: ``rewrite(size)`` writes it at ``size``.
+
+    The text's height grows about as the square of the x-height (taller lines, and more
+    of them on the same width), so ``size * sqrt(room / height)`` is tried, then a tenth
+    less, :data:`FIT_TRIES` writes at most; only a size that was written and fits is
+    named.
+    """
+    page, margin = options["page"], options["margin_mm"]
+    room = page.height - 2 * margin
+    size = float(options["x_height"])
+    for _ in range(FIT_TRIES):
+        height = float(np.ptp(np.concatenate([s.trajectory.y[:, 1] for s in hw.strokes])))
+        size = math.floor(2.0 * size * min(0.9, math.sqrt(room / max(height, 1e-9)))) / 2.0
+        if size < 1.0:
+            return None
+        hw = rewrite(size)
+        if _fits(hw, options):
+            return size
+    return None
+
+
+def _fits(hw: Handwriting, options: dict[str, Any]) -> bool:
+    from ..render import prepare_outputs
+
+    placement = {"page": options["page"], "margin_mm": options["margin_mm"]}
+    try:
+        prepare_outputs(hw, ["svg"], svg=placement)
+    except ValueError as exc:
+        if "does not fit page" in str(exc):
+            return False
+        raise
+    return True
+
+
+def render_download(
+    hw: Handwriting,
+    fmt: str,
+    options: dict[str, Any],
+    rewrite: Callable[[float], Handwriting] | None = None,
+) -> bytes:
+    """The bytes of one download of ``hw`` (module doc); ``rewrite(size)`` writes the
+    text at another x-height, to name one that fits in the refusal (:func:`fitting_size`).
 
     Raises
     ------
-    InvalidParameterError
-        The text does not fit the page (SVG, G-code).
+    ProjectError
+        The text does not fit the page (SVG, G-code): 422 with the page's and the text's
+        sizes, the x-height that fits (if one was found) and ``page 'fit'``.
     """
     from ..render import prepare_outputs
 
@@ -93,9 +142,11 @@ def render_download(hw: Handwriting, fmt: str, options: dict[str, Any]) -> bytes
         try:
             prepared = prepare_outputs(hw, [fmt], **{fmt: placement})
         except ValueError as exc:
-            if "does not fit page" in str(exc):  # the message says how; fit takes any text
-                raise ProjectError(f"{exc} (page 'fit' takes any text)") from None
-            raise
+            if "does not fit page" not in str(exc):
+                raise
+            size = None if rewrite is None else fitting_size(hw, options, rewrite)
+            fits = f"x-height {size:g} mm fits it on this page; " if size is not None else ""
+            raise ProjectError(f"{exc} ({fits}page 'fit' takes any text)") from None
         return prepared.texts[fmt].encode("utf-8")
     if fmt == "png":
         return ink_png(hw)

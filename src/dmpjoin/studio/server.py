@@ -311,7 +311,15 @@ def create_app(project: Project, token: str, port: int) -> Any:
         options["speed"] *= page["x_height"] / 10.0  # the same tempo in x-heights/s
         if page["width"] is not None:
             options["width"] = page["width"]
-        payload = render_download(written(options), fmt, page)
+
+        def rewrite(size: float) -> Handwriting:
+            speed = options["speed"] * size / page["x_height"]  # the same tempo
+            return written({**options, "x_height": size, "speed": speed, "width": width(size)})
+
+        def width(size: float) -> float:
+            return float(download_options({**params, "size": str(size)})["width"])
+
+        payload = render_download(written(options), fmt, page, rewrite)
         name, media = DOWNLOADS[fmt]
         return Response(
             payload,

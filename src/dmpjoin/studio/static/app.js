@@ -914,6 +914,29 @@ function updateDownloads() {
   });
 }
 
+// a download is fetched first, so that a refusal (a text that does not fit its page)
+// shows its message here instead of being saved as the file
+document.querySelectorAll("#downloads a").forEach((a) => {
+  a.addEventListener("click", async (event) => {
+    event.preventDefault();
+    const response = await fetch(a.href);
+    if (!response.ok) {
+      const answer = await response.json().catch(() => ({ error: response.statusText }));
+      status(`${a.textContent} not made: ${answer.error}`, true);
+      return;
+    }
+    const url = URL.createObjectURL(await response.blob());
+    const link = document.createElement("a");
+    link.href = url;
+    link.download = a.getAttribute("download");
+    document.body.append(link);
+    link.click();
+    link.remove();
+    setTimeout(() => URL.revokeObjectURL(url), 10000);
+    status(`${a.textContent} downloaded`);
+  });
+});
+
 $("page").addEventListener("change", updateDownloads);
 $("size").addEventListener("input", updateDownloads);
 
