@@ -25,6 +25,11 @@ from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from ..handwriting.quality import junction_speed_ratios
+from ..penpath import Handwriting
+
 #: Worker processes writing for the studio (at most the machine's cores, and 2).
 WORKERS = max(1, min(2, os.cpu_count() or 1))
 
@@ -66,7 +71,6 @@ def _write(letters_path: str, options: dict[str, Any], compare: bool) -> dict[st
     """In a worker: the answer of ``POST /api/write`` but ``stale`` (the server's)."""
     from ..handwriting import write
     from ..handwriting.writer import default_speed, missing_characters
-    from .server import handwriting_json
 
     letters = _letters(letters_path)
     chosen = {**options, "letters": letters}
@@ -82,6 +86,48 @@ def _write(letters_path: str, options: dict[str, Any], compare: bool) -> dict[st
                 simple["kind"] = "modified"
             out["simple"] = handwriting_json(write(**simple))
     return out
+
+
+def handwriting_json(hw: Handwriting, rate_limit: int = 4000) -> dict[str, Any]:
+    """What the page animates: pen-down strokes and pen-up moves with time, and junctions.
+
+    Each stroke is ``{"t": [s], "x": [px], "y": [px, up], "speed": [px/s],
+    "junctions": [s]}`` decimated to at most ``rate_limit`` samples in all.
+    """
+    total = sum(len(s.trajectory.t) for s in hw.strokes) + sum(len(m.t) for m in hw.travels)
+    step = max(1, total // rate_limit)
+
+    def pack(t: np.ndarray, y: np.ndarray, speed: np.ndarray) -> dict[str, Any]:
+        index = np.unique(np.concatenate([np.arange(0, len(t), step), [len(t) - 1]]))
+        return {
+            "t": np.round(t[index], 4).tolist(),
+            "x": np.round(y[index, 0], 3).tolist(),
+            "y": np.round(y[index, 1], 3).tolist(),
+            "speed": np.round(speed[index], 3).tolist(),
+        }
+
+    strokes = []
+    for stroke in hw.strokes:
+        traj = stroke.trajectory
+        item = pack(traj.t, traj.y, traj.speed)
+        item["junctions"] = np.round(np.asarray(stroke.junction_times), 4).tolist()
+        item["letters"] = stroke.letters
+        strokes.append(item)
+    travels = [pack(m.t, m.y, m.speed) for m in hw.travels]
+    # junction speeds only: the distance from the references (quality.font_distance) is
+    # quadratic in the samples and not needed to show the writing
+    ratios = np.concatenate([junction_speed_ratios(s) for s in hw.strokes])
+    return {
+        "strokes": strokes,
+        "travels": travels,
+        "duration": float(max(s.trajectory.t[-1] for s in hw.strokes)),
+        "quality": {
+            "n_strokes": len(hw.strokes),
+            "n_junctions": int(ratios.size),
+            "min_junction_ratio": float(ratios.min()) if ratios.size else None,
+            "mean_junction_ratio": float(ratios.mean()) if ratios.size else None,
+        },
+    }
 
 
 def write_json(letters_path: Path, options: dict[str, Any], compare: bool) -> dict[str, Any]:
