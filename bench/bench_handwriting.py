@@ -23,7 +23,7 @@ import time
 from threadpoolctl import threadpool_limits
 
 from dmpjoin.handwriting import builtin_letters, quality, write
-from dmpjoin.handwriting.letters import clear_memory_cache
+from dmpjoin.handwriting.builtin import clear_memory_cache
 
 PANGRAMS = (
     "the quick brown fox jumps over the lazy dog",

@@ -31,8 +31,9 @@ sys.path.insert(0, str(ROOT / "src"))
 
 from dmpjoin import read_demonstration  # noqa: E402
 from dmpjoin.handwriting import recording  # noqa: E402
+from dmpjoin.handwriting.builtin import builtin_letters  # noqa: E402
 from dmpjoin.handwriting.legibility import Report, check  # noqa: E402
-from dmpjoin.handwriting.letters import LetterSet, builtin_letters  # noqa: E402
+from dmpjoin.handwriting.letters import LetterSet  # noqa: E402
 from dmpjoin.handwriting.userset import learn_letters  # noqa: E402
 
 FOLDERS = {

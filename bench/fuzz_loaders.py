@@ -174,13 +174,13 @@ def seed_demo_json(directory: Path) -> Path:
 
 
 def _small_letters() -> Any:
-    from dmpjoin.handwriting.letters import build_builtin
+    from dmpjoin.handwriting.builtin import build_builtin
 
     return build_builtin(characters="ai", kinds=("modified",))
 
 
 def seed_letters(directory: Path) -> Path:
-    from dmpjoin.handwriting.letters import save_letters
+    from dmpjoin.handwriting.letterformat import save_letters
 
     return save_letters(_small_letters(), directory / "seed.json")
 
@@ -698,8 +698,8 @@ class CacheHarness:
     """The letter cache with a fast builder: a 2-glyph set stands in for the built-in one."""
 
     def __init__(self, directory: Path) -> None:
+        from dmpjoin.handwriting import builtin as module
         from dmpjoin.handwriting import font
-        from dmpjoin.handwriting import letters as module
 
         self.module = module
         self.reference = _small_letters()

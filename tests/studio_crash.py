@@ -145,7 +145,7 @@ def run(root: Path, op: str, kill_at: int) -> dict[str, Any] | None:
 
 def check(root: Path, before: dict[str, str], after: dict[str, str]) -> str | None:
     """Open the project (it recovers) and say what is wrong with it, None if nothing."""
-    from dmpjoin.handwriting.letters import load_letters
+    from dmpjoin.handwriting.letterformat import load_letters
     from dmpjoin.studio.project import Project
 
     Project(root)

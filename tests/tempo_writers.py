@@ -19,7 +19,7 @@ import numpy as np
 
 from dmpjoin import read_demonstration
 from dmpjoin.handwriting import recording
-from dmpjoin.handwriting.letters import save_letters
+from dmpjoin.handwriting.letterformat import save_letters
 from dmpjoin.handwriting.userset import learn_letters
 
 Strokes = list[tuple[np.ndarray, np.ndarray]]

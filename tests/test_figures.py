@@ -46,7 +46,7 @@ def test_fig5_draws_the_speed_in_black_as_its_caption_says(
     monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
     from dmpjoin.handwriting import write
-    from dmpjoin.handwriting.letters import build_builtin
+    from dmpjoin.handwriting.builtin import build_builtin
 
     letters = build_builtin(characters="dm", kinds=("modified",))
     hw = write("dm", letters)

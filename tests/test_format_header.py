@@ -18,7 +18,7 @@ import dmpjoin
 from dmpjoin.errors import FileFormatError, UnsupportedVersionError
 from dmpjoin.formats import distribution
 from dmpjoin.formats import primitive as primitive_format
-from dmpjoin.handwriting import letters
+from dmpjoin.handwriting import letterformat
 
 LOADERS: list[tuple[str, str, int, Callable[[Any, str], Any]]] = [
     (
@@ -33,7 +33,7 @@ LOADERS: list[tuple[str, str, int, Callable[[Any, str], Any]]] = [
         distribution.VERSION,
         distribution.distribution_from_dict,
     ),
-    ("letter set", letters.FORMAT, letters.VERSION, letters.letters_from_dict),
+    ("letter set", letterformat.FORMAT, letterformat.VERSION, letterformat.letters_from_dict),
 ]
 
 

@@ -12,13 +12,11 @@ import pytest
 
 from dmpjoin.errors import FileFormatError, InvalidParameterError, UnsupportedVersionError
 from dmpjoin.handwriting import LetterCacheWarning, LetterSet, builtin_letters, write
-from dmpjoin.handwriting import letters as letters_module
+from dmpjoin.handwriting import builtin as builtin_module
+from dmpjoin.handwriting.builtin import CACHE_ENV, cache_dir, clear_memory_cache
 from dmpjoin.handwriting.connectors import connector_paths, hermite, travel
 from dmpjoin.handwriting.font import BUILTIN_CHARACTERS, CONNECT_HEIGHT, font_glyphs
-from dmpjoin.handwriting.letters import (
-    CACHE_ENV,
-    cache_dir,
-    clear_memory_cache,
+from dmpjoin.handwriting.letterformat import (
     letters_from_dict,
     letters_to_dict,
     load_letters,
@@ -325,7 +323,7 @@ def fast_build(letters: LetterSet, monkeypatch: pytest.MonkeyPatch) -> list[int]
         calls.append(1)
         return letters
 
-    monkeypatch.setattr(letters_module, "build_builtin", build)
+    monkeypatch.setattr(builtin_module, "build_builtin", build)
     clear_memory_cache()
     return calls
 

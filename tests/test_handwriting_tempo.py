@@ -182,7 +182,7 @@ def test_stroke_depth_must_be_below_one() -> None:
 
 
 def test_cache_key_changes_with_the_timing() -> None:
-    from dmpjoin.handwriting.letters import _builtin_key
+    from dmpjoin.handwriting.builtin import _builtin_key
 
     base = _builtin_key(TimingModel(), 30.0, "ab")
     other = _builtin_key(dataclasses.replace(TimingModel(), stroke_depth=0.2), 30.0, "ab")
@@ -193,7 +193,7 @@ def test_cache_key_changes_with_the_timing() -> None:
 def test_a_letter_set_file_without_writing_speed_is_written_at_its_own_speed(
     letters: LetterSet,
 ) -> None:
-    from dmpjoin.handwriting.letters import letters_from_dict, letters_to_dict
+    from dmpjoin.handwriting.letterformat import letters_from_dict, letters_to_dict
     from dmpjoin.handwriting.writer import default_speed
 
     data = json.loads(json.dumps(letters_to_dict(letters)))

@@ -47,9 +47,9 @@ from dmpjoin.errors import (
     ShapeMismatchError,
 )
 from dmpjoin.handwriting import LetterSet, load_letters, write
+from dmpjoin.handwriting import builtin as builtin_module
 from dmpjoin.handwriting import cache as cache_module
-from dmpjoin.handwriting import letters as letters_module
-from dmpjoin.handwriting.letters import LetterCacheWarning, builtin_letters, clear_memory_cache
+from dmpjoin.handwriting.builtin import LetterCacheWarning, builtin_letters, clear_memory_cache
 from dmpjoin.handwriting.userset import glyph_char, learn_letters
 
 #: The issue's gap.csv: three stamps 1 ns apart, then one a second later.
@@ -330,7 +330,7 @@ def test_a_stroke_stretched_in_time_is_refused_before_learning(tmp_path: Path) -
 @pytest.fixture
 def fast_cache(letters: LetterSet, monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Path:
     """A cache of the session's set in ``tmp_path``, rebuilt by handing that set back."""
-    monkeypatch.setattr(letters_module, "build_builtin", lambda *a, **k: letters)
+    monkeypatch.setattr(builtin_module, "build_builtin", lambda *a, **k: letters)
     clear_memory_cache()
     builtin_letters(cache=tmp_path)
     clear_memory_cache()

@@ -43,7 +43,7 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 @pytest.fixture(scope="module")
 def output(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
-    from dmpjoin.handwriting.letters import build_builtin
+    from dmpjoin.handwriting.builtin import build_builtin
 
     letters = build_builtin(characters="dmpeo", kinds=("modified",))
     out = tmp_path_factory.mktemp("reproduce")

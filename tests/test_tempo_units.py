@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from dmpjoin.handwriting import load_letters, write
-from dmpjoin.handwriting.letters import letters_from_dict, letters_to_dict
+from dmpjoin.handwriting.letterformat import letters_from_dict, letters_to_dict
 from dmpjoin.handwriting.userset import learn_letters
 from dmpjoin.handwriting.writer import default_speed, writing_rate
 from recorded import make_folder

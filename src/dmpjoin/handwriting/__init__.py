@@ -27,7 +27,7 @@ How the built-in letters are made
   law speed (smoothed, clipped), stops at cusps and at ends that do not join, the
   junction velocity (up and right, the same for every letter) at ends that join,
   sampled at 200 Hz. Each letter is learned in four forms (isolated, initial, medial,
-  final) by its ends (:mod:`.letters`), as modified and as original DMPs.
+  final) by its ends (:mod:`.letters`), as modified and as original DMPs (:mod:`.letterlearn`).
 * **Joined** (:mod:`.writer`): the letters of a word in their forms, with connector
   primitives where an entry is away from the previous exit (:mod:`.connectors`), joined
   by overlapping kernels into one pen-down stroke; pen-up travel is minimum jerk.
@@ -36,18 +36,16 @@ How the built-in letters are made
 from __future__ import annotations
 
 from ..penpath import Handwriting, Layout, PenStroke
-from .errors import UnknownCharacterError
-from .letters import (
+from .builtin import (
     CACHE_ENV,
-    Letter,
     LetterCacheWarning,
-    LetterSet,
     build_builtin,
     builtin_letters,
     cache_dir,
-    load_letters,
-    save_letters,
 )
+from .errors import UnknownCharacterError
+from .letterformat import load_letters, save_letters
+from .letters import Letter, LetterSet
 from .quality import Quality, font_distance, junction_speed_ratios, quality
 from .sheet import letter_sheet
 from .timing import TimingModel

@@ -173,7 +173,7 @@ def _demo(args: argparse.Namespace) -> int:
 
 
 def _learn(args: argparse.Namespace) -> int:
-    from .letters import save_letters
+    from .letterformat import save_letters
     from .userset import learn_report
     from .writer import writing_rate
 

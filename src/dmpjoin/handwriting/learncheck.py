@@ -41,7 +41,7 @@ from ..distribution import PrimitiveDistribution, fit_distribution
 from ..learning import fit
 from ..primitive import Primitive
 from . import recording
-from .letters import KINDS, mean_duration, primitive_configs
+from .letterlearn import KINDS, mean_duration, primitive_configs
 from .quality import polyline_distance
 
 #: How far (x-heights) a learned form may leave the box of its samples.
@@ -367,9 +367,9 @@ def learn_samples(
 ) -> tuple[dict[str, Primitive], PrimitiveDistribution | None]:
     """Every kind of primitive of one stroke, and its modified DMP's distribution.
 
-    One sample: :func:`~dmpjoin.handwriting.letters.learn_primitives`. Several: each
+    One sample: :func:`~dmpjoin.handwriting.letterlearn.learn_primitives`. Several: each
     kind's :func:`dmpjoin.fit_distribution` over the samples, with the configuration
-    for their mean duration (:func:`~dmpjoin.handwriting.letters.primitive_configs`),
+    for their mean duration (:func:`~dmpjoin.handwriting.letterlearn.primitive_configs`),
     and its mean (each sample fitted alone, then averaged in parameter space: every
     sample is reproduced to the fit's accuracy, and so is their mean shape). ``ridge``
     conditions the fits (:data:`~dmpjoin.handwriting.learncheck.RIDGES`).

@@ -34,6 +34,7 @@ from ..distribution import PrimitiveDistribution
 from ..errors import DmpjoinError, FileFormatError
 from ..primitive import Primitive
 from . import forms, recording
+from .builtin import builtin_letters
 from .layout import INK_SPACING
 from .learncheck import FormCheck, LearnReport, learn_form, learn_samples, odd_samples
 from .letterfolder import (
@@ -61,14 +62,8 @@ from .letterfolder import (
 )
 from .letterfolder import number as _number
 from .letterfolder import point as _point
-from .letters import (
-    FORM_ENDS,
-    FORMS,
-    KERNEL_RATE,
-    Letter,
-    LetterSet,
-    builtin_letters,
-)
+from .letterlearn import KERNEL_RATE
+from .letters import FORM_ENDS, FORMS, Letter, LetterSet
 from .timing import TimingModel
 
 #: Mean pen speed (x-heights per second) at which recorded strokes are learned.

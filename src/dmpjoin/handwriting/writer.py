@@ -51,11 +51,14 @@ from ..joining import join, join_simple
 from ..penpath import Handwriting, Layout, PenStroke
 from ..primitive import Primitive
 from ..trajectory import Trajectory
+from .builtin import builtin_letters
 from .connectors import TRAVEL_BASE, TRAVEL_SPEED_FACTOR, travel
 from .layout import check_text
 from .layout import layout as layout_text
 from .layout import missing_characters as missing_characters
-from .letters import KINDS, LetterSet, builtin_letters, load_letters
+from .letterformat import load_letters
+from .letterlearn import KINDS
+from .letters import LetterSet
 from .plan import Planned
 from .plan import plan as plan_strokes
 from .quality import count_letters

@@ -131,7 +131,7 @@ def _connector(path_a: FloatArray, path_b: FloatArray, anchor: FloatArray) -> Fl
 
 def _direction(point: FloatArray, anchor: FloatArray, own: FloatArray) -> FloatArray:
     """The junction direction at the connecting line, the path's own direction elsewhere."""
-    from ..handwriting.letters import ON_LINE
+    from ..handwriting.builtin import ON_LINE
     from ..handwriting.timing import JUNCTION_DIRECTION
 
     if float(np.linalg.norm(point - anchor)) <= ON_LINE:

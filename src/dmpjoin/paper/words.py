@@ -64,7 +64,7 @@ def paper_letter_set(characters: str, base: LetterSet) -> LetterSet:
     """``characters`` of ``base`` relearned with the paper's settings (modified DMPs only).
 
     The demonstrations are made as the built-in set makes them
-    (:func:`~dmpjoin.handwriting.letters.learn_letter`: the same font paths, timing model
+    (:func:`~dmpjoin.handwriting.builtin.learn_letter`: the same font paths, timing model
     and ends, but the main path ``paths[0]`` in every form, without the retraced or
     trimmed entries), then every form and every connector is learned with the paper's
     overlap method (:func:`~dmpjoin.paper.methods.paper_methods`).
@@ -77,7 +77,7 @@ def paper_letter_set(characters: str, base: LetterSet) -> LetterSet:
         The built-in set (its timing model and power-law gain are reused).
     """
     from ..handwriting import font
-    from ..handwriting.letters import learn_letter
+    from ..handwriting.builtin import learn_letter
 
     method = paper_methods()[2]
     model, gain = base.timing, base.gain

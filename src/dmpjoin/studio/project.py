@@ -48,7 +48,8 @@ from ..handwriting.letterfolder import (
     read_metadata,
     stroke_file_name,
 )
-from ..handwriting.letters import LetterSet, save_letters
+from ..handwriting.letterformat import save_letters
+from ..handwriting.letters import LetterSet
 from ..handwriting.userset import learn_report
 from . import archive
 from .journal import Change, recover, scratch, snapshot

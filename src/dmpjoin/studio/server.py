@@ -36,7 +36,7 @@ from .._strict import check_json_bounds
 from .._threads import limit_blas_threads
 from ..errors import DmpjoinError, FileFormatError
 from ..handwriting import legibility, write
-from ..handwriting.letters import letters_to_dict
+from ..handwriting.letterformat import letters_to_dict
 from ..handwriting.quality import junction_speed_ratios
 from ..handwriting.writer import default_speed, missing_characters
 from ..penpath import Handwriting
