@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.interpolate import CubicSpline, PchipInterpolator
+from scipy.interpolate import CubicSpline
 
 from dmpjoin.errors import InvalidParameterError
 from dmpjoin.handwriting import LetterSet, write
@@ -15,14 +15,12 @@ from dmpjoin.handwriting import letters as letters_module
 from dmpjoin.handwriting.cache import ConnectorCache
 from dmpjoin.handwriting.connectors import connector_paths
 from dmpjoin.handwriting.font import font_glyphs
+from dmpjoin.handwriting.geometry import spline_pieces
 from dmpjoin.handwriting.timing import (
     BATCH_ROWS,
     JUNCTION_DIRECTION,
     EndSpec,
     TimingModel,
-    _pchip,
-    _pchip_slopes,
-    _spline_pieces,
     time_path,
     time_paths,
 )
@@ -54,12 +52,12 @@ def _junctions(letters: LetterSet) -> list[tuple[np.ndarray, ...]]:
     return ends
 
 
-def test_spline_and_pchip_are_scipys() -> None:
+def test_the_batched_spline_is_scipys() -> None:
     rng = np.random.default_rng(3)
     points = np.cumsum(rng.normal(size=(3, 9, 2)), axis=1)
     start = np.array([[1.0, 0.0], [np.nan, np.nan], [0.6, 0.8]])
     end = np.array([[np.nan, np.nan], [0.0, 1.0], [0.6, -0.8]])
-    pos, d1, d2 = _spline_pieces(points, start, end, 12)
+    pos, d1, d2 = spline_pieces(points, start, end, 12)
     for row in range(3):
         knots = np.concatenate(
             [[0.0], np.cumsum(np.sqrt(np.linalg.norm(np.diff(points[row], axis=0), axis=1)))]
@@ -77,12 +75,6 @@ def test_spline_and_pchip_are_scipys() -> None:
         np.testing.assert_allclose(pos[row], spline(u), rtol=0, atol=1e-12)
         np.testing.assert_allclose(d1[row], spline(u, 1), rtol=0, atol=1e-12)
         np.testing.assert_allclose(d2[row], spline(u, 2), rtol=0, atol=1e-11)
-    x = np.cumsum(rng.uniform(0.1, 1.0, 40))
-    y = np.cumsum(rng.normal(size=40))
-    q = np.linspace(x[0], x[-1], 333)
-    np.testing.assert_allclose(
-        _pchip(x, y, _pchip_slopes(x, y), q), PchipInterpolator(x, y)(q), atol=1e-12
-    )
 
 
 def test_time_paths_equal_time_path_path_by_path() -> None:
