@@ -25,8 +25,8 @@ from dmpjoin import (
     load,
     save,
 )
-from dmpjoin.distribution import banded_target, shrinkage_intensity
 from dmpjoin.errors import DimensionMismatchError, UnsupportedVersionError, ZeroLengthMovementError
+from dmpjoin.learning_distribution import banded_target, shrinkage_intensity
 from dmpjoin.learning_multi import multi_response
 from dmpjoin.response import LinearResponse
 

@@ -42,7 +42,7 @@ recurrence of Eqs. 1–2 runs in ``dmpjoin.engine.run_recurrence``.
 from __future__ import annotations
 
 from .demonstration import Demonstration, read_demonstration
-from .distribution import PrimitiveDistribution, fit_distribution
+from .distribution import PrimitiveDistribution
 from .errors import (
     DivergenceWarning,
     DmpjoinError,
@@ -54,6 +54,7 @@ from .errors import (
 from .io import load, save
 from .joining import join, join_simple
 from .learning import fit
+from .learning_distribution import fit_distribution
 from .metrics import junction_deviation
 from .primitive import ModifiedDMP, OriginalDMP, Primitive
 from .stepper import Stepper

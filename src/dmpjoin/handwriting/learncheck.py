@@ -37,8 +37,9 @@ from typing import Any
 import numpy as np
 
 from ..demonstration import Demonstration
-from ..distribution import PrimitiveDistribution, fit_distribution
+from ..distribution import PrimitiveDistribution
 from ..learning import fit
+from ..learning_distribution import fit_distribution
 from ..primitive import Primitive
 from . import recording
 from .letterlearn import KINDS, mean_duration, primitive_configs
