@@ -26,9 +26,10 @@ from dmpjoin.handwriting import UnknownCharacterError
 from dmpjoin.paper import Options, reproduce
 from dmpjoin.paper.cases import couplet_cases
 from dmpjoin.paper.claims import CLAIMS
-from dmpjoin.paper.experiments import Case, fig1_signals, fig2_signals, run_study
+from dmpjoin.paper.experiments import Case, run_study
 from dmpjoin.paper.methods import METHOD_KEYS, JoinMethod, methods_for, paper_methods
 from dmpjoin.paper.report import CAPTIONS
+from dmpjoin.paper.signals import fig1_signals, fig2_signals
 
 # the reduced reproduction reads the LASA data set, which comes with the `paper` extra
 pytest.importorskip(

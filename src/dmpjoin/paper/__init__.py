@@ -18,10 +18,11 @@ writes into ``DIR``:
   pass/fail line per criterion and, for a failure, why.
 
 Modules: :mod:`~dmpjoin.paper.methods` (the joining methods and their settings),
-:mod:`~dmpjoin.paper.cases` (couplets and LASA shapes), :mod:`~dmpjoin.paper.experiments`
-(numbers, no plotting), :mod:`~dmpjoin.paper.claims`, :mod:`~dmpjoin.paper.words`
-(Fig. 5), :mod:`~dmpjoin.paper.figures`, :mod:`~dmpjoin.paper.report`,
-:mod:`~dmpjoin.paper.reproduce`.
+:mod:`~dmpjoin.paper.cases` (couplets and LASA shapes), :mod:`~dmpjoin.paper.signals`
+(Figs. 1, 2) and :mod:`~dmpjoin.paper.experiments` (the joining study; numbers, no
+plotting), :mod:`~dmpjoin.paper.claims`, :mod:`~dmpjoin.paper.words` (Fig. 5),
+:mod:`~dmpjoin.paper.figures`, :mod:`~dmpjoin.paper.report` (with the claims' verdicts of
+:mod:`~dmpjoin.paper.verdicts`), :mod:`~dmpjoin.paper.reproduce`.
 """
 
 from __future__ import annotations

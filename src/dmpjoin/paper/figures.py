@@ -19,8 +19,9 @@ from .._atomic import atomic_write_bytes
 from .._validation import FloatArray
 from ..errors import MissingDependencyError
 from ..render.plot import free_inset
-from .experiments import Case, Fig1Signals, Fig2Signals, Study
+from .experiments import Case, Study
 from .methods import METHOD_KEYS
+from .signals import Fig1Signals, Fig2Signals
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes

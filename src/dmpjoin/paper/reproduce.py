@@ -26,16 +26,13 @@ from .cases import COUPLETS, LETTERS_FIG5, WORDS, couplet_cases, lasa_cases
 from .experiments import (
     END_POINT_TOLERANCE,
     Case,
-    Fig1Signals,
-    Fig2Signals,
     Study,
-    fig1_signals,
-    fig2_signals,
     run_ablation,
     run_study,
     summarize_study,
 )
 from .methods import SETTINGS, ablation_methods, methods_for
+from .signals import Fig1Signals, Fig2Signals, fig1_signals, fig2_signals
 
 #: Identifies results.json files.
 FORMAT = "dmpjoin-paper-results"
