@@ -23,7 +23,7 @@ import time
 from threadpoolctl import threadpool_limits
 
 from dmpjoin.handwriting import builtin_letters, quality, write
-from dmpjoin.handwriting.builtin import clear_memory_cache
+from dmpjoin.handwriting.cache import LETTER_SETS
 
 PANGRAMS = (
     "the quick brown fox jumps over the lazy dog",
@@ -67,11 +67,11 @@ def run(args: argparse.Namespace) -> int:
         build = time.perf_counter() - start
         times = []
         for _ in range(args.repeat):
-            clear_memory_cache()
+            LETTER_SETS.clear()
             start = time.perf_counter()
             hw = write(text, cache_dir=cache)
             times.append(time.perf_counter() - start)
-        clear_memory_cache()
+        LETTER_SETS.clear()
         start = time.perf_counter()
         builtin_letters(cache=cache)
         load = time.perf_counter() - start

@@ -706,14 +706,14 @@ class CacheHarness:
         font.BUILTIN_CHARACTERS = "ai"
         module.build_builtin = lambda *args, **kwargs: self.reference
         self.directory = directory / "cache"
-        module.clear_memory_cache()
+        module.LETTER_SETS.clear()
         module.builtin_letters(cache=self.directory)
         self.file = next(self.directory.glob("letters-*.json"))
         self.canonical = module.letters_to_dict(self.reference)
 
     def check(self, data: bytes) -> str:
         self.file.write_bytes(data)
-        self.module.clear_memory_cache()
+        self.module.LETTER_SETS.clear()
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             letters = self.module.builtin_letters(cache=self.directory)

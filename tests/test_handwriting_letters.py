@@ -13,7 +13,8 @@ import pytest
 from dmpjoin.errors import FileFormatError, InvalidParameterError, UnsupportedVersionError
 from dmpjoin.handwriting import LetterCacheWarning, LetterSet, builtin_letters, write
 from dmpjoin.handwriting import builtin as builtin_module
-from dmpjoin.handwriting.builtin import CACHE_ENV, cache_dir, clear_memory_cache
+from dmpjoin.handwriting.builtin import CACHE_ENV, cache_dir
+from dmpjoin.handwriting.cache import LETTER_SETS
 from dmpjoin.handwriting.connectors import connector_paths, hermite, travel
 from dmpjoin.handwriting.font import BUILTIN_CHARACTERS, CONNECT_HEIGHT, font_glyphs
 from dmpjoin.handwriting.letterformat import (
@@ -294,7 +295,7 @@ def test_cache_is_rebuilt_after_corruption(
     first = builtin_letters(cache=tmp_path)
     path = _cache_file(tmp_path)
     path.write_bytes(b"\x00garbage{{{")
-    clear_memory_cache()
+    LETTER_SETS.clear()
     with (
         caplog.at_level(logging.WARNING, logger="dmpjoin.handwriting"),
         pytest.warns(LetterCacheWarning, match=r"is corrupt .*; rebuilding it"),
@@ -305,7 +306,7 @@ def test_cache_is_rebuilt_after_corruption(
     assert rebuilt.characters == first.characters
     # the file was rewritten, is valid again and is read back without a rebuild
     load_letters(path)
-    clear_memory_cache()
+    LETTER_SETS.clear()
     again = builtin_letters(cache=tmp_path)
     assert fast_build == [1, 1]
     assert np.array_equal(
@@ -324,7 +325,7 @@ def fast_build(letters: LetterSet, monkeypatch: pytest.MonkeyPatch) -> list[int]
         return letters
 
     monkeypatch.setattr(builtin_module, "build_builtin", build)
-    clear_memory_cache()
+    LETTER_SETS.clear()
     return calls
 
 
@@ -344,11 +345,11 @@ def test_stale_or_damaged_cache_is_never_trusted(
     assert fast_build == [1]
     path = _cache_file(tmp_path)
     path.write_text(damage(path.read_text(encoding="utf-8")), encoding="utf-8")  # type: ignore[operator]
-    clear_memory_cache()
+    LETTER_SETS.clear()
     with pytest.warns(LetterCacheWarning, match=message):
         builtin_letters(cache=tmp_path)
     assert fast_build == [1, 1]
-    clear_memory_cache()
+    LETTER_SETS.clear()
     builtin_letters(cache=tmp_path)  # valid again: read, not rebuilt
     assert fast_build == [1, 1]
 

@@ -49,7 +49,8 @@ from dmpjoin.errors import (
 from dmpjoin.handwriting import LetterSet, load_letters, write
 from dmpjoin.handwriting import builtin as builtin_module
 from dmpjoin.handwriting import cache as cache_module
-from dmpjoin.handwriting.builtin import LetterCacheWarning, builtin_letters, clear_memory_cache
+from dmpjoin.handwriting.builtin import LetterCacheWarning, builtin_letters
+from dmpjoin.handwriting.cache import LETTER_SETS
 from dmpjoin.handwriting.userset import glyph_char, learn_letters
 
 #: The issue's gap.csv: three stamps 1 ns apart, then one a second later.
@@ -331,14 +332,14 @@ def test_a_stroke_stretched_in_time_is_refused_before_learning(tmp_path: Path) -
 def fast_cache(letters: LetterSet, monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Path:
     """A cache of the session's set in ``tmp_path``, rebuilt by handing that set back."""
     monkeypatch.setattr(builtin_module, "build_builtin", lambda *a, **k: letters)
-    clear_memory_cache()
+    LETTER_SETS.clear()
     builtin_letters(cache=tmp_path)
-    clear_memory_cache()
+    LETTER_SETS.clear()
     return next(tmp_path.glob("letters-*.json"))
 
 
 def _rebuilt_with_warning(directory: Path, match: str) -> LetterSet:
-    clear_memory_cache()
+    LETTER_SETS.clear()
     with pytest.warns(LetterCacheWarning, match=match):
         return builtin_letters(cache=directory)
 
@@ -367,7 +368,7 @@ def test_cache_with_swapped_letters_or_recomputed_digest_is_rebuilt(fast_cache: 
     del data[cache_module.CACHE_DIGEST]
     cache_module.write_digested(fast_cache, json.dumps(data))
     _rebuilt_with_warning(fast_cache.parent, "advance must lie in")
-    clear_memory_cache()
+    LETTER_SETS.clear()
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert write("ab", builtin_letters(cache=fast_cache.parent)).strokes  # valid again

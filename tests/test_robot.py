@@ -191,7 +191,7 @@ def test_placement_keeps_size_and_centres_on_origin() -> None:
     placement = place_path(xy, origin=(10.0, 250.0))
     assert placement.scale == 1.0 and not placement.fitted
     np.testing.assert_allclose(placement.to_world_mm(xy).mean(axis=0), [10.0, 250.0])
-    np.testing.assert_allclose(placement.to_input_mm(placement.to_world_mm(xy)), xy)
+    np.testing.assert_allclose(placement.to_world_mm(xy) - xy, [[-10.0, 245.0]] * 2)
 
 
 def test_placement_scales_to_size() -> None:

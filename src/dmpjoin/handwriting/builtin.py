@@ -277,8 +277,3 @@ def _load_cached(path: Path, key: Mapping[str, Any]) -> LetterSet | None:
     logger.warning(message)
     warnings.warn(message, LetterCacheWarning, stacklevel=3)
     return None
-
-
-def clear_memory_cache() -> None:
-    """Forget letter sets held in memory (the next call reads or rebuilds the file)."""
-    LETTER_SETS.clear()

@@ -75,10 +75,6 @@ class Placement:
         """Map input-frame points (n, 2) to the table (world frame, mm)."""
         return self.scale * np.asarray(xy_mm, dtype=float) + np.asarray(self.offset_mm)
 
-    def to_input_mm(self, world_mm: ArrayLike) -> np.ndarray:
-        """Map table points (n, 2), world frame mm, back to the input frame."""
-        return (np.asarray(world_mm, dtype=float) - np.asarray(self.offset_mm)) / self.scale
-
 
 @dataclass(frozen=True)
 class SimulationSettings:
@@ -188,8 +184,8 @@ class RobotRun:
     """Result of :func:`simulate_writing`: the arm's motion and what it drew.
 
     All arrays are time-first and read-only; ``n`` is the number of control samples.
-    Positions on the table are in the world frame, millimetres (use
-    ``placement.to_input_mm`` to map them back onto the input path).
+    Positions on the table are in the world frame, millimetres (``placement`` maps the
+    input path there: ``world_mm = scale * input_mm + offset_mm``).
 
     Parameters
     ----------
