@@ -29,14 +29,24 @@ ODD = {
 }
 
 
-def _folder(root: Path, chars: str, odd: str | None, odd_chars: str = "o") -> Path:
+def _folder(
+    root: Path,
+    chars: str,
+    odd: str | None,
+    odd_chars: str = "o",
+    odd_sample: int = 2,
+    seeds: dict[str, tuple[int, ...]] | None = None,
+) -> Path:
+    """Three samples of each glyph (``seeds[char]``: those of the seeds given, written as
+    samples 0, 1, ...), the ``odd_sample``-th of each of ``odd_chars`` made ``odd``."""
     root.mkdir(parents=True, exist_ok=True)
     for char in chars:
-        for k in range(3):
-            kwargs = ODD[odd][0] if (odd and k == 2 and char in odd_chars) else {}
-            table = record(char, 0, seed=k, variation=0.03, **kwargs)
-            if odd and k == 2 and char in odd_chars:
-                rng = np.random.default_rng(k)
+        for k, seed in enumerate((seeds or {}).get(char, (0, 1, 2))):
+            is_odd = odd is not None and k == odd_sample and char in odd_chars
+            kwargs = ODD[odd][0] if (odd and is_odd) else {}
+            table = record(char, 0, seed=seed, variation=0.03, **kwargs)
+            if odd and is_odd:
+                rng = np.random.default_rng(seed)
                 if odd == "jitter":
                     table[:, 1:] += rng.normal(0.0, 0.03 * X_HEIGHT, table[:, 1:].shape)
                 if odd == "mouse":  # whole pixels of a 100 px x-height
@@ -64,6 +74,21 @@ def test_an_odd_sample_is_flagged_left_out_and_every_form_stays_in_bounds(
     ys = np.concatenate([s.trajectory.y[:, 1] for s in hw.strokes])
     assert ys.max() <= 10.0 * (1.0 + MARGIN) and ys.min() >= -10.0 * MARGIN
     json.dumps(report.to_dict())  # plain JSON for the studio
+
+
+def test_the_tempo_comes_from_the_samples_kept(tmp_path: Path) -> None:
+    """Sample 0 of the o, 3x slower than its siblings, is left out of the tempo too: the
+    set learns the tempo of the same folder without that sample."""
+    odd_first, _ = learn_report(_folder(tmp_path / "odd", "on", "slow", odd_sample=0))
+    without, report = learn_report(
+        _folder(tmp_path / "kept", "on", None, seeds={"o": (1, 2)}), strict=True
+    )
+    assert report.flags == []
+    for letters in (odd_first, without):
+        assert letters.timing.writing_speed is not None  # recorded faster than learned
+    # learned at LEARN_SPEED (the odd sample 0 gave twice that: 15.7 units/s against 8.0)
+    assert odd_first.speed == pytest.approx(without.speed, rel=1e-9)
+    assert odd_first.timing.writing_speed == pytest.approx(without.timing.writing_speed, rel=1e-9)
 
 
 def test_three_alike_samples_flag_nothing(tmp_path: Path) -> None:

@@ -12,6 +12,7 @@ others and checked (:func:`~dmpjoin.handwriting.learncheck.learn_form`).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +24,7 @@ from ..distribution import PrimitiveDistribution
 from ..errors import DmpjoinError, FileFormatError
 from ..primitive import Primitive
 from . import forms, recording
-from .learncheck import FormCheck, LearnReport, learn_form, learn_samples, odd_samples
+from .learncheck import FormCheck, LearnReport, SampleFlag, learn_form, learn_samples
 from .letterfolder import METADATA, glyph_left, number, point
 from .letters import FORM_ENDS, FORMS, Letter
 
@@ -127,11 +128,12 @@ def learn_glyph(
     kernel_rate: float,
     stretch: float = 1.0,
     report: LearnReport | None = None,
-    jitter: list[float] | None = None,
+    flags: Sequence[SampleFlag] = (),
 ) -> Letter:
     """One glyph from its strokes as read (:func:`~.letterfolder.read_glyph`), ``files``
-    naming them; ``meta`` already checked (:func:`~.letterfolder.check_glyph_meta`). Odd samples are
-    left out and every form is checked (:mod:`~dmpjoin.handwriting.learncheck`), into
+    naming them; ``meta`` already checked (:func:`~.letterfolder.check_glyph_meta`). Its
+    odd samples, ``flags`` (:func:`~dmpjoin.handwriting.learncheck.odd_samples`), are left
+    out and every form is checked (:mod:`~dmpjoin.handwriting.learncheck`), into
     ``report``."""
     where = f"glyph {char!r} in {METADATA}"
     # raw[stroke][sample]
@@ -140,7 +142,6 @@ def learn_glyph(
     given = number(meta["left"], f"{where}: left") if "left" in meta else None
     left = glyph_left((d.y[:, 0] for samples in raw for d in samples), given)
     # the samples that differ from their siblings are left out (never averaged in)
-    flags = odd_samples(read[0], x_height, char, jitter)
     keep = [k for k in range(len(read[0])) if k not in {f.sample for f in flags}]
     raw = [[samples[k] for k in keep] for samples in raw]
     files = [[samples[k] for k in keep] for samples in files]

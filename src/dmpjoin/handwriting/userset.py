@@ -31,7 +31,7 @@ from ..demonstration import Demonstration
 from ..errors import DmpjoinError, FileFormatError
 from .builtin import builtin_letters
 from .layout import INK_SPACING
-from .learncheck import LearnReport
+from .learncheck import LearnReport, SampleFlag, odd_samples
 from .letterfolder import (
     GLYPH_NAMES as GLYPH_NAMES,
 )
@@ -65,7 +65,7 @@ LEARN_SPEED = 2.0
 
 
 def _recorded_speed(mains: list[Demonstration]) -> float:
-    """Mean pen speed (units/s) of the main strokes as recorded (sample 0, rest trimmed)."""
+    """Mean pen speed (units/s) of the main strokes as recorded (rest trimmed)."""
     length = sum(float(np.linalg.norm(np.diff(d.y, axis=0), axis=1).sum()) for d in mains)
     return length / sum(d.duration for d in mains)
 
@@ -234,13 +234,27 @@ def _learn_folder(
             read[name], jitter[name] = read_glyph(paths, baseline)
         except DmpjoinError as exc:
             refuse(refused, folder, name, exc)
+    # the samples that differ from their siblings, left out of the tempo and the forms
+    flags: dict[str, list[SampleFlag]] = {}
+    for name in list(read):
+        try:
+            flags[name] = odd_samples(read[name][0], x_height, chars[name], jitter[name])
+        except DmpjoinError as exc:
+            refuse(refused, folder, name, exc)
+            del read[name]
     if not read:
         raise _nothing_learned(folder, refused or [])
     base = builtin_letters(cache=cache_dir) if extend else None
     scale = 1.0 if base is None else base.x_height / x_height
     letters: dict[str, Letter] = {}
     # learned slowly, written at the recorded tempo through tau (module doc, "Tempo")
-    recorded = _recorded_speed([strokes[0][0] for strokes in read.values()])
+    # from each glyph's first sample kept (its main stroke)
+    recorded = _recorded_speed(
+        [
+            strokes[0][min(set(range(len(strokes[0]))) - {f.sample for f in flags[name]})]
+            for name, strokes in read.items()
+        ]
+    )
     stretch = max(1.0, recorded / (LEARN_SPEED * x_height))
     with single_threaded_blas():
         for name, strokes in read.items():
@@ -256,7 +270,7 @@ def _learn_folder(
                     kernel_rate,
                     stretch,
                     report,
-                    jitter[name],
+                    flags[name],
                 )
             except DmpjoinError as exc:
                 refuse(refused, folder, name, exc)
