@@ -34,7 +34,7 @@ from dmpjoin.robot.panda import (  # noqa: E402
 from dmpjoin.robot.panda_sim import simulate_panda  # noqa: E402
 from dmpjoin.robot.pen_hold import PenHold, nominal_orientation, quaternion_angle  # noqa: E402
 from dmpjoin.robot.pen_ik import PenIK  # noqa: E402
-from dmpjoin.robot.run import RobotRun  # noqa: E402
+from dmpjoin.robot.run import PANDA_CONTACT_FORCE_BAND_N, RobotRun  # noqa: E402
 from dmpjoin.robot.surfaces import make_surface  # noqa: E402
 
 
@@ -148,8 +148,24 @@ def test_short_simulation_meets_the_targets_and_the_limits(panda_run: RobotRun) 
     assert limits["peak_torque_fraction"] <= 1.0
     assert limits["orientation_error_deg"]["max"] <= 1.0
     force = limits["contact_force_n"]
-    # The sprung pen (1.5 N preload) keeps the force in a band while writing.
-    assert 0.5 <= force["min"] and force["max"] <= 2.5
+    # The sprung pen (1.5 N preload, pressed 0.3 mm) keeps the force in a band while writing.
+    low, high = PANDA_CONTACT_FORCE_BAND_N
+    assert force["in_band"] and low <= force["min"] and force["max"] <= high
+
+
+def test_the_pen_never_hops_while_writing_a_word() -> None:
+    # At 0.2 mm of press the pen let go of the table for a millisecond twice on "dmp" (the
+    # contact force fell to 0 N mid-stroke); pressed 0.3 mm it stays in the band.
+    from dmpjoin.handwriting import write
+
+    hw = write("dmp", None, "overlap")
+    t, xy, pen = hw.timed_path()
+    junctions = np.concatenate([s.junction_times for s in hw.strokes])
+    run = simulate_panda(t, xy, pen, surface="table", segment_times=junctions)
+    force = run.limits_summary()["contact_force_n"]
+    low, high = PANDA_CONTACT_FORCE_BAND_N
+    assert force["in_band"] and low <= force["min"] and force["max"] <= high
+    assert run.tracking_summary()["meets_targets"]
 
 
 def test_pen_orientation_is_smooth_through_junctions_and_lifts(panda_run: RobotRun) -> None:
@@ -173,7 +189,7 @@ def test_tracking_json_has_the_arm_fields(table_run: RobotRun, tmp_path: object)
     assert report["surface"]["kind"] == table_run.surface.kind
     for key in ("peak_velocity_fraction", "peak_torque_fraction"):
         assert 0.0 < report[key] <= 1.0
-    assert set(report["contact_force_n"]) == {"mean", "min", "max"}
+    assert set(report["contact_force_n"]) == {"mean", "min", "max", "band", "in_band"}
     assert report["orientation_error_deg"]["max"] <= 1.0
 
 

@@ -21,7 +21,7 @@ from dmpjoin.errors import InvalidParameterError, ShapeMismatchError
 from dmpjoin.robot._mujoco import import_mujoco
 from dmpjoin.robot.errors import UnreachableError
 from dmpjoin.robot.model import ARM_JOINTS, TIP_SITE
-from dmpjoin.robot.workspace import _as_points
+from dmpjoin.robot.workspace import as_points
 
 
 @dataclass(frozen=True)
@@ -151,7 +151,7 @@ def solve_ik(
         If a numerical option is out of range.
     """
     mujoco = import_mujoco()
-    targets = _as_points(xy_m)
+    targets = as_points(xy_m)
     if not (tol_m > 0 and damping_m >= 0 and max_iter >= 1 and 0 <= posture_gain <= 1):
         raise InvalidParameterError(
             "solve_ik needs tol_m > 0, damping_m >= 0, max_iter >= 1 and "

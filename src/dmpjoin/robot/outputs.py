@@ -22,7 +22,7 @@ from dmpjoin.robot.render import (
     frame_indices,
     save_joint_velocity_plot,
 )
-from dmpjoin.robot.run import RobotRun, _use_progress
+from dmpjoin.robot.run import RobotRun, use_progress
 
 #: Identifies ``tracking.json`` files (with a ``version`` field beside it).
 TRACKING_FORMAT = "dmpjoin.robot.tracking"
@@ -230,7 +230,7 @@ def write_robot_outputs(
             sorted(shown_set | still_set),
             desc="rendering",
             unit="frame",
-            disable=not _use_progress(progress),
+            disable=not use_progress(progress),
             leave=False,
         ):
             image = mover.render(index) if index in shown_set else None

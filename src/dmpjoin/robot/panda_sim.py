@@ -8,9 +8,10 @@ Pipeline of :func:`simulate_panda` (each a plain step):
    :class:`~dmpjoin.robot.pen_hold.PenHold` says, must lie on the surface and be solved by
    the inverse kinematics (:class:`~dmpjoin.robot.pen_ik.PenIK`), or the run stops with
    :class:`~dmpjoin.robot.errors.UnreachableError` naming the fix.
-2. **Reference.**  As for the planar arm: PCHIP on the control grid, still lead-in and
-   lead-out, the pen height along the surface normal lifted by quintic ramps inside the
-   pen-up gaps (:mod:`dmpjoin.robot.references`).
+2. **Reference.**  A C² cubic spline on the control grid (the path's own acceleration;
+   :func:`~dmpjoin.robot.references.control_grid`), still lead-in and lead-out, the pen
+   height along the surface normal lifted by quintic ramps inside the pen-up gaps
+   (:mod:`dmpjoin.robot.references`).
 3. **Pen orientation.**  :func:`dmpjoin.robot.pen_pose.orientation_reference`: the holding
    rule, learned as one orientation primitive per stroke segment and joined.
 4. **Inverse kinematics** with mink along the 6-D pose path, warm-started sample by sample.
@@ -20,7 +21,6 @@ Pipeline of :func:`simulate_panda` (each a plain step):
 
 from __future__ import annotations
 
-import math
 import time
 import warnings
 from collections.abc import Sequence
@@ -44,7 +44,13 @@ from dmpjoin.robot.panda import (
 )
 from dmpjoin.robot.pen_hold import PenHold, nominal_orientation, quaternion_angle
 from dmpjoin.robot.pen_ik import PenIK
-from dmpjoin.robot.references import check_positive, pen_down_mask, pen_reference, validate_path
+from dmpjoin.robot.references import (
+    check_positive,
+    check_run_options,
+    control_grid,
+    pen_reference,
+    validate_path,
+)
 from dmpjoin.robot.run import PandaSettings, Placement, RobotRun
 from dmpjoin.robot.surfaces import Surface, make_surface
 from dmpjoin.robot.torque_control import run_computed_torque
@@ -246,7 +252,7 @@ def simulate_panda(
     physics_substeps: int = 2,
     bandwidth_hz: float = 25.0,
     damping_ratio: float = 1.0,
-    press_mm: float = 0.2,
+    press_mm: float = 0.3,
     lift_mm: float = 5.0,
     lift_time_s: float = 0.12,
     ink_threshold_mm: float = 0.02,
@@ -277,10 +283,13 @@ def simulate_panda(
     physics_substeps : int, default=2
     bandwidth_hz, damping_ratio : float
         Error dynamics of the computed-torque controller.
-    press_mm : float, default=0.2
+    press_mm : float, default=0.3
         While writing, the holder's rest tip point (site ``tip``) lies this far below the
         surface, so the pen's spring is compressed beyond its 1.5 N preload; the contact
-        force is reported in ``contact_force_n``.
+        force is reported in ``contact_force_n``.  At 0.2 mm the pen hopped for a
+        millisecond twice on "dmp" (the contact force fell to 0): while the tip slides,
+        MuJoCo's soft friction cone raises the normal force, pushing the pen up into its
+        holder until the contact's penetration runs out and it lets go; 0.3 mm leaves room.
     lift_mm, lift_time_s : float
         Pen lift height above the surface and ramp duration.
     ink_threshold_mm : float, default=0.02
@@ -306,25 +315,13 @@ def simulate_panda(
         MuJoCo or mink missing.
     """
     times, points, pen_down = validate_path(t, xy_mm, pen)
-    rate = check_positive("control_rate_hz", control_rate_hz)
-    if rate < 1000.0:
-        raise InvalidParameterError(f"control_rate_hz must be at least 1000, got {control_rate_hz}")
-    if not isinstance(physics_substeps, int | np.integer) or physics_substeps < 1:
-        raise InvalidParameterError(
-            f"physics_substeps must be a positive integer, got {physics_substeps!r}"
-        )
-    threshold = check_positive("ink_threshold_mm", ink_threshold_mm)
-    lift = check_positive("lift_mm", lift_mm)
-    if not threshold < lift <= 30.0:
-        raise InvalidParameterError(
-            f"lift_mm must lie between ink_threshold_mm ({threshold}) and 30 mm, got {lift_mm}"
-        )
-    lift_time = check_positive("lift_time_s", lift_time_s)
-    press = check_positive("press_mm", press_mm, allow_zero=True)
-    if press > 1.5:
-        raise InvalidParameterError(f"press_mm must be at most 1.5 mm, got {press_mm}")
-    lead_in = check_positive("lead_in_s", lead_in_s, allow_zero=True)
-    lead_out = check_positive("lead_out_s", lead_out_s, allow_zero=True)
+    options = check_run_options(
+        control_rate_hz=control_rate_hz, min_rate_hz=1000.0, physics_substeps=physics_substeps,
+        ink_threshold_mm=ink_threshold_mm, lift_mm=lift_mm, press_mm=press_mm,
+        lift_time_s=lift_time_s, lead_in_s=lead_in_s, lead_out_s=lead_out_s, max_press_mm=1.5,
+    )  # fmt: skip
+    threshold, press = options.ink_threshold_mm, options.press_mm
+    rate = options.control_rate_hz
     bandwidth = check_positive("bandwidth_hz", bandwidth_hz)
     zeta = check_positive("damping_ratio", damping_ratio)
     if not isinstance(ik_every, int | np.integer) or not 1 <= ik_every <= 10:
@@ -342,18 +339,19 @@ def simulate_panda(
                                  fit=fit, hold=hold)  # fmt: skip
     uv_input = placement.to_world_mm(points)
 
-    from scipy.interpolate import PchipInterpolator
-
-    t_start, t_end = times[0] - lead_in, times[-1] + lead_out
-    n = math.ceil((t_end - t_start) * rate - 1e-9) + 1  # at least the asked rate
-    tc = np.linspace(t_start, t_end, n)
+    # C² reference (the path's own acceleration, see control_grid), still lead-in and -out.
+    tc, uv_ref, down = control_grid(
+        times, uv_input, pen_down, rate_hz=rate, lead_in_s=options.lead_in_s,
+        lead_out_s=options.lead_out_s, interpolation="c2",
+    )  # fmt: skip
+    n = len(tc)
     dt = float(tc[1] - tc[0])
     model.opt.timestep = dt / physics_substeps
-    uv_ref = PchipInterpolator(times, uv_input, axis=0)(np.clip(tc, times[0], times[-1]))
-    down = pen_down_mask(times, pen_down, tc)
     # The sprung pen extends 0.5 mm beyond the rest tip when free, so it touches down before
     # each stroke starts and lifts off after it ends.
-    z_ref, _ = pen_reference(tc, down, -press, lift, lift_time, threshold + 1.0)
+    z_ref, _ = pen_reference(
+        tc, down, -press, options.lift_mm, options.lift_time_s, threshold + 1.0
+    )
 
     from dmpjoin.robot.pen_pose import orientation_reference
 
@@ -388,11 +386,11 @@ def simulate_panda(
         bandwidth_hz=bandwidth,
         damping_ratio=zeta,
         press_mm=press,
-        lift_mm=lift,
-        lift_time_s=lift_time,
+        lift_mm=options.lift_mm,
+        lift_time_s=options.lift_time_s,
         ink_threshold_mm=threshold,
-        lead_in_s=lead_in,
-        lead_out_s=lead_out,
+        lead_in_s=options.lead_in_s,
+        lead_out_s=options.lead_out_s,
         pen_hold=hold.as_dict(),
         orientation_source=source,
     )

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from dmpjoin.robot.pen_hold import PenHold, pen_orientations
-from dmpjoin.robot.run import _mask_runs
+from dmpjoin.robot.references import mask_runs
 
 #: Shortest segment learned as its own primitive (s); shorter ones join their neighbour.
 MIN_SEGMENT_S = 0.25
@@ -43,7 +43,7 @@ def segment_bounds(
         :data:`MIN_SEGMENT_S` apart.
     """
     if segment_times is None:
-        starts, _ = _mask_runs(down)
+        starts, _ = mask_runs(down)
         cuts = t[starts]
     else:
         cuts = np.asarray(segment_times, dtype=float).ravel()

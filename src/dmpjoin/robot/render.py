@@ -26,7 +26,8 @@ from dmpjoin._atomic import atomic_write_bytes
 from dmpjoin.errors import InvalidParameterError, MissingDependencyError
 from dmpjoin.robot._mujoco import import_mujoco, missing_gl_error
 from dmpjoin.robot.model import load_model
-from dmpjoin.robot.run import RobotRun, _mask_runs
+from dmpjoin.robot.references import mask_runs
+from dmpjoin.robot.run import RobotRun
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -55,7 +56,7 @@ def _ink_segments(run: RobotRun, spacing_mm: float, height_mm: float) -> _InkSeg
     ends: list[np.ndarray] = []
     samples: list[np.ndarray] = []
     stray: list[np.ndarray] = []
-    first, last = _mask_runs(run.ink)
+    first, last = mask_runs(run.ink)
     for a, b in zip(first, last, strict=True):
         idx = np.arange(a, b + 1)
         xy = run.tip_mm[idx, :2]

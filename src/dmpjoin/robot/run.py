@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from dmpjoin.errors import ShapeMismatchError
+from dmpjoin.robot.references import mask_runs
 
 #: Tracking targets of the planar arm while the pen is down (drawn vs commanded, mm).
 TARGET_MEAN_ERROR_MM = 0.5
@@ -20,6 +21,9 @@ PANDA_TARGET_MEAN_ERROR_MM = 0.2
 PANDA_TARGET_MAX_ERROR_MM = 1.0
 #: Target on the pen's orientation against its primitive, degrees.
 PANDA_TARGET_ORIENTATION_DEG = 1.0
+#: Band the pen's contact force must stay in while it writes (N): it never lifts off
+#: (> 1 N) and presses like a person's pen (< 5 N).
+PANDA_CONTACT_FORCE_BAND_N = (1.0, 5.0)
 
 
 def _readonly(array: np.ndarray) -> np.ndarray:
@@ -28,26 +32,7 @@ def _readonly(array: np.ndarray) -> np.ndarray:
     return array
 
 
-def _mask_runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """First and last index of every run of nonzero samples.
-
-    Parameters
-    ----------
-    mask : array of shape (n,)
-        Flags (bool, or numbers truncated to ``int8``).
-
-    Returns
-    -------
-    starts, ends : array of int, shape (n_runs,)
-        Run ``i`` is ``mask[starts[i] : ends[i] + 1]``.
-    """
-    flag = mask.astype(np.int8)
-    starts = np.flatnonzero(np.diff(flag, prepend=0) == 1)
-    ends = np.flatnonzero(np.diff(flag, append=0) == -1)
-    return starts, ends
-
-
-def _use_progress(progress: bool | None) -> bool:
+def use_progress(progress: bool | None) -> bool:
     if progress is None:
         return bool(getattr(sys.stderr, "isatty", lambda: False)())
     return bool(progress)
@@ -326,13 +311,13 @@ class RobotRun:
     @property
     def pen_down_times(self) -> np.ndarray:
         """Times at which commanded strokes start, array of shape (n_strokes,)."""
-        starts, _ = _mask_runs(self.pen_ref)
+        starts, _ = mask_runs(self.pen_ref)
         return np.asarray(self.t[starts])
 
     @property
     def pen_up_times(self) -> np.ndarray:
         """Times at which commanded strokes end, array of shape (n_strokes,)."""
-        _, ends = _mask_runs(self.pen_ref)
+        _, ends = mask_runs(self.pen_ref)
         return np.asarray(self.t[ends])
 
     def ink_strokes_mm(self) -> list[np.ndarray]:
@@ -343,7 +328,7 @@ class RobotRun:
         list of array of shape (n_points, 2)
             One polyline per contiguous run of ink samples, world frame, mm.
         """
-        starts, ends = _mask_runs(self.ink)
+        starts, ends = mask_runs(self.ink)
         return [self.tip_mm[a : b + 1, :2].copy() for a, b in zip(starts, ends, strict=True)]
 
     def tracking_summary(self) -> dict[str, Any]:
@@ -400,7 +385,9 @@ class RobotRun:
         dict
             ``peak_velocity_fraction``, ``peak_torque_fraction`` (max over time of
             ``|value| / limit``, per joint and overall), ``contact_force_n`` (``mean``,
-            ``min``, ``max`` over drawing samples), ``orientation_error_deg`` (``mean``,
+            ``min``, ``max`` over drawing samples, the ``band`` of
+            :data:`PANDA_CONTACT_FORCE_BAND_N` and whether it stayed ``in_band``),
+            ``orientation_error_deg`` (``mean``,
             ``max`` over the whole run) and whether the targets are met.
         """
         out: dict[str, Any] = {}
@@ -414,8 +401,15 @@ class RobotRun:
             out["peak_torque_fraction_per_joint"] = fraction.tolist()
         if self.contact_force_n is not None:
             force = self.contact_force_n[self.drawing]
+            low, high = PANDA_CONTACT_FORCE_BAND_N
             out["contact_force_n"] = (
-                {"mean": float(force.mean()), "min": float(force.min()), "max": float(force.max())}
+                {
+                    "mean": float(force.mean()),
+                    "min": float(force.min()),
+                    "max": float(force.max()),
+                    "band": [low, high],
+                    "in_band": bool(low <= force.min() and force.max() <= high),
+                }
                 if force.size
                 else None
             )

@@ -36,25 +36,15 @@ from dmpjoin.robot.errors import UnreachableError
 from dmpjoin.robot.kinematics import solve_ik, tip_positions
 from dmpjoin.robot.model import JOINT_NAMES, arm_xml, load_model
 from dmpjoin.robot.model import set_servo_gains as _set_servo_gains
-from dmpjoin.robot.references import (
-    check_positive as _check_positive,
-)
-from dmpjoin.robot.references import (
-    pen_down_mask as _pen_down_mask,
-)
-from dmpjoin.robot.references import (
-    pen_reference as _pen_reference,
-)
-from dmpjoin.robot.references import (
-    validate_path as _validate_path,
-)
+from dmpjoin.robot.references import check_positive, check_run_options, control_grid, validate_path
+from dmpjoin.robot.references import pen_reference as _pen_reference
 from dmpjoin.robot.run import TARGET_MAX_ERROR_MM as TARGET_MAX_ERROR_MM  # re-exported
 from dmpjoin.robot.run import TARGET_MEAN_ERROR_MM as TARGET_MEAN_ERROR_MM
 from dmpjoin.robot.run import (
     Placement,
     RobotRun,
     SimulationSettings,
-    _use_progress,
+    use_progress,
 )
 from dmpjoin.robot.workspace import arm_workspace, check_reachable
 
@@ -253,43 +243,30 @@ def simulate_writing(
     >>> run.mean_error_mm < 0.5
     True
     """
-    times, points, pen_down = _validate_path(t, xy_mm, pen)
-    rate = _check_positive("control_rate_hz", control_rate_hz)
-    if rate < 500.0:
-        raise InvalidParameterError(f"control_rate_hz must be at least 500, got {control_rate_hz}")
-    if not isinstance(physics_substeps, int | np.integer) or physics_substeps < 1:
-        raise InvalidParameterError(
-            f"physics_substeps must be a positive integer, got {physics_substeps!r}"
-        )
-    threshold = _check_positive("ink_threshold_mm", ink_threshold_mm)
-    lift = _check_positive("lift_mm", lift_mm)
-    press = _check_positive("press_mm", press_mm, allow_zero=True)
-    if not (threshold < lift < 30.0):
-        raise InvalidParameterError(
-            f"lift_mm must lie between ink_threshold_mm ({threshold}) and 30 mm, got {lift_mm}"
-        )
-    if press >= 4.0:
-        raise InvalidParameterError(f"press_mm must be below 4 mm, got {press_mm}")
-    lift_time = _check_positive("lift_time_s", lift_time_s)
-    lead_in = _check_positive("lead_in_s", lead_in_s, allow_zero=True)
-    lead_out = _check_positive("lead_out_s", lead_out_s, allow_zero=True)
-    ik_tol = _check_positive("ik_tol_mm", ik_tol_mm)
+    times, points, pen_down = validate_path(t, xy_mm, pen)
+    options = check_run_options(
+        control_rate_hz=control_rate_hz, min_rate_hz=500.0, physics_substeps=physics_substeps,
+        ink_threshold_mm=ink_threshold_mm, lift_mm=lift_mm, press_mm=press_mm,
+        lift_time_s=lift_time_s, lead_in_s=lead_in_s, lead_out_s=lead_out_s, max_press_mm=4.0,
+    )  # fmt: skip
+    threshold, lift, press = options.ink_threshold_mm, options.lift_mm, options.press_mm
+    rate = options.control_rate_hz
+    ik_tol = check_positive("ik_tol_mm", ik_tol_mm)
 
     placement = place_path(points, size_mm=size_mm, origin=origin, fit=fit)
     world_m = placement.to_world_mm(points) / 1000.0
 
-    # Reference on the control grid.
-    from scipy.interpolate import PchipInterpolator
-
-    t_start, t_end = times[0] - lead_in, times[-1] + lead_out
-    n = round((t_end - t_start) * rate) + 1
-    tc = np.linspace(t_start, t_end, n)
+    # Reference on the control grid (shape-preserving: an input path may have corners).
+    tc, xy_ref, down = control_grid(
+        times, world_m, pen_down, rate_hz=rate, lead_in_s=options.lead_in_s,
+        lead_out_s=options.lead_out_s, interpolation="pchip",
+    )  # fmt: skip
+    n = len(tc)
     dt = float(tc[1] - tc[0])
-    xy_ref = PchipInterpolator(times, world_m, axis=0)(np.clip(tc, times[0], times[-1]))
-    down = _pen_down_mask(times, pen_down, tc)
     z_ref, zd_ref = _pen_reference(
-        tc, down, -press / 1000.0, lift / 1000.0, lift_time, (press + threshold + 1.0) / 1000.0
-    )
+        tc, down, -press / 1000.0, lift / 1000.0, options.lift_time_s,
+        (press + threshold + 1.0) / 1000.0,
+    )  # fmt: skip
 
     mujoco = import_mujoco()
     xml = arm_xml()
@@ -301,12 +278,12 @@ def simulate_writing(
     q_ref = np.column_stack([ik.q, z_ref])
     qd_ref = np.column_stack([np.gradient(ik.q, dt, axis=0), zd_ref])
 
-    bandwidth = _check_positive("bandwidth_hz", bandwidth_hz)
-    pen_bandwidth = _check_positive("pen_bandwidth_hz", pen_bandwidth_hz)
+    bandwidth = check_positive("bandwidth_hz", bandwidth_hz)
+    pen_bandwidth = check_positive("pen_bandwidth_hz", pen_bandwidth_hz)
     kp, kv = _set_servo_gains(
         model,
         bandwidth_hz=(bandwidth, bandwidth, bandwidth, pen_bandwidth),
-        damping_ratio=_check_positive("damping_ratio", damping_ratio),
+        damping_ratio=check_positive("damping_ratio", damping_ratio),
         qpos=q_ref[0],
     )
     position_cmd = q_ref
@@ -331,7 +308,7 @@ def simulate_writing(
     chunk = 250
     clock = time.perf_counter()
     with tqdm(
-        total=n, desc="simulating", unit="step", disable=not _use_progress(progress), leave=False
+        total=n, desc="simulating", unit="step", disable=not use_progress(progress), leave=False
     ) as bar:
         for begin in range(0, n, chunk):
             stop = min(begin + chunk, n)
@@ -356,10 +333,10 @@ def simulate_writing(
         kv=tuple(float(v) for v in kv),
         lift_mm=lift,
         press_mm=press,
-        lift_time_s=lift_time,
+        lift_time_s=options.lift_time_s,
         ink_threshold_mm=threshold,
-        lead_in_s=lead_in,
-        lead_out_s=lead_out,
+        lead_in_s=options.lead_in_s,
+        lead_out_s=options.lead_out_s,
         ik_tol_mm=ik_tol,
     )
     return RobotRun(

@@ -16,7 +16,16 @@ from dmpjoin.robot.errors import UnreachableError
 from dmpjoin.robot.model import ARM_JOINTS, TIP_SITE, load_model
 
 
-def _as_points(xy_m: ArrayLike, name: str = "xy_m") -> np.ndarray:
+def as_points(xy_m: ArrayLike, name: str = "xy_m") -> np.ndarray:
+    """Table points as a finite float array of shape (n_points, 2) (one point (2,) allowed).
+
+    Raises
+    ------
+    ShapeMismatchError
+        If the array is not (n, 2) or (2,).
+    InvalidParameterError
+        If it holds NaN or infinite values.
+    """
     points = np.asarray(xy_m, dtype=float)
     if points.ndim == 1 and points.shape == (2,):
         points = points[None, :]
@@ -79,7 +88,7 @@ class Workspace:
         bearing_deg : array of shape (n_points,)
             Angle from the +y axis, degrees, positive counter-clockwise.
         """
-        rel = _as_points(xy_m) - np.asarray(self.base_xy_m)
+        rel = as_points(xy_m) - np.asarray(self.base_xy_m)
         radius = np.hypot(rel[:, 0], rel[:, 1])
         bearing = np.degrees(np.arctan2(-rel[:, 0], rel[:, 1]))
         return radius, bearing
@@ -190,7 +199,7 @@ def check_reachable(xy_m: ArrayLike, workspace: Workspace | None = None) -> None
     ...
     dmpjoin.robot.errors.UnreachableError: point 0 at (0.0000, 1.0000) m is outside the ...
     """
-    points = _as_points(xy_m)
+    points = as_points(xy_m)
     space = _default_workspace() if workspace is None else workspace
     inside = space.contains(points)
     if inside.all():
