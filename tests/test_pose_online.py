@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import reference
-from dmpjoin import Demonstration, ModifiedDMP, fit, join
+from dmpjoin import Demonstration, ModifiedDMP, _native, fit, join
 from dmpjoin.errors import InvalidParameterError, ShapeMismatchError
 from dmpjoin.pose import (
     ObstacleAvoidance,
@@ -26,6 +26,13 @@ from dmpjoin.pose import quaternion as quat
 from test_pose import orientation_demo
 
 PROPERTY = settings(max_examples=15, deadline=None, derandomize=True)
+#: How far each engine's rollout may round from the Stepper's step-by-step loop (orientation
+#: rad, ω rad/s, ω̇ rad/s²), 10x what was measured over tau 0.5-2 and both integrators.
+#: The compiled engine runs the same sequential recurrence as the Stepper: 3e-16 rad,
+#: 1e-15 rad/s, 9e-14 rad/s². The numpy engine regroups it (blocks of steps advanced by
+#: powers of the step matrix, a scan across blocks): 1.3e-12 rad, 2.2e-11 rad/s,
+#: 4.6e-9 rad/s² over 100-400 steps, so its bound cannot go back to 1e-12 rad.
+ROUNDING = {"compiled": (1e-14, 1e-14, 1e-12), "numpy": (1e-11, 2e-10, 5e-8)}
 
 
 @pytest.fixture(scope="module")
@@ -56,11 +63,10 @@ def test_orientation_stepper_agrees_with_rollout(tau, integrator):
         omega.append(stepper.omega)
         omegad.append(stepper.omegad)
         stepper.step()
-    # the numpy engine regroups the rollout's recurrence (blocks and a scan): its rounding
-    # differs from the Stepper's step-by-step loop by ~1e-12 rad over a few hundred steps
-    assert quat.angle_between(np.array(q), trajectory.q).max() < 1e-11
-    assert np.allclose(omega, trajectory.omega, atol=1e-11)
-    assert np.allclose(omegad, trajectory.omegad, atol=1e-9)
+    angle, rate, accel = ROUNDING[_native.resolve(None)]
+    assert quat.angle_between(np.array(q), trajectory.q).max() < angle
+    assert np.allclose(omega, trajectory.omega, rtol=0.0, atol=rate)
+    assert np.allclose(omegad, trajectory.omegad, rtol=0.0, atol=accel)
 
 
 def test_orientation_stepper_perturbation_and_new_goal(orientation):
@@ -91,7 +97,7 @@ def test_pose_stepper_agrees_with_rollout():
     stepper = PoseStepper(pose)
     for k in range(trajectory.n_steps):
         assert np.allclose(stepper.y, trajectory.y[k], atol=1e-12)
-        assert quat.angle_between(stepper.q, trajectory.q[k]) < 1e-11  # engines' rounding
+        assert quat.angle_between(stepper.q, trajectory.q[k]) < ROUNDING[_native.resolve(None)][0]
         stepper.step()
     goal = (np.array([2.0, 1.0, 0.0]), pose.goal[1])
     stepper.set_goal(goal)
@@ -207,6 +213,24 @@ def test_joined_primitives_take_coupling():
     steps = np.linalg.norm(np.diff(trajectory.yd, axis=0), axis=1)
     assert steps[k - 1 : k + 1].max() < 2 * np.median(steps[k - 20 : k + 20]) + 1e-9
     assert np.linalg.norm(trajectory.y - [1.0, 0.04], axis=1).min() > 0.02
+
+
+@PROPERTY
+@given(st.integers(0, 2**31 - 1), st.floats(0.5, 2.0), st.sampled_from(["exact", "euler"]))
+def test_joined_coupled_rollout_matches_the_reference(seed, tau, integrator):
+    # Joining and coupling together: the joined primitive's piecewise goal and forcing
+    # (Eqs. 15-20) with the coupling term held over each step, as the reference writes it.
+    rng = np.random.default_rng(seed)
+    demo = line_demo(2, 2.0)
+    config = ModifiedDMP(n_kernels=12, integrator=integrator)
+    joined = join([fit(half, config) for half in demo.split(200)])
+    obstacle = ObstacleAvoidance(rng.uniform([0.6, -0.02], [1.4, 0.06]))
+    trajectory = coupled_rollout(joined, obstacle, dt=0.004, tau=tau)
+    z0 = joined.initial_velocity(None, tau)
+    y, yd = reference.coupled_rollout(joined, trajectory.t, tau, z0, obstacle, integrator)
+    assert np.allclose(trajectory.y, y, atol=1e-10)
+    assert np.allclose(trajectory.yd, yd, atol=1e-8)
+    assert np.allclose(trajectory.junction_times, joined.junction_times * tau / config.tau)
 
 
 def test_coupled_pose_rollout():

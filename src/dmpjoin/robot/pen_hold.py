@@ -40,12 +40,15 @@ class PenHold:
     lean_deg: float = 25.0
     variation_deg: float = 8.0
     smoothing_s: float = 0.15
+    roll_deg: float = 0.0
 
     def __post_init__(self) -> None:
         if not (5.0 <= self.tilt_deg <= 60.0):
             raise InvalidParameterError(f"tilt_deg must lie in [5, 60], got {self.tilt_deg!r}")
         if not (math.isfinite(self.lean_deg) and 0.0 <= self.variation_deg <= 30.0):
             raise InvalidParameterError("lean_deg must be finite, variation_deg in [0, 30]")
+        if not math.isfinite(self.roll_deg):
+            raise InvalidParameterError(f"roll_deg must be finite, got {self.roll_deg!r}")
         if not self.smoothing_s > 0:
             raise InvalidParameterError(f"smoothing_s must be positive, got {self.smoothing_s!r}")
 
@@ -148,18 +151,19 @@ def pen_orientations(
     fall = np.clip((times[-1] - times) / span, 0.0, 1.0)
     updown *= _smoothstep(rise) * _smoothstep(fall)
     azimuth = np.radians(hold.lean_deg + hold.variation_deg * updown)
-    return _orientations(azimuth, np.asarray(frame, dtype=float), math.radians(hold.tilt_deg))
+    return _orientations(azimuth, np.asarray(frame, dtype=float), hold)
 
 
 def nominal_orientation(frame: ArrayLike, hold: PenHold | None = None) -> np.ndarray:
     """The pen's orientation without variation (azimuth ``lean_deg``), shape (4,)."""
     hold = hold or PenHold()
     rows = np.asarray(frame, dtype=float)
-    return _orientations(np.radians([hold.lean_deg]), rows, math.radians(hold.tilt_deg))[0]
+    return _orientations(np.radians([hold.lean_deg]), rows, hold)[0]
 
 
-def _orientations(azimuth: np.ndarray, frame: np.ndarray, tilt: float) -> np.ndarray:
-    """Tip-site quaternions for lean azimuths (n,) at a fixed tilt (rad) on a surface."""
+def _orientations(azimuth: np.ndarray, frame: np.ndarray, hold: PenHold) -> np.ndarray:
+    """Tip-site quaternions for lean azimuths (n,) at the hold's tilt and roll on a surface."""
+    tilt = math.radians(hold.tilt_deg)
     u, v, n = frame
     lean = np.cos(azimuth)[:, None] * u - np.sin(azimuth)[:, None] * v
     top = math.cos(tilt) * n + math.sin(tilt) * lean  # unit vector from tip to the pen's top
@@ -167,4 +171,6 @@ def _orientations(azimuth: np.ndarray, frame: np.ndarray, tilt: float) -> np.nda
     x = n - np.sum(n * z, axis=1, keepdims=True) * z
     x /= np.linalg.norm(x, axis=1, keepdims=True)
     y = np.cross(z, x)
+    roll = math.radians(hold.roll_deg)  # the holder turned about the pen's axis
+    x, y = math.cos(roll) * x + math.sin(roll) * y, math.cos(roll) * y - math.sin(roll) * x
     return matrices_to_quaternions(np.stack([x, y, z], axis=2))
