@@ -386,19 +386,27 @@ class Primitive:
         MissingDependencyError
             ``engine="compiled"`` when it is not built.
         """
-        tau_run = self.resolve_tau(duration, tau)
-        step = self.dt if dt is None else positive_float(dt, "dt")
-        extra = positive_float(extra_time, "extra_time", allow_zero=True)
-        total = tau_run * self.base_duration + extra
-        limits.check_rollout(total, step, tau_run * self.base_duration, alpha_w=alpha_w)
-        # the whole number of steps that keeps every step <= dt (1e-9: rounding slack)
-        n_steps = max(2, math.ceil(total / step - 1e-9) + 1)
-        t = np.arange(n_steps, dtype=np.float64)  # linspace(0, total, n_steps), bit for bit
-        t *= total / (n_steps - 1)
-        t[-1] = total
+        tau_run, t = self.rollout_grid(dt, duration, tau, extra_time, alpha_w)
         z0 = self.initial_velocity(start_velocity, tau_run)
         moved = self.moved(start, goal)
         return moved.simulate(t, tau_run, z0, integrator, alpha_w, engine=engine)
+
+    def rollout_grid(
+        self, dt: float | None = None, duration: float | None = None, tau: float | None = None,
+        extra_time: float = 0.0, alpha_w: float | None = None,
+    ) -> tuple[float, FloatArray]:  # fmt: skip
+        """:meth:`rollout`'s tau and grid ``linspace(0, tau T + extra_time, n)``, bit for bit,
+        ``n`` the whole number of steps that keeps every step <= ``dt`` (limits checked)."""
+        tau_run = self.resolve_tau(duration, tau)
+        step = self.dt if dt is None else positive_float(dt, "dt")
+        span = tau_run * self.base_duration
+        total = span + positive_float(extra_time, "extra_time", allow_zero=True)
+        limits.check_rollout(total, step, span, alpha_w=alpha_w)
+        n_steps = max(2, math.ceil(total / step - 1e-9) + 1)  # 1e-9: rounding slack
+        t = np.arange(n_steps, dtype=np.float64)
+        t *= total / (n_steps - 1)
+        t[-1] = total
+        return tau_run, t
 
     def simulate(
         self,

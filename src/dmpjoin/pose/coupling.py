@@ -31,7 +31,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .. import limits
 from .._validation import FloatArray, as_float_array, frozen, positive_float
 from ..errors import InvalidParameterError, ShapeMismatchError
 from ..primitive import Primitive
@@ -148,15 +147,11 @@ def coupled_rollout(
     """
     if not isinstance(primitive, Primitive):
         raise TypeError(f"coupled_rollout expects a Primitive, got {type(primitive).__name__}")
-    tau_run = primitive.resolve_tau(duration, tau)
-    step = primitive.dt if dt is None else positive_float(dt, "dt")
-    extra = positive_float(extra_time, "extra_time", allow_zero=True)
-    total = tau_run * primitive.base_duration + extra
-    limits.check_rollout(total, step, tau_run * primitive.base_duration)
-    n_steps = max(2, math.ceil(total / step - 1e-9) + 1)  # as Primitive.rollout's grid
+    tau_run, t = primitive.rollout_grid(dt, duration, tau, extra_time)
+    n_steps = len(t)
     stepper = Stepper(
         primitive,
-        total / (n_steps - 1),
+        float(t[-1]) / (n_steps - 1),
         start=start,
         goal=goal,
         tau=tau_run,
@@ -169,8 +164,6 @@ def coupled_rollout(
         y[k], yd[k], ydd[k] = stepper.y, stepper.yd, stepper.ydd
         if k + 1 < n_steps and stepper.step() is not None:
             raise InvalidParameterError(f"{stepper.message}: the coupling term diverged")
-    t = np.arange(n_steps, dtype=np.float64) * (total / (n_steps - 1))
-    t[-1] = total
     junctions = primitive.junction_times * (tau_run / primitive.config.tau)
     return Trajectory(t, y, yd, ydd, junctions)
 
