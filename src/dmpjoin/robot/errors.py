@@ -7,3 +7,25 @@ from dmpjoin.errors import DmpjoinError
 
 class UnreachableError(DmpjoinError, ValueError):
     """A target lies outside a robot's workspace."""
+
+
+class LimitsExceededError(UnreachableError):
+    """A reference the arm could only follow beyond its published velocity or torque limits.
+
+    Parameters
+    ----------
+    message : str
+    velocity_fraction, torque_fraction : tuple of float
+        Per joint, the peak ``|q̇| / limit`` and ``|τ| / limit`` the reference needs (the
+        torque by inverse dynamics along it).
+    """
+
+    def __init__(
+        self,
+        message: str,
+        velocity_fraction: tuple[float, ...] = (),
+        torque_fraction: tuple[float, ...] = (),
+    ) -> None:
+        super().__init__(message)
+        self.velocity_fraction = velocity_fraction
+        self.torque_fraction = torque_fraction

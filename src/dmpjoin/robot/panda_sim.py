@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike
 
 from dmpjoin.errors import InvalidParameterError
 from dmpjoin.robot._mujoco import import_mujoco
-from dmpjoin.robot.errors import UnreachableError
+from dmpjoin.robot.errors import LimitsExceededError, UnreachableError
 from dmpjoin.robot.panda import (
     HOME_Q,
     HOME_Q_WHITEBOARD,
@@ -205,35 +205,41 @@ def _check_limits(
     model: Any, t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
 ) -> None:
     """Refuse a reference beyond Franka's velocity limits, or whose inverse dynamics (the
-    torque the reference needs, ``mj_inverse``) exceeds the torque limits, before simulating."""
+    torque the reference needs, ``mj_inverse``, at every sample) exceeds the torque limits,
+    before simulating (:class:`~dmpjoin.robot.errors.LimitsExceededError`, with the peak
+    fraction of each joint)."""
     speed = np.abs(qd) / VELOCITY_LIMITS
-    if speed.max() > 1.0:
-        row, col = (int(v) for v in np.unravel_index(int(np.argmax(speed)), speed.shape))
-        raise UnreachableError(
-            f"the writing is too fast for the arm: joint {col + 1} would turn at "
-            f"{abs(qd[row, col]):.2f} rad/s at t = {t[row]:.3f} s, {speed.max():.2f} times "
-            f"Franka's limit {VELOCITY_LIMITS[col]} rad/s; write slower (--speed) or smaller "
-            "(--size)"
-        )
     mujoco = import_mujoco()
     data = mujoco.MjData(model)
     qadr = np.array([int(model.joint(name).qposadr[0]) for name in JOINT_NAMES])
     dofs = np.array([int(model.joint(name).dofadr[0]) for name in JOINT_NAMES])
-    worst, at = 0.0, (0, 0)
-    for k in range(0, len(t), 10):
+    torque = np.empty_like(speed)
+    for k in range(len(t)):
         data.qpos[qadr] = q[k]
         data.qvel[dofs] = qd[k]
         data.qacc[dofs] = qdd[k]
         mujoco.mj_inverse(model, data)
-        fraction = np.abs(data.qfrc_inverse[dofs]) / TORQUE_LIMITS
-        if fraction.max() > worst:
-            worst, at = float(fraction.max()), (k, int(np.argmax(fraction)))
-    if worst > 1.0:
-        row, col = at
-        raise UnreachableError(
+        torque[k] = np.abs(data.qfrc_inverse[dofs]) / TORQUE_LIMITS
+    needs = (
+        tuple(float(v) for v in speed.max(axis=0)),
+        tuple(float(v) for v in torque.max(axis=0)),
+    )
+    if speed.max() > 1.0:
+        row, col = (int(v) for v in np.unravel_index(int(np.argmax(speed)), speed.shape))
+        raise LimitsExceededError(
+            f"the writing is too fast for the arm: joint {col + 1} would turn at "
+            f"{abs(qd[row, col]):.2f} rad/s at t = {t[row]:.3f} s, {speed.max():.2f} times "
+            f"Franka's limit {VELOCITY_LIMITS[col]} rad/s; write slower (--speed) or smaller "
+            "(--size)",
+            *needs,
+        )
+    if torque.max() > 1.0:
+        row, col = (int(v) for v in np.unravel_index(int(np.argmax(torque)), torque.shape))
+        raise LimitsExceededError(
             f"the writing needs more torque than the arm has: joint {col + 1} at t = "
-            f"{t[row]:.3f} s would need {worst:.2f} times Franka's limit "
-            f"{TORQUE_LIMITS[col]:.0f} N m; write slower (--speed) or smaller (--size)"
+            f"{t[row]:.3f} s would need {torque.max():.2f} times Franka's limit "
+            f"{TORQUE_LIMITS[col]:.0f} N m; write slower (--speed) or smaller (--size)",
+            *needs,
         )
 
 

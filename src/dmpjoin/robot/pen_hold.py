@@ -11,7 +11,12 @@ defaults:
 * ``variation_deg = 8``: the azimuth turns by up to this much with the up/down component of
   the tip's velocity, smoothed over ``smoothing_s = 0.15`` s (a Gaussian of that standard
   deviation) and taken against the path's typical smoothed speed (its 90th percentile),
-  softly saturated by ``tanh``.
+  softly saturated by ``tanh``;
+* ``roll_deg = 180``: how the holder is turned about the pen's axis (a round pen writes the
+  same at any roll, so this only chooses the arm's posture).  At 0 the inverse kinematics
+  put the table's arm in a twisted posture (base turned 69°, upper arm turned back 51°)
+  whose joint 5 needed 6.0 times its torque limit at twice the built-in speed; at 180 the
+  arm writes from straight behind the pen (base turned 7°) and needs 1.3 times.
 
 :func:`pen_orientations` turns a tip path into the pen's orientation, a unit quaternion per
 sample (scalar first).  The pen's frame is the tip site's: ``z`` along the pen towards the
@@ -40,7 +45,7 @@ class PenHold:
     lean_deg: float = 25.0
     variation_deg: float = 8.0
     smoothing_s: float = 0.15
-    roll_deg: float = 0.0
+    roll_deg: float = 180.0
 
     def __post_init__(self) -> None:
         if not (5.0 <= self.tilt_deg <= 60.0):
