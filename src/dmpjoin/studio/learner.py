@@ -5,7 +5,7 @@ SNAPSHOT OUT`` on a snapshot of the project folder: the child learns it
 (:func:`~dmpjoin.handwriting.userset.learn_report`), reviews it
 (:func:`~dmpjoin.studio.review.review`) and writes into ``OUT``
 
-* ``letterset.json`` (:func:`~dmpjoin.handwriting.letters.save_letters`) and
+* ``letterset.json`` (:func:`~dmpjoin.handwriting.letterformat.save_letters`) and
   ``report.json``, exit status 0; or
 * ``error.json``: ``{"error": message}`` for a folder the library refuses
   (:class:`~dmpjoin.errors.DmpjoinError`), ``{"error": ..., "errno": n}`` for an
@@ -117,7 +117,7 @@ def main(argv: list[str]) -> int:
     from .._threads import limit_blas_threads
     from ..errors import DmpjoinError
     from ..handwriting.letterfolder import read_metadata
-    from ..handwriting.letters import save_letters
+    from ..handwriting.letterformat import save_letters
     from ..handwriting.userset import learn_report
     from .review import refused_json, review
 

@@ -50,7 +50,8 @@ from ..handwriting.letterfolder import (
     read_metadata,
     stroke_file_name,
 )
-from ..handwriting.letters import LetterSet, load_letters
+from ..handwriting.letterformat import load_letters
+from ..handwriting.letters import LetterSet
 from . import archive, learner
 from .journal import Change, recover, scratch, snapshot
 from .records import (

@@ -53,7 +53,7 @@ def _start_worker() -> None:
 def _letters(path: str) -> Any:
     """The letter set saved at ``path`` (read again when the file changed)."""
     from ..handwriting.cache import share_connectors
-    from ..handwriting.letters import load_letters
+    from ..handwriting.letterformat import load_letters
 
     identity = _identity(Path(path))
     kept = _SETS.get(path)
