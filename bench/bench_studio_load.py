@@ -355,9 +355,16 @@ def bench_bombs(base: Path) -> dict[str, float]:
         out["caps_files"] = len(files)
         out["caps_import_s"] = time.perf_counter() - started
         started = time.perf_counter()
-        caps.learn()
+        try:
+            caps.learn()
+            out["caps_learn_answer"] = "200"  # type: ignore[assignment]
+        except ProjectError as exc:  # past the Learn's time or memory budget
+            out["caps_learn_answer"] = f"{exc.status}: {exc}"  # type: ignore[assignment]
         out["caps_learn_s"] = time.perf_counter() - started
     out["caps_peak_rss_above_start_mib"] = peak.above
+    # the Learn runs in a child process (studio.learner): its own peak
+    children = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    out["caps_learn_process_peak_rss_mib"] = children / 1024.0
     out["caps_load_average"] = os.getloadavg()[0]
     return out
 

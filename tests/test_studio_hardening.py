@@ -505,3 +505,16 @@ def test_a_request_longer_than_the_header_timeout_is_answered(tight_server) -> N
             body += s.recv(65536)
         s.sendall(f"GET /api/project HTTP/1.1\r\n{head}\r\n".encode())
         assert s.recv(65536).startswith(b"HTTP/1.1 200")
+
+
+def test_a_learn_past_its_time_is_stopped_and_answered_413(tmp_path: Path) -> None:
+    """studio.learner: the child is killed at its time budget; nothing learned is kept."""
+    from dmpjoin.studio import learner
+
+    project = Project(tmp_path / "p")
+    project.save_sample("n", 0, _sample()["strokes"])
+    out = tmp_path / "out"
+    with pytest.raises(learner.LearnFailed, match=r"Learn took longer than 0\.05 s") as info:
+        learner.run(project.root, out, seconds=0.05)
+    assert info.value.status == 413
+    assert not (out / learner.LETTERS).exists() and not (out / learner.REPORT).exists()

@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 #: Seconds a Learn may take (wall clock) before the studio stops it (a 413 answer).
-LEARN_SECONDS = 120.0
+LEARN_SECONDS = 300.0
 #: Address space of the Learn process (bytes); past it the Learn is a 413 answer.
 LEARN_MEMORY = 2 * 2**30
 LETTERS = "letterset.json"
