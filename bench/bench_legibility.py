@@ -49,6 +49,7 @@ TARGETS = {
     "junction_ratio": ">= 0.5",
     "tempo_ratio": "0.67-1.5",
     "word_gap": ">= 0.5",
+    "connector_stray": "<= 0.5",
 }
 
 

@@ -15,6 +15,7 @@ from dmpjoin.handwriting import letters as letters_module
 from dmpjoin.handwriting.cache import ConnectorCache
 from dmpjoin.handwriting.connectors import connector_paths
 from dmpjoin.handwriting.font import font_glyphs
+from dmpjoin.handwriting.plan import end_accelerations
 from dmpjoin.handwriting.timing import (
     BATCH_ROWS,
     JUNCTION_DIRECTION,
@@ -49,6 +50,8 @@ def _junctions(letters: LetterSet) -> list[tuple[np.ndarray, ...]]:
                         p.end_velocity,
                         a.advance * np.array([1.0, 0]) + q.start,
                         q.start_velocity,
+                        end_accelerations(p)[1],
+                        end_accelerations(q)[0],
                     )
                 )
     return ends
@@ -133,9 +136,9 @@ def test_connectors_are_learned_once_per_geometry_and_kind(hand: Path, monkeypat
     timed: list[int] = []
     real = letters_module.connector_paths
 
-    def spy(items, model, gain):  # how many connectors are timed, in how many calls
+    def spy(items, *args):  # how many connectors are timed, in how many calls
         timed.append(len(items))
-        return real(items, model, gain)
+        return real(items, *args)
 
     monkeypatch.setattr(letters_module, "connector_paths", spy)
     assert len(letters.connector_cache) == 0
@@ -164,15 +167,17 @@ def test_connectors_are_learned_once_per_geometry_and_kind(hand: Path, monkeypat
     # the first junction of each geometry is timed from its own (unrounded) ends
     seen = set()
     for item, link in zip(ends, links, strict=False):
-        key = letters_module._connector_key(*letters_module.connector_ends(*item))
+        step = letters_module.ACCELERATION_KEY * letters.speed**2 / letters.x_height
+        key = letters_module._connector_key(*letters_module.connector_ends(*item), step=step)
         if link is None or key in seen:
             continue
         seen.add(key)
-        exit_point, exit_velocity, entry_point, entry_velocity = item
+        exit_point, exit_velocity, entry_point, entry_velocity, *acc = item
         path = connector_paths(
-            [(np.zeros(2), exit_velocity, entry_point - exit_point, entry_velocity)],
+            [(np.zeros(2), exit_velocity, entry_point - exit_point, entry_velocity, *acc)],
             letters.timing,
             letters.gain,
+            letters.x_height,
         )[0]
         np.testing.assert_array_equal(link.info["reference"], path.smooth)
 

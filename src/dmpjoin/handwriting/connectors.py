@@ -2,16 +2,26 @@
 
 A **connector** bridges the exit of one letter and the entry of the next when they do not
 meet (the letters built around an oval start at its top, not on the connecting line).
-Its path is a cubic Hermite curve from the exit to the entry whose end tangents are the
-two letters' directions of motion there (tangent length: the chord); it is timed like a
-letter (two-thirds power law, :func:`~dmpjoin.handwriting.timing.time_path`) with the
-exit and entry velocities as boundary velocities, so it moves at both ends and its
-duration follows from its length and the writing speed. It is then learned as a
-primitive and joined like a letter. :func:`connector_paths` times many connectors in one
-vectorised pass (:func:`~dmpjoin.handwriting.timing.time_paths`);
-:meth:`~dmpjoin.handwriting.letters.LetterSet.connectors` learns the ones a text needs in
-one batch and keeps them in the set's explicit
+Its path is the minimum-jerk move (:func:`quintic`) from the exit to the entry that meets
+the two letters' positions, velocities **and accelerations** there, so that the pen's
+acceleration is continuous at both seams. The accelerations are those of the letters'
+own rollouts at their ends (:func:`~dmpjoin.handwriting.plan.end_accelerations`); the
+overlapping-kernel join keeps each part's forcing, so the joined rollout has them too.
+Its duration starts from the two-thirds power-law timing of a cubic Hermite curve
+between the two ends (:func:`~dmpjoin.handwriting.timing.time_paths`, vectorised over
+the connectors) and is then chosen by :func:`connector_timing`: the quintic of lowest
+peak acceleration among ``DURATION_FACTORS`` of it that stays within ``MAX_OFFSET``
+chords of the chord (a letter that ends with a large acceleration would otherwise swing
+its connector in a loop across the word; then only a share of the accelerations is
+met). It is then learned as a primitive and joined like a letter.
+:meth:`~dmpjoin.handwriting.letters.LetterSet.connectors` learns the ones a text needs
+in one batch and keeps them in the set's explicit
 :class:`~dmpjoin.handwriting.cache.ConnectorCache`.
+
+Measured (``bench/bench_legibility.py``): the largest seam acceleration over the 99th
+percentile inside the letters went from 4.48 to 1.84 on UJIpenchars2 W01 and from 6.71
+to 3.72 on the studio recordings (medians 1.15 -> 0.61 and 1.69 -> 0.53); the built-in
+set's connectors from 2.33 to 1.42.
 
 **Travel** (pen up) is a minimum-jerk move, at rest at both ends, lasting
 ``TRAVEL_BASE + distance / (TRAVEL_SPEED_FACTOR * writing speed)``.
@@ -25,9 +35,23 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validation import FloatArray
+from ..demonstration import MIN_SAMPLES, Demonstration
 from ..trajectory import Trajectory
 from .timing import EndSpec, TimedPath, TimingModel, time_paths
 
+#: Durations tried for a connector, as multiples of its power-law duration.
+DURATION_FACTORS = np.geomspace(0.4, 2.5, 15)
+#: Shares of the letters' end accelerations tried, in order, for a connector.
+ACCELERATION_SHARES = (1.0, 0.5, 0.25, 0.0)
+#: A connector stays within this many chords of its chord (the segment exit-entry).
+MAX_OFFSET = 0.5
+#: ... and no farther than this many x-heights (:func:`connector_paths`' ``x_height``).
+MAX_REACH = 0.3
+#: A connector between two moving letters does not slow below this share of the slower
+#: letter's speed there.
+MIN_SPEED = 0.0
+#: Points along a candidate connector at which its offset and acceleration are taken.
+OFFSET_SAMPLES = 64
 #: Exit and entry closer than this (x-heights) meet: no connector.
 MIN_CONNECTOR = 0.03
 #: A letter end slower than this fraction of the power-law gain is at rest (a stop).
@@ -69,23 +93,131 @@ def hermite(
     return np.asarray(h00 * a + h10 * m0 + h01 * b + h11 * m1)
 
 
+def quintic(
+    p0: ArrayLike,
+    v0: ArrayLike,
+    a0: ArrayLike,
+    p1: ArrayLike,
+    v1: ArrayLike,
+    a1: ArrayLike,
+    duration: float,
+    n: int,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The minimum-jerk move from ``(p0, v0, a0)`` to ``(p1, v1, a1)`` in ``duration``.
+
+    The quintic polynomial in time that matches position, velocity and acceleration at
+    both ends (the minimum of the integrated squared jerk under those six conditions).
+
+    Returns
+    -------
+    t, y, ydd : arrays of shape (n,), (n, 2), (n, 2)
+    """
+    a = np.asarray(p0, dtype=float)
+    s = np.linspace(0.0, 1.0, n)
+    v0_, a0_, v1_, a1_ = (np.asarray(x, dtype=float) for x in (v0, a0, v1, a1))
+    d = np.asarray(p1, dtype=float) - a
+    y, ydd = _quintic_rows(d, v0_, a0_, v1_, a1_, np.array([float(duration)]), s)
+    return s * float(duration), a + y[0], ydd[0]
+
+
+def _quintic_rows(
+    d: FloatArray,
+    v0: FloatArray,
+    a0: FloatArray,
+    v1: FloatArray,
+    a1: FloatArray,
+    durations: FloatArray,
+    s: FloatArray,
+) -> tuple[FloatArray, FloatArray]:
+    """Positions (from the exit) and accelerations of the quintics of several durations
+    (:func:`quintic`): ``d`` the displacement, ``v0``... of shape (2,), ``durations``
+    (k,), ``s`` (n,) the normalised times; arrays of shape (k, n, 2)."""
+    T = durations[:, None, None]
+    va, vb = v0 * T, v1 * T
+    aa, ab = a0 * T * T, a1 * T * T
+    c3 = 10 * d - 6 * va - 4 * vb - 1.5 * aa + 0.5 * ab
+    c4 = -15 * d + 8 * va + 7 * vb + 1.5 * aa - ab
+    c5 = 6 * d - 3 * va - 3 * vb - 0.5 * aa + 0.5 * ab
+    u = s[None, :, None]
+    y = u * (va + u * (0.5 * aa + u * (c3 + u * (c4 + u * c5))))
+    ydd = (aa + u * (6 * c3 + u * (12 * c4 + u * 20 * c5))) / (T * T)
+    return y, ydd
+
+
+def connector_timing(
+    p0: FloatArray,
+    v0: FloatArray,
+    a0: FloatArray,
+    p1: FloatArray,
+    v1: FloatArray,
+    a1: FloatArray,
+    duration: float,
+    reach: float = np.inf,
+) -> tuple[float, float]:
+    """The duration and the share of the letters' end accelerations of a connector.
+
+    Among the durations ``DURATION_FACTORS`` times ``duration`` (the power-law timing of
+    the Hermite path), the :func:`quintic` of lowest peak acceleration that stays within
+    ``MAX_OFFSET`` chords (and ``reach``) of the chord and whose speed stays above
+    ``MIN_SPEED`` of the slower end's: with the full end accelerations (``share`` 1:
+    position, velocity and acceleration continuous at both seams) if one passes, else
+    with the first of ``ACCELERATION_SHARES`` for which one does. A quintic that must
+    meet a large end acceleration over a long time swings far out (a loop across the
+    word), or slows down between two moving letters: that is what the bounds refuse.
+
+    Returns
+    -------
+    duration : float
+        Seconds.
+    share : float
+        The share of ``a0`` and ``a1`` the connector meets (1: all; 0: none, the
+        quintic then starts and ends without acceleration, continuous in velocity only).
+    """
+    d = p1 - p0
+    chord = float(np.linalg.norm(d))
+    durations = duration * DURATION_FACTORS
+    s = np.linspace(0.0, 1.0, OFFSET_SAMPLES)
+    slowest = MIN_SPEED * min(float(np.linalg.norm(v0)), float(np.linalg.norm(v1)))
+    bound = min(MAX_OFFSET * chord, reach)
+    for share in ACCELERATION_SHARES:
+        y, ydd = _quintic_rows(d, v0, share * a0, v1, share * a1, durations, s)
+        u = np.clip(y @ d / max(chord * chord, 1e-300), 0.0, 1.0)
+        offset = np.linalg.norm(y - u[..., None] * d, axis=2).max(axis=1)
+        speed = np.linalg.norm(np.diff(y, axis=1), axis=2).min(axis=1)
+        speed *= (OFFSET_SAMPLES - 1) / durations
+        peak = np.linalg.norm(ydd, axis=2).max(axis=1)
+        peak[(offset > bound) | (speed < slowest)] = np.inf
+        best = int(np.argmin(peak))
+        if np.isfinite(peak[best]):
+            return float(durations[best]), share
+    # none passes: the closest of those that meet no acceleration
+    return float(durations[int(np.argmin(offset))]), 0.0
+
+
 def connector_paths(
-    ends: Sequence[tuple[ArrayLike, ArrayLike, ArrayLike, ArrayLike]],
+    ends: Sequence[tuple[ArrayLike, ...]],
     model: TimingModel,
     gain: float,
+    x_height: float = np.inf,
 ) -> list[TimedPath]:
     """The timed connectors from letters' exits to the next letters' entries, in one
     vectorised pass.
 
     Parameters
     ----------
-    ends : sequence of (exit_point, exit_velocity, entry_point, entry_velocity)
+    ends : sequence of (exit_point, exit_velocity, entry_point, entry_velocity[, a0, a1])
         Points in the letter set's units, velocities (units/s) there; they become the
         connector's boundary velocities (a velocity below ``REST_SPEED * gain`` is a
-        stop).
+        stop). Without accelerations the connector is the power-law timed Hermite
+        curve; with them (units/s^2), the :func:`quintic` of :func:`connector_timing`
+        that meets them (``a0`` at the exit, ``a1`` at the entry), sampled at the timed
+        curve's interval.
     model : TimingModel
     gain : float
         Power-law gain of the letter set.
+    x_height : float, optional
+        The set's x-height: a connector that meets accelerations keeps within
+        ``MAX_REACH`` of it from its chord (default no such bound).
 
     Returns
     -------
@@ -101,7 +233,9 @@ def connector_paths(
             return EndSpec(False)
         return EndSpec(True, direction / np.linalg.norm(direction), speed)
 
-    for exit_point, exit_velocity, entry_point, entry_velocity in ends:
+    accelerations = []
+    for item in ends:
+        exit_point, exit_velocity, entry_point, entry_velocity = item[:4]
         v0 = np.asarray(exit_velocity, dtype=float)
         v1 = np.asarray(entry_velocity, dtype=float)
         p0 = np.asarray(exit_point, dtype=float)
@@ -112,7 +246,24 @@ def connector_paths(
         paths.append(hermite(p0, d0, p1, d1))
         starts.append(spec(v0, d0))
         stops.append(spec(v1, d1))
-    return time_paths(paths, model, gain, starts, stops)
+        accelerations.append(item[4:6] if len(item) > 4 else None)
+    timed = time_paths(paths, model, gain, starts, stops)
+    out = []
+    for item, path, acc in zip(ends, timed, accelerations, strict=True):
+        if acc is None:
+            out.append(path)
+            continue
+        p0, v0, p1, v1 = (np.asarray(x, dtype=float) for x in item[:4])
+        a0, a1 = (np.asarray(a, dtype=float) for a in acc)
+        reach = MAX_REACH * x_height
+        duration, share = connector_timing(p0, v0, a0, p1, v1, a1, path.demo.duration, reach)
+        # a whole number of the timed curve's sample intervals
+        steps = max(MIN_SAMPLES - 1, round(duration / path.demo.dt))
+        duration = steps * path.demo.dt
+        t, y, _ = quintic(p0, v0, share * a0, p1, v1, share * a1, duration, steps + 1)
+        demo = Demonstration(t, y, v0, v1)
+        out.append(TimedPath(demo, y))
+    return out
 
 
 def travel(start: ArrayLike, end: ArrayLike, t0: float, duration: float, rate: float) -> Trajectory:

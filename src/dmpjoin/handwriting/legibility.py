@@ -11,7 +11,10 @@ acceleration within ``SEAM_WINDOW`` of a seam over the 99th percentile inside th
 letters), **junction speed** (the lowest speed within ``quality.JUNCTION_WINDOW`` of a
 seam over the stroke's median, seams at a cusp, a turn of more than ``CUSP_ANGLE``
 over ``CUSP_REACH`` x-heights, left out), **tempo** (x-heights/s, written against
-recorded) and **word gaps** (the clear space between the inks of neighbouring words).
+recorded), **word gaps** (the clear space between the inks of neighbouring words) and
+**connectors in place** (:func:`stray`: how far a connector's ink leaves the box of its
+two letters' ink; a connector that swings out in a loop across the word draws ink no
+letter measure sees).
 The :class:`Report` names the worst letters and pairs: the ones to record again.
 """
 
@@ -51,6 +54,9 @@ INSIDE_PERCENTILE = 99.0
 #: its directions CUSP_REACH x-heights of path before and after the seam.
 CUSP_ANGLE = 90.0
 CUSP_REACH = 0.15
+#: A connector whose ink leaves its two letters' box by more than this (x-heights)
+#: swings out of the word.
+STRAY = 0.5
 #: Spacing (x-heights) of the points at which ink is compared.
 STEP = 0.01
 #: Iterations of the translation-only ICP.
@@ -129,6 +135,15 @@ def shape_kept(
     return best
 
 
+def stray(connector: FloatArray, left: FloatArray, right: FloatArray, x_height: float) -> float:
+    """How far (x-heights) a connector's ink lies outside the bounding box of the inks of
+    the two letters it joins (0: inside)."""
+    both = np.concatenate([left, right])
+    low, high = both.min(axis=0), both.max(axis=0)
+    outside = np.maximum(np.maximum(low - connector, connector - high), 0.0)
+    return float(np.linalg.norm(outside, axis=1).max()) / x_height
+
+
 def near_share(later: FloatArray, earlier: FloatArray, x_height: float) -> float:
     """Share of ``later``'s middle ``APART_SPAN`` (of arc length) within ``NEAR``
     x-heights of ``earlier`` (both mm, as written)."""
@@ -173,6 +188,15 @@ class SeamScore:
 
 
 @dataclass(frozen=True)
+class StrayScore:
+    """A connector: how far (x-heights) its ink leaves its two letters' box."""
+
+    word: str
+    between: str
+    stray: float
+
+
+@dataclass(frozen=True)
 class JunctionScore:
     """A seam's lowest speed over its stroke's median; ``cusp``: the path turns back."""
 
@@ -199,6 +223,7 @@ class Report:
     tempo: float
     recorded_tempo: float
     word_gap: float
+    strays: tuple[StrayScore, ...] = ()
 
     @property
     def shape_kept(self) -> float:
@@ -224,6 +249,11 @@ class Report:
     def junction_ratio(self) -> float:
         """The lowest junction speed over its stroke's median, away from cusps."""
         return min((j.ratio for j in self.junctions if not j.cusp), default=float("nan"))
+
+    @property
+    def connector_stray(self) -> float:
+        """The farthest a connector's ink leaves its letters' box (x-heights)."""
+        return max((c.stray for c in self.strays), default=0.0)
 
     @property
     def tempo_ratio(self) -> float:
@@ -252,6 +282,7 @@ class Report:
             "junction_ratio": self.junction_ratio,
             "tempo_ratio": self.tempo_ratio,
             "word_gap": self.word_gap,
+            "connector_stray": self.connector_stray,
         }
 
     def to_dict(self) -> dict[str, Any]:
@@ -270,6 +301,7 @@ class Report:
             "pairs": [asdict(p) for p in self.pairs],
             "seams": [asdict(s) for s in self.seams],
             "junctions": [asdict(j) for j in self.junctions],
+            "strays": [asdict(c) for c in self.strays],
         }
 
     def format(self) -> str:
@@ -288,6 +320,8 @@ class Report:
             f"   ({self.tempo:.2f} against {self.recorded_tempo:.2f} x-heights/s)",
             f"  clear space between words             {self.word_gap:7.2f}"
             "   x-heights (target >= 0.5)",
+            f"  connector ink outside its letters' box {self.connector_stray:6.2f}"
+            f"   x-heights (target <= {STRAY:g})",
             "  worst letters (glyph, form, shape kept): "
             + ", ".join(f"{c} {f} {k:.0%}" for c, f, k in self.worst_letters()),
             "  worst pairs (share of the later letter on the earlier): "
@@ -398,6 +432,7 @@ def check(
     seam_rows = []
     inside: list[FloatArray] = []
     junctions: list[JunctionScore] = []
+    strays: list[StrayScore] = []
     length = duration = 0.0
     for word in chosen:
         hw, trace = write_traced(word, letters, **options)
@@ -435,6 +470,14 @@ def check(
                 if index >= 0:
                     letter_samples |= (traj.t >= bounds[j]) & (traj.t <= bounds[j + 1])
             inside.append(acc[far & letter_samples])
+            for j, index in enumerate(pieces):
+                neighbours = pieces[j - 1 : j + 2 : 2] if 0 < j < len(pieces) - 1 else ()
+                if index < 0 and len(neighbours) == 2 and all(n in mains for n in neighbours):
+                    ink = (traj.t >= bounds[j] - 1e-9) & (traj.t <= bounds[j + 1] + 1e-9)
+                    left, right = mains[neighbours[0]], mains[neighbours[1]]
+                    between = f"{word[neighbours[0]]}-{word[neighbours[1]]}"
+                    score = stray(y[ink], left, right, x_height)
+                    strays.append(StrayScore(word, between, score))
             for j, time in enumerate(times):
                 between = f"{_name(word, pieces[j])}-{_name(word, pieces[j + 1])}"
                 window = np.abs(traj.t - time) <= SEAM_WINDOW
@@ -460,6 +503,7 @@ def check(
         tempo,
         float(recorded_tempo),
         _word_gap(letters, chosen, x_height, rate),
+        tuple(strays),
     )
 
 

@@ -286,7 +286,7 @@ class LetterSet:
 
     def connectors(
         self,
-        ends: Sequence[tuple[ArrayLike, ArrayLike, ArrayLike, ArrayLike]],
+        ends: Sequence[tuple[ArrayLike, ...]],
         kind: str,
     ) -> list[Primitive | None]:
         """The ``kind`` connector of each junction, None where exit and entry meet.
@@ -299,8 +299,10 @@ class LetterSet:
 
         Parameters
         ----------
-        ends : sequence of (exit_point, exit_velocity, entry_point, entry_velocity)
-            Each an array of shape (2,), in the set's units.
+        ends : sequence of (exit_point, exit_velocity, entry_point, entry_velocity[,
+            exit_acceleration, entry_acceleration])
+            Each an array of shape (2,), in the set's units; with the accelerations the
+            connector meets them too (:func:`~dmpjoin.handwriting.connectors.quintic`).
         kind : {"modified", "original"}
 
         Returns
@@ -310,12 +312,16 @@ class LetterSet:
             smooth path, relative to the exit point.
         """
         geometry = [connector_ends(*item) for item in ends]
-        keys = [_connector_key(*g) for g in geometry]
+        # accelerations to ACCELERATION_KEY of speed^2 / x-height, 7-14 % of the 99th
+        # percentile inside the letters of the benchmark's sets (the same exit of two
+        # forms of a letter, rolled out from different starts, differs by about 10 %)
+        step = ACCELERATION_KEY * self.speed**2 / self.x_height
+        keys = [_connector_key(*g, step=step) for g in geometry]
         cache = self.connector_cache if self.remembers_connectors else ConnectorCache()
         # a snapshot of what is known: other threads may change the cache meanwhile
         known = cache.entries(keys)
         # the first junction of each geometry not known yet stands for it (as learned alone)
-        missing: dict[tuple[float, ...], tuple[FloatArray, FloatArray, FloatArray]] = {}
+        missing: dict[tuple[float, ...], tuple[FloatArray, ...]] = {}
         for key, g in zip(keys, geometry, strict=True):
             if key not in missing and not (key in known and known[key].known(kind)):
                 missing[key] = g
@@ -323,8 +329,8 @@ class LetterSet:
         far = [
             k for k in new if float(np.linalg.norm(missing[k][0])) > MIN_CONNECTOR * self.x_height
         ]
-        ends_far = [(np.zeros(2), missing[k][1], missing[k][0], missing[k][2]) for k in far]
-        paths = connector_paths(ends_far, self.timing, self.gain) if far else []
+        ends_far = [(np.zeros(2), missing[k][1], missing[k][0], *missing[k][2:]) for k in far]
+        paths = connector_paths(ends_far, self.timing, self.gain, self.x_height) if far else []
         timed = dict(zip(far, paths, strict=True))
         for key in missing:
             path = known[key].path if key in known else timed.get(key)
@@ -341,15 +347,26 @@ class LetterSet:
         return learn_primitives(demo, kinds, self.kernel_rate)
 
 
+#: Connectors' end accelerations are told apart in steps of this many speed^2 / x-height
+#: (:meth:`LetterSet.connectors`).
+ACCELERATION_KEY = 1.0
+
+
 def _connector_key(
-    delta: FloatArray, exit_velocity: FloatArray, entry_velocity: FloatArray
+    delta: FloatArray,
+    exit_velocity: FloatArray,
+    entry_velocity: FloatArray,
+    *accelerations: FloatArray,
+    step: float = 1.0,
 ) -> tuple[float, ...]:
     """A connector's geometry as a cache key: positions to 1 micro-unit, velocities to
     0.1 unit/s (the exits of different letters differ by less than a sample's rounding of
-    their durations): ``(dx, dy, v0x, v0y, v1x, v1y)``."""
+    their durations), accelerations to whole multiples of ``step`` (units/s^2):
+    ``(dx, dy, v0x, v0y, v1x, v1y[, a0x, a0y, a1x, a1y])``."""
     return tuple(
         np.round(delta, 6).tolist()
         + np.round(np.concatenate([exit_velocity, entry_velocity]), 1).tolist()
+        + (np.round(np.concatenate([np.zeros(0), *accelerations]) / step) * step).tolist()
     )
 
 
@@ -358,16 +375,18 @@ def connector_ends(
     exit_velocity: ArrayLike,
     entry_point: ArrayLike,
     entry_velocity: ArrayLike,
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The geometry a connector depends on: entry minus exit, and the two velocities.
+    *accelerations: ArrayLike,
+) -> tuple[FloatArray, ...]:
+    """The geometry a connector depends on: entry minus exit, the two velocities and,
+    when given, the two accelerations (exit, entry).
 
     Returns
     -------
-    delta, exit_velocity, entry_velocity : array of shape (2,)
+    delta, exit_velocity, entry_velocity[, exit_acc, entry_acc] : array of shape (2,)
     """
     p0, v0 = np.asarray(exit_point, float), np.asarray(exit_velocity, float)
     p1, v1 = np.asarray(entry_point, float), np.asarray(entry_velocity, float)
-    return p1 - p0, v0, v1
+    return (p1 - p0, v0, v1, *(np.asarray(a, float) for a in accelerations))
 
 
 # --------------------------------------------------------------------------- learning

@@ -1,0 +1,120 @@
+"""Seams between letters and connectors (issue 18): the minimum-jerk connector meets the
+letters' positions, velocities and accelerations, its timing keeps it near its chord,
+the letters' end accelerations are read back from their primitives, and on real
+letters recorded one at a time the seams stay smooth."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dmpjoin import Demonstration, fit
+from dmpjoin.handwriting import connectors
+from dmpjoin.handwriting.connectors import connector_timing, quintic
+from dmpjoin.handwriting.legibility import check, stray
+from dmpjoin.handwriting.plan import end_accelerations
+from dmpjoin.handwriting.userset import learn_letters
+from dmpjoin.primitive import ModifiedDMP
+
+UJI = Path(__file__).parent / "data" / "ujipenchars2" / "W01"
+
+
+def _plain_quintic(p0, v0, a0, p1, v1, a1, T, t):
+    """The quintic through its six boundary conditions, solved as a linear system
+    (the plain reference of the closed form in connectors.quintic)."""
+    rows = []
+    for tt, order in ((0.0, 0), (0.0, 1), (0.0, 2), (T, 0), (T, 1), (T, 2)):
+        row = []
+        for k in range(6):
+            if k < order:
+                row.append(0.0)
+            else:
+                c = float(np.prod(np.arange(k, k - order, -1))) if order else 1.0
+                row.append(c * tt ** (k - order))
+        rows.append(row)
+    rhs = np.array([p0, v0, a0, p1, v1, a1], dtype=float)
+    coefficients = np.linalg.solve(np.array(rows), rhs)
+    return np.stack([t**k for k in range(6)], axis=1) @ coefficients
+
+
+def test_quintic_meets_both_ends_and_the_plain_reference() -> None:
+    p0, v0, a0 = np.array([1.0, 2.0]), np.array([30.0, -5.0]), np.array([-400.0, 900.0])
+    p1, v1, a1 = np.array([6.0, 3.0]), np.array([-10.0, 40.0]), np.array([250.0, -300.0])
+    T = 0.23
+    t, y, ydd = quintic(p0, v0, a0, p1, v1, a1, T, 2001)
+    assert y == pytest.approx(_plain_quintic(p0, v0, a0, p1, v1, a1, T, t), abs=1e-9)
+    assert t[-1] == pytest.approx(T)
+    assert y[0] == pytest.approx(p0) and y[-1] == pytest.approx(p1)
+    yd = np.gradient(y, t, axis=0, edge_order=2)
+    assert yd[0] == pytest.approx(v0, abs=1e-3) and yd[-1] == pytest.approx(v1, abs=1e-3)
+    assert ydd[0] == pytest.approx(a0) and ydd[-1] == pytest.approx(a1)
+    # the returned acceleration is the second derivative of the returned positions
+    inner = np.gradient(yd, t, axis=0)[5:-5]
+    assert inner == pytest.approx(ydd[5:-5], abs=0.5)
+
+
+def test_connector_timing_keeps_the_connector_near_its_chord() -> None:
+    p0, p1 = np.zeros(2), np.array([4.0, 1.0])
+    v0, v1 = np.array([20.0, 10.0]), np.array([20.0, -10.0])
+    small = np.array([50.0, -80.0])
+    duration, share = connector_timing(p0, v0, small, p1, v1, small, 0.2)
+    assert share == 1.0  # mild accelerations: met in full
+    chord = np.linalg.norm(p1 - p0)
+    for a in (small, np.array([-1e5, 4e5])):  # the second would swing it far out
+        duration, share = connector_timing(p0, v0, a, p1, v1, a, 0.2)
+        assert 0.2 * connectors.DURATION_FACTORS[0] <= duration + 1e-12
+        assert duration <= 0.2 * connectors.DURATION_FACTORS[-1] + 1e-12
+        _, y, _ = quintic(p0, v0, share * a, p1, v1, share * a, duration, 400)
+        u = np.clip((y - p0) @ (p1 - p0) / chord**2, 0, 1)
+        offset = np.linalg.norm(y - (p0 + u[:, None] * (p1 - p0)), axis=1).max()
+        assert offset <= connectors.MAX_OFFSET * chord + 1e-9
+    assert share < 1.0
+
+
+@pytest.mark.parametrize("dt", [0.005, 0.012])
+def test_end_accelerations_read_the_demonstration_back(dt: float) -> None:
+    rng = np.random.default_rng(3)
+    errors, last_sample = [], []
+    for _ in range(8):
+        w1, w2, phase = rng.uniform(2, 8), rng.uniform(2, 8), rng.uniform(0, 3)
+        t = np.arange(0.0, 1.0 + 1e-9, dt)
+        y = np.column_stack([20 * np.sin(w1 * t + phase), 30 * t + 5 * np.cos(w2 * t)])
+        v = np.column_stack([20 * w1 * np.cos(w1 * t + phase), 30 - 5 * w2 * np.sin(w2 * t)])
+        a = np.column_stack([-20 * w1**2 * np.sin(w1 * t + phase), -5 * w2**2 * np.cos(w2 * t)])
+        p = fit(Demonstration(t, y, v[0], v[-1]), ModifiedDMP(n_kernels=30))
+        first, last = end_accelerations(p)
+        scale = float(np.linalg.norm(a, axis=1).mean())
+        errors += [np.linalg.norm(first - a[0]) / scale, np.linalg.norm(last - a[-1]) / scale]
+        alone = p.rollout(dt=0.005)
+        last_sample.append(np.linalg.norm(alone.ydd[-1] - a[-1]) / scale)
+    assert np.median(errors) < 0.1 and max(errors) < 0.2
+    # the rollout's own last sample is not the demonstration's acceleration (the gate)
+    assert np.median(last_sample) > 0.5
+
+
+@pytest.fixture(scope="module")
+def uji():
+    return learn_letters(UJI, extend=False)
+
+
+def test_seams_on_letters_recorded_one_at_a_time(uji) -> None:
+    """UJIpenchars2 W01: letters that start with their body, at their top and end in a
+    descender; before the acceleration-matching connectors the largest seam ratio of
+    the default words was 4.48 (connector into p in "happy"), now 1.71."""
+    report = check(uji)
+    assert report.seam_ratio <= 2.0
+    assert report.median_seam_ratio <= 0.8
+    assert report.connector_stray <= 1.0
+    assert report.shape_kept >= 0.95
+    assert len(report.strays) == sum(j.between.startswith("connector") for j in report.seams)
+
+
+def test_stray_is_the_distance_outside_the_letters_box() -> None:
+    left = np.array([[0.0, 0.0], [5.0, 10.0]])
+    right = np.array([[8.0, 0.0], [12.0, 10.0]])
+    inside = np.array([[5.0, 5.0], [8.0, 2.0]])
+    assert stray(inside, left, right, 10.0) == 0.0
+    out = np.array([[6.0, 5.0], [6.0, 13.0], [-4.0, -3.0]])
+    assert stray(out, left, right, 10.0) == pytest.approx(0.5)
