@@ -641,6 +641,7 @@ const LEGIBILITY = [
   ["junction_ratio", "lowest junction speed / median", (v) => v.toFixed(2), (v) => v >= 0.5, "≥ 0.5"],
   ["tempo_ratio", "tempo written / recorded", (v) => v.toFixed(2), (v) => v >= 0.67 && v <= 1.5, "0.67–1.5"],
   ["word_gap", "space between words (x-heights)", (v) => v.toFixed(2), (v) => v >= 0.5, "≥ 0.5"],
+  ["connector_stray", "connector ink outside its letters (x-heights)", (v) => v.toFixed(2), (v) => v <= 0.5, "≤ 0.5"],
 ];
 
 async function checkLegibility() {
