@@ -22,7 +22,7 @@ pytest.importorskip("mink")
 
 from dmpjoin.errors import MissingDependencyError  # noqa: E402
 from dmpjoin.robot import cursive_loops, write_robot_outputs  # noqa: E402
-from dmpjoin.robot.errors import UnreachableError  # noqa: E402
+from dmpjoin.robot.errors import LimitsExceededError, UnreachableError  # noqa: E402
 from dmpjoin.robot.panda import (  # noqa: E402
     JOINT_RANGES,
     TIP_SITE,
@@ -107,8 +107,13 @@ def test_writing_too_fast_for_the_published_limits_is_refused_before_simulating(
     t, xy, pen = cursive_loops(
         n_words=1, loops_per_word=4, word_width_mm=60.0, loop_height_mm=20.0, speed_mm_s=900.0
     )
-    with pytest.raises(UnreachableError, match=r"write slower \(--speed\)"):
+    with pytest.raises(UnreachableError, match=r"write slower \(--speed\)") as caught:
         simulate_panda(t, xy, pen)
+    # the refusal says, per joint, what the reference would need
+    error = caught.value
+    assert isinstance(error, LimitsExceededError)
+    assert len(error.velocity_fraction) == len(error.torque_fraction) == 7
+    assert max(max(error.velocity_fraction), max(error.torque_fraction)) > 1.0
 
 
 @functools.cache
