@@ -102,7 +102,7 @@ def uji():
 def test_seams_on_letters_recorded_one_at_a_time(uji) -> None:
     """UJIpenchars2 W01: letters that start with their body, at their top and end in a
     descender; before the acceleration-matching connectors the largest seam ratio of
-    the default words was 4.48 (connector into p in "happy"), now 1.71."""
+    the default words was 4.48 (connector into p in "happy"), now 1.83."""
     report = check(uji)
     assert report.seam_ratio <= 2.0
     assert report.median_seam_ratio <= 0.8
@@ -118,3 +118,14 @@ def test_stray_is_the_distance_outside_the_letters_box() -> None:
     assert stray(inside, left, right, 10.0) == 0.0
     out = np.array([[6.0, 5.0], [6.0, 13.0], [-4.0, -3.0]])
     assert stray(out, left, right, 10.0) == pytest.approx(0.5)
+
+
+def test_builtin_seams_are_smooth() -> None:
+    """The built-in set: with the junction speed blended in over an x-height, the peak
+    acceleration near every seam stays within 1.2 of the 99th percentile inside the
+    letters (it was 2.4 with a 0.3 x-height blend at 0.5 A)."""
+    from dmpjoin.handwriting.builtin import builtin_letters
+
+    report = check(builtin_letters())
+    assert report.seam_ratio <= 1.2
+    assert report.junction_ratio >= 0.5

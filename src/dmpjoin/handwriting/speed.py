@@ -54,11 +54,17 @@ class TimingModel:
         Smooth lower and upper limits (lo, hi) of the speed factor (module doc, step 2);
         the power-law factor of a bend of radius h is 1, 0.35 that of a radius of h / 23,
         2.0 that of 8 h.
-    junction_speed : float, default=0.5
+    junction_speed : float, default=0.35
         Speed where letters join, as a multiple of the gain ``A`` (so the speed of a
         bend of radius h).
-    blend : float, default=0.3
+    blend : float, default=1.0
         Length, in x-heights, over which the speed blends into the junction speed.
+        With 0.5 and 0.3 the speed of the connecting up-stroke fell into the junction
+        and rose out of it within a few hundredths of a second: the built-in set's
+        peak acceleration near its seams was 2.4 times the 99th percentile inside its
+        letters; with 0.35 and 1.0 it is 0.81, the lowest junction speed 0.75 of the
+        stroke's median (``bench/bench_legibility.py``; 0.5 and 1.0: 1.71, 0.4 and 1.0:
+        1.20).
     smoothing : float, default=0.12
         Width (x-heights) of the Gaussian that smooths the speed factor along the
         path (the curvature of a spline through integer font points is noisy).
@@ -82,8 +88,8 @@ class TimingModel:
     speed: float = 40.0
     writing_speed: float | None = 150.0
     speed_range: tuple[float, float] = (0.35, 2.0)
-    junction_speed: float = 0.5
-    blend: float = 0.3
+    junction_speed: float = 0.35
+    blend: float = 1.0
     smoothing: float = 0.12
     stop_time: float = 0.2
     acceleration: float = 0.7
