@@ -146,7 +146,10 @@ def test_power_law_gain_gives_the_mean_speed(model: TimingModel) -> None:
         demo = time_path(path, model, gain, EndSpec(True), EndSpec(True)).demo
         length += float(np.linalg.norm(np.diff(demo.y, axis=0), axis=1).sum())
         duration += demo.duration
-    assert length / duration == pytest.approx(model.speed, rel=1e-3)
+    # each path's duration is rounded up to whole samples (module doc, step 4): the mean
+    # speed can be met to within one sample per path, and 1e-4 of the gain's iteration
+    rounding = len(paths) / (model.rate * duration)
+    assert length / duration == pytest.approx(model.speed, rel=rounding + 1e-4)
 
 
 @pytest.mark.parametrize(

@@ -253,7 +253,12 @@ class LetterSet:
         # percentile inside the letters of the benchmark's sets (the same exit of two
         # forms of a letter, rolled out from different starts, differs by about 10 %)
         step = ACCELERATION_KEY * self.speed**2 / self.x_height
-        keys = [_connector_key(*g, step=step) for g in geometry]
+        # where exit and entry meet there is no connector, whatever the velocities: one key
+        meet = MIN_CONNECTOR * self.x_height
+        keys = [
+            () if float(np.linalg.norm(g[0])) <= meet else _connector_key(*g, step=step)
+            for g in geometry
+        ]
         cache = self.connector_cache if self.remembers_connectors else ConnectorCache()
         # a snapshot of what is known: other threads may change the cache meanwhile
         known = cache.entries(keys)
