@@ -423,3 +423,51 @@ def test_both_arms_refuse_a_model_without_their_joints() -> None:
         load_panda(_ONE_JOINT)
     with pytest.raises(InvalidParameterError, match="timestep must be a positive number"):
         load_panda(timestep=-1.0)
+
+
+def test_control_grid_c2_follows_the_path_with_its_own_acceleration() -> None:
+    from dmpjoin.robot.references import control_grid
+
+    t = np.linspace(0.0, 1.0, 201)
+    xy = np.c_[np.sin(2 * np.pi * t), np.cos(2 * np.pi * t)] * 10.0
+    pen = np.ones(201, dtype=bool)
+    grids = {
+        kind: control_grid(
+            t, xy, pen, rate_hz=1000.0, lead_in_s=0.1, lead_out_s=0.1, interpolation=kind
+        )
+        for kind in ("pchip", "c2")
+    }
+    for tc, ref, down in grids.values():
+        assert np.diff(tc).max() <= 1e-3 + 1e-12 and tc[0] == -0.1 and tc[-1] == 1.1
+        inside = (tc >= 0) & (tc <= 1)
+        assert np.array_equal(down, inside | np.isclose(tc, 0) | np.isclose(tc, 1))
+        assert np.allclose(ref[np.searchsorted(tc, 0.5)], xy[100], atol=1e-6)
+    # the circle's acceleration is (2 pi)^2 * 10 mm/s^2; PCHIP's second difference jumps
+    # at every sample, the C2 spline's does not
+    peak = {}
+    for kind, (tc, ref, _) in grids.items():
+        inside = (tc > 0.05) & (tc < 0.95)
+        second = np.diff(ref, 2, axis=0)[inside[1:-1]] / np.diff(tc).mean() ** 2
+        peak[kind] = float(np.linalg.norm(second, axis=1).max())
+    exact = (2 * np.pi) ** 2 * 10.0
+    assert abs(peak["c2"] - exact) < 0.01 * exact < peak["pchip"] - exact
+
+
+def test_run_options_are_checked_once_for_both_arms() -> None:
+    from dmpjoin.robot.references import check_run_options
+
+    good = dict(
+        control_rate_hz=1000.0, min_rate_hz=500.0, physics_substeps=2, ink_threshold_mm=0.2,
+        lift_mm=8.0, press_mm=0.2, lift_time_s=0.06, lead_in_s=0.3, lead_out_s=0.3,
+        max_press_mm=4.0,
+    )  # fmt: skip
+    assert check_run_options(**good).lift_mm == 8.0
+    for change, match in (
+        ({"control_rate_hz": 100.0}, "at least 500"),
+        ({"physics_substeps": 0}, "physics_substeps"),
+        ({"lift_mm": 0.1}, "lift_mm"),
+        ({"press_mm": 5.0}, "at most 4"),
+        ({"lead_in_s": -1.0}, "lead_in_s"),
+    ):
+        with pytest.raises(InvalidParameterError, match=match):
+            check_run_options(**{**good, **change})
