@@ -477,6 +477,27 @@ def test_downloads_take_a_page_and_a_size(tmp_path: Path) -> None:
         assert status == 200 and png[:4] == b"\x89PNG"
 
 
+def _read_response(s) -> tuple[bytes, bytes]:
+    """One whole HTTP/1.1 response (head, body) from socket ``s``, by its Content-Length.
+
+    A single ``recv`` may return the head without the body; the rest of the body would
+    then be read as the start of the next response on the connection.
+    """
+    data = b""
+    while b"\r\n\r\n" not in data:
+        chunk = s.recv(65536)
+        assert chunk, f"connection closed before the head ended: {data[:200]!r}"
+        data += chunk
+    head, body = data.split(b"\r\n\r\n", 1)
+    length = int(head.lower().split(b"content-length: ")[1].split(b"\r\n")[0])
+    while len(body) < length:
+        chunk = s.recv(65536)
+        assert chunk, "connection closed before the body ended"
+        body += chunk
+    assert len(body) == length, "more bytes than the response declared"
+    return head, body
+
+
 def test_a_request_longer_than_the_header_timeout_is_answered(tight_server) -> None:
     """The header timeout stops at the blank line: a Learn taking longer than it (a child
     process to start) is answered, and the next request on the connection too."""
@@ -491,20 +512,14 @@ def test_a_request_longer_than_the_header_timeout_is_answered(tight_server) -> N
             "Content-Type: application/json\r\n\r\n".encode()
             + sample
         )
-        assert s.recv(65536).startswith(b"HTTP/1.1 200")
+        assert _read_response(s)[0].startswith(b"HTTP/1.1 200")
         started = time.perf_counter()
         s.sendall(f"POST /api/learn HTTP/1.1\r\n{head}Content-Length: 0\r\n\r\n".encode())
-        chunks = b""
-        while b"\r\n\r\n" not in chunks:
-            chunks += s.recv(65536)
-        assert chunks.startswith(b"HTTP/1.1 200"), chunks[:200]
+        top, _ = _read_response(s)
+        assert top.startswith(b"HTTP/1.1 200"), top[:200]
         assert time.perf_counter() - started > 0.5  # longer than the header timeout
-        top, body = chunks.split(b"\r\n\r\n", 1)
-        length = int(top.lower().split(b"content-length: ")[1].split(b"\r\n")[0])
-        while len(body) < length:
-            body += s.recv(65536)
         s.sendall(f"GET /api/project HTTP/1.1\r\n{head}\r\n".encode())
-        assert s.recv(65536).startswith(b"HTTP/1.1 200")
+        assert _read_response(s)[0].startswith(b"HTTP/1.1 200")
 
 
 def test_a_learn_past_its_time_is_stopped_and_answered_413(tmp_path: Path) -> None:
