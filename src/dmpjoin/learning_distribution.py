@@ -91,7 +91,8 @@ def banded_target(samples: FloatArray, n_kernels: int, n_dims: int) -> FloatArra
     Parameters
     ----------
     samples : array of shape (n, p)
-        Stacked ``theta`` (module docstring), ``p >= n_kernels * n_dims``.
+        Stacked ``theta`` (:class:`~dmpjoin.distribution.PrimitiveDistribution`),
+        ``p >= n_kernels * n_dims``.
     n_kernels, n_dims : int
     """
     p = samples.shape[1]

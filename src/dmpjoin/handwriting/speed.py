@@ -51,7 +51,7 @@ class TimingModel:
         (``stop_time``, ``hold``) are at ``speed`` and shrink by
         ``speed / writing_speed`` when written.
     speed_range : tuple of float, default=(0.35, 2.0)
-        Smooth lower and upper limits (lo, hi) of the speed factor (module doc, step 2);
+        Smooth lower and upper limits (lo, hi) of the speed factor (:mod:`.timing`, step 2);
         the power-law factor of a bend of radius h is 1, 0.35 that of a radius of h / 23,
         2.0 that of 8 h.
     junction_speed : float, default=0.5
@@ -177,7 +177,7 @@ def acceleration_ceiling(
 def speed_factor(
     kappa: FloatArray, s: FloatArray, stops: FloatArray, model: TimingModel
 ) -> FloatArray:
-    """Speed over the gain ``A`` along the path, before smoothing (module doc, step 2).
+    """Speed over the gain ``A`` along the path, before smoothing (:mod:`.timing`, step 2).
 
     The two-thirds power law ``(kappa h)^(-1/3)``, bounded by the acceleration ceiling
     (:func:`acceleration_ceiling`), then limited smoothly to ``speed_range``:

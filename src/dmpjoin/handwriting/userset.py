@@ -77,7 +77,7 @@ def learn_letters(
     kernel_rate: float = KERNEL_RATE,
     cache_dir: str | os.PathLike[str] | None = None,
 ) -> LetterSet:
-    """Learn a letter set from a folder of demonstrations (layout in the module doc).
+    """Learn a letter set from a folder of demonstrations (layout: docs/formats.md).
 
     Parameters
     ----------
