@@ -10,6 +10,7 @@ import os
 import shutil
 import subprocess
 import threading
+import time
 import zipfile
 from pathlib import Path
 
@@ -225,7 +226,7 @@ def test_an_unexpected_error_is_a_json_500_with_an_id_in_the_log(
 def test_saves_keep_the_learned_set_usable_and_a_burst_is_learned_once(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from dmpjoin.studio import project as project_module
+    from dmpjoin.studio import learner
 
     with running(tmp_path / "p") as server:
         for char in "nu":
@@ -238,13 +239,13 @@ def test_saves_keep_the_learned_set_usable_and_a_burst_is_learned_once(
         assert got == 200 and out["stale"] is True  # the last set, not a 409
         assert request(server, "GET", "/api/project")[1]["stale"] is True
         calls = []
-        real = project_module.learn_report
+        real = learner.run
 
         def counted(*args, **kwargs):
             calls.append(1)
             return real(*args, **kwargs)
 
-        monkeypatch.setattr(project_module, "learn_report", counted)
+        monkeypatch.setattr(learner, "run", counted)
         answers: list[int] = []
         threads = [
             threading.Thread(
@@ -459,6 +460,10 @@ def test_downloads_take_a_page_and_a_size(tmp_path: Path) -> None:
         status, out = get("svg", page="a4", size=10)
         assert status == 422 and "does not fit page 'a4'" in out["error"]
         assert "page 'fit' takes any text" in out["error"]
+        # the x-height it names was written and fits: that download is made
+        size = float(out["error"].split("x-height ")[-1].split(" mm fits it")[0])
+        assert 1.0 <= size < 10.0
+        assert get("svg", page="a4", size=size)[0] == 200
         for fmt, magic in (("svg", b"<svg"), ("gcode", b"G1")):
             status, payload = get(fmt, page="fit")
             assert status == 200 and magic in payload
@@ -470,3 +475,33 @@ def test_downloads_take_a_page_and_a_size(tmp_path: Path) -> None:
         assert get("svg", page="zz")[0] == 422
         status, png = get("png")
         assert status == 200 and png[:4] == b"\x89PNG"
+
+
+def test_a_request_longer_than_the_header_timeout_is_answered(tight_server) -> None:
+    """The header timeout stops at the blank line: a Learn taking longer than it (a child
+    process to start) is answered, and the next request on the connection too."""
+    import socket
+
+    port, token = tight_server
+    sample = json.dumps(_sample("n")).encode()
+    head = f"Host: 127.0.0.1:{port}\r\nX-Studio-Token: {token}\r\n"
+    with socket.create_connection(("127.0.0.1", port), timeout=30) as s:
+        s.sendall(
+            f"PUT /api/glyphs/n/samples/0 HTTP/1.1\r\n{head}Content-Length: {len(sample)}\r\n"
+            "Content-Type: application/json\r\n\r\n".encode()
+            + sample
+        )
+        assert s.recv(65536).startswith(b"HTTP/1.1 200")
+        started = time.perf_counter()
+        s.sendall(f"POST /api/learn HTTP/1.1\r\n{head}Content-Length: 0\r\n\r\n".encode())
+        chunks = b""
+        while b"\r\n\r\n" not in chunks:
+            chunks += s.recv(65536)
+        assert chunks.startswith(b"HTTP/1.1 200"), chunks[:200]
+        assert time.perf_counter() - started > 0.5  # longer than the header timeout
+        top, body = chunks.split(b"\r\n\r\n", 1)
+        length = int(top.lower().split(b"content-length: ")[1].split(b"\r\n")[0])
+        while len(body) < length:
+            body += s.recv(65536)
+        s.sendall(f"GET /api/project HTTP/1.1\r\n{head}\r\n".encode())
+        assert s.recv(65536).startswith(b"HTTP/1.1 200")
