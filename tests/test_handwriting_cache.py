@@ -127,19 +127,19 @@ def test_a_set_learned_again_keeps_the_connectors_of_the_last(hand: LetterSet) -
 def test_joined_strokes_met_again_equal_their_plain_rollout(
     hand: LetterSet, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """writer.JOINED: a word written again, elsewhere in the text or at another speed,
+    """strokejoin.JOINED: a word written again, elsewhere in the text or at another speed,
     equals the same write with every stroke joined and rolled out afresh."""
     import os
 
-    from dmpjoin.handwriting import write, writer
+    from dmpjoin.handwriting import strokejoin, write, writer
 
     text = "noun on unon noun\nun noun on"
-    writer.JOINED.clear()
+    strokejoin.JOINED.clear()
     kept = [write(text, hand), write(text, hand, speed=2.0 * writer.default_speed(hand))]
     assert sum(len(hw.strokes) for hw in kept) == 2 * len(text.split())
     # one rollout per word and speed: the words met again were not joined again
-    assert len(writer.JOINED) == 2 * len(set(text.split()))
-    monkeypatch.setattr(writer, "_stroke_key", lambda *args: os.urandom(16))  # never met
+    assert len(strokejoin.JOINED) == 2 * len(set(text.split()))
+    monkeypatch.setattr(strokejoin, "stroke_key", lambda *args: os.urandom(16))  # never met
     fresh = [write(text, hand), write(text, hand, speed=2.0 * writer.default_speed(hand))]
     for a, b in zip(kept, fresh, strict=True):
         assert len(a.strokes) == len(b.strokes)

@@ -3,9 +3,10 @@
 :func:`write` is a pipeline of named steps: ``_check`` (every parameter and the text's
 characters) -> layout (:func:`~dmpjoin.handwriting.layout.layout`: lines, words, each
 letter's place) -> plan (:func:`~dmpjoin.handwriting.plan.plan`: each pen-down stroke's
-primitives) -> ``_time`` (the tau of the asked speed or tempo) -> ``_joined`` (each
-stroke joined and rolled out) -> ``_pen_path`` (mm, pen-up travel, the
-:class:`~dmpjoin.penpath.Handwriting`). Each word is written as follows:
+primitives) -> ``_time`` (the tau of the asked speed or tempo) -> join
+(:func:`~dmpjoin.handwriting.strokejoin.joined`: each stroke joined and rolled out) ->
+``_pen_path`` (mm, pen-up travel, the :class:`~dmpjoin.penpath.Handwriting`). Each word
+is written as follows:
 
 * The letters of a word that join (lower-case letters) form *runs*; capitals, digits
   and punctuation stand alone and start a new stroke. Each letter of a run is taken in
@@ -33,8 +34,6 @@ exact for DMPs (linear system; tau is exact time scaling).
 
 from __future__ import annotations
 
-import dataclasses
-import hashlib
 import inspect
 import itertools
 import os
@@ -48,12 +47,9 @@ import numpy as np
 from .. import limits
 from .._validation import FloatArray, positive_float, random_generator
 from ..errors import InvalidParameterError, NoVariationWarning
-from ..joining import join, join_simple
 from ..penpath import Handwriting, Layout, PenStroke
-from ..primitive import Primitive
 from ..trajectory import Trajectory
 from .builtin import builtin_letters
-from .cache import Memo
 from .connectors import TRAVEL_BASE, TRAVEL_SPEED_FACTOR, travel
 from .layout import check_text
 from .layout import layout as layout_text
@@ -64,6 +60,7 @@ from .letters import LetterSet
 from .plan import Planned
 from .plan import plan as plan_strokes
 from .quality import count_letters
+from .strokejoin import joined
 
 METHODS = ("overlap", "simple")
 #: Baseline-to-baseline distance in x-heights (the font spans 3.7 x-heights).
@@ -123,18 +120,6 @@ def _tempo_tau(plan: list[Planned], letters: LetterSet, n_letters: int, tempo: f
         for a, b in itertools.pairwise(plan)
     )
     return n_letters / (tempo * (pen_down + pen_up))
-
-
-def _retimed(p: Primitive, tau: float) -> Primitive:
-    """The primitive run ``tau`` times slower (velocities per second at the new tau)."""
-    if tau == 1.0:
-        return p
-    return dataclasses.replace(
-        p,
-        config=dataclasses.replace(p.config, tau=tau),
-        start_velocity=p.start_velocity / tau,
-        end_velocity=p.end_velocity / tau,
-    )
 
 
 def _scaled(traj: Trajectory, k: float, t0: float) -> Trajectory:
@@ -422,7 +407,7 @@ def _write(options: _Options, rng: np.random.Generator) -> tuple[Handwriting, li
     )
     plan = plan_strokes(lines, letters, options.kind, options.variation, rng)
     tau = _time(plan, options)
-    strokes = [_joined(item, tau, options) for item in plan]
+    strokes = [joined(item, tau, options.method, options.rate) for item in plan]
     layout = Layout(
         x_height=options.x_height,
         line_width=options.width,
@@ -455,69 +440,6 @@ def _time(plan: list[Planned], options: _Options) -> float:
     seconds = _pen_down_seconds(options.text, letters, options.kind)
     limits.check_samples(seconds * tau * options.rate, "writing the text")
     return tau
-
-
-def _joined(item: Planned, tau: float, options: _Options) -> Trajectory:
-    """Step 5: one pen-down stroke's primitives joined and rolled out (set units).
-
-    A stroke is kept in :data:`JOINED` by its content relative to its start
-    (:func:`_stroke_key`); a stroke met again, at any place of this text or of a later
-    one, is its kept rollout moved there (the rollout is translation equivariant: only
-    the first primitive is placed, :func:`~dmpjoin.joining.join` moves each next one to
-    where the previous one ends), and at the same place it is the kept rollout itself.
-    """
-    origin = item.prims[0].start
-    key = _stroke_key(item, tau, options)
-    kept = JOINED.get(key)
-    if kept is None:
-        # read-only arrays (Trajectory freezes them), shared by every write that meets it
-        kept = (origin, _joined_rollout(item, tau, options))
-        JOINED.put(key, kept)
-    place, traj = kept
-    shift = origin - place
-    if not shift.any():
-        return traj
-    return Trajectory(traj.t, traj.y + shift, traj.yd, traj.ydd, traj.junction_times)
-
-
-#: Decimals (set units) of a stroke's relative goal function in its :data:`JOINED` key.
-KEY_DECIMALS = 9
-#: Joined strokes rolled out by recent writes, relative to their start (:func:`_joined`).
-JOINED: Memo[bytes, tuple[FloatArray, Trajectory]] = Memo(max_size=4096)
-
-
-def _stroke_key(item: Planned, tau: float, options: _Options) -> bytes:
-    """What a stroke's rollout depends on, the first primitive's place taken out: the
-    primitives' gains and arrays, tau, the method and the rate (SHA-256 of their bytes).
-
-    The first primitive's goal function relative to its start is taken to
-    :data:`KEY_DECIMALS` decimals (set units): the same letter placed elsewhere differs
-    there by rounding only, and a stroke so rounded is moved by less than that.
-    """
-    digest = hashlib.sha256(repr((options.method, options.rate, tau, item.joined)).encode())
-    origin = item.prims[0].start
-    for index, p in enumerate(item.prims):
-        digest.update(repr(p.config).encode())
-        starts, goals = p.segment_starts, p.segment_goals
-        if index == 0:
-            starts = np.round(starts - origin, KEY_DECIMALS)
-            goals = np.round(goals - origin, KEY_DECIMALS)
-        for array in (p.weights, p.centres, p.widths, p.segment_durations, starts, goals):
-            digest.update(np.ascontiguousarray(array).tobytes())
-        digest.update(np.ascontiguousarray(p.start_velocity).tobytes())
-        digest.update(np.ascontiguousarray(p.end_velocity).tobytes())
-    return digest.digest()
-
-
-def _joined_rollout(item: Planned, tau: float, options: _Options) -> Trajectory:
-    """A stroke's primitives timed, joined and rolled out (no memo)."""
-    timed = [_retimed(p, tau) for p in item.prims]
-    dt = 1.0 / options.rate
-    if not item.joined:
-        return timed[0].rollout(dt=dt)
-    if options.method == "overlap":
-        return join(timed).rollout(dt=dt)
-    return join_simple(timed, dt=dt)
 
 
 def _pen_path(

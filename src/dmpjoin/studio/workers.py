@@ -6,7 +6,7 @@ has. :func:`write_json` hands each write to one of :data:`WORKERS` processes (sp
 not forked: the server runs threads). A worker reads the learned set from its file
 (``.studio/letterset.json``, written atomically by each Learn) the first time it is
 asked for it and again when the file changed (its size, time and inode), and keeps its
-own connectors and joined strokes (:data:`dmpjoin.handwriting.writer.JOINED`) between
+own connectors and joined strokes (:data:`dmpjoin.handwriting.strokejoin.JOINED`) between
 requests. What goes to a worker and back is plain data: the request's options, and the
 JSON-ready answer.
 
