@@ -56,3 +56,19 @@ def test_the_surface_stays_small() -> None:
         "a package's __init__ exports what a user calls; private modules and the modules "
         f"inside a subpackage carry no __all__ (re-export with 'import x as x'): {largest}"
     )
+
+
+#: The longest a module of src/ may grow (issue 17: seven were over 700 lines).
+MAX_MODULE_LINES = 500
+
+
+def test_no_module_is_longer_than_one_concept() -> None:
+    """Each module of src/ stays under MAX_MODULE_LINES lines: split a longer one by concept."""
+    src = Path(__file__).resolve().parents[1] / "src"
+    lengths = {
+        str(path.relative_to(src)): len(path.read_text(encoding="utf-8").splitlines())
+        for path in src.rglob("*.py")
+    }
+    assert len(lengths) > 50  # the package is there
+    long = {name: n for name, n in lengths.items() if n > MAX_MODULE_LINES}
+    assert not long, f"modules over {MAX_MODULE_LINES} lines: {long}"
