@@ -129,3 +129,23 @@ def test_builtin_seams_are_smooth() -> None:
     report = check(builtin_letters())
     assert report.seam_ratio <= 1.2
     assert report.junction_ratio >= 0.5
+
+
+def test_a_letter_drawn_again_reuses_its_end_accelerations() -> None:
+    """plan.kept_end_accelerations: a set's own primitive is read once and kept, with the
+    values end_accelerations gives; a drawn instance (variation) is read afresh."""
+    from dmpjoin.handwriting import plan
+    from dmpjoin.handwriting.builtin import builtin_letters
+
+    p = builtin_letters()["a"].primitive("medial", "modified")
+    plan.END_ACCELERATIONS.clear()
+    first = plan.kept_end_accelerations(p, 0.0)
+    again = plan.kept_end_accelerations(p, 0.0)
+    assert again[0] is first[0] and again[1] is first[1]
+    assert plan.END_ACCELERATIONS.info().hits == 1
+    fresh = end_accelerations(p)
+    np.testing.assert_array_equal(first[0], fresh[0])
+    np.testing.assert_array_equal(first[1], fresh[1])
+    assert not first[0].flags.writeable
+    plan.kept_end_accelerations(p, 0.5)
+    assert len(plan.END_ACCELERATIONS) == 1  # a drawn instance is not kept

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import FloatArray
+from .._cache import BoundedCache
+from .._validation import FloatArray, frozen
 from ..primitive import Primitive
 from .layout import Placed, runs
 from .letters import LetterSet, form_of
@@ -26,11 +27,12 @@ ACCELERATION_SPAN = 0.12
 #: Finest step (s) of the rollout from which it is read.
 ACCELERATION_DT = 0.005
 
-#: Seconds at each end of a letter over which its end acceleration is read
-#: (:func:`end_accelerations`).
-ACCELERATION_SPAN = 0.12
-#: Finest step (s) of the rollout from which it is read.
-ACCELERATION_DT = 0.005
+#: The end accelerations of the letters drawn without variation, by the primitive's id:
+#: those are the set's own primitive objects, drawn again write after write. Each entry
+#: holds its primitive, so an id cannot be reused while its entry is kept.
+END_ACCELERATIONS: BoundedCache[tuple[Primitive, tuple[FloatArray, FloatArray]]] = BoundedCache(
+    1024, "letter end accelerations"
+)
 
 
 @dataclass(frozen=True)
@@ -88,7 +90,7 @@ def plan(
             order.extend(extras)
     runs_drawn = [item for item in order if isinstance(item, list)]
     # each drawn letter's accelerations at its ends (a letter drawn twice is rolled once)
-    ends = {id(p): end_accelerations(p) for item in runs_drawn for _, p in item}
+    ends = {id(p): kept_end_accelerations(p, variation) for item in runs_drawn for _, p in item}
     junctions = [
         (
             a.origin + p.goal,
@@ -147,6 +149,19 @@ def draw_run(
 def translated(p: Primitive, offset: FloatArray) -> Primitive:
     """``p`` moved by ``offset`` (start and goal)."""
     return p.moved(p.start + offset, p.goal + offset)
+
+
+def kept_end_accelerations(p: Primitive, variation: float) -> tuple[FloatArray, FloatArray]:
+    """:func:`end_accelerations` of ``p``, kept in ``END_ACCELERATIONS`` when ``p`` was
+    drawn without variation (a set's own primitive; a drawn instance is new each time)."""
+    if variation != 0:
+        return end_accelerations(p)
+
+    def make() -> tuple[Primitive, tuple[FloatArray, FloatArray]]:
+        start, end = end_accelerations(p)
+        return p, (frozen(start), frozen(end))
+
+    return END_ACCELERATIONS.get(id(p), make)[1]
 
 
 def end_accelerations(p: Primitive) -> tuple[FloatArray, FloatArray]:
