@@ -533,3 +533,29 @@ def test_a_learn_past_its_time_is_stopped_and_answered_413(tmp_path: Path) -> No
         learner.run(project.root, out, seconds=0.05)
     assert info.value.status == 413
     assert not (out / learner.LETTERS).exists() and not (out / learner.REPORT).exists()
+
+
+def test_after_a_learn_every_writer_has_read_the_set(tmp_path: Path, caplog) -> None:
+    """studio.workers.warm: each worker takes one warm-up (they meet at a barrier), so all
+    of them have read the set; a second warm-up finds it read; a file that cannot be read
+    is logged, not raised (the write that follows answers it)."""
+    from dmpjoin.handwriting.builtin import builtin_letters
+    from dmpjoin.handwriting.letterformat import save_letters
+    from dmpjoin.studio import workers
+
+    path = tmp_path / "letterset.json"
+    save_letters(builtin_letters(), path)
+    try:
+        first = workers.warm(path)
+        assert len(first) == workers.WORKERS
+        assert workers.warm(path) == first  # the same processes, the set already read
+        out = workers.write_json(path, {"text": "nun", "x_height": 10.0}, False)
+        assert out["overlap"]["strokes"]
+        broken = tmp_path / "broken.json"
+        broken.write_text("{", encoding="utf-8")
+        with caplog.at_level(logging.WARNING, logger="dmpjoin.studio"):
+            assert workers.warm(broken) == set()
+        assert "warming the writers failed" in caplog.text
+        assert workers.warm(path) == first  # the pool and its barrier still serve
+    finally:
+        workers.shutdown()

@@ -43,6 +43,7 @@ from .downloads import DOWNLOADS, download_options, render_download
 from .guard import BodyRefused, Guard
 from .project import LIMITS, Project, ProjectError
 from .records import LEARNED
+from .workers import warm as warm_writers
 from .workers import write_json
 
 logger = logging.getLogger("dmpjoin.studio")
@@ -220,6 +221,8 @@ def create_app(project: Project, token: str, port: int) -> Any:
     @answer
     def learn(request: Request, raw: bytes) -> Any:
         _, report = project.learn()
+        # the writers read the new set before Learn answers (studio.workers.warm)
+        warm_writers(project.root / LEARNED)
         return report
 
     @answer

@@ -10,12 +10,18 @@ own connectors and joined strokes (:data:`dmpjoin.handwriting.strokejoin.JOINED`
 requests. What goes to a worker and back is plain data: the request's options, and the
 JSON-ready answer.
 
+After a Learn, :func:`warm` has every worker read the new set before Learn answers, so
+the first write after it does not pay the worker's start and the strict reading of the
+file (about 2 s on the test machine): each worker takes one warm-up task and waits at a
+barrier until all have (a worker that waits takes no other task).
+
 A worker that dies is replaced: its request answers 500 (with an id in the log), the
 next ones go to a fresh pool.
 """
 
 from __future__ import annotations
 
+import logging
 import multiprocessing
 import os
 import threading
@@ -30,11 +36,18 @@ import numpy as np
 from ..handwriting.quality import junction_speed_ratios
 from ..penpath import Handwriting
 
+logger = logging.getLogger("dmpjoin.studio")
+
 #: Worker processes writing for the studio (at most the machine's cores, and 2).
 WORKERS = max(1, min(2, os.cpu_count() or 1))
 
+#: Longest wait (s) of a worker at the warm-up barrier for the others.
+WARM_SECONDS = 30.0
+
 _LOCK = threading.Lock()
 _POOL: ProcessPoolExecutor | None = None
+#: In a worker: the barrier its pool's warm-ups meet at (from the pool's initializer).
+_BARRIER: Any = None
 #: In a worker: the letter sets it read, by path, with the file's identity.
 _SETS: dict[str, tuple[tuple[int, int, int], Any]] = {}
 
@@ -44,10 +57,22 @@ def _identity(path: Path) -> tuple[int, int, int]:
     return info.st_size, info.st_mtime_ns, info.st_ino
 
 
-def _start_worker() -> None:
+def _start_worker(barrier: Any) -> None:
+    global _BARRIER
     from .._threads import limit_blas_threads
 
     limit_blas_threads()  # many small products: one BLAS thread per worker
+    _BARRIER = barrier
+
+
+def _warm(letters_path: str) -> int:
+    """In a worker: read the set at ``letters_path``, then wait for the other workers."""
+    _letters(letters_path)
+    try:
+        _BARRIER.wait(WARM_SECONDS)
+    except threading.BrokenBarrierError:  # a worker did not come (it died): go on
+        _BARRIER.reset()
+    return os.getpid()
 
 
 def _letters(path: str) -> Any:
@@ -130,25 +155,64 @@ def handwriting_json(hw: Handwriting, rate_limit: int = 4000) -> dict[str, Any]:
     }
 
 
+def _pool() -> ProcessPoolExecutor:
+    """The worker pool, started on first use."""
+    global _POOL
+    with _LOCK:
+        if _POOL is None:
+            context = multiprocessing.get_context("spawn")
+            _POOL = ProcessPoolExecutor(
+                WORKERS,
+                context,
+                initializer=_start_worker,
+                initargs=(context.Barrier(WORKERS),),
+            )
+        return _POOL
+
+
+def _drop(pool: ProcessPoolExecutor) -> None:
+    """Forget a broken ``pool``: the next call starts a fresh one."""
+    global _POOL
+    with _LOCK:
+        if _POOL is pool:
+            _POOL = None
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
 def write_json(letters_path: Path, options: dict[str, Any], compare: bool) -> dict[str, Any]:
     """Write in a worker process (module doc): the overlap (and, with ``compare``, the
     simple) joining of ``options`` (:func:`~dmpjoin.handwriting.write`'s arguments but
     ``letters`` and ``speed``) with the set saved at ``letters_path``; ``missing``."""
-    global _POOL
-    with _LOCK:
-        if _POOL is None:
-            _POOL = ProcessPoolExecutor(
-                WORKERS, multiprocessing.get_context("spawn"), initializer=_start_worker
-            )
-        pool = _POOL
+    pool = _pool()
     try:
         return pool.submit(_write, str(letters_path), options, compare).result()
     except BrokenProcessPool:
-        with _LOCK:
-            if _POOL is pool:
-                _POOL = None
-        pool.shutdown(wait=False, cancel_futures=True)
+        _drop(pool)
         raise
+
+
+def warm(letters_path: Path) -> set[int]:
+    """Have every worker read the set saved at ``letters_path`` now (module doc).
+
+    Returns
+    -------
+    set of int
+        The process ids of the workers that read it: all :data:`WORKERS` of them, or
+        fewer when the warm-up failed (a worker died, the barrier timed out, the file
+        cannot be read); a failed warm-up is logged and changes nothing, as the next
+        write reads the set itself and answers any error as its own.
+    """
+    pool = _pool()
+    futures = [pool.submit(_warm, str(letters_path)) for _ in range(WORKERS)]
+    ready: set[int] = set()
+    for future in futures:
+        try:
+            ready.add(future.result())
+        except BrokenProcessPool:
+            _drop(pool)
+        except Exception as exc:  # the write that follows answers it as documented
+            logger.warning("studio: warming the writers failed: %r", exc)
+    return ready
 
 
 def shutdown() -> None:
