@@ -31,7 +31,6 @@ import json
 import os
 import random
 import resource
-import shutil
 import socket
 import subprocess
 import sys
@@ -227,28 +226,16 @@ def bench_page(base: Path, seconds: float) -> dict[str, float]:
 def bench_crash(base: Path, kills: int) -> dict[str, float]:
     out: dict[str, float] = {}
     for op in ("save", "delete", "clear", "import", "learn"):
-        root, reference, pristine = base / "p", base / "ref", base / "pristine"
-        for folder in (root, reference, pristine):
-            if folder.exists():
-                shutil.rmtree(folder)
-        crash.prepare(root)
-        shutil.copytree(root, pristine)
-        shutil.copytree(root, reference)
-        before = crash.tree(root)
-        finished = crash.run(reference, op, 0)
-        assert finished is not None
-        after = crash.tree(reference)
-        points = finished["mutations"]
+        change = crash.trial(base, op)
+        points = change.mutations
         bad, done, lost = 0, 0, 0
         k = 0
         while done < max(kills, points if points <= 3 * kills else kills):
             k = k % points + 1
-            shutil.rmtree(root)
-            shutil.copytree(pristine, root)
-            result = crash.run(root, op, k)
-            problem = crash.check(root, before, after)
+            result = change.kill_at(k)
+            problem = change.check()
             if result is not None:
-                lost += int(crash.tree(root) != after)  # it answered: must be there
+                lost += int(crash.tree(change.root) != change.after)  # it answered: kept
             else:
                 done += 1
             if problem:

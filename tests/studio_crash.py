@@ -18,6 +18,7 @@ import signal
 import subprocess
 import sys
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -168,3 +169,47 @@ def check(root: Path, before: dict[str, str], after: dict[str, str]) -> str | No
 
 def archive_names(data: bytes) -> list[str]:
     return zipfile.ZipFile(io.BytesIO(data)).namelist()
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One change ``op`` on a prepared project, run once to the end (:func:`trial`):
+    ``before`` and ``after`` are its trees, ``mutations`` its file operations."""
+
+    root: Path
+    pristine: Path
+    op: str
+    before: dict[str, str]
+    after: dict[str, str]
+    mutations: int
+
+    def kill_at(self, k: int) -> dict[str, Any] | None:
+        """The project reset to ``pristine``, then ``op`` killed at its ``k``-th
+        mutation (:func:`run`)."""
+        shutil.rmtree(self.root)
+        shutil.copytree(self.pristine, self.root)
+        return run(self.root, self.op, k)
+
+    def check(self) -> str | None:
+        """:func:`check` of the project against the states before and after ``op``."""
+        return check(self.root, self.before, self.after)
+
+
+def trial(base: Path, op: str) -> Trial:
+    """Prepare a project in ``base`` (:func:`prepare`, a pristine copy beside it) and
+    run ``op`` to the end on a third copy, to learn its trees and mutation count."""
+    root, reference, pristine = base / "p", base / "ref", base / "pristine"
+    for folder in (root, reference, pristine):
+        if folder.exists():
+            shutil.rmtree(folder)
+    prepare(root)
+    shutil.copytree(root, pristine)
+    shutil.copytree(root, reference)
+    before = tree(root)
+    finished = run(reference, op, 0)
+    if finished is None:
+        raise RuntimeError(f"{op} was killed with no kill asked for")
+    after = tree(reference)
+    if check(reference, after, after) is not None:
+        raise RuntimeError(f"{op} run to its end left an inconsistent project")
+    return Trial(root, pristine, op, before, after, int(finished["mutations"]))

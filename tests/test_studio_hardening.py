@@ -7,7 +7,6 @@ import io
 import json
 import logging
 import os
-import shutil
 import subprocess
 import threading
 import time
@@ -37,23 +36,13 @@ def test_a_killed_change_leaves_the_project_before_or_after_it(
     """kill -9 before each file operation of a change (every ``every``-th for delete):
     reopened, the project is the state before the change or after it, with nothing
     left over; a change that finished is there."""
-    root, reference, pristine = tmp_path / "p", tmp_path / "ref", tmp_path / "pristine"
-    crash.prepare(root)
-    shutil.copytree(root, pristine)
-    shutil.copytree(root, reference)
-    before = crash.tree(root)
-    finished = crash.run(reference, op, 0)
-    assert finished is not None
-    after = crash.tree(reference)
-    assert after != before
-    assert crash.check(reference, after, after) is None
+    change = crash.trial(tmp_path, op)
+    assert change.after != change.before
     kills = 0
-    for k in range(1, finished["mutations"] + 1, every):
-        shutil.rmtree(root)
-        shutil.copytree(pristine, root)
-        assert crash.run(root, op, k) is None  # killed
+    for k in range(1, change.mutations + 1, every):
+        assert change.kill_at(k) is None  # killed
         kills += 1
-        assert crash.check(root, before, after) is None, f"killed at operation {k}"
+        assert change.check() is None, f"killed at operation {k}"
     assert kills >= 8
 
 
