@@ -65,6 +65,18 @@ def test_retraced_entry_adds_no_ink() -> None:
     assert polyline_distance(joined, shape.paths[0]).max() < 0.05
 
 
+def test_every_joined_letter_writes_its_whole_path() -> None:
+    """Joined on the left, a letter's main path still draws every point of the glyph's
+    (the e started at the top of its eye, leaving its bar out, until it no longer did)."""
+    from dmpjoin.handwriting.quality import polyline_distance
+
+    shapes = font_glyphs()
+    for char in "abcdefghijklmnopqrstuvwxyz":
+        shape = shapes[char]
+        joined = shape.main_path(joined_left=True)
+        assert polyline_distance(shape.paths[0], joined).max() < 1e-9, char
+
+
 def test_extras_are_dots_and_crossings() -> None:
     shapes = font_glyphs()
     counts = {c: len(shapes[c].paths) - 1 for c in "ijtxabH"}

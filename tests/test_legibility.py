@@ -120,3 +120,14 @@ def test_uji_letters_are_complete() -> None:
     letters = learn_letters(UJI, extend=False)
     assert letters.characters == "abcdefghijklmnopqrstuvwxyz"
     assert letters["a"].distributions["isolated"].n_demos == 2
+
+
+def test_the_builtin_letters_keep_their_shape_in_words() -> None:
+    """Every letter of the built-in set, in every form, keeps its shape in words (the
+    medial and final e kept 85 % while their joined path left the e's bar out)."""
+    from dmpjoin.handwriting.builtin import builtin_letters
+
+    report = check(builtin_letters(), ["hello", "apple", "tree", "over", "eve"])
+    kept = {(s.char, s.form): s.kept for s in report.letters}
+    assert {("e", form) for form in ("initial", "medial", "final")} <= set(kept)
+    assert min(kept.values()) >= KEPT, kept

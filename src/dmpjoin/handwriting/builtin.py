@@ -42,7 +42,7 @@ from .timing import (
 logger = logging.getLogger("dmpjoin.handwriting")
 
 #: Revision of the built-in builder; bump to invalidate every cache.
-BUILD_REVISION = 6
+BUILD_REVISION = 7
 #: Environment variable that redirects the cache directory.
 CACHE_ENV = "DMPJOIN_CACHE_DIR"
 #: An entry or exit this close (x-heights) to the connecting line point is on it.

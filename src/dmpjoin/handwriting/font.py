@@ -42,11 +42,12 @@ VERTICAL_SHIFT = {".": 3.0, ",": 3.0, ":": 3.0, ";": 3.0, "-": 4.0}
 #: connecting point on their left side (the oval letters, and w): when joined on the left
 #: they begin there and retrace their own path back to their first point (a cusp), as
 #: a writer retraces the top of an a. No connector is needed and no ink is added.
+#: Every other letter joined on the left writes its whole path: the e starts inside its
+#: eye, below the connecting line, and the connector turns down into its bar. (Started
+#: at the top of its eye instead, as before, every joined e lost its bar: 85 % of the
+#: medial and final e kept its shape, 92.6 % of the built-in set's letters in words;
+#: with the whole path, 100 %: bench/bench_legibility.py.)
 RETRACE_ENTRY = "acdgoqw"
-#: Letters that, joined on the left, start at a later point of their path (index into
-#: the font's points) and are reached by a connector: an e enters its eye at the top
-#: (point 4) instead of starting below it.
-TRIMMED_ENTRY = {"e": 4}
 #: A stroke whose extent is at most this (font units) is a dot.
 DOT_EXTENT = 2.0
 #: Consecutive strokes closer than this (font units) are one pen-down path.
@@ -72,7 +73,7 @@ class GlyphShape:
         Whether the glyph joins the previous and the next letter of a word.
     joined_path : array of shape (n_points, 2), optional
         The main path when the glyph is joined on its left, if it differs (see
-        ``RETRACE_ENTRY`` and ``TRIMMED_ENTRY``).
+        ``RETRACE_ENTRY``).
     """
 
     char: str
@@ -213,8 +214,6 @@ def font_glyphs(characters: str = BUILTIN_CHARACTERS) -> dict[str, GlyphShape]:
         joined: FloatArray | None = None
         if char in RETRACE_ENTRY:
             joined = retrace_entry(paths[0], np.array([0.0, CONNECT_HEIGHT]))
-        elif char in TRIMMED_ENTRY:
-            joined = paths[0][TRIMMED_ENTRY[char] :]
         shapes[char] = GlyphShape(
             char, tuple(paths), float(glyph.char_width) / FONT_X_HEIGHT, joins, joins, joined
         )
