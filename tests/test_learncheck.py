@@ -91,6 +91,23 @@ def test_the_tempo_comes_from_the_samples_kept(tmp_path: Path) -> None:
     assert odd_first.timing.writing_speed == pytest.approx(without.timing.writing_speed, rel=1e-9)
 
 
+def test_an_odd_sample_moves_no_origin(tmp_path: Path) -> None:
+    """The odd o (3x slower) also written half an x-height farther left: the glyph's
+    origin (its leftmost point) comes from the samples kept, so the o is placed as if
+    that sample had never been recorded (it was 2 units off: the odd sample's left)."""
+    odd = _folder(tmp_path / "odd", "on", "slow")
+    table = record("o", 0, seed=2, variation=0.03, slow=3.0, offset=1.0 - 0.5 * X_HEIGHT)
+    write_csv(odd / "o.0.2.csv", table)
+    with_odd, report = learn_report(odd)
+    without, _ = learn_report(_folder(tmp_path / "kept", "on", None, seeds={"o": (0, 1)}))
+    assert [(f.glyph, f.sample) for f in report.flags] == [("o", 2)]
+    for form in ("isolated", "medial"):
+        placed = with_odd["o"].primitive(form, "modified").rollout().y
+        alone = without["o"].primitive(form, "modified").rollout().y
+        np.testing.assert_allclose(placed, alone, rtol=0, atol=1e-9 * X_HEIGHT)
+    np.testing.assert_allclose(with_odd["o"].reference[0], without["o"].reference[0], atol=1e-12)
+
+
 def test_three_alike_samples_flag_nothing(tmp_path: Path) -> None:
     _, report = learn_report(_folder(tmp_path / "fine", "o", None))
     assert report.flags == []

@@ -135,7 +135,8 @@ def file_name(char: str) -> str:
 
 def glyph_left(xs: Iterable[np.ndarray], given: float | None = None) -> float:
     """A glyph's origin (x): ``given`` (its ``left`` in letters.json), else the leftmost
-    point of all its strokes and samples (each as read, its at-rest ends trimmed)."""
+    point of the strokes ``xs`` (every stroke of the samples kept, each as read, its
+    at-rest ends trimmed: an odd sample, flagged by Learn, moves no origin)."""
     if given is not None:
         return float(given)
     return float(min(float(np.min(x)) for x in xs))

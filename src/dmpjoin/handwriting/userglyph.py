@@ -2,10 +2,10 @@
 
 Its strokes as read (:func:`~dmpjoin.handwriting.letterfolder.read_glyph`) are slowed to
 the learning tempo (:mod:`.userset`, "Tempo"), placed from the glyph's origin (its
-leftmost point) on the baseline and cut into forms (isolated, initial, medial, final):
-each the whole letter, re-timed to be moving at a joining end
-(:func:`~dmpjoin.handwriting.forms.moving_ends`), or cut at an entry or exit point the
-metadata gives. The samples that differ from their siblings are left out
+leftmost point, the odd samples left out) on the baseline and cut into forms
+(isolated, initial, medial, final): each the whole letter, re-timed to be moving at a
+joining end (:func:`~dmpjoin.handwriting.forms.moving_ends`), or cut at an entry or exit
+point the metadata gives. The samples that differ from their siblings are left out
 (:func:`~dmpjoin.handwriting.learncheck.odd_samples`), and every form is learned from the
 others and checked (:func:`~dmpjoin.handwriting.learncheck.learn_form`).
 """
@@ -138,12 +138,13 @@ def learn_glyph(
     where = f"glyph {char!r} in {METADATA}"
     # raw[stroke][sample]
     raw = [[slowed(d, stretch) for d in samples] for samples in read]
+    # the samples that differ from their siblings are left out (never averaged in), of
+    # the glyph's origin too: an odd sample written farther left would move every other
+    keep = [k for k in range(len(read[0])) if k not in {f.sample for f in flags}]
+    raw = [[samples[k] for k in keep] for samples in raw]
     all_x = np.concatenate([d.y[:, 0] for samples in raw for d in samples])
     given = number(meta["left"], f"{where}: left") if "left" in meta else None
     left = glyph_left((d.y[:, 0] for samples in raw for d in samples), given)
-    # the samples that differ from their siblings are left out (never averaged in)
-    keep = [k for k in range(len(read[0])) if k not in {f.sample for f in flags}]
-    raw = [[samples[k] for k in keep] for samples in raw]
     files = [[samples[k] for k in keep] for samples in files]
     if report is not None:
         report.flags.extend(flags)

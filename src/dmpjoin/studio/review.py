@@ -79,10 +79,12 @@ def review(
     baseline = float(meta.get("baseline", 0.0))
     files: dict[str, dict[int, Path]] = {}
     every: dict[str, list[Path]] = {}
+    sample_of: dict[Path, int] = {}
     for path in root.iterdir():
         parsed = csv_stroke(path.name)
         if parsed:
             every.setdefault(parsed.glyph, []).append(path)
+            sample_of[path] = parsed.sample
         if parsed and parsed.stroke == 0:
             files.setdefault(parsed.glyph, {})[parsed.sample] = path
     glyphs: dict[str, Any] = {}
@@ -100,9 +102,16 @@ def review(
         ]
         isolated = letter.primitive("isolated", "modified")
         rollout = isolated.rollout().y  # the studio's sets are in the recording's units
-        # the glyph's origin as the loader places it: leftmost point of every stroke
+        # the glyph's origin as the loader places it: leftmost point of every stroke of
+        # the samples Learn kept (a flag's sample is a position among the main strokes)
+        order = sorted(samples)
+        odd = {order[f.sample] for f in flags if f.glyph == char and 0 <= f.sample < len(order)}
         left = glyph_left(
-            (recording.trim_rest(read_demonstration(p), strict=False).y[:, 0] for p in every[name]),
+            (
+                recording.trim_rest(read_demonstration(p), strict=False).y[:, 0]
+                for p in every[name]
+                if sample_of[p] not in odd
+            ),
             meta.get("glyphs", {}).get(name, {}).get("left"),
         )
         origin = np.array([left, baseline])
