@@ -4,6 +4,7 @@ on real letters recorded one at a time (tests/data: UJIpenchars2 and LASA)."""
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -131,3 +132,22 @@ def test_the_builtin_letters_keep_their_shape_in_words() -> None:
     kept = {(s.char, s.form): s.kept for s in report.letters}
     assert {("e", form) for form in ("initial", "medial", "final")} <= set(kept)
     assert min(kept.values()) >= KEPT, kept
+
+
+def test_words_are_a_space_apart_from_their_connectors_ink_too(tmp_path: Path) -> None:
+    """The connector into an s, which the studio recordings enter at its top right,
+    swings past the s's own ink: counted in the word's edge, the next word still starts
+    the set's ``space`` (0.8 x-height) of clear ink away (it was 0.64 x-height after
+    "es", the word's edge taken from its last letter's ink alone)."""
+    source = DATA / "studio-recorded" / "letters"
+    root = tmp_path / "esw"
+    root.mkdir()
+    shutil.copy(source / "letters.json", root / "letters.json")
+    for char in "esw":
+        for path in source.glob(f"{char}.*.csv"):
+            shutil.copy(path, root / path.name)
+    letters = learn_letters(root, extend=False)
+    space = letters.space / letters.x_height
+    for words in (["es", "w"], ["ws", "es"]):
+        gap = check(letters, words).summary()["word_gap"]
+        assert 0.95 * space <= gap, (words, gap)

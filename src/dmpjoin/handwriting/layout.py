@@ -4,8 +4,11 @@ Greedy word wrap at the line width. Inside a word each character is placed after
 previous one at its glyph's advance (the built-in font), or, for a set with a
 ``spacing`` (letters recorded by a person), by its ink: each letter goes as close to the
 previous one as keeps their inks that far apart at every height, and words are ``space``
-of clear space apart. A word's letters that
-join form *runs* (:func:`runs`), each written as one pen-down stroke.
+of clear space apart: a word's edges are the farthest ink of any of its letters and of
+its connectors (the studio's recordings enter an ``s`` at its top right, and the
+connector into it swings past the s's own ink: with the edges of its last letter's ink
+alone, 0.64 x-height of the 0.8 was left after "es"). A word's letters that join form
+*runs* (:func:`runs`), each written as one pen-down stroke.
 """
 
 from __future__ import annotations
@@ -18,8 +21,9 @@ import numpy as np
 
 from .._validation import FloatArray
 from ..errors import InvalidParameterError
+from .connectors import MAX_OFFSET, MAX_REACH
 from .errors import UnknownCharacterError
-from .letters import LetterSet
+from .letters import LetterSet, form_of
 
 
 @dataclass(frozen=True)
@@ -125,11 +129,36 @@ def _pair_offset(before: _Profile, after: _Profile, gap: float) -> float:
     return max(needed) if needed else before.x_max - after.x_min + gap
 
 
+def _connector_reach(word: str, xs: list[float], letters: LetterSet) -> tuple[float, float]:
+    """Leftmost and rightmost x that the word's connectors can reach: each runs from a
+    letter's exit to the next one's entry (in the forms the word writes them in) and
+    stays within ``connectors.MAX_OFFSET`` of its chord and ``connectors.MAX_REACH``
+    x-heights (:func:`~dmpjoin.handwriting.connectors.connector_timing`)."""
+    joined = [letters[a].joins_right and letters[b].joins_left for a, b in itertools.pairwise(word)]
+    left, right = [False, *joined], [*joined, False]
+    low, high = np.inf, -np.inf
+    for i, is_joined in enumerate(joined):
+        if not is_joined:
+            continue
+        a, b = letters[word[i]], letters[word[i + 1]]
+        kind_a = "modified" if "modified" in a.kinds else a.kinds[0]
+        kind_b = "modified" if "modified" in b.kinds else b.kinds[0]
+        exit_ = a.primitive(form_of(left[i], right[i]), kind_a).goal + np.array([xs[i], 0.0])
+        entry = b.primitive(form_of(left[i + 1], right[i + 1]), kind_b).start
+        entry = entry + np.array([xs[i + 1], 0.0])
+        chord = float(np.linalg.norm(entry - exit_))
+        reach = min(MAX_OFFSET * chord, MAX_REACH * letters.x_height)
+        low = min(low, float(min(exit_[0], entry[0])) - reach)
+        high = max(high, float(max(exit_[0], entry[0])) + reach)
+    return low, high
+
+
 def _word_positions(
     word: str, letters: LetterSet, profiles: dict[str, _Profile | None]
 ) -> tuple[list[float], float, float]:
     """x of each letter's origin from the word's start, and the word's left and right
-    edges (ink, or advances where the set has no ink spacing)."""
+    edges (advances where the set has no ink spacing; else the farthest ink of any of
+    its letters and of its connectors, :func:`_connector_reach`)."""
     if letters.spacing is None:
         steps = np.concatenate([[0.0], np.cumsum([letters[c].advance for c in word])])
         return steps[:-1].tolist(), 0.0, float(steps[-1])
@@ -139,10 +168,12 @@ def _word_positions(
         p, q = profiles[before], profiles[after]
         step = letters[before].advance if p is None or q is None else _pair_offset(p, q, gap)
         xs.append(xs[-1] + step)
-    first, last = profiles[word[0]], profiles[word[-1]]
-    left = 0.0 if first is None else first.x_min
-    right = xs[-1] + (letters[word[-1]].advance if last is None else last.x_max)
-    return xs, left, right
+    lefts, rights = _connector_reach(word, xs, letters)
+    for x, char in zip(xs, word, strict=True):
+        ink = profiles[char]
+        lefts = min(lefts, x if ink is None else x + ink.x_min)
+        rights = max(rights, x + (letters[char].advance if ink is None else ink.x_max))
+    return xs, lefts, rights
 
 
 def layout(
@@ -153,7 +184,8 @@ def layout(
     With the set's ``spacing`` (user sets: letters placed by their ink), each letter of
     a word is placed so that its ink (written alone, :attr:`~.letters.Letter.ink`, in
     bands of ``BAND`` x-heights) stays ``spacing`` x-heights clear of the previous
-    letter's, and the next word's ink starts ``space`` after the previous word's ends.
+    letter's, and the next word's ink starts ``space`` after the previous word's ends
+    (any of its letters' ink, or its connectors', :func:`_connector_reach`).
     Without it each letter is placed at the previous one's advance, words a space
     apart. ``advances`` are the
     steps from each character (and space) to the next.
