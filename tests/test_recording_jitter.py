@@ -135,6 +135,24 @@ def test_denoised_velocity_is_the_pens(level: float) -> None:
     assert polyline_distance(smooth.y, clean.y).max() <= 0.02 * X_HEIGHT
 
 
+@pytest.mark.parametrize("window", [5, 7, 9, 15, 31])
+@pytest.mark.parametrize("deriv", [0, 1])
+def test_local_cubic_is_savgol_filter(window: int, deriv: int) -> None:
+    """The local cubic fit with its weights computed once (recording._local_cubic) is
+    scipy's Savitzky-Golay filter with polynomial ends, the plain reference."""
+    from scipy.signal import savgol_filter
+
+    rng = np.random.default_rng(window + 100 * deriv)
+    dt = 1.0 / 160.0
+    for n in (window, window + 1, 200):
+        y = np.cumsum(rng.normal(size=(n, 2)), axis=0)
+        expected = savgol_filter(y, window, 3, deriv=deriv, delta=dt, axis=0, mode="interp")
+        got = recording._local_cubic(y, window, dt, deriv)
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-10 * np.abs(expected).max())
+    with pytest.raises(ValueError):
+        recording._local_cubic(np.zeros((window - 1, 2)), window, dt, deriv)
+
+
 def test_denoise_leaves_short_and_still_strokes() -> None:
     t = np.linspace(0.0, 1.0, 50)
     short = Demonstration(t[:6], np.column_stack([t[:6], t[:6] ** 2]))

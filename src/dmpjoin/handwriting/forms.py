@@ -26,6 +26,7 @@ the recorded points without overshoot; the recorded part is interpolated in time
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
@@ -97,6 +98,89 @@ def _along(path: Any, at: float, speed: float) -> FloatArray:
     return d / norm * speed if norm > 0 else np.zeros_like(d)
 
 
+class MovingEnds:
+    """:func:`moving_ends` of one stroke, for several pairs of ends: what the forms of a
+    letter share (the pen's speed, the knot spacing, the path in time, each lead-in and
+    lead-out) is computed once, not once per form.
+
+    Parameters
+    ----------
+    demo : Demonstration
+        As for :func:`moving_ends`.
+    """
+
+    def __init__(self, demo: Demonstration) -> None:
+        self.demo = demo
+        self._heads: dict[int, Any] = {}
+        self._tails: dict[int, Any] = {}
+
+    @functools.cached_property
+    def _speed(self) -> FloatArray:
+        return recording.speed(self.demo)
+
+    @functools.cached_property
+    def _spacing(self) -> float:
+        # the re-timed ends follow the path through knots at least a few jitter
+        # amplitudes apart: where the pen was slow, jitter would otherwise be a zig-zag
+        # run at speed
+        extent = float(np.linalg.norm(np.ptp(np.asarray(self.demo.y), axis=0)))
+        return min(KNOT_SPACING * recording.noise_level(self.demo), MAX_KNOT_SPACING * extent)
+
+    @functools.cached_property
+    def _in_time(self) -> Any:
+        from scipy.interpolate import PchipInterpolator
+
+        return PchipInterpolator(np.asarray(self.demo.t), np.asarray(self.demo.y), axis=0)
+
+    def _head(self, first: int) -> Any:
+        if first not in self._heads:
+            self._heads[first] = _path(np.asarray(self.demo.y)[: first + 1], self._spacing, True)
+        return self._heads[first]
+
+    def _tail(self, last: int) -> Any:
+        if last not in self._tails:
+            self._tails[last] = _path(np.asarray(self.demo.y)[last:], self._spacing, False)
+        return self._tails[last]
+
+    def __call__(self, entry: int | None, exit_: int | None) -> Demonstration:
+        """:func:`moving_ends` of the stroke with these ends."""
+        demo = self.demo
+        n = demo.n_samples
+        first = 0 if entry is None else int(entry)
+        last = n - 1 if exit_ is None else int(exit_)
+        if not 0 <= first < last <= n - 1 or n < MIN_SAMPLES:
+            raise InvalidDemonstrationError(
+                f"cannot re-time the stroke's ends: entry {entry} and exit {exit_} of {n} samples"
+            )
+        if (first, last) == (0, n - 1):
+            return demo
+        t = np.asarray(demo.t)
+        v_in = float(self._speed[first])
+        v_out = float(self._speed[last])
+        head = self._head(first) if first > 0 else None
+        tail = self._tail(last) if last < n - 1 else None
+        lead_in = head.x[-1] / v_in if head is not None else 0.0
+        lead_out = tail.x[-1] / v_out if tail is not None else 0.0
+        middle = float(t[last] - t[first])
+        total = lead_in + middle + lead_out
+        m = max(MIN_SAMPLES, round(total / demo.dt) + 1)
+        grid = np.linspace(0.0, total, m)
+        out = np.empty((m, demo.n_dims))
+        before = grid < lead_in
+        after = grid > lead_in + middle
+        between = ~before & ~after
+        out[between] = self._in_time(np.clip(t[first] + grid[between] - lead_in, t[first], t[last]))
+        start_velocity = np.asarray(demo.velocity[0])
+        end_velocity = np.asarray(demo.velocity[-1])
+        if head is not None:
+            out[before] = head(grid[before] * v_in)
+            start_velocity = _along(head, 0.0, v_in)
+        if tail is not None:
+            out[after] = tail(np.minimum((grid[after] - lead_in - middle) * v_out, tail.x[-1]))
+            end_velocity = _along(tail, float(tail.x[-1]), v_out)
+        return Demonstration(grid, out, start_velocity, end_velocity, demo.names)
+
+
 def moving_ends(demo: Demonstration, entry: int | None, exit_: int | None) -> Demonstration:
     """The whole stroke, re-timed to move at its first sample (``entry`` given) and at
     its last (``exit_`` given).
@@ -124,47 +208,9 @@ def moving_ends(demo: Demonstration, entry: int | None, exit_: int | None) -> De
     InvalidDemonstrationError
         ``entry`` not before ``exit_``, or a stroke of fewer than ``MIN_SAMPLES``
         samples.
-    """
-    from scipy.interpolate import PchipInterpolator
 
-    n = demo.n_samples
-    first = 0 if entry is None else int(entry)
-    last = n - 1 if exit_ is None else int(exit_)
-    if not 0 <= first < last <= n - 1 or n < MIN_SAMPLES:
-        raise InvalidDemonstrationError(
-            f"cannot re-time the stroke's ends: entry {entry} and exit {exit_} of {n} samples"
-        )
-    if (first, last) == (0, n - 1):
-        return demo
-    y = np.asarray(demo.y)
-    t = np.asarray(demo.t)
-    speed = recording.speed(demo)
-    v_in = float(speed[first])
-    v_out = float(speed[last])
-    # the re-timed ends follow the path through knots at least a few jitter amplitudes
-    # apart: where the pen was slow, jitter would otherwise be a zig-zag run at speed
-    extent = float(np.linalg.norm(np.ptp(y, axis=0)))
-    spacing = min(KNOT_SPACING * recording.noise_level(demo), MAX_KNOT_SPACING * extent)
-    head = _path(y[: first + 1], spacing, True) if first > 0 else None
-    tail = _path(y[last:], spacing, False) if last < n - 1 else None
-    lead_in = head.x[-1] / v_in if head is not None else 0.0
-    lead_out = tail.x[-1] / v_out if tail is not None else 0.0
-    middle = float(t[last] - t[first])
-    total = lead_in + middle + lead_out
-    m = max(MIN_SAMPLES, round(total / demo.dt) + 1)
-    grid = np.linspace(0.0, total, m)
-    in_time = PchipInterpolator(t, y, axis=0)
-    out = np.empty((m, y.shape[1]))
-    before = grid < lead_in
-    after = grid > lead_in + middle
-    between = ~before & ~after
-    out[between] = in_time(np.clip(t[first] + grid[between] - lead_in, t[first], t[last]))
-    start_velocity = np.asarray(demo.velocity[0])
-    end_velocity = np.asarray(demo.velocity[-1])
-    if head is not None:
-        out[before] = head(grid[before] * v_in)
-        start_velocity = _along(head, 0.0, v_in)
-    if tail is not None:
-        out[after] = tail(np.minimum((grid[after] - lead_in - middle) * v_out, tail.x[-1]))
-        end_velocity = _along(tail, float(tail.x[-1]), v_out)
-    return Demonstration(grid, out, start_velocity, end_velocity, demo.names)
+    See Also
+    --------
+    MovingEnds : the same for several pairs of ends of one stroke (a letter's forms).
+    """
+    return MovingEnds(demo)(entry, exit_)

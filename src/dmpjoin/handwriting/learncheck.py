@@ -51,6 +51,9 @@ MARGIN = 0.5
 END_TOLERANCE = 0.1
 #: Largest weight over the demonstration's extent a form may have (module doc: why).
 MAX_WEIGHT_RATIO = 1e4
+#: The kind of primitive whose spread (:func:`dmpjoin.fit_distribution`) a glyph keeps
+#: (``Letter.distributions``: what ``write(..., variation=...)`` draws from).
+SPREAD_KIND = "modified"
 #: Ridges tried, in turn, on a form whose weights exceed MAX_WEIGHT_RATIO
 #: (``ridge * mean(diag(G^T G))`` is added to the normal equations).
 RIDGES = (1e-8, 1e-6, 1e-4, 1e-2)
@@ -373,13 +376,20 @@ def learn_samples(
     for their mean duration (:func:`~dmpjoin.handwriting.letterlearn.primitive_configs`),
     and its mean (each sample fitted alone, then averaged in parameter space: every
     sample is reproduced to the fit's accuracy, and so is their mean shape). ``ridge``
-    conditions the fits (:data:`~dmpjoin.handwriting.learncheck.RIDGES`).
+    conditions the fits (:data:`~dmpjoin.handwriting.learncheck.RIDGES`). Only the
+    modified DMP's spread is kept: the other kinds' covariance is not shrunk (no
+    Schäfer-Strimmer estimate, a sixth of Learn's time), which leaves their mean as it is.
     """
     configs = primitive_configs(mean_duration(demos), KINDS, kernel_rate)
     if len(demos) == 1:
         return {kind: fit(demos[0], c, ridge=ridge) for kind, c in configs.items()}, None
-    spread = {kind: fit_distribution(demos, c, ridge=ridge) for kind, c in configs.items()}
-    return {kind: d.mean() for kind, d in spread.items()}, spread.get("modified")
+    spread = {
+        kind: fit_distribution(
+            demos, c, ridge=ridge, shrinkage="auto" if kind == SPREAD_KIND else 0.0
+        )
+        for kind, c in configs.items()
+    }
+    return {kind: d.mean() for kind, d in spread.items()}, spread.get(SPREAD_KIND)
 
 
 def learn_form(

@@ -40,9 +40,11 @@ loader (:mod:`~dmpjoin.handwriting.userset`) and the studio use them.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
-from .._validation import FloatArray
+from .._validation import FloatArray, frozen
 from ..demonstration import MIN_SAMPLES, Demonstration
 from ..errors import InvalidDemonstrationError, InvalidParameterError
 
@@ -66,13 +68,48 @@ MAX_SMOOTHING = 0.15
 NOISE_WINDOW = 7
 
 
+@functools.lru_cache(maxsize=128)
+def _cubic_weights(window: int, deriv: int) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The weights of :func:`_local_cubic` at a unit sample interval: the centre's (to
+    convolve with) and, for each of the first and the last ``window // 2`` samples, the
+    cubic fitted over the first (last) ``window`` samples at that sample
+    (``scipy.signal.savgol_coeffs`` with ``pos``), as rows to multiply them by."""
+    from scipy.signal import savgol_coeffs
+
+    half = window // 2
+    centre = savgol_coeffs(window, 3, deriv=deriv)
+    head = np.array([savgol_coeffs(window, 3, deriv=deriv, pos=i, use="dot") for i in range(half)])
+    tail = np.array(
+        [
+            savgol_coeffs(window, 3, deriv=deriv, pos=window - half + i, use="dot")
+            for i in range(half)
+        ]
+    )
+    return frozen(centre), frozen(head), frozen(tail)
+
+
 def _local_cubic(y: FloatArray, window: int, dt: float, deriv: int = 0) -> FloatArray:
     """Savitzky-Golay filter of the columns of ``y``: a cubic fitted over ``window``
-    samples around each (``scipy.signal.savgol_filter``, polynomial ends), its value
-    (``deriv=0``) or its first derivative (``deriv=1``, units/s)."""
-    from scipy.signal import savgol_filter
+    samples around each, its value (``deriv=0``) or its first derivative (``deriv=1``,
+    units/s); at the ends, the cubic fitted over the first and the last ``window``
+    samples. The same as ``scipy.signal.savgol_filter(y, window, 3, deriv=deriv,
+    delta=dt, axis=0, mode="interp")`` (to rounding; tests/test_recording_jitter.py),
+    with the weights computed once per window instead of a polynomial fit of both ends
+    at every call (Learn calls it about a thousand times for 26 glyphs x 3 samples)."""
+    from scipy.ndimage import convolve1d
 
-    return np.asarray(savgol_filter(y, window, 3, deriv=deriv, delta=dt, axis=0, mode="interp"))
+    y = np.asarray(y, dtype=float)
+    if len(y) < window:
+        from scipy.signal import savgol_filter  # its own message for a short stroke
+
+        return np.asarray(savgol_filter(y, window, 3, deriv=deriv, delta=dt, axis=0, mode="interp"))
+    centre, head, tail = _cubic_weights(window, deriv)
+    scale = 1.0 / dt**deriv
+    out = convolve1d(y, centre * scale, axis=0, mode="nearest")
+    half = window // 2
+    out[:half] = (head * scale) @ y[:window]
+    out[len(y) - half :] = (tail * scale) @ y[len(y) - window :]
+    return np.asarray(out)
 
 
 def _base_window(demo: Demonstration) -> int:
@@ -120,13 +157,11 @@ def noise_level(demo: Demonstration) -> float:
     irregular stamps (:class:`~dmpjoin.Demonstration`) smooth white jitter a little, so
     the estimate is up to 25 % below the jitter added before resampling.
     """
-    from scipy.signal import savgol_coeffs
-
     half = NOISE_WINDOW // 2
     if demo.n_samples < NOISE_WINDOW + 2:
         return 0.0
     residual = demo.y - _local_cubic(demo.y, NOISE_WINDOW, demo.dt)
-    c0 = float(savgol_coeffs(NOISE_WINDOW, 3)[half])
+    c0 = float(_cubic_weights(NOISE_WINDOW, 0)[0][half])
     return float(np.median(np.abs(residual[half:-half])) / 0.6745 / np.sqrt(1.0 - c0))
 
 
@@ -149,8 +184,6 @@ def smoothing_window(demo: Demonstration) -> int:
     ``h`` the fit's derivative weights (``scipy.signal.savgol_coeffs``); from one
     sample to the next ``|h| = sqrt(2) / dt``. A stroke that barely moves needs none.
     """
-    from scipy.signal import savgol_coeffs
-
     sigma = noise_level(demo)
     if sigma == 0.0:
         return 1
@@ -168,7 +201,7 @@ def smoothing_window(demo: Demonstration) -> int:
     )
     window = 5
     while window < longest:
-        gain = float(np.linalg.norm(savgol_coeffs(window, 3, deriv=1, delta=demo.dt)))
+        gain = float(np.linalg.norm(_cubic_weights(window, 1)[0])) / demo.dt
         if scale * gain <= allowed:
             break
         window += 2

@@ -101,6 +101,8 @@ def _forms(
     if entry is not None and exit_ is not None and entry >= exit_:
         raise FileFormatError(f"{where}: the entry point comes after the exit point")
     pieces: dict[str, Demonstration] = {}
+    # one re-timing per piece: its forms share their lead-in, lead-out and speed
+    retimers: dict[tuple[int, int], forms.MovingEnds] = {}
     for form in FORMS if (joins[0] or joins[1]) else ("isolated",):
         moving_in, moving_out = FORM_ENDS[form]
         a = entry if (moving_in and joins[0] and entry is not None) else 0
@@ -112,7 +114,8 @@ def _forms(
         retime_in = a - cut_a if a > 0 and automatic[0] else None
         retime_out = b - cut_a if b < n - 1 and automatic[1] else None
         if retime_in is not None or retime_out is not None:
-            piece = forms.moving_ends(piece, retime_in, retime_out)
+            retime = retimers.setdefault((cut_a, cut_b), forms.MovingEnds(piece))
+            piece = retime(retime_in, retime_out)
         pieces[form] = piece
     return pieces
 
