@@ -6,6 +6,7 @@ circles and upward arrows); this test fails on a new circle or a second upward a
 
 from __future__ import annotations
 
+import ast
 import importlib.util
 import sys
 from pathlib import Path
@@ -72,3 +73,49 @@ def test_no_module_is_longer_than_one_concept() -> None:
     assert len(lengths) > 50  # the package is there
     long = {name: n for name, n in lengths.items() if n > MAX_MODULE_LINES}
     assert not long, f"modules over {MAX_MODULE_LINES} lines: {long}"
+
+
+def _private_reads(source: str) -> list[str]:
+    """``x._name`` and ``from .m import _name`` in ``source`` for names it does not define.
+
+    Names the module defines itself (functions, classes, attributes it assigns) are its
+    own; ``self._x`` and ``cls._x`` too. What is left reaches into another module.
+    """
+    tree = ast.parse(source)
+    own: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+            own.add(node.name)
+        elif isinstance(node, ast.Attribute) and isinstance(node.ctx, ast.Store):
+            own.add(node.attr)
+        elif isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
+            own.add(node.id)
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.level > 0 and node.module is not None:
+            # ``from . import _native`` imports a private module, which the package may
+            found += [f"import {a.name}" for a in node.names if a.name[:1] == "_" != a.name[1:2]]
+        elif isinstance(node, ast.Attribute) and node.attr.startswith("_"):
+            if node.attr.startswith("__") or node.attr in own:
+                continue
+            if isinstance(node.value, ast.Name) and node.value.id in ("self", "cls", "os"):
+                continue  # os._exit is the documented exit of a forked child
+            found.append(f"line {node.lineno}: .{node.attr}")
+    return found
+
+
+def test_no_module_reaches_into_another_modules_privates() -> None:
+    """Issue 17: modules call each other's public names, never ``Primitive._x`` or ``_name``."""
+    src = Path(__file__).resolve().parents[1] / "src"
+    reads = {
+        str(path.relative_to(src)): found
+        for path in src.rglob("*.py")
+        if (found := _private_reads(path.read_text(encoding="utf-8")))
+    }
+    assert not reads, reads
+
+
+def test_the_private_check_sees_a_reach() -> None:
+    assert _private_reads("from .primitive import _copied\n") == ["import _copied"]
+    assert _private_reads("def f(p):\n    return p._trusted()\n") == ["line 2: ._trusted"]
+    assert _private_reads("class A:\n    def _g(self):\n        return self._g()\n") == []

@@ -71,6 +71,17 @@ def random_generator(seed: Any, name: str = "seed") -> np.random.Generator:
         ) from None
 
 
+def copied(value: Any) -> Any:
+    """A copy of ``info``-like data: dicts, lists, tuples and arrays rebuilt, the rest kept."""
+    if isinstance(value, dict):
+        return {key: copied(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return type(value)(copied(item) for item in value)
+    if isinstance(value, np.ndarray):
+        return value.copy()
+    return value
+
+
 def frozen(array: FloatArray) -> FloatArray:
     """A read-only copy-free view (the array is owned by a frozen dataclass)."""
     array = np.ascontiguousarray(array)

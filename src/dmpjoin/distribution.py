@@ -36,7 +36,7 @@ from ._validation import (
     random_generator,
 )
 from .errors import InvalidParameterError, ShapeMismatchError
-from .primitive import Primitive
+from .primitive import Primitive, derived_from
 from .response import LinearResponse
 
 #: Largest ``scale`` of :meth:`PrimitiveDistribution.sample`, in standard deviations:
@@ -184,7 +184,8 @@ class PrimitiveDistribution:
         duration = float(np.exp(theta[-1]))
         base = duration / t.config.tau
         ratio = t.base_duration / base  # velocities of the same shape played in a new time
-        return t._replace_trusted(
+        return derived_from(
+            t,
             weights=np.array(theta[: k * d].reshape(k, d)),
             segment_starts=np.array(theta[self._start_index()])[None],
             segment_goals=np.array(theta[self._goal_index()])[None],
@@ -283,7 +284,8 @@ class PrimitiveDistribution:
         t0 = self.template
         cfg = dataclasses.replace(t0.config, tau=tau)
         # three unit "dimensions": start 1, goal 1, start velocity 1 at config.tau
-        unit = t0._replace_trusted(
+        unit = derived_from(
+            t0,
             config=cfg,
             weights=np.zeros((self.n_kernels, 3)),
             segment_starts=np.array([[1.0, 0.0, 0.0]]),

@@ -25,7 +25,7 @@ from ._validation import FloatArray, positive_float
 from .demonstration import Demonstration
 from .dynamics import response_peak_time
 from .errors import DivergenceWarning, InvalidParameterError
-from .primitive import Config, ModifiedDMP, Primitive
+from .primitive import Config, ModifiedDMP, Primitive, derived_from
 from .response import LinearResponse, design_matrix, least_squares
 
 __all__ = ["METHODS", "fit"]
@@ -174,7 +174,7 @@ def fit(
     )
     if not np.all(np.isfinite(weights)):
         raise InvalidParameterError(f"{method} produced non-finite weights")
-    return template._replace_trusted(weights=weights, info=info)
+    return derived_from(template, weights=weights, info=info)
 
 
 def _check_iterations(n_iter: Any) -> int:

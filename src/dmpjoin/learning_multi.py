@@ -26,7 +26,7 @@ from ._validation import FloatArray, positive_float
 from .demonstration import Demonstration
 from .dynamics import response_peak_time
 from .errors import DimensionMismatchError, InvalidDemonstrationError, InvalidParameterError
-from .primitive import Config, ModifiedDMP, Primitive
+from .primitive import Config, ModifiedDMP, Primitive, derived_from
 from .response import LinearResponse, least_squares, template
 
 __all__ = ["fit_several"]
@@ -136,7 +136,8 @@ def multi_response(
         group = [i for i, d in enumerate(demos) if d.n_samples == n_samples]
         ref = templates[group[0]]
         tau_ref = float(taus[group[0]])
-        stacked = ref._replace_trusted(
+        stacked = derived_from(
+            ref,
             weights=np.zeros((ref.n_kernels, n_dims * len(group))),
             segment_starts=np.concatenate([templates[i].segment_starts for i in group], axis=1),
             segment_goals=np.concatenate([templates[i].segment_goals for i in group], axis=1),
@@ -167,7 +168,8 @@ def multi_response(
     # the shared template: demonstration 0's at tau_0 (so its kernels are those of T) with
     # the configured tau and the mean boundary values
     shared = template(demos[0], dataclasses.replace(cfg, tau=float(taus[0])), start_velocity)
-    shared = shared._replace_trusted(
+    shared = derived_from(
+        shared,
         config=cfg,
         segment_durations=np.array([base]),
         segment_starts=np.mean(starts, axis=0)[None],
@@ -292,4 +294,4 @@ def fit_several(
     }
     if weight > 0:
         info["velocity_weight"] = weight
-    return response.template._replace_trusted(weights=weights, info=info)
+    return derived_from(response.template, weights=weights, info=info)

@@ -22,28 +22,25 @@ from numpy.typing import ArrayLike
 from . import _native, dynamics, limits
 from ._config import DEFAULT_GATE_STEEPNESS as DEFAULT_GATE_STEEPNESS
 from ._config import Config, ModifiedDMP, OriginalDMP, check_config
-from ._validation import FloatArray, as_float_array, as_vector, fields_equal, frozen, positive_float
+from ._validation import (
+    FloatArray,
+    as_float_array,
+    as_vector,
+    copied,
+    fields_equal,
+    frozen,
+    positive_float,
+)
 from .blocks import Blocks
 from .engine import run_recurrence
 from .errors import InvalidParameterError, ShapeMismatchError
-from .trajectory import Trajectory
+from .trajectory import Trajectory, trusted_trajectory
 
 __all__ = ["Config", "ModifiedDMP", "OriginalDMP", "Primitive"]
 
 #: Default steps per block of :meth:`Primitive.simulate` (its ``block`` argument): 2^15
 #: samples make each temporary 256 kB, cache-sized (docs/concepts.md has the timings).
 ROLLOUT_BLOCK = 1 << 15
-
-
-def _copied(value: Any) -> Any:
-    """A copy of ``info``-like data: dicts, lists, tuples and arrays rebuilt, the rest kept."""
-    if isinstance(value, dict):
-        return {key: _copied(item) for key, item in value.items()}
-    if isinstance(value, list | tuple):
-        return type(value)(_copied(item) for item in value)
-    if isinstance(value, np.ndarray):
-        return value.copy()
-    return value
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,45 +135,7 @@ class Primitive:
         object.__setattr__(self, "names", names)
         if not isinstance(self.info, dict):
             raise TypeError(f"info must be a dict, got {type(self.info).__name__}")
-        object.__setattr__(self, "info", _copied(self.info))
-
-    @classmethod
-    def _trusted(cls, **values: Any) -> Primitive:
-        """A primitive from values this package derived from validated inputs (no checks).
-
-        Missing optional fields take their defaults; arrays are frozen, not copied (they
-        are this package's own); ``info`` is copied.
-        """
-        new = object.__new__(cls)
-        for item in dataclasses.fields(cls):
-            if item.name in values:
-                value = values[item.name]
-            elif item.default_factory is not dataclasses.MISSING:
-                value = item.default_factory()
-            else:
-                value = item.default
-            if isinstance(value, np.ndarray):
-                value = frozen(np.asarray(value, dtype=np.float64))
-            new.__dict__[item.name] = value
-        new.__dict__["info"] = _copied(new.info)
-        return new
-
-    def _replace_trusted(self, **changes: Any) -> Primitive:
-        """:func:`dataclasses.replace` without re-validation, for values derived here.
-
-        Only for changes this package computes from already valid fields (same shapes,
-        finite values); arrays are frozen (the frozen arrays of ``self`` are shared, as
-        read-only values may be), ``info`` is copied: the new primitive's own. Users go
-        through the validating constructor.
-        """
-        new = object.__new__(Primitive)
-        new.__dict__.update(self.__dict__)
-        for name, value in changes.items():
-            if isinstance(value, np.ndarray):
-                value = frozen(np.asarray(value, dtype=np.float64))
-            new.__dict__[name] = value
-        new.__dict__["info"] = _copied(new.info)
-        return new
+        object.__setattr__(self, "info", copied(self.info))
 
     # ------------------------------------------------------------------ properties
     @property
@@ -299,8 +258,8 @@ class Primitive:
         new_start = self.start if start is None else as_vector(start, self.n_dims, "start")
         new_goal = self.goal if goal is None else as_vector(goal, self.n_dims, "goal")
         if self.n_segments == 1:  # Eq. 7: the ramp runs from the new start to the new goal
-            return self._replace_trusted(
-                segment_starts=new_start[None, :], segment_goals=new_goal[None, :]
+            return derived_from(
+                self, segment_starts=new_start[None, :], segment_goals=new_goal[None, :]
             )
         shift_start = new_start - self.start
         ramp = new_goal - self.goal - shift_start
@@ -308,7 +267,7 @@ class Primitive:
         begins = ends - self.segment_durations / self.base_duration
         starts = self.segment_starts + shift_start + begins[:, None] * ramp
         goals = self.segment_goals + shift_start + ends[:, None] * ramp
-        return self._replace_trusted(segment_starts=starts, segment_goals=goals)
+        return derived_from(self, segment_starts=starts, segment_goals=goals)
 
     # ------------------------------------------------------------------ rollout
     def resolve_tau(self, duration: float | None, tau: float | None) -> float:
@@ -463,7 +422,7 @@ class Primitive:
             assert z_rows is not None
             ydd_rows = dynamics.acceleration(u_rows, y_rows, z_rows, cfg.alpha_z, beta_z, tau)
             z_rows *= 1.0 / tau
-            return Trajectory._trusted(t, y_rows.T, z_rows.T, ydd_rows.T, self._junction_times(tau))
+            return trusted_trajectory(t, y_rows.T, z_rows.T, ydd_rows.T, self._junction_times(tau))
         blocks = Blocks(self, tau, grid=t)
         y, yd, ydd = (np.empty((self.n_dims, n_steps)) for _ in range(3))  # a row per dim
         state = (self.start, z0)
@@ -479,7 +438,7 @@ class Primitive:
             if b == n_steps:
                 break
             state, a = (y_rows[:, -1], z_rows[:, -1]), b - 1
-        return Trajectory._trusted(t, y.T, yd.T, ydd.T, self._junction_times(tau))
+        return trusted_trajectory(t, y.T, yd.T, ydd.T, self._junction_times(tau))
 
     def _junction_times(self, tau: float) -> FloatArray:
         if self.segment_durations.shape[0] == 1:
@@ -493,3 +452,43 @@ class Primitive:
             f"n_segments={self.n_segments}, duration={self.duration:.6g} s, dt={self.dt:.6g} s, "
             f"names={self.names!r})"
         )
+
+
+def derived(**values: Any) -> Primitive:
+    """A primitive from values this package derived from validated inputs (no checks).
+
+    Missing optional fields take their defaults; arrays are frozen, not copied (they
+    are this package's own); ``info`` is copied. Users go through the validating
+    constructor :class:`Primitive`.
+    """
+    new = object.__new__(Primitive)
+    for item in dataclasses.fields(Primitive):
+        if item.name in values:
+            value = values[item.name]
+        elif item.default_factory is not dataclasses.MISSING:
+            value = item.default_factory()
+        else:
+            value = item.default
+        if isinstance(value, np.ndarray):
+            value = frozen(np.asarray(value, dtype=np.float64))
+        new.__dict__[item.name] = value
+    new.__dict__["info"] = copied(new.info)
+    return new
+
+
+def derived_from(primitive: Primitive, **changes: Any) -> Primitive:
+    """:func:`dataclasses.replace` without re-validation, for values derived here.
+
+    Only for changes this package computes from already valid fields (same shapes,
+    finite values); arrays are frozen (the frozen arrays of ``primitive`` are shared, as
+    read-only values may be), ``info`` is copied: the new primitive's own. Users go
+    through the validating constructor.
+    """
+    new = object.__new__(Primitive)
+    new.__dict__.update(primitive.__dict__)
+    for name, value in changes.items():
+        if isinstance(value, np.ndarray):
+            value = frozen(np.asarray(value, dtype=np.float64))
+        new.__dict__[name] = value
+    new.__dict__["info"] = copied(new.info)
+    return new

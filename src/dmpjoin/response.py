@@ -22,7 +22,7 @@ from ._validation import FloatArray
 from .demonstration import Demonstration
 from .dynamics import discretise
 from .engine import padded_steps, run_recurrence
-from .primitive import Config, Primitive
+from .primitive import Config, Primitive, derived
 
 __all__ = ["LinearResponse", "Response", "design_matrix", "least_squares"]
 
@@ -93,7 +93,7 @@ def template(demo: Demonstration, cfg: Config, start_velocity: str) -> Primitive
     assert demo.start_velocity is not None and demo.end_velocity is not None
     velocity = demo.start_velocity if start_velocity == "data" else np.zeros(demo.n_dims)
     # everything here comes from a validated demonstration and configuration
-    return Primitive._trusted(
+    return derived(
         config=cfg,
         weights=np.zeros((n, demo.n_dims)),
         centres=centres,

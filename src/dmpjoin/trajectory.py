@@ -77,24 +77,6 @@ class Trajectory:
         for name, value in arrays.items():
             object.__setattr__(self, name, frozen(value))
 
-    @classmethod
-    def _trusted(
-        cls,
-        t: FloatArray,
-        y: FloatArray,
-        yd: FloatArray,
-        ydd: FloatArray,
-        junction_times: FloatArray,
-    ) -> Trajectory:
-        """A trajectory from arrays this package made and checked (no copies, made read-only)."""
-        new = object.__new__(cls)
-        for name, value in zip(
-            ("t", "y", "yd", "ydd", "junction_times"), (t, y, yd, ydd, junction_times), strict=True
-        ):
-            value.flags.writeable = False
-            new.__dict__[name] = value
-        return new
-
     @property
     def n_steps(self) -> int:
         """Number of samples."""
@@ -128,3 +110,16 @@ class Trajectory:
             np.concatenate([self.ydd, other.ydd[start:]]),
             np.concatenate([self.junction_times, other.junction_times]),
         )
+
+
+def trusted_trajectory(
+    t: FloatArray, y: FloatArray, yd: FloatArray, ydd: FloatArray, junction_times: FloatArray
+) -> Trajectory:
+    """A trajectory from arrays this package made and checked (no copies, made read-only)."""
+    new = object.__new__(Trajectory)
+    for name, value in zip(
+        ("t", "y", "yd", "ydd", "junction_times"), (t, y, yd, ydd, junction_times), strict=True
+    ):
+        value.flags.writeable = False
+        new.__dict__[name] = value
+    return new

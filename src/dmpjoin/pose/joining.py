@@ -17,7 +17,7 @@ from .. import joining as _joining
 from .. import limits
 from .._validation import FloatArray
 from ..errors import InvalidParameterError
-from ..primitive import Primitive
+from ..primitive import Primitive, derived_from
 from ..response import LinearResponse
 from . import quaternion as quat
 from .orientation import OrientationPrimitive, check_chart
@@ -82,7 +82,7 @@ def join_orientations(
         errors.append(error)
     joined = _joining.join(charts, keep_positions=True, weights=weights)
     info = dict(joined.info, chart_refit_rmse=errors)
-    return OrientationPrimitive(joined._replace_trusted(info=info), reference, info)
+    return OrientationPrimitive(derived_from(joined, info=info), reference, info)
 
 
 def _common_reference(parts: list[OrientationPrimitive]) -> FloatArray:
@@ -115,7 +115,8 @@ def _in_chart(p: OrientationPrimitive, reference: FloatArray) -> tuple[Primitive
     def carried(xi: FloatArray) -> FloatArray:
         return quat.to_rotation_vector(p.to_quaternion(xi), reference)
 
-    template = c._replace_trusted(
+    template = derived_from(
+        c,
         weights=np.zeros_like(c.weights),
         segment_starts=carried(c.segment_starts),
         segment_goals=carried(c.segment_goals),
@@ -126,7 +127,7 @@ def _in_chart(p: OrientationPrimitive, reference: FloatArray) -> tuple[Primitive
     solution = np.asarray(
         np.linalg.lstsq(response.gain_matrix, target - response.y_free, rcond=None)[0], dtype=float
     )
-    chart = template._replace_trusted(weights=solution)
+    chart = derived_from(template, weights=solution)
     residual = response.positions(solution) - target
     rmse = float(np.sqrt(np.mean(np.sum(residual**2, axis=1))))
     return chart, rmse

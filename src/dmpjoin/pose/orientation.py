@@ -32,7 +32,7 @@ from ..errors import (
     InvalidParameterError,
     ShapeMismatchError,
 )
-from ..primitive import ModifiedDMP, Primitive
+from ..primitive import ModifiedDMP, Primitive, derived_from
 from . import quaternion as quat
 
 #: Largest rotation (rad) of an orientation from its chart's reference: the chart
@@ -238,7 +238,8 @@ class OrientationPrimitive:
         r = quat.as_unit_quaternions(rotation, "rotation").reshape(4)
         matrix = _rotation_matrix(r)
         c = self.chart
-        chart = c._replace_trusted(
+        chart = derived_from(
+            c,
             weights=c.weights @ matrix.T,
             segment_starts=c.segment_starts @ matrix.T,
             segment_goals=c.segment_goals @ matrix.T,

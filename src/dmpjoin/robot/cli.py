@@ -175,7 +175,7 @@ def _robot(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(subparsers: Any) -> None:
     """Add ``dmpjoin robot``."""
     p = subparsers.add_parser(
         "robot",
