@@ -136,9 +136,11 @@ def test_joined_strokes_met_again_equal_their_plain_rollout(
     text = "noun on unon noun\nun noun on"
     strokejoin.JOINED.clear()
     kept = [write(text, hand), write(text, hand, speed=2.0 * writer.default_speed(hand))]
-    assert sum(len(hw.strokes) for hw in kept) == 2 * len(text.split())
-    # one rollout per word and speed: the words met again were not joined again
-    assert len(strokejoin.JOINED) == 2 * len(set(text.split()))
+    assert sum(len(hw.strokes) for hw in kept) >= 2 * len(text.split())
+    # one rollout per stroke and speed: the strokes met again were not joined again
+    # (a word is one stroke, or several where its pen lifts: handwriting.crossing)
+    assert len(strokejoin.JOINED) == 2 * len({s.letters for s in kept[0].strokes})
+    assert len(strokejoin.JOINED) < sum(len(hw.strokes) for hw in kept)
     monkeypatch.setattr(strokejoin, "stroke_key", lambda *args: os.urandom(16))  # never met
     fresh = [write(text, hand), write(text, hand, speed=2.0 * writer.default_speed(hand))]
     for a, b in zip(kept, fresh, strict=True):

@@ -115,8 +115,10 @@ def test_learn_a_folder_and_write_with_it(folder: Path, tmp_path: Path) -> None:
     path = save_letters(learned, tmp_path / "set.json")
     loaded = load_letters(path)
     hw = write("ab ia. T", loaded, x_height=8.0)
-    # the i dot comes after its word, which ends with the period
-    assert [s.letters for s in hw.strokes] == ["ab", "ia", ".", "i", "T"]
+    # the i dot comes after its word, which ends with the period; the way from the foot
+    # of the i to the a's start at the top of its bowl would cut through the bowl, so
+    # the pen lifts there (handwriting.crossing)
+    assert [s.letters for s in hw.strokes] == ["ab", "i", "a", ".", "i", "T"]
     q = quality(hw)
     assert q.font_distance < 0.03
     assert q.n_junctions >= 2

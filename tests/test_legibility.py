@@ -69,7 +69,7 @@ def lasa():
 
 
 def test_trace_names_the_pieces_of_each_stroke(lasa) -> None:
-    hw, trace = write_traced("crs", lasa)
+    hw, trace = write_traced("cnw", lasa)
     assert len(trace.pieces) == len(hw.strokes) == 1
     letters = [i for i in trace.pieces[0] if i >= 0]
     assert letters == [0, 1, 2]
@@ -79,10 +79,10 @@ def test_trace_names_the_pieces_of_each_stroke(lasa) -> None:
 
 
 def test_check_reports_every_letter_pair_and_seam(lasa) -> None:
-    report = check(lasa, ["crs", "nwz"])
-    assert [s.char for s in report.letters] == list("crsnwz")
+    report = check(lasa, ["cnw", "nwz"])
+    assert [s.char for s in report.letters] == list("cnwnwz")
     assert [s.form for s in report.letters[:3]] == ["initial", "medial", "final"]
-    assert [p.pair for p in report.pairs] == ["cr", "rs", "nw", "wz"]
+    assert [p.pair for p in report.pairs] == ["cn", "nw", "nw", "wz"]
     assert all(0.0 <= s.kept <= 1.0 for s in report.letters)
     assert len(report.seams) == len(report.junctions) >= 4
     assert report.word_gap > 0

@@ -18,6 +18,7 @@ import numpy as np
 
 from .._validation import FloatArray
 from ..errors import InvalidParameterError
+from .crossing import join_crosses
 from .errors import UnknownCharacterError
 from .letters import LetterSet
 
@@ -200,12 +201,23 @@ def layout(
 
 
 def runs(word: list[Placed], letters: LetterSet) -> list[list[Placed]]:
-    """The joined runs of a word: letters that join their neighbours, in order."""
+    """The joined runs of a word: letters that join their neighbours, in order, except
+    where the join would cut through their ink (:mod:`~dmpjoin.handwriting.crossing`)."""
     runs: list[list[Placed]] = []
     for placed in word:
         letter = letters[placed.char]
         if runs and letters[runs[-1][-1].char].joins_right and letter.joins_left:
-            runs[-1].append(placed)
-        else:
-            runs.append([placed])
+            before = runs[-1][-1]
+            exit_ink = letters[before.char].main_reference(len(runs[-1]) > 1)
+            entry_ink = letter.main_reference(True)
+            if (
+                exit_ink is None
+                or entry_ink is None
+                or not join_crosses(
+                    exit_ink, entry_ink, placed.origin - before.origin, letters.x_height
+                )
+            ):
+                runs[-1].append(placed)
+                continue
+        runs.append([placed])
     return runs
