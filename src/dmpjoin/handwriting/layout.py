@@ -22,6 +22,7 @@ import numpy as np
 from .._validation import FloatArray
 from ..errors import InvalidParameterError
 from .connectors import MAX_OFFSET, MAX_REACH
+from .crossing import join_crosses
 from .errors import UnknownCharacterError
 from .letters import LetterSet, form_of
 
@@ -131,25 +132,25 @@ def _pair_offset(before: _Profile, after: _Profile, gap: float) -> float:
 
 def _connector_reach(word: str, xs: list[float], letters: LetterSet) -> tuple[float, float]:
     """Leftmost and rightmost x that the word's connectors can reach: each runs from a
-    letter's exit to the next one's entry (in the forms the word writes them in) and
-    stays within ``connectors.MAX_OFFSET`` of its chord and ``connectors.MAX_REACH``
-    x-heights (:func:`~dmpjoin.handwriting.connectors.connector_timing`)."""
-    joined = [letters[a].joins_right and letters[b].joins_left for a, b in itertools.pairwise(word)]
-    left, right = [False, *joined], [*joined, False]
+    letter's exit to the next one's entry in its run (:func:`runs`, in the forms the
+    word writes them in) and stays within ``connectors.MAX_OFFSET`` of its chord and
+    ``connectors.MAX_REACH`` x-heights
+    (:func:`~dmpjoin.handwriting.connectors.connector_timing`)."""
     low, high = np.inf, -np.inf
-    for i, is_joined in enumerate(joined):
-        if not is_joined:
-            continue
-        a, b = letters[word[i]], letters[word[i + 1]]
-        kind_a = "modified" if "modified" in a.kinds else a.kinds[0]
-        kind_b = "modified" if "modified" in b.kinds else b.kinds[0]
-        exit_ = a.primitive(form_of(left[i], right[i]), kind_a).goal + np.array([xs[i], 0.0])
-        entry = b.primitive(form_of(left[i + 1], right[i + 1]), kind_b).start
-        entry = entry + np.array([xs[i + 1], 0.0])
-        chord = float(np.linalg.norm(entry - exit_))
-        reach = min(MAX_OFFSET * chord, MAX_REACH * letters.x_height)
-        low = min(low, float(min(exit_[0], entry[0])) - reach)
-        high = max(high, float(max(exit_[0], entry[0])) + reach)
+    placed = [Placed(char, np.array([x, 0.0])) for x, char in zip(xs, word, strict=True)]
+    for run in runs(placed, letters):
+        ends = []
+        for pos, at in enumerate(run):
+            letter = letters[at.char]
+            kind = "modified" if "modified" in letter.kinds else letter.kinds[0]
+            form = form_of(pos > 0, pos < len(run) - 1) if len(run) > 1 else "isolated"
+            primitive = letter.primitive(form, kind)
+            ends.append((at.origin + primitive.start, at.origin + primitive.goal))
+        for (_, exit_), (entry, _) in itertools.pairwise(ends):
+            chord = float(np.linalg.norm(entry - exit_))
+            reach = min(MAX_OFFSET * chord, MAX_REACH * letters.x_height)
+            low = min(low, float(min(exit_[0], entry[0])) - reach)
+            high = max(high, float(max(exit_[0], entry[0])) + reach)
     return low, high
 
 
@@ -232,12 +233,23 @@ def layout(
 
 
 def runs(word: list[Placed], letters: LetterSet) -> list[list[Placed]]:
-    """The joined runs of a word: letters that join their neighbours, in order."""
+    """The joined runs of a word: letters that join their neighbours, in order, except
+    where the join would cut through their ink (:mod:`~dmpjoin.handwriting.crossing`)."""
     runs: list[list[Placed]] = []
     for placed in word:
         letter = letters[placed.char]
         if runs and letters[runs[-1][-1].char].joins_right and letter.joins_left:
-            runs[-1].append(placed)
-        else:
-            runs.append([placed])
+            before = runs[-1][-1]
+            exit_ink = letters[before.char].main_reference(len(runs[-1]) > 1)
+            entry_ink = letter.main_reference(True)
+            if (
+                exit_ink is None
+                or entry_ink is None
+                or not join_crosses(
+                    exit_ink, entry_ink, placed.origin - before.origin, letters.x_height
+                )
+            ):
+                runs[-1].append(placed)
+                continue
+        runs.append([placed])
     return runs
