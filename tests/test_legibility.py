@@ -136,18 +136,19 @@ def test_the_builtin_letters_keep_their_shape_in_words() -> None:
 
 def test_words_are_a_space_apart_from_their_connectors_ink_too(tmp_path: Path) -> None:
     """The connector into an s, which the studio recordings enter at its top right,
-    swings past the s's own ink: counted in the word's edge, the next word still starts
-    the set's ``space`` (0.8 x-height) of clear ink away (it was 0.64 x-height after
-    "es", the word's edge taken from its last letter's ink alone)."""
+    swings past the s's own ink: counted in the word's edge (layout: the reach of its
+    connectors), the next word still starts the set's ``space`` (0.8 x-height) of clear
+    ink away (it was 0.68 x-height after "ws", the word's edge taken from its last
+    letter's ink alone)."""
     source = DATA / "studio-recorded" / "letters"
-    root = tmp_path / "esw"
+    root = tmp_path / "nsw"
     root.mkdir()
     shutil.copy(source / "letters.json", root / "letters.json")
-    for char in "esw":
+    for char in "nsw":
         for path in source.glob(f"{char}.*.csv"):
             shutil.copy(path, root / path.name)
     letters = learn_letters(root, extend=False)
     space = letters.space / letters.x_height
-    for words in (["es", "w"], ["ws", "es"]):
+    for words in (["ws", "n"], ["n", "ws"]):
         gap = check(letters, words).summary()["word_gap"]
         assert 0.95 * space <= gap, (words, gap)

@@ -6,9 +6,11 @@ previous one at its glyph's advance (the built-in font), or, for a set with a
 previous one as keeps their inks that far apart at every height, and words are ``space``
 of clear space apart: a word's edges are the farthest ink of any of its letters and of
 its connectors (the studio's recordings enter an ``s`` at its top right, and the
-connector into it swings past the s's own ink: with the edges of its last letter's ink
-alone, 0.64 x-height of the 0.8 was left after "es"). A word's letters that join form
-*runs* (:func:`runs`), each written as one pen-down stroke.
+connector into it swings past the s's own ink). With the edges of its first and last
+letters' ink alone, the clear space between every two-letter word and an ``n`` (either
+side) was at least 0.68 x-height of the 0.8 on the studio recordings ("ws") and 0.59 on
+UJIpenchars2 W01 ("cl"); now 0.80 on both (mean 0.82 -> 0.82 and 0.83 -> 0.84). A
+word's letters that join form *runs* (:func:`runs`), each written as one pen-down stroke.
 """
 
 from __future__ import annotations
