@@ -377,8 +377,8 @@ def learn_samples(
     and its mean (each sample fitted alone, then averaged in parameter space: every
     sample is reproduced to the fit's accuracy, and so is their mean shape). ``ridge``
     conditions the fits (:data:`~dmpjoin.handwriting.learncheck.RIDGES`). Only the
-    modified DMP's spread is kept: the other kinds' covariance is not shrunk (no
-    Schäfer-Strimmer estimate, a sixth of Learn's time), which leaves their mean as it is.
+    modified DMP's spread is kept: the other kinds' covariance is not shrunk (their
+    Schäfer-Strimmer estimate is not needed), which leaves their mean as it is.
     """
     configs = primitive_configs(mean_duration(demos), KINDS, kernel_rate)
     if len(demos) == 1:
