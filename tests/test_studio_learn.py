@@ -167,3 +167,28 @@ def test_a_sample_learn_leaves_out_is_warned_with_learns_reasons(tmp_path: Path)
     assert warnings[0] == warnings[1] == []
     assert warnings[2] == [f"left out of the mean: {r}" for r in flags[0]["reasons"]]
     assert "as long as its siblings" in warnings[2][0]
+
+
+def test_the_review_places_a_glyph_on_the_samples_learn_kept(tmp_path: Path) -> None:
+    """The odd n (three times slower) is also written half an x-height farther left: the
+    learned n is drawn over the two samples kept, as the loader placed it (the origin of
+    both is the leftmost point of the samples kept; the review's own, from every sample,
+    put it 50 px left of them)."""
+    from dmpjoin.studio.project import Project
+    from studio_client import page_stroke
+
+    project = Project(tmp_path / "p")
+    for k in range(3):
+        stroke = page_stroke("n", 0, seed=k, variation=0.03)
+        if k == 2:
+            stroke["t"] = [3.0 * t for t in stroke["t"]]
+            stroke["x"] = [x - 50.0 for x in stroke["x"]]
+        project.save_sample("n", k, [stroke])
+    _, report = project.learn()
+    assert [f["sample"] for f in report["checks"]["flags"]] == [2]
+    glyph = report["glyphs"]["n"]
+    learned = np.asarray(glyph["learned"])
+    kept = np.concatenate([np.asarray(glyph["recorded"][k]) for k in (0, 1)])
+    odd = np.asarray(glyph["recorded"][2])
+    assert odd[:, 0].min() < kept[:, 0].min() - 40.0
+    assert abs(learned[:, 0].min() - kept[:, 0].min()) < 5.0  # px, of a 100 px x-height
