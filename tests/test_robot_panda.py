@@ -11,6 +11,7 @@ import functools
 import json
 import os
 import sys
+from dataclasses import replace
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -32,7 +33,13 @@ from dmpjoin.robot.panda import (  # noqa: E402
     panda_xml,
 )
 from dmpjoin.robot.panda_sim import simulate_panda  # noqa: E402
-from dmpjoin.robot.pen_hold import PenHold, nominal_orientation, quaternion_angle  # noqa: E402
+from dmpjoin.robot.pen_hold import (  # noqa: E402
+    PenHold,
+    default_hold,
+    nominal_orientation,
+    pen_orientations,
+    quaternion_angle,
+)
 from dmpjoin.robot.pen_ik import PenIK  # noqa: E402
 from dmpjoin.robot.run import PANDA_CONTACT_FORCE_BAND_N, RobotRun  # noqa: E402
 from dmpjoin.robot.surfaces import make_surface  # noqa: E402
@@ -114,6 +121,13 @@ def test_writing_too_fast_for_the_published_limits_is_refused_before_simulating(
     assert isinstance(error, LimitsExceededError)
     assert len(error.velocity_fraction) == len(error.torque_fraction) == 7
     assert max(max(error.velocity_fraction), max(error.torque_fraction)) > 1.0
+    # and what makes up the peak torque: its parts add up to it
+    from dmpjoin.robot.torque_budget import SUMMED
+
+    parts = error.torque_parts
+    assert abs(parts["total"]) == pytest.approx(max(error.torque_fraction), rel=1e-9)
+    assert sum(parts[name] for name in SUMMED) == pytest.approx(parts["total"], abs=1e-9)
+    assert 1 <= parts["joint"] <= 7
 
 
 @functools.cache
@@ -175,15 +189,40 @@ def test_the_pen_never_hops_while_writing_a_word() -> None:
 
 def test_pen_orientation_is_smooth_through_junctions_and_lifts(panda_run: RobotRun) -> None:
     # The reference the arm follows is the joined primitive; its angular rate has no jumps.
+    # With the pen at a fixed angle (no pivot) its rate changes by at most 2 % of its median
+    # per sample.
     from dmpjoin.robot.pen_pose import orientation_reference
 
     run = panda_run
-    q, _ = orientation_reference(
-        run.t, run.tip_ref_mm, run.pen_ref, run.surface.frame, PenHold(), None
-    )
+    hold = replace(default_hold(run.surface.kind), pivot_mm=None)
+    q, _ = orientation_reference(run.t, run.tip_ref_mm, run.pen_ref, run.surface.frame, hold, None)
     rate = quaternion_angle(q[1:], q[:-1]) / np.diff(run.t)
     jumps = np.abs(np.diff(rate))
     assert np.max(jumps) <= 0.02 * max(float(np.median(rate)), 1e-3) + 1e-3
+
+
+def test_pivoting_pen_turns_without_jumps(panda_run: RobotRun) -> None:
+    # The default hold turns the pen about its pivot with every loop, so its angular
+    # velocity changes from sample to sample by its angular acceleration; a jump (at a
+    # junction or a pen lift) would stand out from the change at the samples either side.
+    from scipy.spatial.transform import Rotation
+
+    from dmpjoin.robot.pen_pose import orientation_reference
+
+    run = panda_run
+    hold = default_hold(run.surface.kind)
+    q, _ = orientation_reference(run.t, run.tip_ref_mm, run.pen_ref, run.surface.frame, hold, None)
+    turns = Rotation.from_quat(q[:, [1, 2, 3, 0]])
+    omega = (turns[1:] * turns[:-1].inv()).as_rotvec() / np.diff(run.t)[:, None]
+    steps = np.diff(omega, axis=0)
+    bumps = np.linalg.norm(steps[1:-1] - 0.5 * (steps[:-2] + steps[2:]), axis=1)
+    median = float(np.median(np.linalg.norm(omega, axis=1)))
+    assert np.max(bumps) <= 0.02 * max(median, 1e-3) + 1e-3
+    # and the pivot does turn it: more than the fixed hold's rule alone
+    fixed, _ = orientation_reference(
+        run.t, run.tip_ref_mm, run.pen_ref, run.surface.frame, replace(hold, pivot_mm=None), None
+    )
+    assert np.degrees(quaternion_angle(q, fixed)).max() > 0.1
 
 
 def test_tracking_json_has_the_arm_fields(table_run: RobotRun, tmp_path: object) -> None:
@@ -246,3 +285,82 @@ def test_arm_outputs_with_pictures_mp4_and_the_joining_figure(
         [("overlap", table_run, [0.5]), ("simple", table_run, [0.5])], out / "joining.png"
     )
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("kind", ["table", "whiteboard"])
+def test_twice_the_built_in_speed_fits_the_published_limits(kind: str) -> None:
+    # "dmp" at 300 mm/s: the pen pivots, the wrist need not hold it still, and the arm
+    # follows within Franka's velocity and torque limits (2.2 and 1.4 times them with the
+    # pen at a fixed angle, docs/robot.md).
+    from dmpjoin.handwriting import write
+
+    hw = write("dmp", None, "overlap", speed=300.0)
+    t, xy, pen = hw.timed_path()
+    junctions = np.concatenate([s.junction_times for s in hw.strokes])
+    run = simulate_panda(t, xy, pen, surface=kind, segment_times=junctions)
+    assert run.tracking_summary()["meets_targets"]
+    limits = run.limits_summary()
+    assert limits["peak_velocity_fraction"] <= 1.0
+    assert limits["peak_torque_fraction"] <= 1.0
+    assert limits["orientation_error_deg"]["max"] <= 1.0
+
+
+def test_torque_parts_add_up_to_the_inverse_dynamics() -> None:
+    from dmpjoin.robot.torque_budget import torque_parts
+
+    model = load_panda(panda_xml(make_surface("whiteboard")))
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(7)
+    t = np.arange(40) * 1e-3
+    centre = np.array([0.0, -0.5, 0.0, -2.3, 0.0, 2.0, 0.8])
+    phase = rng.uniform(0.0, 2.0 * np.pi, 7)
+    q = centre + 0.2 * np.sin(30.0 * t[:, None] + phase)
+    qd = 6.0 * np.cos(30.0 * t[:, None] + phase)
+    qdd = -180.0 * np.sin(30.0 * t[:, None] + phase)
+    parts = torque_parts(model, t, q, qd, qdd)
+    dofs = [int(model.joint(f"joint{i}").dofadr[0]) for i in range(1, 8)]
+    qadr = [int(model.joint(f"joint{i}").qposadr[0]) for i in range(1, 8)]
+    for k in range(len(t)):
+        data.qpos[:] = model.qpos0
+        data.qpos[qadr], data.qvel[:], data.qacc[:] = q[k], 0.0, 0.0
+        data.qvel[dofs], data.qacc[dofs] = qd[k], qdd[k]
+        mujoco.mj_inverse(model, data)
+        np.testing.assert_allclose(parts.total[k], data.qfrc_inverse[dofs], atol=1e-9)
+    np.testing.assert_allclose(parts.parts["armature"], model.dof_armature[dofs] * qdd)
+    assert np.abs(parts.parts["gravity"]).max() > 1.0 and np.abs(parts.parts["tip"]).max() > 1.0
+
+
+def test_pen_share_at_rest_is_the_weight_of_the_pen() -> None:
+    from dmpjoin.robot.torque_budget import torque_parts
+
+    model = load_panda()
+    data = mujoco.MjData(model)
+    q = np.tile([0.1, -0.4, 0.2, -2.2, 0.3, 2.0, 0.7], (3, 1))
+    parts = torque_parts(model, np.arange(3) * 1e-3, q, np.zeros_like(q), np.zeros_like(q))
+    dofs = [int(model.joint(f"joint{i}").dofadr[0]) for i in range(1, 8)]
+    data.qpos[[int(model.joint(f"joint{i}").qposadr[0]) for i in range(1, 8)]] = q[0]
+    mujoco.mj_forward(model, data)
+    expected = np.zeros(7)
+    jac = np.zeros((3, model.nv))
+    for name in ("pen", "refill"):
+        body = int(model.body(name).id)
+        mujoco.mj_jacBodyCom(model, data, jac, None, body)
+        expected -= jac[:, dofs].T @ (model.body_mass[body] * model.opt.gravity)
+    np.testing.assert_allclose(parts.parts["pen"][0], expected, atol=1e-9)
+
+
+def test_the_pen_pivots_by_its_offset_over_the_pivot_distance() -> None:
+    # A tip wiggling across a steady line by A mm (fast against the hand's glide) turns the
+    # pen by about atan(A / pivot_mm) against the fixed hold.
+    rate = 1000.0
+    t = np.arange(0.0, 3.0, 1.0 / rate)
+    amplitude = 3.0
+    uv = np.stack([20.0 * t, amplitude * np.sin(2.0 * np.pi * 8.0 * t)], axis=1)
+    frame = make_surface("table").frame
+    hold = PenHold()
+    assert hold.pivot_mm is not None
+    pivoted = pen_orientations(t, uv, frame, hold)
+    fixed = pen_orientations(t, uv, frame, replace(hold, pivot_mm=None))
+    middle = slice(len(t) // 3, 2 * len(t) // 3)
+    turn = np.degrees(quaternion_angle(pivoted, fixed))[middle].max()
+    assert turn == pytest.approx(np.degrees(np.arctan(amplitude / hold.pivot_mm)), rel=0.05)

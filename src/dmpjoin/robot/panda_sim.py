@@ -30,7 +30,6 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from dmpjoin.errors import InvalidParameterError
-from dmpjoin.robot._mujoco import import_mujoco
 from dmpjoin.robot.errors import LimitsExceededError, UnreachableError
 from dmpjoin.robot.panda import (
     HOME_Q,
@@ -42,7 +41,7 @@ from dmpjoin.robot.panda import (
     load_panda,
     panda_xml,
 )
-from dmpjoin.robot.pen_hold import PenHold, nominal_orientation, quaternion_angle
+from dmpjoin.robot.pen_hold import PenHold, default_hold, nominal_orientation, quaternion_angle
 from dmpjoin.robot.pen_ik import PenIK
 from dmpjoin.robot.references import (
     check_positive,
@@ -85,14 +84,14 @@ def check_surface_reach(surface: Surface, ik: PenIK, hold: PenHold | None = None
         The surface is outside the workspace; the message names the surface's placement
         options.
     """
-    hold = hold or PenHold()
+    hold = hold or default_hold(surface.kind)
     if _reachable(ik, surface, np.zeros((1, 2)), hold) is not None:
         c = surface.centre_mm
         raise UnreachableError(
             f"the {surface.kind} at ({c[0]:.0f}, {c[1]:.0f}, {c[2]:.0f}) mm is outside the "
             "arm's workspace: the pen cannot reach its centre; place it within reach "
             "(CLI: --surface-at X,Y,Z mm; default for a table 500,0,0, for a whiteboard "
-            "550,0,450)"
+            "550,0,550)"
         )
 
 
@@ -118,7 +117,7 @@ def place_on_surface(
         The surface is out of reach, or the text does not fit (and may not be shrunk:
         ``size_mm`` given or ``fit`` false); the message says what to change.
     """
-    hold = hold or PenHold()
+    hold = hold or default_hold(surface.kind)
     points = np.asarray(xy_mm, dtype=float)
     lo, hi = points.min(axis=0), points.max(axis=0)
     centre = (lo + hi) / 2.0
@@ -203,27 +202,23 @@ def _check_followed(t: np.ndarray, pos_err: np.ndarray, ori_err: np.ndarray, q: 
 
 def _check_limits(
     model: Any, t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
-) -> None:
+) -> dict[str, float]:
     """Refuse a reference beyond Franka's velocity limits, or whose inverse dynamics (the
     torque the reference needs, ``mj_inverse``, at every sample) exceeds the torque limits,
     before simulating (:class:`~dmpjoin.robot.errors.LimitsExceededError`, with the peak
-    fraction of each joint)."""
+    fraction of each joint and what makes up the peak torque,
+    :func:`~dmpjoin.robot.torque_budget.torque_parts`); else return that peak's parts."""
+    from dmpjoin.robot.torque_budget import torque_parts
+
     speed = np.abs(qd) / VELOCITY_LIMITS
-    mujoco = import_mujoco()
-    data = mujoco.MjData(model)
-    qadr = np.array([int(model.joint(name).qposadr[0]) for name in JOINT_NAMES])
-    dofs = np.array([int(model.joint(name).dofadr[0]) for name in JOINT_NAMES])
-    torque = np.empty_like(speed)
-    for k in range(len(t)):
-        data.qpos[qadr] = q[k]
-        data.qvel[dofs] = qd[k]
-        data.qacc[dofs] = qdd[k]
-        mujoco.mj_inverse(model, data)
-        torque[k] = np.abs(data.qfrc_inverse[dofs]) / TORQUE_LIMITS
+    parts = torque_parts(model, t, q, qd, qdd)
+    torque = parts.fractions()
     needs = (
         tuple(float(v) for v in speed.max(axis=0)),
         tuple(float(v) for v in torque.max(axis=0)),
     )
+    row, col = parts.peak()
+    peak = {"joint": float(col + 1), **parts.at(row, col)}
     if speed.max() > 1.0:
         row, col = (int(v) for v in np.unravel_index(int(np.argmax(speed)), speed.shape))
         raise LimitsExceededError(
@@ -232,15 +227,27 @@ def _check_limits(
             f"Franka's limit {VELOCITY_LIMITS[col]} rad/s; write slower (--speed) or smaller "
             "(--size)",
             *needs,
+            peak,
         )
     if torque.max() > 1.0:
-        row, col = (int(v) for v in np.unravel_index(int(np.argmax(torque)), torque.shape))
+        biggest = max(("tip", "turn", "gravity"), key=lambda name: abs(peak[name]))
         raise LimitsExceededError(
             f"the writing needs more torque than the arm has: joint {col + 1} at t = "
             f"{t[row]:.3f} s would need {torque.max():.2f} times Franka's limit "
-            f"{TORQUE_LIMITS[col]:.0f} N m; write slower (--speed) or smaller (--size)",
+            f"{TORQUE_LIMITS[col]:.0f} N m (mostly {_PART_WORDS[biggest]}); write slower "
+            "(--speed) or smaller (--size)",
             *needs,
+            peak,
         )
+    return peak
+
+
+#: How a refusal names the largest part of the peak torque.
+_PART_WORDS = {
+    "tip": "accelerating the pen tip along the path",
+    "turn": "turning the pen",
+    "gravity": "holding the arm up",
+}
 
 
 def simulate_panda(
@@ -280,7 +287,8 @@ def simulate_panda(
         Surface coordinates of the text's centre.
     fit : bool, default=True
     hold : PenHold, optional
-        How the pen is held (default :class:`PenHold`).
+        How the pen is held (default :func:`~dmpjoin.robot.pen_hold.default_hold` of the
+        surface).
     segment_times : array, optional
         Times at which the pen's orientation primitive is split (the letters' junctions);
         default: the starts of the pen-down strokes.
@@ -332,10 +340,10 @@ def simulate_panda(
     zeta = check_positive("damping_ratio", damping_ratio)
     if not isinstance(ik_every, int | np.integer) or not 1 <= ik_every <= 10:
         raise InvalidParameterError(f"ik_every must be an integer in [1, 10], got {ik_every!r}")
-    hold = hold or PenHold()
     place = make_surface(surface) if isinstance(surface, str) else surface
     if not isinstance(place, Surface):
         raise TypeError(f"surface must be a Surface or a kind name, got {surface!r}")
+    hold = hold or default_hold(place.kind)
 
     xml = panda_xml(place)
     dt = 1.0 / rate
@@ -374,7 +382,7 @@ def simulate_panda(
 
     spline = CubicSpline(tc[coarse], q_coarse, axis=0, bc_type="clamped")
     q_ref, qd_ref, qdd_ref = spline(tc), spline(tc, 1), spline(tc, 2)
-    _check_limits(model, tc, q_ref, qd_ref, qdd_ref)
+    peak = _check_limits(model, tc, q_ref, qd_ref, qdd_ref)
     ik_time = time.perf_counter() - clock
 
     clock = time.perf_counter()
@@ -423,4 +431,5 @@ def simulate_panda(
         orientation_error_deg=np.degrees(quaternion_angle(result.tip_quat, quats)),
         velocity_limits=tuple(float(v) for v in VELOCITY_LIMITS),
         torque_limits=tuple(float(v) for v in TORQUE_LIMITS),
+        reference_torque_peak=peak,
     )

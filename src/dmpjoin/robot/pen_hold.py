@@ -7,7 +7,12 @@ defaults:
 
 * ``tilt_deg = 30``: angle between the pen's axis and the surface normal;
 * ``lean_deg = 25``: azimuth of the pen's top in the surface plane, measured from the
-  writing direction ``+u`` towards the writer (``-v``);
+  writing direction ``+u`` towards the writer (``-v``).  Each surface's default hold
+  (:func:`default_hold`) takes its own: on the table 45° (the top over the writer's right
+  shoulder), with which the arm writes at twice the built-in speed within Franka's limits
+  (at 25° joint 3 needs 1.04 times its torque limit, at 90° joint 1 1.09 times); on the
+  whiteboard 25°: at 45° the pen's contact force fell to 0 N for 25 ms at the built-in
+  speed (the tilted tip, pushed along, slid off its spring's preload);
 * ``variation_deg = 8``: the azimuth turns by up to this much with the up/down component of
   the tip's velocity, smoothed over ``smoothing_s = 0.15`` s (a Gaussian of that standard
   deviation) and taken against the path's typical smoothed speed (its 90th percentile),
@@ -16,7 +21,16 @@ defaults:
   same at any roll, so this only chooses the arm's posture).  At 0 the inverse kinematics
   put the table's arm in a twisted posture (base turned 69°, upper arm turned back 51°)
   whose joint 5 needed 6.0 times its torque limit at twice the built-in speed; at 180 the
-  arm writes from straight behind the pen (base turned 7°) and needs 1.3 times.
+  arm writes from straight behind the pen (base turned 7°) and needs 1.3 times;
+* ``pivot_mm = 550`` and ``glide_s = 0.15``: the hand glides along the line (the tip path
+  smoothed by a Gaussian of standard deviation ``glide_s``), and within a letter the pen
+  turns about a point ``pivot_mm`` up its axis above the gliding hand, as when the arm, not
+  the fingers, moves a held pen: a tip ``d`` mm off the gliding point tilts the pen by
+  about ``d / pivot_mm`` rad, its top moving ``1 - L / pivot_mm`` times as far as the tip
+  at height ``L``.  On "dmp" (10 mm x-height) that turns the pen by at most 1.8°.  A pen
+  held at a fixed angle (``pivot_mm=None``) makes the wrist counter-rotate every
+  acceleration of the arm; at twice the built-in speed that alone needs 1.4 times the
+  torque the Panda has (see docs/robot.md).
 
 :func:`pen_orientations` turns a tip path into the pen's orientation, a unit quaternion per
 sample (scalar first).  The pen's frame is the tip site's: ``z`` along the pen towards the
@@ -46,6 +60,8 @@ class PenHold:
     variation_deg: float = 8.0
     smoothing_s: float = 0.15
     roll_deg: float = 180.0
+    pivot_mm: float | None = 550.0
+    glide_s: float = 0.15
 
     def __post_init__(self) -> None:
         if not (5.0 <= self.tilt_deg <= 60.0):
@@ -56,10 +72,26 @@ class PenHold:
             raise InvalidParameterError(f"roll_deg must be finite, got {self.roll_deg!r}")
         if not self.smoothing_s > 0:
             raise InvalidParameterError(f"smoothing_s must be positive, got {self.smoothing_s!r}")
+        if self.pivot_mm is not None and not (math.isfinite(self.pivot_mm) and self.pivot_mm >= 50):
+            raise InvalidParameterError(
+                f"pivot_mm must be None or at least 50 mm, got {self.pivot_mm!r}"
+            )
+        if not (math.isfinite(self.glide_s) and self.glide_s > 0):
+            raise InvalidParameterError(f"glide_s must be positive, got {self.glide_s!r}")
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready."""
         return asdict(self)
+
+
+#: The lean each surface's default hold takes (:func:`default_hold`), degrees.
+SURFACE_LEAN_DEG: dict[str, float] = {"table": 45.0, "whiteboard": 25.0}
+
+
+def default_hold(kind: str) -> PenHold:
+    """The hold the arm uses on a surface unless told otherwise: :class:`PenHold` with the
+    surface's :data:`SURFACE_LEAN_DEG` (the module docstring says why each)."""
+    return PenHold(lean_deg=SURFACE_LEAN_DEG.get(kind, PenHold.lean_deg))
 
 
 def _smoothstep(u: np.ndarray) -> np.ndarray:
@@ -156,7 +188,32 @@ def pen_orientations(
     fall = np.clip((times[-1] - times) / span, 0.0, 1.0)
     updown *= _smoothstep(rise) * _smoothstep(fall)
     azimuth = np.radians(hold.lean_deg + hold.variation_deg * updown)
-    return _orientations(azimuth, np.asarray(frame, dtype=float), hold)
+    rows = np.asarray(frame, dtype=float)
+    quats = _orientations(azimuth, rows, hold)
+    if hold.pivot_mm is None:
+        return quats
+    glide = gaussian_filter1d(uv, hold.glide_s / dt, axis=0, mode="nearest")
+    return _pivot(quats, uv - glide, rows, hold.pivot_mm)
+
+
+def _pivot(
+    quats: np.ndarray, offset_mm: np.ndarray, frame: np.ndarray, pivot_mm: float
+) -> np.ndarray:
+    """Turn each pen (quaternions (n, 4)) about the point ``pivot_mm`` up its axis so that
+    its tip moves by ``offset_mm`` (n, 2, surface coordinates) while that point stays: the
+    smallest rotation taking the axis ``top`` to ``pivot_mm * top - offset``."""
+    from scipy.spatial.transform import Rotation
+
+    pens = Rotation.from_quat(quats[:, [1, 2, 3, 0]])
+    top = -pens.as_matrix()[:, :, 2]
+    offset = offset_mm @ frame[:2]
+    turned = pivot_mm * top - offset
+    turned /= np.linalg.norm(turned, axis=1, keepdims=True)
+    axis = np.cross(top, turned)
+    sine = np.linalg.norm(axis, axis=1, keepdims=True)
+    angle = np.arctan2(sine, np.sum(top * turned, axis=1, keepdims=True))
+    rotvec = np.where(sine > 1e-15, axis / np.maximum(sine, 1e-300) * angle, 0.0)
+    return matrices_to_quaternions((Rotation.from_rotvec(rotvec) * pens).as_matrix())
 
 
 def nominal_orientation(frame: ArrayLike, hold: PenHold | None = None) -> np.ndarray:

@@ -3,7 +3,9 @@
 The holding rule (:func:`dmpjoin.robot.pen_hold.pen_orientations`) gives an orientation per
 control sample.  It is cut into segments (by default at the start of every pen-down
 stroke, or at the letters' junction times), each segment is learned as an orientation
-primitive (:func:`dmpjoin.pose.fit_orientation`) and the primitives are joined by
+primitive (:func:`dmpjoin.pose.fit_orientation`) with as many kernels as it needs to follow
+the rule's turns within a letter (:data:`KERNEL_COUNTS`, :data:`FIT_RMSE_RAD`), and the
+primitives are joined by
 overlapping kernels (:func:`dmpjoin.pose.join`), so the pen's orientation, angular
 velocity and angular acceleration are continuous through every junction and every pen
 lift.  The arm follows the joined primitive's rollout.
@@ -12,6 +14,7 @@ lift.  The arm follows the joined primitive's rollout.
 from __future__ import annotations
 
 import itertools
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -19,8 +22,19 @@ from numpy.typing import ArrayLike
 from dmpjoin.robot.pen_hold import PenHold, pen_orientations
 from dmpjoin.robot.references import mask_runs
 
+if TYPE_CHECKING:
+    from dmpjoin.pose import OrientationPrimitive
+
 #: Shortest segment learned as its own primitive (s); shorter ones join their neighbour.
 MIN_SEGMENT_S = 0.25
+#: Kernel counts tried in turn for each segment's orientation primitive, the first whose
+#: training RMSE is within :data:`FIT_RMSE_RAD` kept (else the last).  The pen's turns
+#: about its pivot (:class:`~dmpjoin.robot.pen_hold.PenHold`) follow every loop of the
+#: letters: 15 kernels leave 1.3° of them out on "dmp" at twice the built-in speed, and the
+#: arm then needs its wrist to hold the pen still again.
+KERNEL_COUNTS = (15, 30, 60, 120, 240)
+#: Training RMSE (rad) at which a segment's primitive is fine enough (about 0.01°).
+FIT_RMSE_RAD = 2e-4
 
 
 def segment_bounds(
@@ -88,13 +102,12 @@ def orientation_reference(
     source : str
         A description of what produced them (recorded in ``tracking.json``).
     """
-    from dmpjoin.pose import OrientationDemonstration, fit_orientation, join
+    from dmpjoin.pose import join
 
     rule = pen_orientations(t, uv_mm, frame, hold)
     bounds = segment_bounds(t, down, segment_times)
     parts = [
-        fit_orientation(OrientationDemonstration(t[a : b + 1] - t[a], rule[a : b + 1]))
-        for a, b in itertools.pairwise(bounds)
+        _fit_segment(t[a : b + 1] - t[a], rule[a : b + 1]) for a, b in itertools.pairwise(bounds)
     ]
     joined = join(parts)
     rollout = joined.rollout(n_steps=len(t))
@@ -103,7 +116,22 @@ def orientation_reference(
     q *= np.where(np.sum(q * rule, axis=1) < 0.0, -1.0, 1.0)[:, None]
     source = (
         f"pen hold rule learned as {len(parts)} orientation primitives "
-        f"(dmpjoin.pose.fit_orientation) joined by overlapping kernels (dmpjoin.pose.join); "
+        f"(dmpjoin.pose.fit_orientation, {max(p.config.n_kernels for p in parts)} "
+        "kernels at most) joined by overlapping kernels (dmpjoin.pose.join); "
         f"rollout duration {float(rollout.t[-1] - rollout.t[0]):.3f} s"
     )
     return q, source
+
+
+def _fit_segment(t: np.ndarray, q: np.ndarray) -> OrientationPrimitive:
+    """The orientation primitive of one segment, with the fewest :data:`KERNEL_COUNTS` whose
+    training RMSE is within :data:`FIT_RMSE_RAD`."""
+    from dmpjoin import ModifiedDMP
+    from dmpjoin.pose import OrientationDemonstration, fit_orientation
+
+    demo = OrientationDemonstration(t, q)
+    for count in KERNEL_COUNTS:
+        primitive = fit_orientation(demo, ModifiedDMP(n_kernels=count))
+        if float(primitive.info.get("rmse", 0.0)) <= FIT_RMSE_RAD:
+            break
+    return primitive

@@ -215,6 +215,10 @@ class RobotRun:
         Angle between the pen's orientation and its primitive's.
     velocity_limits, torque_limits : tuple of float, optional
         The arm's published limits, one per joint.
+    reference_torque_peak : dict of str to float, optional
+        What makes up the torque the 7-joint arm's reference needs at its peak, as checked
+        before simulating (:meth:`dmpjoin.robot.torque_budget.TorqueParts.at`, with
+        ``joint`` 1-7).
     """
 
     t: np.ndarray
@@ -239,6 +243,7 @@ class RobotRun:
     orientation_error_deg: np.ndarray | None = field(default=None, repr=False)
     velocity_limits: tuple[float, ...] | None = None
     torque_limits: tuple[float, ...] | None = None
+    reference_torque_peak: dict[str, float] = field(default_factory=dict, compare=False)
 
     def __post_init__(self) -> None:
         n = len(np.asarray(self.t))

@@ -27,10 +27,12 @@ SURFACE_KINDS: tuple[str, ...] = ("table", "whiteboard")
 
 #: Default centre (world frame, mm) and size (u × v, mm) of each surface.  The table is the
 #: plane the robot stands on, the paper 500 mm in front of it; the whiteboard hangs 550 mm in
-#: front of the robot, its centre 450 mm above the robot's base.
+#: front of the robot, its centre 550 mm above the robot's base (a little above the
+#: shoulder, 333 mm, as a person writes at a board at about shoulder height: at 450 mm the
+#: shoulder joint needed more torque to lift and lower the arm through every stroke).
 DEFAULTS_MM: dict[str, tuple[tuple[float, float, float], tuple[float, float]]] = {
     "table": ((500.0, 0.0, 0.0), (420.0, 297.0)),
-    "whiteboard": ((550.0, 0.0, 450.0), (600.0, 400.0)),
+    "whiteboard": ((550.0, 0.0, 550.0), (600.0, 400.0)),
 }
 
 _FRAMES: dict[str, np.ndarray] = {

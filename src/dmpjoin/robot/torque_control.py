@@ -4,16 +4,20 @@ At every control sample ``k`` (1 kHz by default) the controller reads the joint 
 ``(q, q̇)``, runs MuJoCo's position-dependent stage (``mj_step1``: inertia matrix ``M(q)``,
 bias forces) and commands
 
-    τ = M(q) (q̈_ref + K_p (q_ref − q) + K_d (q̇_ref − q̇)) + c(q, q̇) + g(q) − τ_passive
+    τ = M(q) (q̈_mid + K_p (q_ref − q) + K_d (q̇_ref − q̇)) + c(q, q̇) + g(q) − τ_passive
 
 (inverse dynamics of the model, i.e. computed torque with PD feedback; ``c + g`` is
 MuJoCo's ``qfrc_bias``, gravity compensation included; ``τ_passive`` the joint damping
-and the pen's spring).  The pen presses on the surface through its spring
-(:data:`dmpjoin.robot.panda.PEN_SPRING`): the arm places the holder, the spring sets the
-force, so no position servo fights the stiff contact.  The torque is held over
-``substeps`` physics steps (zero-order hold).  The motors saturate at Franka's torque
-limits; the commanded torque is recorded before saturation, so the reported peak fraction
-says whether saturation ever happened.
+and the pen's spring; ``q̈_mid`` the reference's acceleration in the middle of the period,
+the mean of its values at ``k`` and ``k + 1``, because the torque is held over the whole
+period: with ``q̈_ref[k]`` the held torque lags the reference by half a period, and at
+twice the built-in speed on the whiteboard the commanded torque peaked at 1.03 of joint 4's
+limit against the reference's 0.87; with the mean it peaks at 0.88).  The pen presses on
+the surface through its spring (:data:`dmpjoin.robot.panda.PEN_SPRING`): the arm places
+the holder, the spring sets the force, so no position servo fights the stiff contact.
+The torque is held over ``substeps`` physics steps (zero-order hold).  The motors
+saturate at Franka's torque limits; the commanded torque is recorded before saturation,
+so the reported peak fraction says whether saturation ever happened.
 """
 
 from __future__ import annotations
@@ -112,7 +116,8 @@ def run_computed_torque(
         qd[k] = data.qvel[dofs]
         tip[k] = data.site_xpos[pen_tip]
         mujoco.mju_mat2Quat(tip_quat[k], data.site_xmat[site])
-        accel[dofs] = qdd_ref[k] + kp * (q_ref[k] - q[k]) + kd * (qd_ref[k] - qd[k])
+        middle = 0.5 * (qdd_ref[k] + qdd_ref[min(k + 1, n - 1)])
+        accel[dofs] = middle + kp * (q_ref[k] - q[k]) + kd * (qd_ref[k] - qd[k])
         mujoco.mj_mulM(model, data, inertia_accel, accel)
         command = inertia_accel + data.qfrc_bias - data.qfrc_passive
         tau[k] = command[dofs]
