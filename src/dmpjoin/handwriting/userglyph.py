@@ -2,10 +2,10 @@
 
 Its strokes as read (:func:`~dmpjoin.handwriting.letterfolder.read_glyph`) are slowed to
 the learning tempo (:mod:`.userset`, "Tempo"), placed from the glyph's origin (its
-leftmost point) on the baseline and cut into forms (isolated, initial, medial, final):
-each the whole letter, re-timed to be moving at a joining end
-(:func:`~dmpjoin.handwriting.forms.moving_ends`), or cut at an entry or exit point the
-metadata gives. The samples that differ from their siblings are left out
+leftmost point, the odd samples left out) on the baseline and cut into forms
+(isolated, initial, medial, final): each the whole letter, re-timed to be moving at a
+joining end (:func:`~dmpjoin.handwriting.forms.moving_ends`), or cut at an entry or exit
+point the metadata gives. The samples that differ from their siblings are left out
 (:func:`~dmpjoin.handwriting.learncheck.odd_samples`), and every form is learned from the
 others and checked (:func:`~dmpjoin.handwriting.learncheck.learn_form`).
 """
@@ -101,6 +101,8 @@ def _forms(
     if entry is not None and exit_ is not None and entry >= exit_:
         raise FileFormatError(f"{where}: the entry point comes after the exit point")
     pieces: dict[str, Demonstration] = {}
+    # one re-timing per piece: its forms share their lead-in, lead-out and speed
+    retimers: dict[tuple[int, int], forms.MovingEnds] = {}
     for form in FORMS if (joins[0] or joins[1]) else ("isolated",):
         moving_in, moving_out = FORM_ENDS[form]
         a = entry if (moving_in and joins[0] and entry is not None) else 0
@@ -112,7 +114,8 @@ def _forms(
         retime_in = a - cut_a if a > 0 and automatic[0] else None
         retime_out = b - cut_a if b < n - 1 and automatic[1] else None
         if retime_in is not None or retime_out is not None:
-            piece = forms.moving_ends(piece, retime_in, retime_out)
+            retime = retimers.setdefault((cut_a, cut_b), forms.MovingEnds(piece))
+            piece = retime(retime_in, retime_out)
         pieces[form] = piece
     return pieces
 
@@ -138,12 +141,13 @@ def learn_glyph(
     where = f"glyph {char!r} in {METADATA}"
     # raw[stroke][sample]
     raw = [[slowed(d, stretch) for d in samples] for samples in read]
+    # the samples that differ from their siblings are left out (never averaged in), of
+    # the glyph's origin too: an odd sample written farther left would move every other
+    keep = [k for k in range(len(read[0])) if k not in {f.sample for f in flags}]
+    raw = [[samples[k] for k in keep] for samples in raw]
     all_x = np.concatenate([d.y[:, 0] for samples in raw for d in samples])
     given = number(meta["left"], f"{where}: left") if "left" in meta else None
     left = glyph_left((d.y[:, 0] for samples in raw for d in samples), given)
-    # the samples that differ from their siblings are left out (never averaged in)
-    keep = [k for k in range(len(read[0])) if k not in {f.sample for f in flags}]
-    raw = [[samples[k] for k in keep] for samples in raw]
     files = [[samples[k] for k in keep] for samples in files]
     if report is not None:
         report.flags.extend(flags)
