@@ -27,10 +27,10 @@ defaults:
   turns about a point ``pivot_mm`` up its axis above the gliding hand, as when the arm, not
   the fingers, moves a held pen: a tip ``d`` mm off the gliding point tilts the pen by
   about ``d / pivot_mm`` rad, its top moving ``1 - L / pivot_mm`` times as far as the tip
-  at height ``L``.  On "dmp" (10 mm x-height) that turns the pen by at most 1.4° (1.7° at twice the speed).  A pen
-  held at a fixed angle (``pivot_mm=None``) makes the wrist counter-rotate every
-  acceleration of the arm; at twice the built-in speed that alone needs 1.4 times the
-  torque the Panda has (see docs/robot.md).
+  at height ``L``.  On "dmp" (10 mm x-height) that turns the pen by at most 1.4° (1.7°
+  at twice the speed).  A pen held at a fixed angle (``pivot_mm=None``) makes the wrist
+  counter-rotate every acceleration of the arm; at twice the built-in speed that alone
+  needs 1.4 times the torque the Panda has (see docs/robot.md).
 
 :func:`pen_orientations` turns a tip path into the pen's orientation, a unit quaternion per
 sample (scalar first).  The pen's frame is the tip site's: ``z`` along the pen towards the
