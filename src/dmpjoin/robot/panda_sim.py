@@ -90,7 +90,7 @@ def check_surface_reach(surface: Surface, ik: PenIK, hold: PenHold | None = None
         raise UnreachableError(
             f"the {surface.kind} at ({c[0]:.0f}, {c[1]:.0f}, {c[2]:.0f}) mm is outside the "
             "arm's workspace: the pen cannot reach its centre; place it within reach "
-            "(CLI: --surface-at X,Y,Z mm; default for a table 500,0,0, for a whiteboard "
+            "(CLI: --surface-at X,Y,Z mm; default for a table 450,0,0, for a whiteboard "
             "550,0,550)"
         )
 

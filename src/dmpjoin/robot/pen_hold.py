@@ -8,9 +8,10 @@ defaults:
 * ``tilt_deg = 30``: angle between the pen's axis and the surface normal;
 * ``lean_deg = 25``: azimuth of the pen's top in the surface plane, measured from the
   writing direction ``+u`` towards the writer (``-v``).  Each surface's default hold
-  (:func:`default_hold`) takes its own: on the table 45° (the top over the writer's right
+  (:func:`default_hold`) takes its own: on the table 60° (the top over the writer's right
   shoulder), with which the arm writes at twice the built-in speed within Franka's limits
-  (at 25° joint 3 needs 1.04 times its torque limit, at 90° joint 1 1.09 times); on the
+  (at 25° joint 3 needs 1.04 times its torque limit, at 45° 0.99, at 90° joint 1 1.09
+  times); on the
   whiteboard 25°: at 45° the pen's contact force fell to 0 N for 25 ms at the built-in
   speed (the tilted tip, pushed along, slid off its spring's preload);
 * ``variation_deg = 8``: the azimuth turns by up to this much with the up/down component of
@@ -85,7 +86,7 @@ class PenHold:
 
 
 #: The lean each surface's default hold takes (:func:`default_hold`), degrees.
-SURFACE_LEAN_DEG: dict[str, float] = {"table": 45.0, "whiteboard": 25.0}
+SURFACE_LEAN_DEG: dict[str, float] = {"table": 60.0, "whiteboard": 25.0}
 
 
 def default_hold(kind: str) -> PenHold:

@@ -26,12 +26,14 @@ SurfaceKind = Literal["table", "whiteboard"]
 SURFACE_KINDS: tuple[str, ...] = ("table", "whiteboard")
 
 #: Default centre (world frame, mm) and size (u × v, mm) of each surface.  The table is the
-#: plane the robot stands on, the paper 500 mm in front of it; the whiteboard hangs 550 mm in
-#: front of the robot, its centre 550 mm above the robot's base (a little above the
-#: shoulder, 333 mm, as a person writes at a board at about shoulder height: at 450 mm the
-#: shoulder joint needed more torque to lift and lower the arm through every stroke).
+#: plane the robot stands on, the paper 450 mm in front of it (at twice the built-in speed
+#: joint 3 needs 0.93 of its torque limit there, 0.96 at 500 mm); the whiteboard hangs
+#: 550 mm in front of the robot, its centre 550 mm above the robot's base, a little above
+#: the shoulder (333 mm), as a person writes at a board at about shoulder height (at 450 mm
+#: joint 2 needs 1.17 of its limit at twice the built-in speed, lifting and lowering the
+#: arm through every stroke).
 DEFAULTS_MM: dict[str, tuple[tuple[float, float, float], tuple[float, float]]] = {
-    "table": ((500.0, 0.0, 0.0), (420.0, 297.0)),
+    "table": ((450.0, 0.0, 0.0), (420.0, 297.0)),
     "whiteboard": ((550.0, 0.0, 550.0), (600.0, 400.0)),
 }
 
