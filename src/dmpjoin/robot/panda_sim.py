@@ -230,7 +230,7 @@ def _check_limits(
             peak,
         )
     if torque.max() > 1.0:
-        biggest = max(("tip", "turn", "gravity"), key=lambda name: abs(peak[name]))
+        biggest = max(_PART_WORDS, key=lambda name: abs(peak[name]))
         raise LimitsExceededError(
             f"the writing needs more torque than the arm has: joint {col + 1} at t = "
             f"{t[row]:.3f} s would need {torque.max():.2f} times Franka's limit "
@@ -242,11 +242,17 @@ def _check_limits(
     return peak
 
 
-#: How a refusal names the largest part of the peak torque.
+#: How a refusal names the largest part of the peak torque (the parts of
+#: :data:`dmpjoin.robot.torque_budget.SUMMED`).
 _PART_WORDS = {
+    "gravity": "holding the arm up",
+    "coriolis": "the arm's Coriolis and centrifugal forces",
+    "damping": "the joints' damping",
+    "contact": "the pen pressing on the surface",
     "tip": "accelerating the pen tip along the path",
     "turn": "turning the pen",
-    "gravity": "holding the arm up",
+    "jdot": "the arm's own motion bending the tip's path",
+    "null": "the redundant joint's own motion",
 }
 
 

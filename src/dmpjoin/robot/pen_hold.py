@@ -10,10 +10,9 @@ defaults:
   writing direction ``+u`` towards the writer (``-v``).  Each surface's default hold
   (:func:`default_hold`) takes its own: on the table 60° (the top over the writer's right
   shoulder), with which the arm writes at twice the built-in speed within Franka's limits
-  (at 25° joint 3 needs 1.04 times its torque limit, at 45° 0.99, at 90° joint 1 1.09
-  times); on the
-  whiteboard 25°: at 45° the pen's contact force fell to 0 N for 25 ms at the built-in
-  speed (the tilted tip, pushed along, slid off its spring's preload);
+  (with the text 500 mm away: at 25° joint 3 needs 1.04 times its torque limit, at 45°
+  0.99, at 60° 0.96, at 90° joint 1 1.09 times); on the whiteboard 25°: at 45° the pen's
+  contact force stayed below 1 N for 25 ms at the built-in speed (0.00 N at its lowest);
 * ``variation_deg = 8``: the azimuth turns by up to this much with the up/down component of
   the tip's velocity, smoothed over ``smoothing_s = 0.15`` s (a Gaussian of that standard
   deviation) and taken against the path's typical smoothed speed (its 90th percentile),

@@ -12,9 +12,9 @@ step between them as mink's ``dt``, so the velocity limit is the robot's own: a 
 would need a joint to move faster than Franka allows is not followed, and the residual says
 so.  Along a path a ``mink.KineticEnergyRegularizationTask`` (cost
 :data:`KINETIC_ENERGY_COST`, far below the frame task's) settles the redundant joint by the
-arm's inertia rather than by equal joint weights, so the heavy base moves less: at twice
-the built-in speed on the table it lowers joint 1's peak torque from 1.12 to 1.01 of its
-limit, and leaves the pen's tracking as it was.
+arm's inertia rather than by equal joint weights, so the heavy base moves less: without it
+the table's reference at twice the built-in speed needs 1.02 of joint 1's torque limit,
+with it 0.93 at most (joint 3); the pen's tracking is as it was.
 """
 
 from __future__ import annotations
