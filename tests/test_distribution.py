@@ -267,6 +267,31 @@ def test_distribution_round_trips_through_json(dist: PrimitiveDistribution, tmp_
     assert data["format"] == "dmpjoin-distribution" and data["version"] == 1
 
 
+def test_the_semi_definite_certificate_decides_as_the_eigenvalues() -> None:
+    """The Cholesky certificate (distribution._semi_definite) against the plain test it
+    stands for, the smallest eigenvalue >= -1e-9 max|cov|, on both sides of the bound."""
+    from dmpjoin.distribution import _semi_definite
+
+    rng = np.random.default_rng(3)
+    decided = []
+    for trial in range(60):
+        p = int(rng.integers(3, 180))
+        basis, _ = np.linalg.qr(rng.normal(size=(p, p)))
+        values = np.sort(np.abs(rng.normal(size=p))) * 10.0 ** rng.uniform(-3, 3)
+        values[: int(rng.integers(0, p))] = 0.0  # rank-deficient, as a few samples give
+        cov = (basis * values) @ basis.T
+        cov = 0.5 * (cov + cov.T)
+        scale = float(np.abs(cov).max())
+        # the lowest eigenvalue moved to 3, 1.5, 0.5 or 0.1 tolerances below zero
+        shift = (3.0, 1.5, 0.5, 0.1)[trial % 4] * 1e-9 * scale
+        cov -= (shift + values[0]) * np.outer(basis[:, 0], basis[:, 0])
+        tolerance = 1e-9 * float(np.abs(cov).max())
+        plain = float(np.linalg.eigvalsh(cov).min()) >= -tolerance
+        assert _semi_definite(cov, tolerance) == plain
+        decided.append(plain)
+    assert any(decided) and not all(decided)
+
+
 def test_distribution_json_errors(dist: PrimitiveDistribution, tmp_path: Path) -> None:
     path = save(dist, tmp_path / "d.json")
     data = json.loads(path.read_text())

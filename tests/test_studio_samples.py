@@ -71,6 +71,38 @@ def test_write_with_variation(sampled: Path, tmp_path: Path) -> None:
     np.testing.assert_allclose(again.strokes[0].trajectory.y, a.strokes[0].trajectory.y, atol=1e-9)
 
 
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        # a bool or a numeric string where a number belongs: np.asarray(..., float) took
+        # both, the strict reading names the field
+        (lambda d: d["covariance_factor"][0].__setitem__(0, True), "covariance_factor must be"),
+        (lambda d: d["covariance_factor"][1].__setitem__(3, "0.5"), "covariance_factor must be"),
+        (lambda d: d["covariance_diagonal"].__setitem__(2, None), "covariance_diagonal must be"),
+        (lambda d: [row.pop() for row in d["covariance_factor"]], "covariance_factor must be an"),
+        (lambda d: d.update(covariance_factor=[1.0, 2.0]), "covariance_factor must be an"),
+        (lambda d: d.pop("covariance_diagonal"), "missing field 'covariance_diagonal'"),
+        (lambda d: d.update(shrinkage="0.2"), "shrinkage must be a number"),
+        # a diagonal below what the factor gives: not positive semi-definite
+        (
+            lambda d: d.update(covariance_diagonal=[0.0] * len(d["covariance_diagonal"])),
+            "positive semi-definite",
+        ),
+    ],
+)
+def test_a_letter_sets_compact_covariance_is_read_strictly(
+    sampled: Path, tmp_path: Path, change, message
+) -> None:
+    path = save_letters(learn_letters(sampled), tmp_path / "set.json")
+    data = json.loads(path.read_text(encoding="utf-8"))
+    spread = data["letters"]["n"]["distributions"]["medial"]
+    assert len(spread["covariance_factor"]) == 2  # rank n_demos - 1 = 2
+    change(spread)
+    path.write_text(json.dumps(data), encoding="utf-8")
+    with pytest.raises(FileFormatError, match=message):
+        load_letters(path)
+
+
 def test_negative_variation(sampled: Path) -> None:
     letters = learn_letters(sampled)
     with pytest.raises(InvalidParameterError, match="variation must be finite and >= 0"):

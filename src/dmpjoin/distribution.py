@@ -64,6 +64,25 @@ def _check_level(level: Any) -> float:
     return value
 
 
+def _semi_definite(cov: FloatArray, tolerance: float) -> bool:
+    """Whether the symmetric ``cov`` has no eigenvalue below ``-tolerance``.
+
+    A Cholesky factorisation of ``cov + (tolerance / 2) I`` is the certificate: it
+    succeeds only when the smallest eigenvalue is above ``-tolerance / 2`` up to rounding
+    of order ``p u ||cov||`` (``u`` the unit roundoff), far inside the other half of the
+    tolerance for ``tolerance = 1e-9 max|cov|`` and any p below 10^5, so a success means
+    the eigenvalue test passes. It costs a third of the eigenvalues
+    (``numpy.linalg.eigvalsh``), which decide when it fails.
+    """
+    shifted = cov.copy()
+    shifted.flat[:: cov.shape[0] + 1] += 0.5 * tolerance
+    try:
+        np.linalg.cholesky(shifted)
+        return True
+    except np.linalg.LinAlgError:
+        return float(np.linalg.eigvalsh(cov).min()) >= -tolerance
+
+
 @dataclass(frozen=True, eq=False)
 class PrimitiveDistribution:
     """A Gaussian over primitives: weights, start, goal and log duration (module docstring).
@@ -115,7 +134,7 @@ class PrimitiveDistribution:
         if float(np.abs(cov - cov.T).max()) > 1e-9 * scale:
             raise InvalidParameterError("covariance must be symmetric")
         cov = 0.5 * (cov + cov.T)
-        if float(np.linalg.eigvalsh(cov).min()) < -1e-9 * scale:
+        if not _semi_definite(cov, 1e-9 * scale):
             raise InvalidParameterError("covariance must be positive semi-definite")
         residual = as_vector(self.residual_variance, self.template.n_dims, "residual_variance")
         if np.any(residual < 0):

@@ -68,19 +68,30 @@ def _spread_to_dict(dist: PrimitiveDistribution) -> dict[str, Any]:
 
 
 def _spread_from_dict(data: Any, source: str) -> PrimitiveDistribution:
-    """Rebuild a distribution written by :func:`_spread_to_dict` (or in full)."""
+    """Rebuild a distribution written by :func:`_spread_to_dict` (or in full).
+
+    ``covariance_factor`` and ``covariance_diagonal`` are read as strictly as every
+    other array (:func:`~dmpjoin._strict.numbers`); the covariance they make goes to the
+    distribution's reader as an array, whose checks it passes like a listed one.
+    """
     if isinstance(data, dict) and "covariance_factor" in data:
-        try:
-            factor = np.asarray(data["covariance_factor"], dtype=float)
-            diagonal = np.asarray(data["covariance_diagonal"], dtype=float)
-            lam = float(data.get("shrinkage", 0.0))
-            factor = factor.reshape(-1, diagonal.size)
-        except (KeyError, TypeError, ValueError) as exc:
-            raise FileFormatError(f"{source}: invalid covariance factor ({exc})") from None
+        if "covariance_diagonal" not in data:
+            raise FileFormatError(f"{source}: missing field 'covariance_diagonal'")
+        diagonal = numbers(data["covariance_diagonal"], f"{source}: covariance_diagonal", ndim=1)
+        factor = numbers(data["covariance_factor"], f"{source}: covariance_factor")
+        lam = real(data.get("shrinkage", 0.0), f"{source}: shrinkage", low=0.0, high=1.0)
+        p = diagonal.size
+        if factor.size == 0:  # a shrinkage of 1 keeps no factor: []
+            factor = factor.reshape(0, p)
+        elif factor.ndim != 2 or factor.shape[1] != p:
+            raise FileFormatError(
+                f"{source}: covariance_factor must be an (r, {p}) array (p: the length of "
+                f"covariance_diagonal), got shape {factor.shape}"
+            )
         cov = (1.0 - lam) * factor.T @ factor
         cov[np.diag_indices_from(cov)] = diagonal
         data = {k: v for k, v in data.items() if not k.startswith("covariance_")}
-        data["covariance"] = cov.tolist()
+        data["covariance"] = cov
     return distribution_from_dict(data, source)
 
 
