@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import MissingDependencyError
-from . import workers
+from . import learner, workers
 from .project import Project
 
 HOST = "127.0.0.1"
@@ -121,4 +121,5 @@ def serve(
         _server(proj, chosen, token).run()
     finally:
         workers.shutdown()
+        learner.shutdown()
     return 0

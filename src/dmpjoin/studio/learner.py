@@ -1,21 +1,28 @@
 """The studio's Learn in a child process, within a time and memory budget.
 
-:meth:`~dmpjoin.studio.project.Project.learn` runs ``python -m dmpjoin.studio.learner
-SNAPSHOT OUT`` on a snapshot of the project folder: the child learns it
-(:func:`~dmpjoin.handwriting.userset.learn_report`), reviews it
-(:func:`~dmpjoin.studio.review.review`) and writes into ``OUT``
+:meth:`~dmpjoin.studio.project.Project.learn` has a child (``python -m
+dmpjoin.studio.learner``) learn a snapshot of the project folder: it learns it
+(:func:`~dmpjoin.handwriting.userset.learn_report`), writes ``letterset.json``
+(:func:`~dmpjoin.handwriting.letterformat.save_letters`) into ``OUT`` and says so on its
+standard output (``saved``), reviews it (:func:`~dmpjoin.studio.review.review`) and writes
 
-* ``letterset.json`` (:func:`~dmpjoin.handwriting.letterformat.save_letters`) and
-  ``report.json``, exit status 0; or
+* ``report.json``, exit status 0; or
 * ``error.json``: ``{"error": message}`` for a folder the library refuses
   (:class:`~dmpjoin.errors.DmpjoinError`), ``{"error": ..., "errno": n}`` for an
   ``OSError``, ``{"error": ..., "memory": true}`` past :data:`LEARN_MEMORY`; exit status 3.
+
+The studio reads the saved set (and its writers do) while the child reviews it
+(:func:`run`'s ``saved``). The child takes its job (``[SNAPSHOT, OUT]``, one JSON line)
+on its standard input, so the next one is started, and has imported what it needs,
+while a Learn runs (:data:`SPARE`): a Learn after the first does not wait for a
+Python to start.
 
 Why a process: Learn is seconds to minutes of Python and numpy that would hold the
 server's interpreter lock, so every write and page load would wait for it; in its own
 process it uses another core, its address space is limited (``RLIMIT_AS`` =
 :data:`LEARN_MEMORY`), and the studio stops it after :data:`LEARN_SECONDS`. The child
-exits by itself when the studio is gone (its parent process changes).
+exits by itself when the studio is gone (its parent process changes) or closes its
+standard input without a job.
 """
 
 from __future__ import annotations
@@ -25,8 +32,10 @@ import os
 import resource
 import subprocess
 import sys
+import tempfile
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +46,12 @@ LEARN_MEMORY = 2 * 2**30
 LETTERS = "letterset.json"
 REPORT = "report.json"
 ERROR = "error.json"
+#: What the child prints once ``letterset.json`` is written.
+SAVED = "saved"
+
+_LOCK = threading.Lock()
+#: The child started for the next Learn (module doc) and the file of its errors, or None.
+SPARE: tuple[subprocess.Popen[bytes], Any] | None = None
 
 
 class LearnFailed(Exception):
@@ -47,8 +62,73 @@ class LearnFailed(Exception):
         self.status = status
 
 
-def run(snapshot: Path, out: Path, seconds: float = LEARN_SECONDS) -> dict[str, Any]:
+def _start() -> tuple[subprocess.Popen[bytes], Any]:
+    """A child waiting for its job, and the file its errors go to (a temporary file, not
+    a pipe that could fill while the parent waits for ``saved``)."""
+    errors = tempfile.TemporaryFile()
+    child = subprocess.Popen(
+        [sys.executable, "-m", "dmpjoin.studio.learner"],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=errors,
+    )
+    return child, errors
+
+
+def _take() -> tuple[subprocess.Popen[bytes], Any]:
+    """The spare child if it is still waiting, else a new one; a spare for the next
+    Learn is started either way."""
+    global SPARE
+    with _LOCK:
+        taken, SPARE = SPARE, None
+        if taken is not None and taken[0].poll() is not None:
+            _close(taken)  # it died meanwhile
+            taken = None
+        if taken is None:
+            taken = _start()
+        SPARE = _start()
+    return taken
+
+
+def shutdown() -> None:
+    """End the spare child (the studio stops); the next Learn starts one again."""
+    global SPARE
+    with _LOCK:
+        taken, SPARE = SPARE, None
+    if taken is not None:
+        _close(taken)
+
+
+def _close(taken: tuple[subprocess.Popen[bytes], Any]) -> None:
+    child, errors = taken
+    if child.stdin is not None and not child.stdin.closed:
+        child.stdin.close()  # no job: it exits
+    try:
+        child.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        child.kill()
+        child.wait()
+    if child.stdout is not None:
+        child.stdout.close()
+    errors.close()
+
+
+def run(
+    snapshot: Path,
+    out: Path,
+    seconds: float = LEARN_SECONDS,
+    saved: Callable[[Path], None] | None = None,
+) -> dict[str, Any]:
     """Learn ``snapshot`` in a child process; ``out/letterset.json`` holds the set after.
+
+    Parameters
+    ----------
+    snapshot, out : Path
+    seconds : float
+        The time budget (wall clock, from the job's start).
+    saved : callable, optional
+        Called with the path of ``letterset.json`` once the child has written it, while
+        it reviews the set; what it raises stops the child and is raised.
 
     Returns
     -------
@@ -66,22 +146,45 @@ def run(snapshot: Path, out: Path, seconds: float = LEARN_SECONDS) -> dict[str, 
         The child failed otherwise (its last output lines).
     """
     out.mkdir(parents=True, exist_ok=True)
-    with subprocess.Popen(
-        [sys.executable, "-m", "dmpjoin.studio.learner", str(snapshot), str(out)],
-        stdin=subprocess.DEVNULL,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-    ) as child:
+    child, errors = _take()
+    expired = threading.Event()
+
+    def stop() -> None:
+        expired.set()
+        child.kill()
+
+    timer = threading.Timer(seconds, stop)
+    timer.daemon = True
+    assert child.stdin is not None and child.stdout is not None
+    try:
         try:
-            _, stderr = child.communicate(timeout=seconds)
-        except subprocess.TimeoutExpired:
-            child.kill()
-            child.communicate()
-            raise LearnFailed(
-                f"Learn took longer than {seconds:g} s and was stopped: learn fewer glyphs "
-                "or samples at a time",
-                413,
-            ) from None
+            child.stdin.write((json.dumps([str(snapshot), str(out)]) + "\n").encode())
+            child.stdin.close()
+        except BrokenPipeError:  # it died before its job: its output says why
+            pass
+        timer.start()
+        line = child.stdout.readline().decode("utf-8", "replace").strip()
+        if line == SAVED and saved is not None:
+            saved(out / LETTERS)
+        child.wait()
+    except BaseException:
+        child.kill()
+        raise
+    finally:
+        timer.cancel()
+        child.wait()
+        child.stdout.close()
+        errors.seek(0)
+        stderr = errors.read()
+        errors.close()
+    if expired.is_set():
+        for name in (LETTERS, REPORT):
+            (out / name).unlink(missing_ok=True)
+        raise LearnFailed(
+            f"Learn took longer than {seconds:g} s and was stopped: learn fewer glyphs "
+            "or samples at a time",
+            413,
+        )
     if child.returncode == 0:
         report: dict[str, Any] = json.loads((out / REPORT).read_text(encoding="utf-8"))
         return report
@@ -109,9 +212,9 @@ def _exit_with_parent() -> None:
 
 
 def main(argv: list[str]) -> int:
-    """The child: learn ``argv[0]``, write into ``argv[1]`` (module doc)."""
+    """The child: import, then learn the job read from standard input (module doc);
+    ``argv`` (``SNAPSHOT OUT``) gives the job instead."""
     _exit_with_parent()
-    snapshot, out = Path(argv[0]), Path(argv[1])
     resource.setrlimit(resource.RLIMIT_AS, (LEARN_MEMORY, LEARN_MEMORY))
     from .._atomic import atomic_write_text
     from .._threads import limit_blas_threads
@@ -122,6 +225,13 @@ def main(argv: list[str]) -> int:
     from .review import refused_json, review
 
     limit_blas_threads()
+    if argv:
+        snapshot, out = Path(argv[0]), Path(argv[1])
+    else:
+        job = sys.stdin.readline()
+        if not job:
+            return 0  # a spare the studio did not need
+        snapshot, out = (Path(p) for p in json.loads(job))
 
     def failed(body: dict[str, Any]) -> int:
         atomic_write_text(out / ERROR, json.dumps(body))
@@ -130,11 +240,12 @@ def main(argv: list[str]) -> int:
     try:
         meta = read_metadata(snapshot)
         letters, checked = learn_report(snapshot, extend=False)
+        save_letters(letters, out / LETTERS)
+        print(SAVED, flush=True)  # the studio reads the set while it is reviewed
         report = review(snapshot, letters, meta, checked.flags)
         report["refused"] = [refused_json(r) for r in checked.refused]
         # the samples left out as odd and every form's check (learncheck.LearnReport)
         report["checks"] = {k: v for k, v in checked.to_dict().items() if k != "refused"}
-        save_letters(letters, out / LETTERS)
         atomic_write_text(out / REPORT, json.dumps(report, allow_nan=False))
     except DmpjoinError as exc:
         return failed({"error": str(exc)})

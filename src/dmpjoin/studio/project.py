@@ -36,6 +36,7 @@ import json
 import os
 import shutil
 import threading
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -370,7 +371,9 @@ class Project:
         return snapshot(self.root, what, names), names
 
     # ------------------------------------------------------------------ learning
-    def learn(self) -> tuple[LetterSet, dict[str, Any]]:
+    def learn(
+        self, saved: Callable[[Path], None] | None = None
+    ) -> tuple[LetterSet, dict[str, Any]]:
         """Learn the set (:func:`~dmpjoin.handwriting.userset.learn_report`) and review it.
 
         Every glyph that can be learned is; a glyph whose files the loader refuses is
@@ -378,6 +381,13 @@ class Project:
         runs waits for it; if that one learned the files as they are now
         (:meth:`fingerprint`), its result is the answer, else the first waiter learns
         once more for all (module doc).
+
+        Parameters
+        ----------
+        saved : callable, optional
+            Called with the new set's file as soon as the child has written it, while it
+            reviews the set (:func:`~dmpjoin.studio.learner.run`); the file becomes
+            ``.studio/letterset.json`` by a rename when the Learn succeeds.
 
         Returns
         -------
@@ -409,13 +419,20 @@ class Project:
             out = folder.with_name(folder.name + ".out")
             try:
                 # in a child process, within LEARN_SECONDS and LEARN_MEMORY (learner)
+                read: list[LetterSet] = []
+
+                def reviewed_meanwhile(path: Path) -> None:
+                    if saved is not None:
+                        saved(path)
+                    read.append(load_letters(path))  # strictly, while the child reviews
+
                 try:
-                    report = learner.run(folder, out)
+                    report = learner.run(folder, out, saved=reviewed_meanwhile)
                 except learner.LearnFailed as exc:
                     error = ProjectError(str(exc).replace(str(folder), str(self.root)), exc.status)
                     self._attempt = (current, error)
                     raise error from None
-                letters = load_letters(out / learner.LETTERS)
+                letters = read[0] if read else load_letters(out / learner.LETTERS)
                 os.replace(out / learner.LETTERS, self.root / LEARNED)
                 fsync_directory(self.root / LEARNED.parent)
             finally:

@@ -85,6 +85,15 @@ def review(
             every.setdefault(parsed.glyph, []).append(path)
         if parsed and parsed.stroke == 0:
             files.setdefault(parsed.glyph, {})[parsed.sample] = path
+    kept: dict[Path, Demonstration] = {}
+
+    def trimmed(path: Path) -> Demonstration:
+        """The recording of ``path`` without its rest (each file read and trimmed once:
+        stroke 0 serves the fit and the glyph's origin)."""
+        if path not in kept:
+            kept[path] = recording.trim_rest(read_demonstration(path), strict=False)
+        return kept[path]
+
     glyphs: dict[str, Any] = {}
     for name, samples in sorted(files.items()):
         try:
@@ -94,15 +103,12 @@ def review(
         letter = letters.letters.get(char)
         if letter is None:
             continue
-        demos = [
-            recording.trim_rest(read_demonstration(samples[k]), strict=False)
-            for k in sorted(samples)
-        ]
+        demos = [trimmed(samples[k]) for k in sorted(samples)]
         isolated = letter.primitive("isolated", "modified")
         rollout = isolated.rollout().y  # the studio's sets are in the recording's units
         # the glyph's origin as the loader places it: leftmost point of every stroke
         left = glyph_left(
-            (recording.trim_rest(read_demonstration(p), strict=False).y[:, 0] for p in every[name]),
+            (trimmed(p).y[:, 0] for p in every[name]),
             meta.get("glyphs", {}).get(name, {}).get("left"),
         )
         origin = np.array([left, baseline])

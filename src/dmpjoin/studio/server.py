@@ -43,8 +43,7 @@ from .downloads import DOWNLOADS, download_options, render_download
 from .guard import BodyRefused, Guard
 from .project import LIMITS, Project, ProjectError
 from .records import LEARNED
-from .workers import warm as warm_writers
-from .workers import write_json
+from .workers import Warming, start_warm, write_json
 
 logger = logging.getLogger("dmpjoin.studio")
 #: Largest ``variation`` of a write (standard deviations of the learned spread).
@@ -220,9 +219,14 @@ def create_app(project: Project, token: str, port: int) -> Any:
 
     @answer
     def learn(request: Request, raw: bytes) -> Any:
-        _, report = project.learn()
-        # the writers read the new set before Learn answers (studio.workers.warm)
-        warm_writers(project.root / LEARNED)
+        warming: list[Warming] = []
+
+        def saved(path: Path) -> None:  # the writers read it while the child reviews it
+            warming.append(start_warm(project.root / LEARNED, source=path))
+
+        _, report = project.learn(saved=saved)
+        # the writers have read the new set before Learn answers (studio.workers.warm)
+        (warming[0] if warming else start_warm(project.root / LEARNED)).wait()
         return report
 
     @answer

@@ -26,7 +26,7 @@ import multiprocessing
 import os
 import threading
 import warnings
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
@@ -65,9 +65,10 @@ def _start_worker(barrier: Any) -> None:
     _BARRIER = barrier
 
 
-def _warm(letters_path: str) -> int:
-    """In a worker: read the set at ``letters_path``, then wait for the other workers."""
-    _letters(letters_path)
+def _warm(letters_path: str, source: str | None = None) -> int:
+    """In a worker: read the set at ``letters_path`` (from ``source``: :func:`warm`),
+    then wait for the other workers."""
+    _letters(letters_path, source)
     try:
         _BARRIER.wait(WARM_SECONDS)
     except threading.BrokenBarrierError:  # a worker did not come (it died): go on
@@ -75,18 +76,20 @@ def _warm(letters_path: str) -> int:
     return os.getpid()
 
 
-def _letters(path: str) -> Any:
-    """The letter set saved at ``path`` (read again when the file changed)."""
+def _letters(path: str, source: str | None = None) -> Any:
+    """The letter set saved at ``path`` (read again when the file changed); ``source``:
+    read it from this file, kept as ``path``'s by the file's identity (:func:`warm`)."""
     from ..handwriting.cache import share_connectors
     from ..handwriting.letterformat import load_letters
 
-    identity = _identity(Path(path))
+    read = source or path
+    identity = _identity(Path(read))
     kept = _SETS.get(path)
     if kept is None or kept[0] != identity:
         if len(_SETS) >= 4 and kept is None:
             _SETS.clear()
         # a set learned again keeps the connectors this worker learned for the last one
-        letters = share_connectors(load_letters(path), None if kept is None else kept[1])
+        letters = share_connectors(load_letters(read), None if kept is None else kept[1])
         kept = (identity, letters)
         _SETS[path] = kept
     return kept[1]
@@ -191,28 +194,49 @@ def write_json(letters_path: Path, options: dict[str, Any], compare: bool) -> di
         raise
 
 
+class Warming:
+    """Warm-ups under way (:func:`start_warm`); :meth:`wait` for them."""
+
+    def __init__(self, pool: ProcessPoolExecutor, futures: list[Future[int]]) -> None:
+        self._pool = pool
+        self._futures = futures
+
+    def wait(self) -> set[int]:
+        """The process ids of the workers that read the set: all :data:`WORKERS` of
+        them, or fewer when the warm-up failed (a worker died, the barrier timed out,
+        the file cannot be read); a failed warm-up is logged and changes nothing, as the
+        next write reads the set itself and answers any error as its own."""
+        ready: set[int] = set()
+        for future in self._futures:
+            try:
+                ready.add(future.result())
+            except BrokenProcessPool:
+                _drop(self._pool)
+            except Exception as exc:  # the write that follows answers it as documented
+                logger.warning("studio: warming the writers failed: %r", exc)
+        return ready
+
+
+def start_warm(letters_path: Path, source: Path | None = None) -> Warming:
+    """Have every worker read the set saved at ``letters_path`` (module doc), from
+    ``source`` when given: a file that becomes ``letters_path`` by a rename (the same
+    inode, size and time), as a Learn's does, so its writers read it while the Learn
+    finishes (:func:`~dmpjoin.studio.learner.run`'s ``saved``)."""
+    pool = _pool()
+    read = None if source is None else str(source)
+    futures = [pool.submit(_warm, str(letters_path), read) for _ in range(WORKERS)]
+    return Warming(pool, futures)
+
+
 def warm(letters_path: Path) -> set[int]:
     """Have every worker read the set saved at ``letters_path`` now (module doc).
 
     Returns
     -------
     set of int
-        The process ids of the workers that read it: all :data:`WORKERS` of them, or
-        fewer when the warm-up failed (a worker died, the barrier timed out, the file
-        cannot be read); a failed warm-up is logged and changes nothing, as the next
-        write reads the set itself and answers any error as its own.
+        As :meth:`Warming.wait`.
     """
-    pool = _pool()
-    futures = [pool.submit(_warm, str(letters_path)) for _ in range(WORKERS)]
-    ready: set[int] = set()
-    for future in futures:
-        try:
-            ready.add(future.result())
-        except BrokenProcessPool:
-            _drop(pool)
-        except Exception as exc:  # the write that follows answers it as documented
-            logger.warning("studio: warming the writers failed: %r", exc)
-    return ready
+    return start_warm(letters_path).wait()
 
 
 def shutdown() -> None:
