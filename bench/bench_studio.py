@@ -1,7 +1,8 @@
 """The studio's targets, measured on this machine (server side and the page's first load).
 
 * learning 26 glyphs x 3 samples (a-z recorded from rest, synthetic, as in the tests):
-  ``Project.learn`` (``learn_letters`` and the per-glyph review) <= 5 s;
+  ``Project.learn`` (``learn_letters`` and the per-glyph review) <= 5 s; beside it a
+  Learn after a change, whose child was started during the first;
 * writing 200 characters with the learned set, ``POST /api/write`` on a running
   studio, server side (its ``Server-Timing`` header: the handler, write and packing of
   the answer): first request (connectors learned on first use) and later ones (median
@@ -26,6 +27,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 
+from dmpjoin._threads import limit_blas_threads  # noqa: E402
 from dmpjoin.studio.project import Project  # noqa: E402
 from recorded import make_folder  # noqa: E402
 from studio_client import CHROMIUM, CHROMIUM_ARGS, request, running  # noqa: E402
@@ -38,10 +40,20 @@ def bench_learn(root: Path) -> dict[str, float]:
     make_folder(root, ALPHABET, samples=3, variation=0.03, meta={"version": 2})
     # the folder is in tablet units; the studio's guides are in px: only timing matters
     project = Project(root)
+    # as the server does once at its start (studio.server): one BLAS thread, so that the
+    # parent's reading of the set does not spin threads on a shared machine
+    limit_blas_threads()
     started = time.perf_counter()
     _, report = project.learn()
     seconds = time.perf_counter() - started
-    return {"learn_26x3_s": seconds, "glyphs": len(report["glyphs"])}
+    # a Learn after a change: its child was started (and imported) during the first
+    # (studio.learner.SPARE), as every Learn of a studio after its first
+    stroke = root / "n.0.csv"
+    stroke.write_bytes(stroke.read_bytes())
+    started = time.perf_counter()
+    project.learn()
+    again = time.perf_counter() - started
+    return {"learn_26x3_s": seconds, "learn_26x3_again_s": again, "glyphs": len(report["glyphs"])}
 
 
 def bench_write(root: Path) -> dict[str, float]:

@@ -548,3 +548,58 @@ def test_after_a_learn_every_writer_has_read_the_set(tmp_path: Path, caplog) -> 
         assert workers.warm(path) == first  # the pool and its barrier still serve
     finally:
         workers.shutdown()
+
+
+def test_a_learn_takes_the_child_started_during_the_last_one(tmp_path: Path) -> None:
+    """studio.learner: each Learn starts the child of the next (SPARE), which waits for
+    its job; ``saved`` is called with the set's file once the child wrote it; what
+    ``saved`` raises stops the child and is raised."""
+    from dmpjoin.handwriting.letterformat import load_letters
+    from dmpjoin.studio import learner
+
+    project = Project(tmp_path / "p")
+    project.save_sample("n", 0, _sample()["strokes"])
+    seen: list[Path] = []
+
+    def saved(path: Path) -> None:
+        assert load_letters(path).characters == "n"
+        seen.append(path)
+
+    try:
+        learner.run(project.root, tmp_path / "out1", saved=saved)
+        assert seen == [tmp_path / "out1" / learner.LETTERS]
+        spare = learner.SPARE
+        assert spare is not None and spare[0].poll() is None  # started, waiting for a job
+        report = learner.run(project.root, tmp_path / "out2")
+        assert spare[0].poll() == 0  # it took this job and finished it
+        assert learner.SPARE is not None and learner.SPARE[0].pid != spare[0].pid
+        assert "n" in report["glyphs"]
+
+        def refuse(path: Path) -> None:
+            raise OSError(errno.EIO, "the set could not be read")
+
+        with pytest.raises(OSError, match="could not be read"):
+            learner.run(project.root, tmp_path / "out3", saved=refuse)
+    finally:
+        learner.shutdown()
+    assert learner.SPARE is None and spare[0].poll() is not None
+
+
+def test_a_writer_reads_a_learned_set_before_its_rename(tmp_path: Path) -> None:
+    """studio.workers._letters(path, source): a set read from the Learn's file is
+    ``path``'s once renamed there (same inode, size, time): no second reading; another
+    file at ``path`` is read again."""
+    from dmpjoin.handwriting.builtin import builtin_letters
+    from dmpjoin.handwriting.letterformat import save_letters
+    from dmpjoin.studio import workers
+
+    target, source = tmp_path / "letterset.json", tmp_path / "out" / "letterset.json"
+    source.parent.mkdir()
+    save_letters(builtin_letters(), source)
+    read = workers._letters(str(target), str(source))
+    os.replace(source, target)
+    assert workers._letters(str(target)) is read
+    save_letters(builtin_letters(), source)
+    os.replace(source, target)  # a new file: another inode
+    assert workers._letters(str(target)) is not read
+    workers._SETS.pop(str(target))

@@ -12,8 +12,11 @@ JSON-ready answer.
 
 After a Learn, :func:`warm` has every worker read the new set before Learn answers, so
 the first write after it does not pay the worker's start and the strict reading of the
-file (about 2 s on the test machine): each worker takes one warm-up task and waits at a
-barrier until all have (a worker that waits takes no other task).
+file: each worker takes one warm-up task and waits at a barrier until all have (a worker
+that waits takes no other task). The warm-up also computes what every write needs of each
+letter (:func:`prepare`); a write still learns the connectors of the letter pairs it
+meets for the first time. The studio starts the warm-up as soon as the Learn's child has
+saved the set, while the child reviews it (:func:`start_warm`).
 
 A worker that dies is replaced: its request answers 500 (with an id in the log), the
 next ones go to a fresh pool.
@@ -66,9 +69,9 @@ def _start_worker(barrier: Any) -> None:
 
 
 def _warm(letters_path: str, source: str | None = None) -> int:
-    """In a worker: read the set at ``letters_path`` (from ``source``: :func:`warm`),
-    then wait for the other workers."""
-    _letters(letters_path, source)
+    """In a worker: read the set at ``letters_path`` (from ``source``: :func:`warm`) and
+    :func:`prepare` it, then wait for the other workers."""
+    prepare(_letters(letters_path, source))
     try:
         _BARRIER.wait(WARM_SECONDS)
     except threading.BrokenBarrierError:  # a worker did not come (it died): go on
@@ -93,6 +96,20 @@ def _letters(path: str, source: str | None = None) -> Any:
         kept = (identity, letters)
         _SETS[path] = kept
     return kept[1]
+
+
+def prepare(letters: Any, kind: str = "modified") -> None:
+    """Compute what every write with ``letters`` needs of each letter, whatever its
+    text: the ink the layout places it by (:attr:`~dmpjoin.handwriting.letters.Letter.ink`)
+    and the end accelerations of each form's ``kind`` primitive
+    (:func:`~dmpjoin.handwriting.plan.kept_end_accelerations`); both are kept."""
+    from ..handwriting.plan import kept_end_accelerations
+
+    for letter in letters.letters.values():
+        letter.ink  # noqa: B018 - a cached property: computed here, kept on the letter
+        for forms in letter.forms.values():
+            if kind in forms:
+                kept_end_accelerations(forms[kind], 0.0)
 
 
 def _write(letters_path: str, options: dict[str, Any], compare: bool) -> dict[str, Any]:
