@@ -602,4 +602,7 @@ def test_a_writer_reads_a_learned_set_before_its_rename(tmp_path: Path) -> None:
     save_letters(builtin_letters(), source)
     os.replace(source, target)  # a new file: another inode
     assert workers._letters(str(target)) is not read
+    # a warm-up that comes after the rename reads the renamed file
+    again = workers._letters(str(target), str(source))
+    assert again is workers._letters(str(target))
     workers._SETS.pop(str(target))

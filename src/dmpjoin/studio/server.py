@@ -44,6 +44,7 @@ from .guard import BodyRefused, Guard
 from .project import LIMITS, Project, ProjectError
 from .records import LEARNED
 from .workers import Warming, start_warm, write_json
+from .workers import start as start_writers
 
 logger = logging.getLogger("dmpjoin.studio")
 #: Largest ``variation`` of a write (standard deviations of the learned spread).
@@ -224,6 +225,7 @@ def create_app(project: Project, token: str, port: int) -> Any:
         def saved(path: Path) -> None:  # the writers read it while the child reviews it
             warming.append(start_warm(project.root / LEARNED, source=path))
 
+        start_writers()  # they start while the child learns
         _, report = project.learn(saved=saved)
         # the writers have read the new set before Learn answers (studio.workers.warm)
         (warming[0] if warming else start_warm(project.root / LEARNED)).wait()

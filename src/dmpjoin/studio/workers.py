@@ -86,7 +86,13 @@ def _letters(path: str, source: str | None = None) -> Any:
     from ..handwriting.letterformat import load_letters
 
     read = source or path
-    identity = _identity(Path(read))
+    try:
+        identity = _identity(Path(read))
+    except FileNotFoundError:
+        if read == path:
+            raise
+        read = path  # renamed meanwhile: the Learn is done, its file is ``path``
+        identity = _identity(Path(read))
     kept = _SETS.get(path)
     if kept is None or kept[0] != identity:
         if len(_SETS) >= 4 and kept is None:
@@ -254,6 +260,23 @@ def warm(letters_path: Path) -> set[int]:
         As :meth:`Warming.wait`.
     """
     return start_warm(letters_path).wait()
+
+
+def _ready() -> int:
+    return os.getpid()
+
+
+def start() -> None:
+    """Start the worker processes now, without waiting for them (a Learn does, so that
+    they have started, imported and are ready to read the new set when it is saved)."""
+    pool = _pool()
+    try:
+        for _ in range(WORKERS):
+            pool.submit(_ready)
+    except BrokenProcessPool:
+        _drop(pool)
+    except Exception as exc:  # only a head start: the writes start them, or answer why
+        logger.warning("studio: starting the writers failed: %r", exc)
 
 
 def shutdown() -> None:
