@@ -185,6 +185,27 @@ def seed_letters(directory: Path) -> Path:
     return save_letters(_small_letters(), directory / "seed.json")
 
 
+def seed_sampled_letters(directory: Path) -> Path:
+    """A user set learned from three samples per glyph: its glyphs carry distributions,
+    stored with the compact covariance (``covariance_factor``, ``covariance_diagonal``)."""
+    from dmpjoin.handwriting.letterformat import save_letters
+    from dmpjoin.handwriting.userset import learn_letters
+
+    folder = directory / "sampled"
+    folder.mkdir()
+    rng = np.random.default_rng(5)
+    t = np.linspace(0.0, 0.4, 81)
+    for sample in range(3):
+        r, w = 3 * (1 + 0.05 * rng.normal()), 4 * (1 + 0.05 * rng.normal())
+        a = np.stack([4 + r * np.cos(2 * np.pi * t / 0.4), 4 + w * np.sin(2 * np.pi * t / 0.4)], 1)
+        name = "a.0.csv" if sample == 0 else f"a.0.{sample}.csv"
+        table = np.column_stack([t * (1 + 0.05 * sample), a])
+        np.savetxt(folder / name, table, delimiter=",", header="t,x,y", comments="")
+    meta = {"version": 2, "name": "fuzz", "x_height": 8.0, "glyphs": {"a": {"joins": [True, True]}}}
+    (folder / "letters.json").write_text(json.dumps(meta))
+    return save_letters(learn_letters(folder, extend=False), directory / "seed.json")
+
+
 def seed_folder(directory: Path) -> Path:
     folder = directory / "seed"
     folder.mkdir()
@@ -662,6 +683,25 @@ def check_letters(path: Path) -> str:
     return "accepted" if _set_finite(load_letters(path)) else "absurd"
 
 
+def check_sampled_letters(path: Path) -> str:
+    """A set with distributions: its primitives, and each distribution's mean and one
+    sample, roll out finite."""
+    from dmpjoin.handwriting import load_letters
+
+    letters = load_letters(path)
+    if not _set_finite(letters):
+        return "absurd"
+    for letter in letters.letters.values():
+        for dist in letter.distributions.values():
+            try:
+                rolled = [dist.mean(), dist.sample(np.random.default_rng(0))]
+            except documented():
+                continue
+            if not all(finite_rollout(p) for p in rolled):
+                return "absurd"
+    return "accepted"
+
+
 def check_folder(path: Path) -> str:
     from dmpjoin.handwriting.userset import learn_letters
 
@@ -770,6 +810,7 @@ LOADERS: dict[str, tuple[Callable[[Path], Path], str, str]] = {
     "demo-npz": (seed_npz, "npz", ".npz"),
     "demo-json": (seed_demo_json, "json", ".json"),
     "letters-json": (seed_letters, "json", ".json"),
+    "sampled-letters-json": (seed_sampled_letters, "json", ".json"),
     "letter-cache": (seed_letters, "json", ".json"),
     "user-folder": (seed_folder, "folder", ""),
     "cli-fit": (seed_csv, "csv", ".csv"),
@@ -849,6 +890,8 @@ def worker(name: str, start: int, count: int, seed: int, work: Path) -> None:
                         outcome = check_primitive(path)
                     elif name == "letters-json":
                         outcome = check_letters(path)
+                    elif name == "sampled-letters-json":
+                        outcome = check_sampled_letters(path)
                     elif name in PLOTTER_CHECKS:
                         outcome = PLOTTER_CHECKS[name](path)
                     else:

@@ -27,6 +27,7 @@ standard input without a job.
 
 from __future__ import annotations
 
+import atexit
 import json
 import os
 import resource
@@ -97,6 +98,9 @@ def shutdown() -> None:
         taken, SPARE = SPARE, None
     if taken is not None:
         _close(taken)
+
+
+atexit.register(shutdown)  # a spare left at exit: ended, not left to its watch thread
 
 
 def _close(taken: tuple[subprocess.Popen[bytes], Any]) -> None:

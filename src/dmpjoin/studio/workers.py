@@ -147,24 +147,28 @@ def handwriting_json(hw: Handwriting, rate_limit: int = 4000) -> dict[str, Any]:
     """
     total = sum(len(s.trajectory.t) for s in hw.strokes) + sum(len(m.t) for m in hw.travels)
     step = max(1, total // rate_limit)
-
-    def pack(t: np.ndarray, y: np.ndarray, speed: np.ndarray) -> dict[str, Any]:
-        index = np.unique(np.concatenate([np.arange(0, len(t), step), [len(t) - 1]]))
-        return {
-            "t": np.round(t[index], 4).tolist(),
-            "x": np.round(y[index, 0], 3).tolist(),
-            "y": np.round(y[index, 1], 3).tolist(),
-            "speed": np.round(speed[index], 3).tolist(),
-        }
-
-    strokes = []
-    for stroke in hw.strokes:
-        traj = stroke.trajectory
-        item = pack(traj.t, traj.y, traj.speed)
+    pieces = [(s.trajectory.t, s.trajectory.y, s.trajectory.speed) for s in hw.strokes]
+    pieces += [(m.t, m.y, m.speed) for m in hw.travels]
+    kept = []
+    for t, y, speed in pieces:  # every step-th sample and the last one
+        index = np.arange(0, len(t), step)
+        if index[-1] != len(t) - 1:
+            index = np.append(index, len(t) - 1)
+        kept.append(np.column_stack([t[index], y[index, 0], y[index, 1], speed[index]]))
+    # rounded and listed at once, then cut into the pieces
+    table = np.concatenate(kept)
+    columns = [np.round(table[:, 0], 4).tolist()]
+    columns += [np.round(table[:, k], 3).tolist() for k in (1, 2, 3)]
+    ends = np.cumsum([len(k) for k in kept]).tolist()
+    packed = [
+        dict(zip(("t", "x", "y", "speed"), (c[start:end] for c in columns), strict=True))
+        for start, end in zip([0, *ends[:-1]], ends, strict=True)
+    ]
+    strokes = packed[: len(hw.strokes)]
+    travels = packed[len(hw.strokes) :]
+    for item, stroke in zip(strokes, hw.strokes, strict=True):
         item["junctions"] = np.round(np.asarray(stroke.junction_times), 4).tolist()
         item["letters"] = stroke.letters
-        strokes.append(item)
-    travels = [pack(m.t, m.y, m.speed) for m in hw.travels]
     # junction speeds only: the distance from the references (quality.font_distance) is
     # quadratic in the samples and not needed to show the writing
     ratios = np.concatenate([junction_speed_ratios(s) for s in hw.strokes])
