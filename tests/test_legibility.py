@@ -4,6 +4,7 @@ on real letters recorded one at a time (tests/data: UJIpenchars2 and LASA)."""
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -69,7 +70,7 @@ def lasa():
 
 
 def test_trace_names_the_pieces_of_each_stroke(lasa) -> None:
-    hw, trace = write_traced("crs", lasa)
+    hw, trace = write_traced("cnw", lasa)
     assert len(trace.pieces) == len(hw.strokes) == 1
     letters = [i for i in trace.pieces[0] if i >= 0]
     assert letters == [0, 1, 2]
@@ -79,10 +80,10 @@ def test_trace_names_the_pieces_of_each_stroke(lasa) -> None:
 
 
 def test_check_reports_every_letter_pair_and_seam(lasa) -> None:
-    report = check(lasa, ["crs", "nwz"])
-    assert [s.char for s in report.letters] == list("crsnwz")
+    report = check(lasa, ["cnw", "nwz"])
+    assert [s.char for s in report.letters] == list("cnwnwz")
     assert [s.form for s in report.letters[:3]] == ["initial", "medial", "final"]
-    assert [p.pair for p in report.pairs] == ["cr", "rs", "nw", "wz"]
+    assert [p.pair for p in report.pairs] == ["cn", "nw", "nw", "wz"]
     assert all(0.0 <= s.kept <= 1.0 for s in report.letters)
     assert len(report.seams) == len(report.junctions) >= 4
     assert report.word_gap > 0
@@ -120,3 +121,33 @@ def test_uji_letters_are_complete() -> None:
     letters = learn_letters(UJI, extend=False)
     assert letters.characters == "abcdefghijklmnopqrstuvwxyz"
     assert letters["a"].distributions["isolated"].n_demos == 2
+
+
+def test_the_builtin_letters_keep_their_shape_in_words() -> None:
+    """Every letter of the built-in set, in every form, keeps its shape in words (the
+    medial and final e kept 85 % while their joined path left the e's bar out)."""
+    from dmpjoin.handwriting.builtin import builtin_letters
+
+    report = check(builtin_letters(), ["hello", "apple", "tree", "over", "eve"])
+    kept = {(s.char, s.form): s.kept for s in report.letters}
+    assert {("e", form) for form in ("initial", "medial", "final")} <= set(kept)
+    assert min(kept.values()) >= KEPT, kept
+
+
+def test_words_are_a_space_apart_from_their_connectors_ink_too(tmp_path: Path) -> None:
+    """The connector into an s, which the studio recordings enter at its top right,
+    swings past the s's own ink: counted in the word's edge, the next word still starts
+    the set's ``space`` (0.8 x-height) of clear ink away (it was 0.64 x-height after
+    "es", the word's edge taken from its last letter's ink alone)."""
+    source = DATA / "studio-recorded" / "letters"
+    root = tmp_path / "esw"
+    root.mkdir()
+    shutil.copy(source / "letters.json", root / "letters.json")
+    for char in "esw":
+        for path in source.glob(f"{char}.*.csv"):
+            shutil.copy(path, root / path.name)
+    letters = learn_letters(root, extend=False)
+    space = letters.space / letters.x_height
+    for words in (["es", "w"], ["ws", "es"]):
+        gap = check(letters, words).summary()["word_gap"]
+        assert 0.95 * space <= gap, (words, gap)
