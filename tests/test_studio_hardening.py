@@ -570,7 +570,8 @@ def test_a_learn_takes_the_child_started_during_the_last_one(tmp_path: Path) -> 
         assert seen == [tmp_path / "out1" / learner.LETTERS]
         spare = learner.SPARE
         assert spare is not None and spare[0].poll() is None  # started, waiting for a job
-        report = learner.run(project.root, tmp_path / "out2")
+        letters, report = learner.run(project.root, tmp_path / "out2")
+        assert letters.characters == "n"
         assert spare[0].poll() == 0  # it took this job and finished it
         assert learner.SPARE is not None and learner.SPARE[0].pid != spare[0].pid
         assert "n" in report["glyphs"]

@@ -122,8 +122,11 @@ def run(
     out: Path,
     seconds: float = LEARN_SECONDS,
     saved: Callable[[Path], None] | None = None,
-) -> dict[str, Any]:
+) -> tuple[Any, dict[str, Any]]:
     """Learn ``snapshot`` in a child process; ``out/letterset.json`` holds the set after.
+
+    Once the child has written the set, this reads it (strictly:
+    :func:`~dmpjoin.handwriting.letterformat.load_letters`) while the child reviews it.
 
     Parameters
     ----------
@@ -131,13 +134,13 @@ def run(
     seconds : float
         The time budget (wall clock, from the job's start).
     saved : callable, optional
-        Called with the path of ``letterset.json`` once the child has written it, while
-        it reviews the set; what it raises stops the child and is raised.
+        Called with the path of ``letterset.json`` once the child has written it, before
+        it is read here; what it raises stops the child and is raised.
 
     Returns
     -------
-    dict
-        The report (:meth:`~dmpjoin.studio.project.Project.learn`).
+    LetterSet, dict
+        The set and the report (:meth:`~dmpjoin.studio.project.Project.learn`).
 
     Raises
     ------
@@ -146,10 +149,15 @@ def run(
         :data:`LEARN_SECONDS` or :data:`LEARN_MEMORY` (413).
     OSError
         The child could not read or write the files (its errno), or not start.
+    FileFormatError
+        The set the child wrote does not load.
     RuntimeError
         The child failed otherwise (its last output lines).
     """
+    from ..handwriting.letterformat import load_letters
+
     out.mkdir(parents=True, exist_ok=True)
+    letters = None
     child, errors = _take()
     expired = threading.Event()
 
@@ -168,8 +176,10 @@ def run(
             pass
         timer.start()
         line = child.stdout.readline().decode("utf-8", "replace").strip()
-        if line == SAVED and saved is not None:
-            saved(out / LETTERS)
+        if line == SAVED:
+            if saved is not None:
+                saved(out / LETTERS)
+            letters = load_letters(out / LETTERS)
         child.wait()
     except BaseException:
         child.kill()
@@ -191,7 +201,7 @@ def run(
         )
     if child.returncode == 0:
         report: dict[str, Any] = json.loads((out / REPORT).read_text(encoding="utf-8"))
-        return report
+        return (letters if letters is not None else load_letters(out / LETTERS)), report
     error = out / ERROR
     if child.returncode == 3 and error.is_file():
         failed = json.loads(error.read_text(encoding="utf-8"))

@@ -51,7 +51,6 @@ from ..handwriting.letterfolder import (
     read_metadata,
     stroke_file_name,
 )
-from ..handwriting.letterformat import load_letters
 from ..handwriting.letters import LetterSet
 from . import archive, learner
 from .journal import Change, recover, scratch, snapshot
@@ -385,9 +384,8 @@ class Project:
         Parameters
         ----------
         saved : callable, optional
-            Called with the new set's file as soon as the child has written it, while it
-            reviews the set (:func:`~dmpjoin.studio.learner.run`); the file becomes
-            ``.studio/letterset.json`` by a rename when the Learn succeeds.
+            Called with the new set's file once the child wrote it, while it reviews the
+            set (:func:`~dmpjoin.studio.learner.run`); it is renamed into place after.
 
         Returns
         -------
@@ -419,20 +417,12 @@ class Project:
             out = folder.with_name(folder.name + ".out")
             try:
                 # in a child process, within LEARN_SECONDS and LEARN_MEMORY (learner)
-                read: list[LetterSet] = []
-
-                def reviewed_meanwhile(path: Path) -> None:
-                    if saved is not None:
-                        saved(path)
-                    read.append(load_letters(path))  # strictly, while the child reviews
-
                 try:
-                    report = learner.run(folder, out, saved=reviewed_meanwhile)
+                    letters, report = learner.run(folder, out, saved=saved)
                 except learner.LearnFailed as exc:
                     error = ProjectError(str(exc).replace(str(folder), str(self.root)), exc.status)
                     self._attempt = (current, error)
                     raise error from None
-                letters = read[0] if read else load_letters(out / learner.LETTERS)
                 os.replace(out / learner.LETTERS, self.root / LEARNED)
                 fsync_directory(self.root / LEARNED.parent)
             finally:
