@@ -12,8 +12,11 @@ JSON-ready answer.
 
 After a Learn, :func:`warm` has every worker read the new set before Learn answers, so
 the first write after it does not pay the worker's start and the strict reading of the
-file (about 2 s on the test machine): each worker takes one warm-up task and waits at a
-barrier until all have (a worker that waits takes no other task).
+file: each worker takes one warm-up task and waits at a barrier until all have (a worker
+that waits takes no other task). The warm-up also computes what every write needs of each
+letter (:func:`prepare`); a write still learns the connectors of the letter pairs it
+meets for the first time. The studio starts the warm-up as soon as the Learn's child has
+saved the set, while the child reviews it (:func:`start_warm`).
 
 A worker that dies is replaced: its request answers 500 (with an id in the log), the
 next ones go to a fresh pool.
@@ -26,7 +29,7 @@ import multiprocessing
 import os
 import threading
 import warnings
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
@@ -65,9 +68,10 @@ def _start_worker(barrier: Any) -> None:
     _BARRIER = barrier
 
 
-def _warm(letters_path: str) -> int:
-    """In a worker: read the set at ``letters_path``, then wait for the other workers."""
-    _letters(letters_path)
+def _warm(letters_path: str, source: str | None = None) -> int:
+    """In a worker: read the set at ``letters_path`` (from ``source``: :func:`warm`) and
+    :func:`prepare` it, then wait for the other workers."""
+    prepare(_letters(letters_path, source))
     try:
         _BARRIER.wait(WARM_SECONDS)
     except threading.BrokenBarrierError:  # a worker did not come (it died): go on
@@ -75,21 +79,43 @@ def _warm(letters_path: str) -> int:
     return os.getpid()
 
 
-def _letters(path: str) -> Any:
-    """The letter set saved at ``path`` (read again when the file changed)."""
+def _letters(path: str, source: str | None = None) -> Any:
+    """The letter set saved at ``path`` (read again when the file changed); ``source``:
+    read it from this file, kept as ``path``'s by the file's identity (:func:`warm`)."""
     from ..handwriting.cache import share_connectors
     from ..handwriting.letterformat import load_letters
 
-    identity = _identity(Path(path))
+    read = source or path
+    try:
+        identity = _identity(Path(read))
+    except FileNotFoundError:
+        if read == path:
+            raise
+        read = path  # renamed meanwhile: the Learn is done, its file is ``path``
+        identity = _identity(Path(read))
     kept = _SETS.get(path)
     if kept is None or kept[0] != identity:
         if len(_SETS) >= 4 and kept is None:
             _SETS.clear()
         # a set learned again keeps the connectors this worker learned for the last one
-        letters = share_connectors(load_letters(path), None if kept is None else kept[1])
+        letters = share_connectors(load_letters(read), None if kept is None else kept[1])
         kept = (identity, letters)
         _SETS[path] = kept
     return kept[1]
+
+
+def prepare(letters: Any, kind: str = "modified") -> None:
+    """Compute what every write with ``letters`` needs of each letter, whatever its
+    text: the ink the layout places it by (:attr:`~dmpjoin.handwriting.letters.Letter.ink`)
+    and the end accelerations of each form's ``kind`` primitive
+    (:func:`~dmpjoin.handwriting.plan.kept_end_accelerations`); both are kept."""
+    from ..handwriting.plan import kept_end_accelerations
+
+    for letter in letters.letters.values():
+        letter.ink  # noqa: B018 - a cached property: computed here, kept on the letter
+        for forms in letter.forms.values():
+            if kind in forms:
+                kept_end_accelerations(forms[kind], 0.0)
 
 
 def _write(letters_path: str, options: dict[str, Any], compare: bool) -> dict[str, Any]:
@@ -121,24 +147,28 @@ def handwriting_json(hw: Handwriting, rate_limit: int = 4000) -> dict[str, Any]:
     """
     total = sum(len(s.trajectory.t) for s in hw.strokes) + sum(len(m.t) for m in hw.travels)
     step = max(1, total // rate_limit)
-
-    def pack(t: np.ndarray, y: np.ndarray, speed: np.ndarray) -> dict[str, Any]:
-        index = np.unique(np.concatenate([np.arange(0, len(t), step), [len(t) - 1]]))
-        return {
-            "t": np.round(t[index], 4).tolist(),
-            "x": np.round(y[index, 0], 3).tolist(),
-            "y": np.round(y[index, 1], 3).tolist(),
-            "speed": np.round(speed[index], 3).tolist(),
-        }
-
-    strokes = []
-    for stroke in hw.strokes:
-        traj = stroke.trajectory
-        item = pack(traj.t, traj.y, traj.speed)
+    pieces = [(s.trajectory.t, s.trajectory.y, s.trajectory.speed) for s in hw.strokes]
+    pieces += [(m.t, m.y, m.speed) for m in hw.travels]
+    kept = []
+    for t, y, speed in pieces:  # every step-th sample and the last one
+        index = np.arange(0, len(t), step)
+        if index[-1] != len(t) - 1:
+            index = np.append(index, len(t) - 1)
+        kept.append(np.column_stack([t[index], y[index, 0], y[index, 1], speed[index]]))
+    # rounded and listed at once, then cut into the pieces
+    table = np.concatenate(kept)
+    columns = [np.round(table[:, 0], 4).tolist()]
+    columns += [np.round(table[:, k], 3).tolist() for k in (1, 2, 3)]
+    ends = np.cumsum([len(k) for k in kept]).tolist()
+    packed = [
+        dict(zip(("t", "x", "y", "speed"), (c[start:end] for c in columns), strict=True))
+        for start, end in zip([0, *ends[:-1]], ends, strict=True)
+    ]
+    strokes = packed[: len(hw.strokes)]
+    travels = packed[len(hw.strokes) :]
+    for item, stroke in zip(strokes, hw.strokes, strict=True):
         item["junctions"] = np.round(np.asarray(stroke.junction_times), 4).tolist()
         item["letters"] = stroke.letters
-        strokes.append(item)
-    travels = [pack(m.t, m.y, m.speed) for m in hw.travels]
     # junction speeds only: the distance from the references (quality.font_distance) is
     # quadratic in the samples and not needed to show the writing
     ratios = np.concatenate([junction_speed_ratios(s) for s in hw.strokes])
@@ -191,28 +221,66 @@ def write_json(letters_path: Path, options: dict[str, Any], compare: bool) -> di
         raise
 
 
+class Warming:
+    """Warm-ups under way (:func:`start_warm`); :meth:`wait` for them."""
+
+    def __init__(self, pool: ProcessPoolExecutor, futures: list[Future[int]]) -> None:
+        self._pool = pool
+        self._futures = futures
+
+    def wait(self) -> set[int]:
+        """The process ids of the workers that read the set: all :data:`WORKERS` of
+        them, or fewer when the warm-up failed (a worker died, the barrier timed out,
+        the file cannot be read); a failed warm-up is logged and changes nothing, as the
+        next write reads the set itself and answers any error as its own."""
+        ready: set[int] = set()
+        for future in self._futures:
+            try:
+                ready.add(future.result())
+            except BrokenProcessPool:
+                _drop(self._pool)
+            except Exception as exc:  # the write that follows answers it as documented
+                logger.warning("studio: warming the writers failed: %r", exc)
+        return ready
+
+
+def start_warm(letters_path: Path, source: Path | None = None) -> Warming:
+    """Have every worker read the set saved at ``letters_path`` (module doc), from
+    ``source`` when given: a file that becomes ``letters_path`` by a rename (the same
+    inode, size and time), as a Learn's does, so its writers read it while the Learn
+    finishes (:func:`~dmpjoin.studio.learner.run`'s ``saved``)."""
+    pool = _pool()
+    read = None if source is None else str(source)
+    futures = [pool.submit(_warm, str(letters_path), read) for _ in range(WORKERS)]
+    return Warming(pool, futures)
+
+
 def warm(letters_path: Path) -> set[int]:
     """Have every worker read the set saved at ``letters_path`` now (module doc).
 
     Returns
     -------
     set of int
-        The process ids of the workers that read it: all :data:`WORKERS` of them, or
-        fewer when the warm-up failed (a worker died, the barrier timed out, the file
-        cannot be read); a failed warm-up is logged and changes nothing, as the next
-        write reads the set itself and answers any error as its own.
+        As :meth:`Warming.wait`.
     """
+    return start_warm(letters_path).wait()
+
+
+def _ready() -> int:
+    return os.getpid()
+
+
+def start() -> None:
+    """Start the worker processes now, without waiting for them (a Learn does, so that
+    they have started, imported and are ready to read the new set when it is saved)."""
     pool = _pool()
-    futures = [pool.submit(_warm, str(letters_path)) for _ in range(WORKERS)]
-    ready: set[int] = set()
-    for future in futures:
-        try:
-            ready.add(future.result())
-        except BrokenProcessPool:
-            _drop(pool)
-        except Exception as exc:  # the write that follows answers it as documented
-            logger.warning("studio: warming the writers failed: %r", exc)
-    return ready
+    try:
+        for _ in range(WORKERS):
+            pool.submit(_ready)
+    except BrokenProcessPool:
+        _drop(pool)
+    except Exception as exc:  # only a head start: the writes start them, or answer why
+        logger.warning("studio: starting the writers failed: %r", exc)
 
 
 def shutdown() -> None:
