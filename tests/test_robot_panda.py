@@ -303,6 +303,28 @@ def test_twice_the_built_in_speed_fits_the_published_limits(kind: str) -> None:
     assert limits["peak_velocity_fraction"] <= 1.0
     assert limits["peak_torque_fraction"] <= 1.0
     assert limits["orientation_error_deg"]["max"] <= 1.0
+    # and the pen stays on the surface in the force band: with the friction directions of
+    # the tip's contact relaxing at the normal's 10.5 ms, the normal force grew with the
+    # sliding speed until the pen let go (0.00 N on both surfaces, up to 5.45 N on the
+    # table).
+    force = limits["contact_force_n"]
+    low, high = PANDA_CONTACT_FORCE_BAND_N
+    assert force["in_band"] and low <= force["min"] and force["max"] <= high
+
+
+def test_pen_contact_relaxes_its_friction_slower_than_its_normal() -> None:
+    # The tip's contact pair relaxes its friction directions slower than its normal one
+    # (docs/robot.md: the pen then no longer lets go of the surface at speed), with the
+    # felt tip's friction coefficient 0.1.
+    from dmpjoin.robot.panda import PEN_FRICTION_TIMECONST_S
+
+    model = load_panda(panda_xml(make_surface("table")))
+    pair = model.pair("pen_on_surface").id
+    assert model.pair_solreffriction[pair, 0] == PEN_FRICTION_TIMECONST_S
+    assert PEN_FRICTION_TIMECONST_S > model.pair_solref[pair, 0]
+    assert model.pair_friction[pair, 0] == pytest.approx(0.1)
+    # the tip's own geom does not collide: the pair is its only contact
+    assert model.geom("tip").contype[0] == 0 and model.geom("tip").conaffinity[0] == 0
 
 
 def test_torque_parts_add_up_to_the_inverse_dynamics() -> None:

@@ -53,8 +53,30 @@ TIP_SITE = "tip"
 PEN_TIP_SITE = "pen_tip"
 #: The pen's sprung slide in its holder (passive, metres along the pen, 0 = rest).
 PEN_SPRING = "pen_spring"
-#: Spring force on the pen at rest position 0 (N): stiffness 3000 N/m × preload 0.5 mm.
+#: Spring force on the pen at rest position 0 (N): stiffness 7500 N/m × preload 0.2 mm.
 PEN_PRELOAD_N = 1.5
+#: Time constant (s) of the friction directions of the pen tip's contact (MuJoCo's
+#: ``solreffriction``); see :data:`PEN_CONTACT`.
+PEN_FRICTION_TIMECONST_S = 0.05
+#: The pen tip's contact with the writing surface, an explicit MJCF contact pair.  Normal
+#: direction: ``solref`` 10.5 ms, critically damped, ``solimp`` 0.945–0.9725 over 0.51 mm,
+#: the values the contact had before it became a pair (MuJoCo then averaged the tip's and
+#: the surface's defaults); Coulomb friction 0.1 (felt tip on paper or a whiteboard).  The
+#: friction directions relax with :data:`PEN_FRICTION_TIMECONST_S` instead of the normal's
+#: 10.5 ms: MuJoCo's soft friction asks for a tangential acceleration of about
+#: ``2 v / timeconst`` to stop the slip, and with the normal's time constant the solver met
+#: that demand by raising the normal force with the sliding speed (on "dmp" at twice the
+#: built-in speed on the whiteboard the median force was 2.1 N below 100 mm/s and 3.8 N at
+#: 300–400 mm/s), which pushed the 10 g pen up its spring until the contact let go (0 N),
+#: and the pen bounced back into the soft contact (below 1 N 18 times, for up to 16 ms).
+#: While sliding faster than 10 mm/s the friction force is 0.1 of the normal force either
+#: way (Coulomb's law); only the artefact goes.
+PEN_CONTACT = (
+    '<contact><pair name="pen_on_surface" geom1="tip" geom2="surface" condim="3" '
+    'friction="0.1 0.1 0.005 0.0001 0.0001" solref="0.0105 1" '
+    'solimp="0.945 0.9725 0.00051" '
+    f'solreffriction="{PEN_FRICTION_TIMECONST_S:g} 1"/></contact>'
+)
 #: Bodies whose geoms the inverse kinematics keeps away from the surface.
 LINK_GEOM_BODIES: tuple[str, ...] = ("link4", "link5", "link6", "link7", "pen")
 #: Radius of the pen's tip sphere (m), the contact with the surface.
@@ -67,7 +89,8 @@ def panda_xml(surface: Surface | None = None) -> str:
     Parameters
     ----------
     surface : Surface, optional
-        The writing surface to insert (a thin box).
+        The writing surface to insert (a thin box), with the pen tip's contact with it
+        (:data:`PEN_CONTACT`).
 
     Returns
     -------
@@ -76,7 +99,8 @@ def panda_xml(surface: Surface | None = None) -> str:
     text = resources.files("dmpjoin.robot").joinpath("panda.xml").read_text(encoding="utf-8")
     if surface is None:
         return text
-    return text.replace("<!-- SURFACE -->", surface.mjcf(), 1)
+    text = text.replace("<!-- SURFACE -->", surface.mjcf(), 1)
+    return text.replace("<!-- PEN CONTACT -->", PEN_CONTACT, 1)
 
 
 def load_panda(xml: str | None = None, *, timestep: float | None = None) -> Any:

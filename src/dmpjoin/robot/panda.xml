@@ -27,7 +27,8 @@
   Torque actuators ("motor", gear 1) clip at Franka's documented torque limits, 87 N m on
   joints 1-4 and 12 N m on joints 5-7.  The velocity limits (2.175 / 2.61 rad/s) are not part
   of MJCF; dmpjoin.robot.panda holds them.  Geometry is simple capsules and cylinders around
-  the links.  The pen tip slides with friction 0.1 (an estimate for a felt tip); no shadows
+  the links.  The pen tip slides with friction 0.1 (an estimate for a felt tip, set on the
+  tip's contact pair); no shadows
   and no reflections, which software (EGL) rendering would make slow.
 
   The pen: a 100 g aluminium holder screwed to the flange (a cylinder, r = 20 mm, 70 mm long)
@@ -39,7 +40,9 @@
   centre of its contact sphere "tip".  Only the tip sphere is meant to touch the writing
   surface: the links and the holder (conaffinity 2) would touch it too if they hit it, which
   the inverse kinematics' collision avoidance prevents; the pen's own geoms never collide.
-  dmpjoin.robot.surfaces inserts the surface geom where the comment SURFACE is.
+  dmpjoin.robot.surfaces inserts the surface geom where the comment SURFACE is, and
+  dmpjoin.robot.panda.PEN_CONTACT the tip's contact with it (an explicit contact pair, its
+  parameters in one place) where the comment PEN CONTACT is.
 -->
 <mujoco model="dmpjoin_panda_pen">
   <compiler angle="radian" autolimits="true"/>
@@ -137,9 +140,7 @@
                         <geom name="pen_cone" type="capsule" fromto="0 0 0.13 0 0 0.137"
                               size="0.0015" material="pen" conaffinity="0"/>
                         <geom name="tip" type="sphere" pos="0 0 0.14" size="0.0008"
-                              material="dark" contype="1" conaffinity="0" condim="3"
-                              friction="0.1 0.005 0.0001" solref="0.001 1"
-                              solimp="0.99 0.995 0.00002"/>
+                              material="dark" contype="0" conaffinity="0"/>
                         <site name="pen_tip" pos="0 0 0.14" size="0.001" rgba="0.1 0.1 0.1 1"/>
                       </body>
                     </body>
@@ -152,6 +153,8 @@
       </body>
     </body>
   </worldbody>
+
+  <!-- PEN CONTACT -->
 
   <actuator>
     <motor name="joint1" joint="joint1" ctrlrange="-87 87"/>
