@@ -102,10 +102,11 @@ def uji():
 def test_seams_on_letters_recorded_one_at_a_time(uji) -> None:
     """UJIpenchars2 W01: letters that start with their body, at their top and end in a
     descender; before the acceleration-matching connectors the largest seam ratio of
-    the default words was 4.48 (connector into p in "happy"), now 1.83."""
+    the default words was 4.48 (connector into p in "happy"), then 1.83 (into q and a,
+    which turn back), with cusps and bend-timed ends 0.91."""
     report = check(uji)
-    assert report.seam_ratio <= 2.0
-    assert report.median_seam_ratio <= 0.8
+    assert report.seam_ratio <= 1.2
+    assert report.median_seam_ratio <= 0.6
     assert report.connector_stray <= 1.0
     assert report.shape_kept >= 0.95
     assert len(report.strays) == sum(j.between.startswith("connector") for j in report.seams)
@@ -149,3 +150,109 @@ def test_a_letter_drawn_again_reuses_its_end_accelerations() -> None:
     assert not first[0].flags.writeable
     plan.kept_end_accelerations(p, 0.5)
     assert len(plan.END_ACCELERATIONS) == 1  # a drawn instance is not kept
+
+
+STUDIO = Path(__file__).parent / "data" / "studio-recorded" / "letters"
+
+
+def test_turns_is_the_angle_between_chords() -> None:
+    """geometry.turns: 0 on a line, 90 at a right angle, 180 at a hairpin; the cusp rule
+    of the legibility measure and of the re-timed ends (one equation)."""
+    from dmpjoin.handwriting.geometry import turns
+
+    x = np.linspace(0.0, 1.0, 101)
+    line = np.column_stack([x, 2 * x])
+    assert np.allclose(turns(line, 0.1), 0.0, atol=1e-4)
+    corner = np.concatenate([np.column_stack([x, 0 * x]), np.column_stack([1 + 0 * x, x])[1:]])
+    angle = turns(corner, 0.1)
+    assert angle[100] == pytest.approx(90.0, abs=1e-6)
+    assert angle[50] == pytest.approx(0.0, abs=1e-6)
+    hairpin = np.concatenate([np.column_stack([x, 0 * x]), np.column_stack([1 - x, 0 * x + 1e-3])])
+    assert turns(hairpin, 0.1)[100] > 170.0
+
+
+def _bent_stroke(n: int = 241, radius: float = 0.05) -> Demonstration:
+    """A stroke recorded from rest to rest whose end turns a tight corner (``radius``;
+    0: none) at about the speed of its middle: a stem that turns into its exit."""
+    t = np.linspace(0.0, 1.2, n)
+    s = 0.5 - 0.5 * np.cos(np.pi * t / 1.2)  # 0 -> 1, at rest at both ends
+    arc = 3.0 * s
+    y = np.empty((n, 2))
+    straight = arc <= 2.5
+    y[straight] = np.column_stack([0 * arc[straight], -arc[straight]])
+    if radius == 0:
+        y[~straight] = np.column_stack([0 * arc[~straight], -arc[~straight]])
+        return Demonstration(t, y)
+    angle = np.minimum((arc[~straight] - 2.5) / radius, 0.8 * np.pi)  # along the circle
+    y[~straight] = np.column_stack([radius - radius * np.cos(angle), -2.5 - radius * np.sin(angle)])
+    return Demonstration(t, y)
+
+
+def test_a_re_timed_end_slows_in_its_bend_and_keeps_the_ink() -> None:
+    """forms.moving_ends: a lead-out run at the exit's speed would turn the corner with
+    v**2 / r many times the stroke's own acceleration; bend-timed, the pen slows there
+    (never below MIN_CUSP_SPEED of the median) and meets the recorded part at its speed;
+    the path is the same ink."""
+    from dmpjoin.handwriting import forms, recording
+
+    demo = _bent_stroke()
+    exit_ = int(np.searchsorted(recording.arc_length(demo.y), 2.2))
+    moved = forms.moving_ends(demo, None, exit_, x_height=1.0)
+    speed = np.linalg.norm(np.gradient(moved.y, moved.t, axis=0), axis=1)
+    v_out = float(recording.speed(demo)[exit_])
+    bend = moved.y[:, 1] < -2.5  # the corner and after
+    assert speed[bend].min() < 0.5 * v_out  # it slows down in the corner
+    median = float(np.median(recording.speed(demo)[exit_ // 4 : exit_]))
+    assert speed[bend].min() >= 0.8 * forms.MIN_CUSP_SPEED * median
+    # the pen leaves the recorded part at its speed there
+    at = int(np.argmin(np.abs(moved.y[:, 1] + 2.2)))
+    assert speed[at] == pytest.approx(v_out, rel=0.1)
+    # the same ink: every re-timed point lies on the recorded path
+    distance = np.min(np.linalg.norm(moved.y[:, None] - demo.y[None], axis=2), axis=1)
+    assert distance.max() < 0.01
+    # without the corner the lead-out keeps the exit's speed to its end, as before
+    line = _bent_stroke(radius=0.0)
+    ran = forms.moving_ends(line, None, exit_, x_height=1.0)
+    ran_speed = np.linalg.norm(np.gradient(ran.y, ran.t, axis=0), axis=1)
+    assert ran_speed[ran.y[:, 1] < -2.5][:-1] == pytest.approx(v_out, rel=0.05)
+
+
+def test_a_connector_that_turns_back_makes_a_cusp() -> None:
+    """connectors.cusp_connector: entering a letter whose first direction turns back from
+    the chord by more than CUSP_TURN, the connector stops (at rest, no acceleration)
+    CUSP_RUN x-heights behind the entry and runs into the letter; it meets the entry's
+    velocity and acceleration. A connector that does not turn back has no stop."""
+    from dmpjoin.handwriting.timing import TimingModel
+
+    x_height, gain = 10.0, 40.0
+    p0, v0, a0 = np.zeros(2), np.array([30.0, 30.0]), np.array([0.0, -50.0])
+    p1 = np.array([10.0, 10.0])
+    v1, a1 = np.array([-40.0, 0.0]), np.array([0.0, -300.0])  # into the top of a bowl
+    (back,) = connectors.connector_paths([(p0, v0, p1, v1, a0, a1)], TimingModel(), gain, x_height)
+    y, t = np.asarray(back.demo.y), np.asarray(back.demo.t)
+    speed = np.linalg.norm(np.gradient(y, t, axis=0), axis=1)
+    stop = int(np.argmin(speed[1:-1])) + 1
+    assert speed[stop] < 0.02 * np.linalg.norm(v1)
+    cusp = p1 - connectors.CUSP_RUN * x_height * v1 / np.linalg.norm(v1)
+    assert np.linalg.norm(y[stop] - cusp) < 0.05
+    assert y[0] == pytest.approx(p0) and y[-1] == pytest.approx(p1)
+    assert np.asarray(back.demo.velocity[-1]) == pytest.approx(v1)
+    # the run into the letter is a quintic in time: one through its last 6 samples
+    last = np.polynomial.polynomial.polyfit(t[-6:] - t[-1], y[-6:], 5)
+    assert 2 * last[2] == pytest.approx(a1, abs=1e-3 * np.linalg.norm(a1))
+    # entering in the chord's own direction: no stop
+    ahead = np.array([40.0, 10.0])
+    (on,) = connectors.connector_paths([(p0, v0, p1, ahead, a0, a0)], TimingModel(), gain, x_height)
+    on_speed = np.linalg.norm(np.gradient(on.demo.y, on.demo.t, axis=0), axis=1)
+    assert on_speed.min() > 0.1 * np.linalg.norm(ahead)  # slower, but never at rest
+
+
+def test_studio_recorded_seams_and_junctions() -> None:
+    """tests/data/studio-recorded: every seam within 1.2 of the letters' 99th percentile
+    and no junction away from a cusp below half the median (before the bend-timed ends
+    and the cusp connectors: 4.65, the exit of d; junction 0.53)."""
+    report = check(learn_letters(STUDIO, extend=False))
+    assert report.seam_ratio <= 1.2
+    assert report.junction_ratio >= 0.5
+    assert report.connector_stray <= 0.5
+    assert report.shape_kept >= 0.95

@@ -18,10 +18,17 @@ met). It is then learned as a primitive and joined like a letter.
 in one batch and keeps them in the set's explicit
 :class:`~dmpjoin.handwriting.cache.ConnectorCache`.
 
+Where the chord turns back from the exit's direction or from the next letter's
+starting direction by more than ``CUSP_TURN``, the connector makes a cusp there
+(:func:`cusp_connector`): the pen runs on ``CUSP_RUN`` x-heights and stops, or starts at
+rest that far behind the entry and runs into the letter, as a person's up-stroke does
+into the top of an ``a`` or a stem.
+
 Measured (``bench/bench_legibility.py``): the largest seam acceleration over the 99th
 percentile inside the letters went from 4.48 to 1.84 on UJIpenchars2 W01 and from 6.71
 to 3.72 on the studio recordings (medians 1.15 -> 0.61 and 1.69 -> 0.53); the built-in
-set's connectors from 2.33 to 1.42.
+set's connectors from 2.33 to 1.42. With the cusps (and the letters' bend-timed ends,
+:mod:`~dmpjoin.handwriting.forms`): W01 1.69 -> 0.91, studio 4.65 -> 0.92.
 
 **Travel** (pen up) is a minimum-jerk move, at rest at both ends, lasting
 ``TRAVEL_BASE + distance / (TRAVEL_SPEED_FACTOR * writing speed)``.
@@ -56,6 +63,13 @@ OFFSET_SAMPLES = 64
 MIN_CONNECTOR = 0.03
 #: A letter end slower than this fraction of the power-law gain is at rest (a stop).
 REST_SPEED = 0.05
+#: A connector whose chord turns back by more than this (degrees) from the exit's
+#: direction, or from the next letter's starting direction, makes a cusp there
+#: (:func:`cusp_connector`); the legibility measure's cusp angle (``geometry.CUSP_ANGLE``).
+CUSP_TURN = 90.0
+#: ... the cusp this many x-heights beyond the exit (behind the entry), along the
+#: letter's direction: over it the pen slows down to rest (runs up to the letter's speed).
+CUSP_RUN = 0.35
 #: Fixed part of a pen-up move (s, at the writing speed of the letter set).
 TRAVEL_BASE = 0.1
 #: Pen-up moves cover distance at this multiple of the writing speed.
@@ -194,6 +208,66 @@ def connector_timing(
     return float(durations[int(np.argmin(offset))]), 0.0
 
 
+def _turn(a: FloatArray, b: FloatArray) -> float:
+    """Degrees between two vectors (0 if either is zero)."""
+    na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
+    if na == 0 or nb == 0:
+        return 0.0
+    return float(np.degrees(np.arccos(np.clip(a @ b / (na * nb), -1.0, 1.0))))
+
+
+def _run_time(run: float, velocity: FloatArray, dt: float) -> float:
+    """Seconds (whole samples) of a run of length ``run`` between rest and ``velocity``:
+    the pen's mean speed over it is half that speed."""
+    return max(2, round(2.0 * run / float(np.linalg.norm(velocity)) / dt)) * dt
+
+
+def cusp_connector(
+    ends: tuple[FloatArray, ...],
+    cusps: tuple[bool, bool],
+    duration: float,
+    dt: float,
+    run: float,
+    reach: float,
+) -> tuple[FloatArray, FloatArray]:
+    """A connector with a cusp at the exit, the entry or both (``cusps``).
+
+    ``ends`` is ``(p0, v0, a0, p1, v1, a1)``. At a cusp the pen runs on ``run`` along
+    the exit's direction and stops (at the exit), or starts at rest ``run`` behind the
+    entry and runs into the letter (at the entry); between them the connector moves
+    from rest to rest, or from a moving end to rest. Every part is a :func:`quintic`,
+    so position, velocity and acceleration are continuous everywhere (at a cusp the
+    pen is at rest without acceleration); a run lasts ``2 run / speed`` (its mean speed
+    half the letter's) and meets the letter's ``(v, a)``; the middle part's duration
+    is :func:`connector_timing`'s (``duration`` the power-law timing of the whole).
+
+    Returns
+    -------
+    t, y : arrays of shape (n,), (n, 2)
+        From 0, at ``dt``.
+    """
+    p0, v0, a0, p1, v1, a1 = ends
+    rest = np.zeros_like(v0)
+    parts = []
+    start, stop = (p0, v0, a0), (p1, v1, a1)
+    if cusps[0]:
+        stopped = p0 + run * v0 / np.linalg.norm(v0)
+        time = _run_time(run, v0, dt)
+        parts.append(quintic(p0, v0, a0, stopped, rest, rest, time, round(time / dt) + 1)[1])
+        start = (stopped, rest, rest)
+    if cusps[1]:
+        stop = (p1 - run * v1 / np.linalg.norm(v1), rest, rest)
+    middle, share = connector_timing(*start, *stop, duration, reach)
+    n = max(MIN_SAMPLES - 1, round(middle / dt))
+    a_start, a_stop = share * start[2], share * stop[2]
+    parts.append(quintic(start[0], start[1], a_start, stop[0], stop[1], a_stop, n * dt, n + 1)[1])
+    if cusps[1]:
+        time = _run_time(run, v1, dt)
+        parts.append(quintic(stop[0], rest, rest, p1, v1, a1, time, round(time / dt) + 1)[1])
+    y = np.concatenate([parts[0], *(part[1:] for part in parts[1:])])
+    return np.arange(len(y), dtype=float) * dt, np.asarray(y, dtype=float)
+
+
 def connector_paths(
     ends: Sequence[tuple[ArrayLike, ...]],
     model: TimingModel,
@@ -256,6 +330,17 @@ def connector_paths(
         p0, v0, p1, v1 = (np.asarray(x, dtype=float) for x in item[:4])
         a0, a1 = (np.asarray(a, dtype=float) for a in acc)
         reach = MAX_REACH * x_height
+        slowest = REST_SPEED * gain
+        cusps = (
+            float(np.linalg.norm(v0)) >= slowest and _turn(v0, p1 - p0) > CUSP_TURN,
+            float(np.linalg.norm(v1)) >= slowest and _turn(p1 - p0, v1) > CUSP_TURN,
+        )
+        if np.isfinite(x_height) and any(cusps):
+            run = CUSP_RUN * x_height
+            ends6 = (p0, v0, a0, p1, v1, a1)
+            t, y = cusp_connector(ends6, cusps, path.demo.duration, path.demo.dt, run, reach)
+            out.append(TimedPath(Demonstration(t, y, v0, v1), y))
+            continue
         duration, share = connector_timing(p0, v0, a0, p1, v1, a1, path.demo.duration, reach)
         # a whole number of the timed curve's sample intervals
         steps = max(MIN_SAMPLES - 1, round(duration / path.demo.dt))

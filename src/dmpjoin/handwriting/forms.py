@@ -15,9 +15,13 @@ the entry, and likewise from the exit to the end. Nothing of the ink is left out
 is left out is the acceleration from rest and the slowing down to rest, as the issue
 allows. The entry and exit lie at a speed peak, so the speed and the tangential
 acceleration (zero there) are continuous where the re-timed part meets the recorded
-one. The boundary velocity of a moving end is that speed along the path's own
-tangent, so the connector from the previous letter arrives in the letter's own
-starting direction.
+one. In its bends the re-timed part slows down (:func:`_bend_timed`: its acceleration
+within the recorded stroke's median acceleration, down to ``MIN_BEND_SPEED`` of its median
+speed, ``MIN_CUSP_SPEED`` at a cusp): run at full speed, the studio ``d``'s stem turning
+into its exit stroke made 4.1 times the letters' 99th percentile of acceleration at its
+seam, LASA's ``c`` (a sharp turn first) 6.9 (docs/concepts.md, "Seams"). The boundary
+velocity of a moving end is its speed there along the path's own tangent, so the
+connector from the previous letter arrives in the letter's own starting direction.
 
 Positions along the path come from a monotone cubic (``scipy.interpolate.
 PchipInterpolator``) of each coordinate over arc length, so the re-timed part follows
@@ -35,6 +39,7 @@ from .._validation import FloatArray
 from ..demonstration import MIN_SAMPLES, Demonstration
 from ..errors import InvalidDemonstrationError
 from . import recording
+from .geometry import CUSP_ANGLE, CUSP_REACH, turns
 
 #: The re-timed ends pass through points at least this many times the stroke's residual
 #: jitter (:func:`~dmpjoin.handwriting.recording.noise_level` of the denoised stroke)
@@ -51,6 +56,24 @@ MAX_KNOT_SPACING = 0.02
 #: a pen makes as it lands is part of its acceleration from rest (and a lead-out's
 #: flick as it lifts, of its slowing down).
 HOOK_ANGLE = 90.0
+#: The pen slows where a re-timed end bends: its acceleration across the path (and along
+#: it, as it slows and speeds up again) stays within this percentile of the recorded
+#: stroke's own acceleration (:func:`_bend_timed`).
+BEND_PERCENTILE = 50.0
+#: ... the bend measured as the path's turn between chords of this fraction of the
+#: stroke's extent,
+BEND_SPAN = 0.025
+#: ... or of this many times the stroke's residual jitter if longer (so that jitter
+#: does not read as bends: it turns a chord by about its size over the chord's).
+BEND_NOISE = 20.0
+#: ... and the pen never slower there than this share of the recorded stroke's median
+#: speed,
+MIN_BEND_SPEED = 0.7
+#: ... or this share at a cusp (``geometry.CUSP_ANGLE``, the legibility measure's): a
+#: person's pen slows down most there.
+MIN_CUSP_SPEED = 0.2
+#: Points along a re-timed end at which its bends and speed are taken.
+BEND_SAMPLES = 200
 
 
 def _knots(points: FloatArray, spacing: float) -> list[int]:
@@ -98,6 +121,44 @@ def _along(path: Any, at: float, speed: float) -> FloatArray:
     return d / norm * speed if norm > 0 else np.zeros_like(d)
 
 
+def _bend_timed(
+    path: Any, speed: float, median: float, limit: float, span: float, reach: float, head: bool
+) -> tuple[FloatArray, FloatArray]:
+    """Arc lengths along a re-timed end and the times the pen reaches them.
+
+    The pen runs at ``speed`` where the end meets the recorded stroke (the last point of
+    a lead-in, ``head``, the first of a lead-out) and slows in the bends so that its
+    acceleration across the path, ``v**2 * curvature``, stays within ``limit``: the
+    speed is capped at ``sqrt(limit / curvature)``, the curvature being the turn
+    between the chords ``span`` of arc length before and after a point over ``span``
+    (:func:`~dmpjoin.handwriting.geometry.turns`; chords, not tangents: jitter turns
+    the tangents, hardly the chords), but not below ``MIN_BEND_SPEED`` of the stroke's
+    ``median`` speed, ``MIN_CUSP_SPEED`` at a cusp (a turn of more than
+    ``geometry.CUSP_ANGLE`` over ``reach``). It changes along the path by at most
+    ``limit`` (``v**2`` by at most ``2 limit`` per unit length: a forward and a backward
+    pass of running minima).
+
+    Returns
+    -------
+    s, t : arrays of shape (BEND_SAMPLES,)
+        Arc lengths from the end's first point and the times (from 0) at them.
+    """
+    length = float(path.x[-1])
+    s = np.linspace(0.0, length, BEND_SAMPLES)
+    here = np.asarray(path(s), dtype=float)
+    cap = np.sqrt(limit * span / np.maximum(np.radians(turns(here, span)), 1e-300))
+    cusp = turns(here, reach) > CUSP_ANGLE
+    floor = np.minimum(np.where(cusp, MIN_CUSP_SPEED, MIN_BEND_SPEED) * median, speed)
+    v2 = np.clip(cap, floor, speed) ** 2
+    v2[-1 if head else 0] = speed**2
+    forward = np.minimum.accumulate(v2 - 2 * limit * s) + 2 * limit * s
+    backward = np.minimum.accumulate((v2 + 2 * limit * s)[::-1])[::-1] - 2 * limit * s
+    v = np.sqrt(np.maximum(np.minimum(forward, backward), floor.min() ** 2))
+    v[-1 if head else 0] = speed
+    dt = np.diff(s) * 0.5 * (1.0 / v[1:] + 1.0 / v[:-1])
+    return s, np.concatenate([[0.0], np.cumsum(dt)])
+
+
 class MovingEnds:
     """:func:`moving_ends` of one stroke, for several pairs of ends: what the forms of a
     letter share (the pen's speed, the knot spacing, the path in time, each lead-in and
@@ -107,10 +168,13 @@ class MovingEnds:
     ----------
     demo : Demonstration
         As for :func:`moving_ends`.
+    x_height : float, optional
+        As for :func:`moving_ends`.
     """
 
-    def __init__(self, demo: Demonstration) -> None:
+    def __init__(self, demo: Demonstration, x_height: float | None = None) -> None:
         self.demo = demo
+        self.x_height = x_height
         self._heads: dict[int, Any] = {}
         self._tails: dict[int, Any] = {}
 
@@ -123,8 +187,27 @@ class MovingEnds:
         # the re-timed ends follow the path through knots at least a few jitter
         # amplitudes apart: where the pen was slow, jitter would otherwise be a zig-zag
         # run at speed
-        extent = float(np.linalg.norm(np.ptp(np.asarray(self.demo.y), axis=0)))
-        return min(KNOT_SPACING * recording.noise_level(self.demo), MAX_KNOT_SPACING * extent)
+        spacing = KNOT_SPACING * recording.noise_level(self.demo)
+        return min(spacing, MAX_KNOT_SPACING * self._extent)
+
+    @functools.cached_property
+    def _extent(self) -> float:
+        return float(np.linalg.norm(np.ptp(np.asarray(self.demo.y), axis=0)))
+
+    @functools.cached_property
+    def _acceleration(self) -> FloatArray:
+        velocity = recording.smoothed_velocity(self.demo)
+        return np.linalg.norm(np.gradient(velocity, np.asarray(self.demo.t), axis=0), axis=1)
+
+    def _bends(self, first: int, last: int) -> tuple[float, float, float, float]:
+        """What :func:`_bend_timed` needs of the recorded part ``first..last``: its median
+        speed and acceleration (``BEND_PERCENTILE``), the chord ``span`` and the cusp
+        ``reach``."""
+        median = float(np.median(self._speed[first : last + 1]))
+        limit = float(np.percentile(self._acceleration[first : last + 1], BEND_PERCENTILE))
+        span = max(BEND_SPAN * self._extent, BEND_NOISE * recording.noise_level(self.demo))
+        reach = CUSP_REACH * (self._extent if self.x_height is None else self.x_height)
+        return median, limit, span, reach
 
     @functools.cached_property
     def _in_time(self) -> Any:
@@ -159,8 +242,11 @@ class MovingEnds:
         v_out = float(self._speed[last])
         head = self._head(first) if first > 0 else None
         tail = self._tail(last) if last < n - 1 else None
-        lead_in = head.x[-1] / v_in if head is not None else 0.0
-        lead_out = tail.x[-1] / v_out if tail is not None else 0.0
+        bends = self._bends(first, last)
+        timed_in = _bend_timed(head, v_in, *bends, True) if head is not None else None
+        timed_out = _bend_timed(tail, v_out, *bends, False) if tail is not None else None
+        lead_in = float(timed_in[1][-1]) if timed_in is not None else 0.0
+        lead_out = float(timed_out[1][-1]) if timed_out is not None else 0.0
         middle = float(t[last] - t[first])
         total = lead_in + middle + lead_out
         m = max(MIN_SAMPLES, round(total / demo.dt) + 1)
@@ -172,16 +258,21 @@ class MovingEnds:
         out[between] = self._in_time(np.clip(t[first] + grid[between] - lead_in, t[first], t[last]))
         start_velocity = np.asarray(demo.velocity[0])
         end_velocity = np.asarray(demo.velocity[-1])
-        if head is not None:
-            out[before] = head(grid[before] * v_in)
-            start_velocity = _along(head, 0.0, v_in)
-        if tail is not None:
-            out[after] = tail(np.minimum((grid[after] - lead_in - middle) * v_out, tail.x[-1]))
-            end_velocity = _along(tail, float(tail.x[-1]), v_out)
+        if head is not None and timed_in is not None:
+            s, at = timed_in
+            out[before] = head(np.interp(grid[before], at, s))
+            start_velocity = _along(head, 0.0, float(s[1] / at[1]))
+        if tail is not None and timed_out is not None:
+            s, at = timed_out
+            out[after] = tail(np.interp(grid[after] - lead_in - middle, at, s))
+            end_speed = float((s[-1] - s[-2]) / (at[-1] - at[-2]))
+            end_velocity = _along(tail, float(tail.x[-1]), end_speed)
         return Demonstration(grid, out, start_velocity, end_velocity, demo.names)
 
 
-def moving_ends(demo: Demonstration, entry: int | None, exit_: int | None) -> Demonstration:
+def moving_ends(
+    demo: Demonstration, entry: int | None, exit_: int | None, x_height: float | None = None
+) -> Demonstration:
     """The whole stroke, re-timed to move at its first sample (``entry`` given) and at
     its last (``exit_`` given).
 
@@ -193,12 +284,16 @@ def moving_ends(demo: Demonstration, entry: int | None, exit_: int | None) -> De
     entry, exit_ : int or None
         Samples (:func:`~dmpjoin.handwriting.recording.join_points`) up to which (from
         which) the pen runs at its speed there; None keeps that end as recorded (at rest).
+    x_height : float, optional
+        The letter set's x-height in the stroke's units, the scale of a cusp
+        (``geometry.CUSP_REACH``); default the stroke's extent.
 
     Returns
     -------
     Demonstration
         The same path, at the demonstration's own sample interval: samples ``0..entry``
-        replaced by the path from the start to the entry at the entry's speed, samples
+        replaced by the path from the start to the entry at the entry's speed (slower in
+        its bends, :func:`_bend_timed`), samples
         ``exit_..`` by the path from the exit to the end at the exit's speed, the rest
         as recorded (shifted in time). Its boundary velocities are those speeds along
         the path's tangents there (a rest end keeps the recorded velocity).
@@ -213,4 +308,4 @@ def moving_ends(demo: Demonstration, entry: int | None, exit_: int | None) -> De
     --------
     MovingEnds : the same for several pairs of ends of one stroke (a letter's forms).
     """
-    return MovingEnds(demo)(entry, exit_)
+    return MovingEnds(demo, x_height)(entry, exit_)

@@ -14,6 +14,14 @@ from __future__ import annotations
 import numpy as np
 
 from .._validation import FloatArray
+from .recording import arc_length
+
+#: A path has a cusp where it turns by more than CUSP_ANGLE (degrees) between its
+#: directions CUSP_REACH x-heights of path before and after a point (:func:`turns`): the
+#: seams the legibility measure leaves out of the junction speed, and the only places
+#: where a joined form's re-timed end slows down below ``forms.MIN_BEND_SPEED``.
+CUSP_ANGLE = 90.0
+CUSP_REACH = 0.15
 
 
 def clean_polyline(points: FloatArray) -> FloatArray:
@@ -30,6 +38,32 @@ def find_cusps(points: FloatArray, angle: float) -> list[int]:
     d /= np.linalg.norm(d, axis=1)[:, None]
     cos = np.einsum("ij,ij->i", d[:-1], d[1:])
     return [int(i) + 1 for i in np.flatnonzero(cos < np.cos(np.radians(angle)))]
+
+
+def turns(y: FloatArray, reach: float) -> FloatArray:
+    """Angle (degrees) at every point of a path between its chords to the points
+    ``reach`` of arc length before and after it (cut at the path's ends; 0 where a
+    chord is empty).
+
+    Parameters
+    ----------
+    y : array of shape (n, 2)
+    reach : float
+        Arc length, in ``y``'s units.
+
+    Returns
+    -------
+    array of shape (n,)
+    """
+    y = np.asarray(y, dtype=float)
+    s = arc_length(y)
+    at = np.arange(len(y))
+    before = np.minimum(np.searchsorted(s, s - reach), at)
+    after = np.minimum(np.searchsorted(s, s + reach), len(y) - 1)
+    a, b = y - y[before], y[after] - y
+    na, nb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
+    cos = np.einsum("ij,ij->i", a, b) / np.maximum(na * nb, 1e-300)
+    return np.where(na * nb > 0, np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))), 0.0)
 
 
 def _hermite_coefficients(

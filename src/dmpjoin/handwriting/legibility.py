@@ -30,6 +30,7 @@ from scipy.spatial import cKDTree
 from .._validation import FloatArray
 from ..errors import InvalidParameterError
 from ..penpath import Handwriting
+from .geometry import CUSP_ANGLE, CUSP_REACH, turns
 from .legibilityreport import KEPT as KEPT
 from .legibilityreport import STRAY as STRAY
 from .legibilityreport import TOUCHING as TOUCHING
@@ -56,10 +57,6 @@ APART_SPAN = 0.9
 SEAM_WINDOW = 0.015
 #: Percentile of the acceleration inside the letters that a seam's peak is compared with.
 INSIDE_PERCENTILE = 99.0
-#: A seam is at a cusp where the path turns by more than CUSP_ANGLE (degrees) between
-#: its directions CUSP_REACH x-heights of path before and after the seam.
-CUSP_ANGLE = 90.0
-CUSP_REACH = 0.15
 #: Spacing (x-heights) of the points at which ink is compared.
 STEP = 0.01
 #: Iterations of the translation-only ICP.
@@ -198,18 +195,6 @@ def _segments(hw: Handwriting, trace: Trace) -> dict[int, FloatArray]:
     return mains
 
 
-def _turn(y: FloatArray, at: int, reach: float) -> float:
-    """Angle (degrees) between the path's directions ``reach`` before and after ``at``."""
-    s = arc_length(y)
-    before = int(np.searchsorted(s, s[at] - reach))
-    after = min(int(np.searchsorted(s, s[at] + reach)), len(y) - 1)
-    a, b = y[at] - y[min(before, at)], y[after] - y[at]
-    na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
-    if na == 0 or nb == 0:
-        return 0.0
-    return float(np.degrees(np.arccos(np.clip(a @ b / (na * nb), -1.0, 1.0))))
-
-
 def _name(text: str, index: int) -> str:
     return "connector" if index < 0 else text[index]
 
@@ -303,13 +288,14 @@ def check(
                     between = f"{word[neighbours[0]]}-{word[neighbours[1]]}"
                     score = stray(y[ink], left, right, x_height)
                     strays.append(StrayScore(word, between, score))
+            turned = turns(y, CUSP_REACH * x_height)
             for j, time in enumerate(times):
                 between = f"{_name(word, pieces[j])}-{_name(word, pieces[j + 1])}"
                 window = np.abs(traj.t - time) <= SEAM_WINDOW
                 seam_rows.append((word, between, float(acc[window].max())))
                 low = np.abs(traj.t - time) <= JUNCTION_WINDOW + 1e-12
                 at = int(np.argmin(np.abs(traj.t - time)))
-                cusp = _turn(y, at, CUSP_REACH * x_height) > CUSP_ANGLE
+                cusp = bool(turned[at] > CUSP_ANGLE)
                 ratio = float(speed[low].min()) / median if median > 0 else 0.0
                 junctions.append(JunctionScore(word, between, ratio, cusp))
     everything = np.concatenate(inside) if inside else np.zeros(0)

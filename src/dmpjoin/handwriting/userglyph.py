@@ -88,6 +88,7 @@ def _forms(
     joins: list[bool],
     to_stroke: Any,
     path: Path,
+    x_height: float | None = None,
 ) -> dict[str, Demonstration]:
     """The main stroke's piece for every form it has (see "Entry and exit points"):
     the whole letter, re-timed to move at an automatic joining end, cut at a point the
@@ -114,7 +115,7 @@ def _forms(
         retime_in = a - cut_a if a > 0 and automatic[0] else None
         retime_out = b - cut_a if b < n - 1 and automatic[1] else None
         if retime_in is not None or retime_out is not None:
-            retime = retimers.setdefault((cut_a, cut_b), forms.MovingEnds(piece))
+            retime = retimers.setdefault((cut_a, cut_b), forms.MovingEnds(piece, x_height))
             piece = retime(retime_in, retime_out)
         pieces[form] = piece
     return pieces
@@ -181,7 +182,7 @@ def learn_glyph(
 
     # pieces[sample][form]
     pieces = [
-        _forms(main, meta, where, joins, to_stroke, path)
+        _forms(main, meta, where, joins, to_stroke, path, x_height * scale)
         for main, path in zip(strokes[0], files[0], strict=True)
     ]
     forms: dict[str, dict[str, Primitive]] = {}
