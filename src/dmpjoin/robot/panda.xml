@@ -28,8 +28,8 @@
   joints 1-4 and 12 N m on joints 5-7.  The velocity limits (2.175 / 2.61 rad/s) are not part
   of MJCF; dmpjoin.robot.panda holds them.  Geometry is simple capsules and cylinders around
   the links.  The pen tip slides with friction 0.1 (an estimate for a felt tip, set on the
-  tip's contact pair); no shadows
-  and no reflections, which software (EGL) rendering would make slow.
+  tip's contact pair); no shadows and no reflections, which software (EGL) rendering would
+  make slow.
 
   The pen: a 100 g aluminium holder screwed to the flange (a cylinder, r = 20 mm, 70 mm long)
   holds a 10 g pen on a sprung slide along the flange's z axis (joint "pen_spring": 7500 N/m,
@@ -40,9 +40,9 @@
   centre of its contact sphere "tip".  Only the tip sphere is meant to touch the writing
   surface: the links and the holder (conaffinity 2) would touch it too if they hit it, which
   the inverse kinematics' collision avoidance prevents; the pen's own geoms never collide.
-  dmpjoin.robot.surfaces inserts the surface geom where the comment SURFACE is, and
-  dmpjoin.robot.panda.PEN_CONTACT the tip's contact with it (an explicit contact pair, its
-  parameters in one place) where the comment PEN CONTACT is.
+  dmpjoin.robot.panda.panda_xml inserts the surface geom (dmpjoin.robot.surfaces) where the
+  comment SURFACE is, and the tip's contact with it (dmpjoin.robot.panda.PEN_CONTACT, an
+  explicit contact pair, its parameters in one place) where the comment PEN CONTACT is.
 -->
 <mujoco model="dmpjoin_panda_pen">
   <compiler angle="radian" autolimits="true"/>
