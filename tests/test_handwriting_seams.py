@@ -256,3 +256,13 @@ def test_studio_recorded_seams_and_junctions() -> None:
     assert report.junction_ratio >= 0.5
     assert report.connector_stray <= 0.5
     assert report.shape_kept >= 0.95
+
+
+def test_a_connector_lasting_a_half_sample_is_rounded_the_same_way() -> None:
+    """connectors._samples: a duration on a half sample (2.5 x a power-law timing of 35
+    samples) and the same duration off by the last bit give the same number of samples
+    (Python's round gave 88 and 87, and a reloaded set wrote another connector)."""
+    dt = 0.005
+    assert round(0.4375 / dt) != round(0.43749999999999994 / dt)
+    assert connectors._samples(0.4375, dt) == connectors._samples(0.43749999999999994, dt) == 88
+    assert connectors._samples(0.437, dt) == 87 and connectors._samples(0.438, dt) == 88

@@ -28,7 +28,7 @@ Measured (``bench/bench_legibility.py``): the largest seam acceleration over the
 percentile inside the letters went from 4.48 to 1.84 on UJIpenchars2 W01 and from 6.71
 to 3.72 on the studio recordings (medians 1.15 -> 0.61 and 1.69 -> 0.53); the built-in
 set's connectors from 2.33 to 1.42. With the cusps (and the letters' bend-timed ends,
-:mod:`~dmpjoin.handwriting.forms`): W01 1.69 -> 0.91, studio 4.65 -> 0.92.
+:mod:`~dmpjoin.handwriting.forms`): W01 1.69 -> 0.91, studio 4.65 -> 0.95.
 
 **Travel** (pen up) is a minimum-jerk move, at rest at both ends, lasting
 ``TRAVEL_BASE + distance / (TRAVEL_SPEED_FACTOR * writing speed)``.
@@ -216,10 +216,18 @@ def _turn(a: FloatArray, b: FloatArray) -> float:
     return float(np.degrees(np.arccos(np.clip(a @ b / (na * nb), -1.0, 1.0))))
 
 
+def _samples(duration: float, dt: float) -> int:
+    """``duration`` in whole sample intervals, halves rounded up: a duration that is a
+    multiple of the power-law timing (itself whole samples) often lies on a half, where
+    Python's round would turn on the last bit (a saved and reloaded set then wrote
+    another connector)."""
+    return int(np.floor(duration / dt + 0.5 + 1e-9))
+
+
 def _run_time(run: float, velocity: FloatArray, dt: float) -> float:
     """Seconds (whole samples) of a run of length ``run`` between rest and ``velocity``:
     the pen's mean speed over it is half that speed."""
-    return max(2, round(2.0 * run / float(np.linalg.norm(velocity)) / dt)) * dt
+    return max(2, _samples(2.0 * run / float(np.linalg.norm(velocity)), dt)) * dt
 
 
 def cusp_connector(
@@ -253,17 +261,17 @@ def cusp_connector(
     if cusps[0]:
         stopped = p0 + run * v0 / np.linalg.norm(v0)
         time = _run_time(run, v0, dt)
-        parts.append(quintic(p0, v0, a0, stopped, rest, rest, time, round(time / dt) + 1)[1])
+        parts.append(quintic(p0, v0, a0, stopped, rest, rest, time, _samples(time, dt) + 1)[1])
         start = (stopped, rest, rest)
     if cusps[1]:
         stop = (p1 - run * v1 / np.linalg.norm(v1), rest, rest)
     middle, share = connector_timing(*start, *stop, duration, reach)
-    n = max(MIN_SAMPLES - 1, round(middle / dt))
+    n = max(MIN_SAMPLES - 1, _samples(middle, dt))
     a_start, a_stop = share * start[2], share * stop[2]
     parts.append(quintic(start[0], start[1], a_start, stop[0], stop[1], a_stop, n * dt, n + 1)[1])
     if cusps[1]:
         time = _run_time(run, v1, dt)
-        parts.append(quintic(stop[0], rest, rest, p1, v1, a1, time, round(time / dt) + 1)[1])
+        parts.append(quintic(stop[0], rest, rest, p1, v1, a1, time, _samples(time, dt) + 1)[1])
     y = np.concatenate([parts[0], *(part[1:] for part in parts[1:])])
     return np.arange(len(y), dtype=float) * dt, np.asarray(y, dtype=float)
 
@@ -343,7 +351,7 @@ def connector_paths(
             continue
         duration, share = connector_timing(p0, v0, a0, p1, v1, a1, path.demo.duration, reach)
         # a whole number of the timed curve's sample intervals
-        steps = max(MIN_SAMPLES - 1, round(duration / path.demo.dt))
+        steps = max(MIN_SAMPLES - 1, _samples(duration, path.demo.dt))
         duration = steps * path.demo.dt
         t, y, _ = quintic(p0, v0, share * a0, p1, v1, share * a1, duration, steps + 1)
         demo = Demonstration(t, y, v0, v1)
