@@ -36,6 +36,7 @@ import json
 import os
 import shutil
 import threading
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -50,7 +51,6 @@ from ..handwriting.letterfolder import (
     read_metadata,
     stroke_file_name,
 )
-from ..handwriting.letterformat import load_letters
 from ..handwriting.letters import LetterSet
 from . import archive, learner
 from .journal import Change, recover, scratch, snapshot
@@ -370,7 +370,9 @@ class Project:
         return snapshot(self.root, what, names), names
 
     # ------------------------------------------------------------------ learning
-    def learn(self) -> tuple[LetterSet, dict[str, Any]]:
+    def learn(
+        self, saved: Callable[[Path], None] | None = None
+    ) -> tuple[LetterSet, dict[str, Any]]:
         """Learn the set (:func:`~dmpjoin.handwriting.userset.learn_report`) and review it.
 
         Every glyph that can be learned is; a glyph whose files the loader refuses is
@@ -378,6 +380,12 @@ class Project:
         runs waits for it; if that one learned the files as they are now
         (:meth:`fingerprint`), its result is the answer, else the first waiter learns
         once more for all (module doc).
+
+        Parameters
+        ----------
+        saved : callable, optional
+            Called with the new set's file once the child wrote it, while it reviews the
+            set (:func:`~dmpjoin.studio.learner.run`); it is renamed into place after.
 
         Returns
         -------
@@ -410,12 +418,11 @@ class Project:
             try:
                 # in a child process, within LEARN_SECONDS and LEARN_MEMORY (learner)
                 try:
-                    report = learner.run(folder, out)
+                    letters, report = learner.run(folder, out, saved=saved)
                 except learner.LearnFailed as exc:
                     error = ProjectError(str(exc).replace(str(folder), str(self.root)), exc.status)
                     self._attempt = (current, error)
                     raise error from None
-                letters = load_letters(out / learner.LETTERS)
                 os.replace(out / learner.LETTERS, self.root / LEARNED)
                 fsync_directory(self.root / LEARNED.parent)
             finally:
