@@ -162,12 +162,18 @@ def test_short_simulation_meets_the_targets_and_the_limits(panda_run: RobotRun) 
     assert summary["max_error_mm"] <= 1.0
     assert run.ink_coverage >= 0.99
     assert len(run.ink_strokes_mm()) >= len(run.pen_down_times)
+    # The sprung pen (1.5 N preload, pressed 0.3 mm) keeps the force in a band while writing.
+    _assert_within_limits_and_force_band(run)
+
+
+def _assert_within_limits_and_force_band(run: RobotRun) -> None:
+    """Franka's velocity and torque limits, the pen within 1° of its primitive, and the
+    contact force in its band while writing."""
     limits = run.limits_summary()
     assert limits["peak_velocity_fraction"] <= 1.0
     assert limits["peak_torque_fraction"] <= 1.0
     assert limits["orientation_error_deg"]["max"] <= 1.0
     force = limits["contact_force_n"]
-    # The sprung pen (1.5 N preload, pressed 0.3 mm) keeps the force in a band while writing.
     low, high = PANDA_CONTACT_FORCE_BAND_N
     assert force["in_band"] and low <= force["min"] and force["max"] <= high
 
@@ -299,17 +305,11 @@ def test_twice_the_built_in_speed_fits_the_published_limits(kind: str) -> None:
     junctions = np.concatenate([s.junction_times for s in hw.strokes])
     run = simulate_panda(t, xy, pen, surface=kind, segment_times=junctions)
     assert run.tracking_summary()["meets_targets"]
-    limits = run.limits_summary()
-    assert limits["peak_velocity_fraction"] <= 1.0
-    assert limits["peak_torque_fraction"] <= 1.0
-    assert limits["orientation_error_deg"]["max"] <= 1.0
     # and the pen stays on the surface in the force band: with the friction directions of
     # the tip's contact relaxing at the normal's 10.5 ms, the normal force grew with the
     # sliding speed until the pen let go (0.00 N on both surfaces, up to 5.45 N on the
     # table).
-    force = limits["contact_force_n"]
-    low, high = PANDA_CONTACT_FORCE_BAND_N
-    assert force["in_band"] and low <= force["min"] and force["max"] <= high
+    _assert_within_limits_and_force_band(run)
 
 
 def test_pen_contact_relaxes_its_friction_slower_than_its_normal() -> None:

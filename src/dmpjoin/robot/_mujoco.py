@@ -134,3 +134,27 @@ def compile_model(
             if mujoco.mj_name2id(model, kind, name) < 0:
                 raise InvalidParameterError(f"robot model has no {what} named {name!r}")
     return model
+
+
+def joint_addresses(model: Any, names: Iterable[str]) -> tuple[Any, Any]:
+    """Where the named joints live in a MuJoCo model's state.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+    names : iterable of str
+        Joint names, in the order wanted.
+
+    Returns
+    -------
+    qpos, dofs : arrays of int
+        Each joint's index into ``data.qpos`` and into ``data.qvel`` (its degree of
+        freedom), in the order of ``names``.
+    """
+    import numpy as np
+
+    chosen = [model.joint(name) for name in names]
+    return (
+        np.array([int(j.qposadr[0]) for j in chosen], dtype=int),
+        np.array([int(j.dofadr[0]) for j in chosen], dtype=int),
+    )

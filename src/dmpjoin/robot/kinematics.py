@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from dmpjoin.errors import InvalidParameterError, ShapeMismatchError
-from dmpjoin.robot._mujoco import import_mujoco
+from dmpjoin.robot._mujoco import import_mujoco, joint_addresses
 from dmpjoin.robot.errors import UnreachableError
 from dmpjoin.robot.model import ARM_JOINTS, TIP_SITE
 from dmpjoin.robot.workspace import as_points
@@ -158,8 +158,7 @@ def solve_ik(
             f"0 <= posture_gain <= 1; got {tol_m}, {damping_m}, {max_iter}, {posture_gain}"
         )
     data = mujoco.MjData(model)
-    qadr = np.array([int(model.joint(name).qposadr[0]) for name in ARM_JOINTS])
-    dofs = np.array([int(model.joint(name).dofadr[0]) for name in ARM_JOINTS])
+    qadr, dofs = joint_addresses(model, ARM_JOINTS)
     ranges = np.array([model.joint(name).range for name in ARM_JOINTS], dtype=float)
     lower, upper = ranges[:, 0] + 1e-9, ranges[:, 1] - 1e-9
     site = int(model.site(TIP_SITE).id)

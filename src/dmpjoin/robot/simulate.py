@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from dmpjoin.errors import InvalidParameterError, ShapeMismatchError
-from dmpjoin.robot._mujoco import import_mujoco
+from dmpjoin.robot._mujoco import import_mujoco, joint_addresses
 from dmpjoin.robot.errors import UnreachableError
 from dmpjoin.robot.kinematics import solve_ik, tip_positions
 from dmpjoin.robot.model import JOINT_NAMES, arm_xml, load_model
@@ -290,8 +290,7 @@ def simulate_writing(
     if acceleration_feedforward:
         omega = 2.0 * math.pi * np.array([bandwidth, bandwidth, bandwidth, pen_bandwidth])
         position_cmd = q_ref + np.gradient(qd_ref, dt, axis=0) / omega**2
-    qadr = np.array([int(model.joint(name).qposadr[0]) for name in JOINT_NAMES])
-    dofs = np.array([int(model.joint(name).dofadr[0]) for name in JOINT_NAMES])
+    qadr, dofs = joint_addresses(model, JOINT_NAMES)
     ctrl = np.zeros((n, model.nu))
     ctrl[:, [int(model.actuator(name + "_p").id) for name in JOINT_NAMES]] = position_cmd
     ctrl[:, [int(model.actuator(name + "_v").id) for name in JOINT_NAMES]] = qd_ref

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from dmpjoin.robot._mujoco import import_mujoco
+from dmpjoin.robot._mujoco import import_mujoco, joint_addresses
 from dmpjoin.robot.panda import JOINT_NAMES, TIP_SITE, TORQUE_LIMITS
 
 #: The parts that add up to the torque, in the order :meth:`TorqueParts.at` reports them.
@@ -119,8 +119,7 @@ def torque_parts(
     """
     mujoco = import_mujoco()
     data = mujoco.MjData(model)
-    qadr = np.array([int(model.joint(name).qposadr[0]) for name in JOINT_NAMES])
-    dofs = np.array([int(model.joint(name).dofadr[0]) for name in JOINT_NAMES])
+    qadr, dofs = joint_addresses(model, JOINT_NAMES)
     site = int(model.site(TIP_SITE).id)
     n = len(t)
     jacobians = np.empty((n, 6, len(dofs)))

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from dmpjoin.robot._mujoco import import_mujoco
+from dmpjoin.robot._mujoco import import_mujoco, joint_addresses
 from dmpjoin.robot.panda import JOINT_NAMES, PEN_SPRING, PEN_TIP_SITE, TIP_SITE
 
 
@@ -88,8 +88,7 @@ def run_computed_torque(
     """
     mujoco = import_mujoco()
     data = mujoco.MjData(model)
-    qadr = np.array([int(model.joint(name).qposadr[0]) for name in JOINT_NAMES])
-    dofs = np.array([int(model.joint(name).dofadr[0]) for name in JOINT_NAMES])
+    qadr, dofs = joint_addresses(model, JOINT_NAMES)
     site = int(model.site(TIP_SITE).id)
     pen_tip = int(model.site(PEN_TIP_SITE).id)
     spring = model.joint(PEN_SPRING)
