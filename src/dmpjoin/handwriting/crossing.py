@@ -13,8 +13,8 @@ Measured on the legibility benchmark's words (``python bench/bench_crossings.py`
 the connectors that cross their letters' ink went from 47 of 108 neighbour pairs to 8
 of the 65 joins left for the studio-recorded set, from 67 of 108 to 37 of 76 for
 UJIpenchars2 W01 (whose crossings are mostly the small turns into a letter's start
-that the chord does not foresee) and from 7 of 12 to 0 of 5 for the LASA letters. The
-built-in font has none: it is written exactly as before (docs/handwriting.md).
+that the chord does not foresee) and from 7 of 12 to 0 of 5 for the LASA letters; the
+built-in font's joins are all kept (docs/concepts.md has the figures since).
 """
 
 from __future__ import annotations
