@@ -44,6 +44,7 @@ from numpy.typing import ArrayLike
 from .._validation import FloatArray
 from ..demonstration import MIN_SAMPLES, Demonstration
 from ..trajectory import Trajectory
+from .geometry import angles
 from .timing import EndSpec, TimedPath, TimingModel, time_paths
 
 #: Durations tried for a connector, as multiples of its power-law duration.
@@ -208,14 +209,6 @@ def connector_timing(
     return float(durations[int(np.argmin(offset))]), 0.0
 
 
-def _turn(a: FloatArray, b: FloatArray) -> float:
-    """Degrees between two vectors (0 if either is zero)."""
-    na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
-    if na == 0 or nb == 0:
-        return 0.0
-    return float(np.degrees(np.arccos(np.clip(a @ b / (na * nb), -1.0, 1.0))))
-
-
 def _samples(duration: float, dt: float) -> int:
     """``duration`` in whole sample intervals, halves rounded up: a duration that is a
     multiple of the power-law timing (itself whole samples) often lies on a half, where
@@ -340,8 +333,8 @@ def connector_paths(
         reach = MAX_REACH * x_height
         slowest = REST_SPEED * gain
         cusps = (
-            float(np.linalg.norm(v0)) >= slowest and _turn(v0, p1 - p0) > CUSP_TURN,
-            float(np.linalg.norm(v1)) >= slowest and _turn(p1 - p0, v1) > CUSP_TURN,
+            bool(np.linalg.norm(v0) >= slowest and angles(v0, p1 - p0) > CUSP_TURN),
+            bool(np.linalg.norm(v1) >= slowest and angles(p1 - p0, v1) > CUSP_TURN),
         )
         if np.isfinite(x_height) and any(cusps):
             run = CUSP_RUN * x_height

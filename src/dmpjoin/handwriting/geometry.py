@@ -60,9 +60,23 @@ def turns(y: FloatArray, reach: float) -> FloatArray:
     at = np.arange(len(y))
     before = np.minimum(np.searchsorted(s, s - reach), at)
     after = np.minimum(np.searchsorted(s, s + reach), len(y) - 1)
-    a, b = y - y[before], y[after] - y
-    na, nb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
-    cos = np.einsum("ij,ij->i", a, b) / np.maximum(na * nb, 1e-300)
+    return angles(y - y[before], y[after] - y)
+
+
+def angles(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Degrees between the vectors ``a`` and ``b`` (the last axis; 0 where either is 0).
+
+    Parameters
+    ----------
+    a, b : arrays of shape (..., d)
+
+    Returns
+    -------
+    array of shape (...)
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    na, nb = np.linalg.norm(a, axis=-1), np.linalg.norm(b, axis=-1)
+    cos = np.sum(a * b, axis=-1) / np.maximum(na * nb, 1e-300)
     return np.where(na * nb > 0, np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))), 0.0)
 
 
