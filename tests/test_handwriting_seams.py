@@ -266,3 +266,38 @@ def test_a_connector_lasting_a_half_sample_is_rounded_the_same_way() -> None:
     assert round(0.4375 / dt) != round(0.43749999999999994 / dt)
     assert connectors._samples(0.4375, dt) == connectors._samples(0.43749999999999994, dt) == 88
     assert connectors._samples(0.437, dt) == 87 and connectors._samples(0.438, dt) == 88
+
+
+LASA = Path(__file__).parent / "data" / "lasa-letters"
+
+
+def test_a_re_timed_end_moves_as_its_own_positions_do() -> None:
+    """forms.moving_ends: the velocity given at a moving end is the velocity of the
+    re-timed positions there. Taken along the monotone cubic's end tangent, it was up to
+    50 degrees off them on LASA's letters (the cubic's end slope extrapolates the next
+    turn); a DMP started with it swung back within its first kernels (a start
+    acceleration of 373 against the recording's 42 units/s^2 on LASA's z), and the seam
+    into z peaked at 2.02 times the letters' 99th percentile."""
+    from dmpjoin import read_demonstration
+    from dmpjoin.handwriting import forms, recording
+    from dmpjoin.handwriting.geometry import angles
+
+    worst = 0.0
+    for path in sorted(LASA.glob("*.0.*.csv")):
+        demo = recording.trim_rest(read_demonstration(path), strict=False)
+        entry, exit_ = recording.join_points(demo)
+        moved = forms.moving_ends(demo, entry, exit_, x_height=10.0)
+        yd = np.gradient(moved.y, moved.t, axis=0, edge_order=2)
+        for given, own in ((moved.velocity[0], yd[0]), (moved.velocity[-1], yd[-1])):
+            worst = max(worst, float(angles(given, own)))
+            assert np.linalg.norm(given) == pytest.approx(np.linalg.norm(own), rel=1e-6)
+    assert worst < 1e-4  # degrees: the same difference, computed by numpy
+
+
+def test_lasa_letters_seams() -> None:
+    """LASA's human pen shapes used as letters: every seam within 1.2 of the letters'
+    99th percentile (2.02 into z before the re-timed ends moved as their positions)."""
+    report = check(learn_letters(LASA, extend=False))
+    assert report.seam_ratio <= 1.2
+    assert report.junction_ratio >= 0.5
+    assert report.shape_kept >= 0.95

@@ -20,8 +20,14 @@ within the recorded stroke's median acceleration, down to ``MIN_BEND_SPEED`` of 
 speed, ``MIN_CUSP_SPEED`` at a cusp): run at full speed, the studio ``d``'s stem turning
 into its exit stroke made 4.1 times the letters' 99th percentile of acceleration at its
 seam, LASA's ``c`` (a sharp turn first) 6.9 (docs/concepts.md, "Seams"). The boundary
-velocity of a moving end is its speed there along the path's own tangent, so the
-connector from the previous letter arrives in the letter's own starting direction.
+velocity of a moving end is the velocity of the re-timed positions there (their
+one-sided second-order difference), so the connector from the previous letter arrives
+in the letter's own starting direction and the primitive starts in the state its
+positions have. (Taken along the monotone cubic's end tangent instead, it was up to 50
+degrees off the positions on LASA's letters: the cubic's end slope extrapolates the
+next turn. A DMP started so swings back within its first kernels, and the seam into
+LASA's ``z`` peaked at 2.02 times the letters' 99th percentile of acceleration; 1.18
+now.)
 
 Positions along the path come from a monotone cubic (``scipy.interpolate.
 PchipInterpolator``) of each coordinate over arc length, so the re-timed part follows
@@ -114,11 +120,10 @@ def _path(points: FloatArray, spacing: float, head: bool) -> Any:
     return PchipInterpolator(recording.arc_length(knots), knots, axis=0)
 
 
-def _along(path: Any, at: float, speed: float) -> FloatArray:
-    """``speed`` along a path's tangent at arc length ``at``."""
-    d = np.asarray(path.derivative()(at), dtype=float)
-    norm = float(np.linalg.norm(d))
-    return d / norm * speed if norm > 0 else np.zeros_like(d)
+def _end_velocity(first: FloatArray, dt: float) -> FloatArray:
+    """The velocity at the first of three samples ``dt`` apart (the one-sided
+    second-order difference): the velocity of the re-timed positions themselves."""
+    return np.asarray((-3.0 * first[0] + 4.0 * first[1] - first[2]) / (2.0 * dt))
 
 
 def _bend_timed(
@@ -261,12 +266,11 @@ class MovingEnds:
         if head is not None and timed_in is not None:
             s, at = timed_in
             out[before] = head(np.interp(grid[before], at, s))
-            start_velocity = _along(head, 0.0, float(s[1] / at[1]))
+            start_velocity = _end_velocity(out[:3], grid[1] - grid[0])
         if tail is not None and timed_out is not None:
             s, at = timed_out
             out[after] = tail(np.interp(grid[after] - lead_in - middle, at, s))
-            end_speed = float((s[-1] - s[-2]) / (at[-1] - at[-2]))
-            end_velocity = _along(tail, float(tail.x[-1]), end_speed)
+            end_velocity = -_end_velocity(out[::-1][:3], grid[1] - grid[0])
         return Demonstration(grid, out, start_velocity, end_velocity, demo.names)
 
 
