@@ -106,6 +106,8 @@ def test_seams_on_letters_recorded_one_at_a_time(uji) -> None:
     which turn back), with cusps and bend-timed ends 0.91."""
     report = check(uji)
     assert report.seam_ratio <= 1.2
+    # 0.30 out of y while connectors braked on where a letter ends slowing down
+    assert report.junction_ratio >= 0.5
     assert report.median_seam_ratio <= 0.6
     assert report.connector_stray <= 1.0
     assert report.shape_kept >= 0.95
@@ -301,3 +303,34 @@ def test_lasa_letters_seams() -> None:
     assert report.seam_ratio <= 1.2
     assert report.junction_ratio >= 0.5
     assert report.shape_kept >= 0.95
+
+
+def test_without_braking_keeps_all_but_the_slowing_down() -> None:
+    v = np.array([30.0, 40.0])
+    along = v / 50.0
+    across = np.array([-0.8, 0.6])
+    braking = -700.0 * along + 300.0 * across
+    assert connectors.without_braking(v, braking) == pytest.approx(300.0 * across)
+    speeding = 200.0 * along + 300.0 * across
+    assert connectors.without_braking(v, speeding) == pytest.approx(speeding)
+    assert connectors.without_braking(np.zeros(2), braking) == pytest.approx(braking)
+
+
+def test_a_connector_does_not_brake_on_where_a_letter_ends_slowing_down() -> None:
+    """A letter that ends braking hard (900 units/s^2 at 40 units/s: it would stop within
+    0.9 units) followed by 12 units to the next letter: the connector keeps the pen going
+    instead of braking on, dipping and speeding up again (the quintic that meets the
+    whole acceleration, over the duration connector_timing gives it, dips to 0.08 of the
+    exit's speed)."""
+    from dmpjoin.handwriting.timing import TimingModel
+
+    p0, v0, a0 = np.zeros(2), np.array([40.0, 0.0]), np.array([-900.0, 200.0])
+    p1, v1, a1 = np.array([12.0, 3.0]), np.array([40.0, 10.0]), np.zeros(2)
+    (path,) = connectors.connector_paths([(p0, v0, p1, v1, a0, a1)], TimingModel(), 40.0, 10.0)
+    speed = np.linalg.norm(np.gradient(path.demo.y, path.demo.t, axis=0), axis=1)
+    assert speed.min() >= 0.9 * np.linalg.norm(v0)
+    # what meeting the braking in full does
+    duration, share = connector_timing(p0, v0, a0, p1, v1, a1, path.demo.duration)
+    t, y, _ = quintic(p0, v0, share * a0, p1, v1, share * a1, duration, 200)
+    braked = np.linalg.norm(np.gradient(y, t, axis=0), axis=1)
+    assert braked.min() < 0.2 * np.linalg.norm(v0)

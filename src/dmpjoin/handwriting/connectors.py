@@ -30,6 +30,18 @@ to 3.72 on the studio recordings (medians 1.15 -> 0.61 and 1.69 -> 0.53); the bu
 set's connectors from 2.33 to 1.42. With the cusps (and the letters' bend-timed ends,
 :mod:`~dmpjoin.handwriting.forms`): W01 1.69 -> 0.91, studio 4.65 -> 0.95.
 
+A connector does not **brake on** where a letter ends slowing down
+(:func:`without_braking`): of the exit's acceleration it meets the part across the path
+and, along it, only speeding up. A lead-out that slows in its last bend (W01's ``y``
+hooking over at the top of its up-stroke, 2.2 -> 0.52 of the median speed in 45 ms)
+ends decelerating with a stopping distance of 0.13-0.7 units where its connector has
+3-8 to go: met in full, the quintic braked on, dipped to 0.35 of the median and sped up
+again. That slowing down is the pen's slowing to rest, which the joined forms leave out;
+the joined rollout is a DMP's, continuous in acceleration whatever the connector's
+demonstration meets, and the peak near its seams is what the legibility measure checks.
+W01's lowest junction speed 0.35 -> 0.59, largest seam 0.99 -> 1.16; LASA 1.18, studio
+0.98.
+
 **Travel** (pen up) is a minimum-jerk move, at rest at both ends, lasting
 ``TRAVEL_BASE + distance / (TRAVEL_SPEED_FACTOR * writing speed)``.
 """
@@ -75,6 +87,28 @@ CUSP_RUN = 0.35
 TRAVEL_BASE = 0.1
 #: Pen-up moves cover distance at this multiple of the writing speed.
 TRAVEL_SPEED_FACTOR = 2.0
+
+
+def without_braking(velocity: ArrayLike, acceleration: ArrayLike) -> FloatArray:
+    """A letter's exit acceleration as its connector meets it: without its component
+    against the velocity (the pen slowing down, module doc); unchanged at rest or when
+    speeding up.
+
+    Parameters
+    ----------
+    velocity, acceleration : array of shape (2,)
+
+    Returns
+    -------
+    array of shape (2,)
+    """
+    v = np.asarray(velocity, dtype=float)
+    a = np.asarray(acceleration, dtype=float)
+    speed = float(np.linalg.norm(v))
+    if speed == 0.0:
+        return a
+    along = float(a @ v) / speed
+    return a - min(along, 0.0) * v / speed
 
 
 def hermite(
@@ -285,8 +319,8 @@ def connector_paths(
         connector's boundary velocities (a velocity below ``REST_SPEED * gain`` is a
         stop). Without accelerations the connector is the power-law timed Hermite
         curve; with them (units/s^2), the :func:`quintic` of :func:`connector_timing`
-        that meets them (``a0`` at the exit, ``a1`` at the entry), sampled at the timed
-        curve's interval.
+        that meets them (``a1`` at the entry, ``a0`` at the exit
+        :func:`without_braking`), sampled at the timed curve's interval.
     model : TimingModel
     gain : float
         Power-law gain of the letter set.
@@ -329,7 +363,7 @@ def connector_paths(
             out.append(path)
             continue
         p0, v0, p1, v1 = (np.asarray(x, dtype=float) for x in item[:4])
-        a0, a1 = (np.asarray(a, dtype=float) for a in acc)
+        a0, a1 = without_braking(v0, acc[0]), np.asarray(acc[1], dtype=float)
         reach = MAX_REACH * x_height
         slowest = REST_SPEED * gain
         cusps = (
