@@ -4,7 +4,8 @@ For every word of the legibility benchmark (``bench_legibility.py``'s sets and w
 plus the figure's words), counts the neighbour pairs, the connectors written between
 them (the rest are lifts, :mod:`dmpjoin.handwriting.crossing`, or letters that meet),
 and the connectors whose ink, less 0.15 x-height at each end, crosses the ink of either
-letter it joins at more than 30 degrees. Run: ``python bench/bench_crossings.py``.
+letter it joins at more than 30 degrees (its main stroke, or another stroke of it that
+turns like a bowl, ``crossing.BOWL_TURN``). Run: ``python bench/bench_crossings.py``.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_legibility import FIGURE_WORDS, sets
-from dmpjoin.handwriting.crossing import END_SPAN, crossings
+from dmpjoin.handwriting.crossing import BOWL_TURN, END_SPAN, TURN_STEP, crossings, turning
 from dmpjoin.handwriting.legibility import words_for
 from dmpjoin.handwriting.writer import write_traced
 
@@ -40,7 +41,10 @@ def count(letters) -> tuple[int, int, int]:
     for word in dict.fromkeys(words_for(letters) + extra):
         hw, trace = write_traced(word, letters, x_height=X_HEIGHT, rate=200.0)
         pairs += len(word) - 1
-        inks: dict[int, np.ndarray] = {}
+        # every stroke of each letter a connector must not cross: its main stroke, and its
+        # other strokes that turn like a bowl (a p's drawn after its stem; not a t's bar,
+        # which is drawn across the join: crossing.BOWL_TURN)
+        inks: dict[int, list[np.ndarray]] = {}
         pieces_of = []
         for stroke, pieces in zip(hw.strokes, trace.pieces, strict=True):
             t, y = stroke.trajectory.t, np.asarray(stroke.trajectory.y)
@@ -49,8 +53,9 @@ def count(letters) -> tuple[int, int, int]:
                 y[(t >= bounds[j] - 1e-9) & (t <= bounds[j + 1] + 1e-9)] for j in range(len(pieces))
             ]
             for index, part in zip(pieces, parts, strict=True):
-                if index >= 0:
-                    inks.setdefault(index, part)
+                main = index not in inks
+                if index >= 0 and (main or turning(part, TURN_STEP * X_HEIGHT) >= BOWL_TURN):
+                    inks.setdefault(index, []).append(part)
             pieces_of.append((pieces, parts))
         for pieces, parts in pieces_of:
             for j in range(1, len(pieces) - 1):
@@ -63,9 +68,10 @@ def count(letters) -> tuple[int, int, int]:
                 )
                 inner = path[ends > END_SPAN * X_HEIGHT]
                 hits = sum(
-                    crossings(a, b, inks[pieces[k]])
+                    crossings(a, b, ink)
                     for a, b in itertools.pairwise(inner)
                     for k in (j - 1, j + 1)
+                    for ink in inks[pieces[k]]
                 )
                 crossing += hits > 0
     return pairs, connectors, crossing

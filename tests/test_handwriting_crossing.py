@@ -41,6 +41,40 @@ def test_a_join_from_inside_a_bowl_across_it_lifts_and_one_from_its_foot_joins()
     assert not join_crosses(foot, stem, np.array([1.6, 0.0]), 1.0)
 
 
+def test_a_join_across_a_bowl_drawn_apart_lifts_and_one_across_a_bar_joins() -> None:
+    """A print ``p`` written as its stem (down to the foot of the descender), then its
+    bowl as a stroke of its own: the join from the foot up to the next letter cuts the
+    bowl, and lifts. A ``t``'s bar, straight, is drawn across the join (crossing.BOWL_TURN),
+    as a person crosses a joined ``t``; so is a dot."""
+    stem = np.column_stack([np.zeros(60), np.linspace(1.0, -0.5, 60)])
+    bowl = 0.5 * _bowl(-np.pi - 0.3) * [1.6, 1.9] + [0.0, 0.05]  # right of the stem
+    entry = np.column_stack([np.linspace(0.0, 0.4, 30), np.full(30, 0.9)])  # enters at the top
+    offset = np.array([1.2, 0.0])
+    assert crossings(stem[-1], entry[0] + offset, bowl) > 0
+    assert not join_crosses(stem, entry, offset, 1.0)  # the main strokes alone: joined
+    assert join_crosses(stem, entry, offset, 1.0, exit_extras=(bowl,))
+    bar = np.column_stack([np.linspace(-0.4, 1.4, 40), np.full(40, 0.3)])
+    assert crossings(stem[-1], entry[0] + offset, bar) > 0
+    assert not join_crosses(stem, entry, offset, 1.0, exit_extras=(bar,))
+    dot = np.array([[0.6, 0.2], [0.61, 0.21]])
+    assert not join_crosses(stem, entry, offset, 1.0, exit_extras=(dot,), entry_extras=(dot,))
+
+
+def test_recorded_ps_lift_where_the_join_would_cut_their_bowl(studio) -> None:
+    """The studio set's ``p`` is its stem and then its bowl: ``p`` to ``l`` in "people"
+    and ``p`` to ``p`` in "apple" lifted only once the bowl counted; ``l e`` stays
+    joined, and ``t t l e`` in "little" (the t's bar is drawn across the join)."""
+    for word, lift, joined in (
+        ("people", (3, 4), [4, 5]),
+        ("apple", (1, 2), [3, 4]),
+        ("little", (), [2, 3, 4, 5]),
+    ):
+        _, trace = write_traced(word, studio)
+        runs = [[i for i in pieces if i >= 0] for pieces in trace.pieces]
+        assert not lift or not any(set(lift) <= set(run) for run in runs), (word, runs)
+        assert any(set(joined) <= set(run) for run in runs), (word, runs)
+
+
 @pytest.fixture(scope="module")
 def studio():
     return learn_letters(STUDIO, extend=False)

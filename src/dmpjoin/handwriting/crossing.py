@@ -14,24 +14,41 @@ the connectors that cross their letters' ink went from 47 of 108 neighbour pairs
 of the 65 joins left for the studio-recorded set, from 67 of 108 to 37 of 76 for
 UJIpenchars2 W01 (whose crossings are mostly the small turns into a letter's start
 that the chord does not foresee) and from 7 of 12 to 0 of 5 for the LASA letters; the
-built-in font's joins are all kept (docs/concepts.md has the figures since).
+built-in font's joins are all kept (docs/concepts.md has the figures since). A letter's
+other strokes count where they turn like a bowl (``BOWL_TURN``: a print ``p``'s bowl
+drawn after its stem), not where they are straight (a ``t``'s bar is drawn across the
+join): the studio set's connectors crossing their letters' main strokes or bowls went
+from 24 of 65 to 19 of 60.
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 
 from .._cache import BoundedCache
 from .._validation import FloatArray
+from .geometry import angles, arc_length
 
 #: x-heights of the chord left out at each end: there a join meets its letters.
 END_SPAN = 0.15
 #: Degrees: ink met at a smaller angle is run along, not crossed.
 CROSSING_ANGLE = 30.0
 
+#: Degrees: a letter's other stroke that turns by at least this much in all (a ``p``'s or
+#: ``b``'s bowl drawn apart from its stem: 250° in the studio recordings) is ink a join
+#: must not cross; a straighter one (a ``t``'s or ``f``'s bar, 9-12°, an ``x``'s second
+#: stroke, a dot) is drawn across the join, as a person crosses a ``t`` after joining it.
+BOWL_TURN = 120.0
+#: ... the turn summed between chords of this many x-heights (jitter does not add up).
+TURN_STEP = 0.1
+
 #: Whether two letters' chord crosses their ink, by the references' ids and the offset
 #: between the letters (each entry holds the references, so their ids are not reused).
-_CROSSES: BoundedCache[tuple[FloatArray, FloatArray, bool]] = BoundedCache(4096, "join crossings")
+_CROSSES: BoundedCache[tuple[tuple[FloatArray, ...], tuple[FloatArray, ...], bool]] = BoundedCache(
+    4096, "join crossings"
+)
 
 
 def crossings(start: FloatArray, end: FloatArray, ink: FloatArray) -> int:
@@ -54,24 +71,55 @@ def crossings(start: FloatArray, end: FloatArray, ink: FloatArray) -> int:
     return int(np.count_nonzero(hit & (sine > np.sin(np.radians(CROSSING_ANGLE)))))
 
 
+def turning(ink: FloatArray, step: float) -> float:
+    """The total turn (degrees) of a polyline resampled every ``step`` of arc length (0
+    for one shorter than ``step``: a dot)."""
+    ink = np.asarray(ink, dtype=float)
+    s = arc_length(ink)
+    if len(ink) < 2 or s[-1] < step:
+        return 0.0
+    at = np.arange(0.0, s[-1], step)
+    points = np.column_stack([np.interp(at, s, ink[:, k]) for k in range(ink.shape[1])])
+    d = np.diff(points, axis=0)
+    if len(d) < 2:
+        return 0.0
+    return float(angles(d[:-1], d[1:]).sum())
+
+
 def join_crosses(
-    exit_ink: FloatArray, entry_ink: FloatArray, offset: FloatArray, x_height: float
+    exit_ink: FloatArray,
+    entry_ink: FloatArray,
+    offset: FloatArray,
+    x_height: float,
+    exit_extras: Sequence[FloatArray] = (),
+    entry_extras: Sequence[FloatArray] = (),
 ) -> bool:
     """Whether joining a letter drawn as ``exit_ink`` to the next one, drawn as
     ``entry_ink`` and placed ``offset`` from the first (letter-set units), would cross
-    either letter's ink (module doc)."""
+    either letter's ink (module doc): their main strokes' or their other strokes'
+    (``exit_extras``, ``entry_extras``) where they turn by ``BOWL_TURN`` or more (a
+    ``p``'s bowl drawn after its stem, not a ``t``'s bar)."""
     offset = np.asarray(offset, dtype=float)
-    key = (id(exit_ink), id(entry_ink), tuple(np.round(offset, 9)), float(x_height))
+    step = TURN_STEP * x_height
+    exits = (exit_ink, *(ink for ink in exit_extras if turning(ink, step) >= BOWL_TURN))
+    entries = (entry_ink, *(ink for ink in entry_extras if turning(ink, step) >= BOWL_TURN))
+    key = (
+        tuple(id(ink) for ink in exits),
+        tuple(id(ink) for ink in entries),
+        tuple(np.round(offset, 9)),
+        float(x_height),
+    )
 
-    def make() -> tuple[FloatArray, FloatArray, bool]:
+    def make() -> tuple[tuple[FloatArray, ...], tuple[FloatArray, ...], bool]:
         start, end = exit_ink[-1], entry_ink[0] + offset
         chord = end - start
         length = float(np.linalg.norm(chord))
         if length <= 2.0 * END_SPAN * x_height:
-            return exit_ink, entry_ink, False
+            return exits, entries, False
         cut = chord * (END_SPAN * x_height / length)
         inner = (start + cut, end - cut)
-        hits = crossings(*inner, exit_ink) + crossings(*inner, entry_ink + offset)
-        return exit_ink, entry_ink, hits > 0
+        hits = sum(crossings(*inner, ink) for ink in exits)
+        hits += sum(crossings(*inner, ink + offset) for ink in entries)
+        return exits, entries, hits > 0
 
     return _CROSSES.get(key, make)[2]

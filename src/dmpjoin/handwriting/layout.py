@@ -248,7 +248,12 @@ def runs(word: list[Placed], letters: LetterSet) -> list[list[Placed]]:
                 exit_ink is None
                 or entry_ink is None
                 or not join_crosses(
-                    exit_ink, entry_ink, placed.origin - before.origin, letters.x_height
+                    exit_ink,
+                    entry_ink,
+                    placed.origin - before.origin,
+                    letters.x_height,
+                    letters[before.char].reference[1:],
+                    letter.reference[1:],
                 )
             ):
                 runs[-1].append(placed)
