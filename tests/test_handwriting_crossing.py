@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from dmpjoin.handwriting.builtin import builtin_letters
-from dmpjoin.handwriting.crossing import crossings, join_crosses
+from dmpjoin.handwriting.crossing import crossings, join_crosses, likely_path
 from dmpjoin.handwriting.userset import learn_letters
 from dmpjoin.handwriting.writer import write_traced
 
@@ -62,17 +62,36 @@ def test_a_join_across_a_bowl_drawn_apart_lifts_and_one_across_a_bar_joins() -> 
 
 def test_recorded_ps_lift_where_the_join_would_cut_their_bowl(studio) -> None:
     """The studio set's ``p`` is its stem and then its bowl: ``p`` to ``l`` in "people"
-    and ``p`` to ``p`` in "apple" lifted only once the bowl counted; ``l e`` stays
-    joined, and ``t t l e`` in "little" (the t's bar is drawn across the join)."""
-    for word, lift, joined in (
-        ("people", (3, 4), [4, 5]),
-        ("apple", (1, 2), [3, 4]),
+    and ``p`` to ``p`` in "apple" lifted only once the bowl counted, and the first ``p``
+    to ``e`` of "people" once the connector's likely curve did (the chord passes below
+    the bowl); ``l e`` stays joined, and ``t t l e`` in "little" (the t's bar is drawn
+    across the join)."""
+    for word, lifts, joined in (
+        ("people", ((0, 1), (3, 4)), [4, 5]),
+        ("apple", ((1, 2),), [3, 4]),
         ("little", (), [2, 3, 4, 5]),
     ):
         _, trace = write_traced(word, studio)
         runs = [[i for i in pieces if i >= 0] for pieces in trace.pieces]
-        assert not lift or not any(set(lift) <= set(run) for run in runs), (word, runs)
+        for lift in lifts:
+            assert not any(set(lift) <= set(run) for run in runs), (word, lift, runs)
         assert any(set(joined) <= set(run) for run in runs), (word, runs)
+
+
+def test_the_likely_path_leaves_along_the_chord_and_arrives_as_the_letter_starts() -> None:
+    start, end = np.array([0.0, -0.5]), np.array([2.0, 0.5])
+    entry = end + np.column_stack([np.linspace(0.0, 0.5, 20), np.zeros(20)])  # heads right
+    path = likely_path(start, end, entry, 1.0)
+    assert path[0] == pytest.approx(start) and path[-1] == pytest.approx(end)
+    chord = (end - start) / np.linalg.norm(end - start)
+    first = (path[1] - path[0]) / np.linalg.norm(path[1] - path[0])
+    last = (path[-1] - path[-2]) / np.linalg.norm(path[-1] - path[-2])
+    assert first @ chord > 0.99
+    assert last @ np.array([1.0, 0.0]) > 0.99
+    # it bulges to the side the entry's direction turns it, off the chord
+    rel = path - start
+    side = chord[0] * rel[:, 1] - chord[1] * rel[:, 0]
+    assert side.max() > 0.05 and side.min() > -1e-9
 
 
 @pytest.fixture(scope="module")

@@ -16,19 +16,21 @@ UJIpenchars2 W01 (whose crossings are mostly the small turns into a letter's sta
 that the chord does not foresee) and from 7 of 12 to 0 of 5 for the LASA letters; the
 built-in font's joins are all kept (docs/concepts.md has the figures since). A letter's
 other strokes count where they turn like a bowl (``BOWL_TURN``: a print ``p``'s bowl
-drawn after its stem), not where they are straight (a ``t``'s bar is drawn across the
-join): the studio set's connectors crossing their letters' main strokes or bowls went
-from 24 of 65 to 19 of 60.
+drawn after its stem), tested against the chord and the connector's :func:`likely_path`,
+not where they are straight (a ``t``'s bar is drawn across the join): the studio set's
+connectors crossing their letters' main strokes or bowls went from 24 of 65 to 18 of 59.
 """
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 
 import numpy as np
 
 from .._cache import BoundedCache
 from .._validation import FloatArray
+from .connectors import hermite
 from .geometry import angles, arc_length
 
 #: x-heights of the chord left out at each end: there a join meets its letters.
@@ -43,12 +45,14 @@ CROSSING_ANGLE = 30.0
 BOWL_TURN = 120.0
 #: ... the turn summed between chords of this many x-heights (jitter does not add up).
 TURN_STEP = 0.1
+#: Points of a connector's :func:`likely_path`.
+CURVE_POINTS = 48
 
 #: Whether two letters' chord crosses their ink, by the references' ids and the offset
 #: between the letters (each entry holds the references, so their ids are not reused).
-_CROSSES: BoundedCache[tuple[tuple[FloatArray, ...], tuple[FloatArray, ...], bool]] = BoundedCache(
-    4096, "join crossings"
-)
+_CROSSES: BoundedCache[tuple[tuple[FloatArray, ...], bool]] = BoundedCache(4096, "join crossings")
+#: The turn of a letter's other stroke, by its id and the step (each entry holds the stroke).
+_TURNING: BoundedCache[tuple[FloatArray, float]] = BoundedCache(4096, "stroke turns")
 
 
 def crossings(start: FloatArray, end: FloatArray, ink: FloatArray) -> int:
@@ -86,6 +90,35 @@ def turning(ink: FloatArray, step: float) -> float:
     return float(angles(d[:-1], d[1:]).sum())
 
 
+def _bowls(extras: Sequence[FloatArray], step: float) -> tuple[FloatArray, ...]:
+    """The strokes of ``extras`` that turn by ``BOWL_TURN`` or more (each one's turn
+    computed once, :data:`_TURNING`)."""
+
+    def turn_of(ink: FloatArray) -> float:
+        def make() -> tuple[FloatArray, float]:
+            return ink, turning(ink, step)
+
+        return _TURNING.get((id(ink), step), make)[1]
+
+    return tuple(ink for ink in extras if turn_of(ink) >= BOWL_TURN)
+
+
+def likely_path(
+    start: FloatArray, end: FloatArray, entry_ink: FloatArray, x_height: float
+) -> FloatArray:
+    """Where a connector from ``start`` to the entry ``end`` of ``entry_ink`` (placed)
+    runs, about: it arrives in the letter's own starting direction (over its first
+    ``TURN_STEP`` x-heights), so it bulges off the chord; a cubic Hermite curve leaving
+    along the chord (:func:`~dmpjoin.handwriting.connectors.hermite`)."""
+    s = arc_length(entry_ink)
+    k = min(len(entry_ink) - 1, int(np.searchsorted(s, TURN_STEP * x_height)))
+    chord = end - start
+    direction = entry_ink[k] - entry_ink[0]
+    if not np.linalg.norm(direction) > 0:
+        direction = chord
+    return hermite(start, chord, end, direction, n=CURVE_POINTS)
+
+
 def join_crosses(
     exit_ink: FloatArray,
     entry_ink: FloatArray,
@@ -96,30 +129,37 @@ def join_crosses(
 ) -> bool:
     """Whether joining a letter drawn as ``exit_ink`` to the next one, drawn as
     ``entry_ink`` and placed ``offset`` from the first (letter-set units), would cross
-    either letter's ink (module doc): their main strokes' or their other strokes'
-    (``exit_extras``, ``entry_extras``) where they turn by ``BOWL_TURN`` or more (a
-    ``p``'s bowl drawn after its stem, not a ``t``'s bar)."""
+    either letter's ink (module doc): their main strokes (along the chord), or their other
+    strokes (``exit_extras``, ``entry_extras``) that turn like a bowl, ``BOWL_TURN`` (along
+    the chord or the connector's :func:`likely_path`)."""
     offset = np.asarray(offset, dtype=float)
     step = TURN_STEP * x_height
-    exits = (exit_ink, *(ink for ink in exit_extras if turning(ink, step) >= BOWL_TURN))
-    entries = (entry_ink, *(ink for ink in entry_extras if turning(ink, step) >= BOWL_TURN))
+    bowls = (*_bowls(exit_extras, step), *(ink + offset for ink in _bowls(entry_extras, step)))
     key = (
-        tuple(id(ink) for ink in exits),
-        tuple(id(ink) for ink in entries),
+        id(exit_ink),
+        id(entry_ink),
+        tuple(id(ink) for ink in exit_extras),
+        tuple(id(ink) for ink in entry_extras),
         tuple(np.round(offset, 9)),
         float(x_height),
     )
 
-    def make() -> tuple[tuple[FloatArray, ...], tuple[FloatArray, ...], bool]:
+    def make() -> tuple[tuple[FloatArray, ...], bool]:
+        held = (exit_ink, entry_ink, *exit_extras, *entry_extras)
         start, end = exit_ink[-1], entry_ink[0] + offset
         chord = end - start
         length = float(np.linalg.norm(chord))
         if length <= 2.0 * END_SPAN * x_height:
-            return exits, entries, False
+            return held, False
         cut = chord * (END_SPAN * x_height / length)
         inner = (start + cut, end - cut)
-        hits = sum(crossings(*inner, ink) for ink in exits)
-        hits += sum(crossings(*inner, ink + offset) for ink in entries)
-        return exits, entries, hits > 0
+        hits = crossings(*inner, exit_ink) + crossings(*inner, entry_ink + offset)
+        hits += sum(crossings(*inner, ink) for ink in bowls)
+        if bowls and not hits:
+            path = likely_path(start, end, entry_ink + offset, x_height)
+            s = arc_length(path)
+            run = path[(s > END_SPAN * x_height) & (s < s[-1] - END_SPAN * x_height)]
+            hits = sum(crossings(a, b, ink) for a, b in itertools.pairwise(run) for ink in bowls)
+        return held, hits > 0
 
-    return _CROSSES.get(key, make)[2]
+    return _CROSSES.get(key, make)[1]
