@@ -103,6 +103,16 @@ def default_speed(letters: LetterSet, x_height: float | None = None) -> float:
     return writing_rate(letters) * height
 
 
+def load_dependencies() -> None:
+    """Import now what :func:`write` imports on its first connector: scipy's interpolate
+    (the connectors' timing) and linalg (learning and joining them), which
+    ``import dmpjoin.handwriting`` leaves out to stay light. About 0.25 s of CPU that the
+    first write of a process pays otherwise; a process that writes often (the studio's
+    writers, :mod:`dmpjoin.studio.workers`) calls this once at its start."""
+    import scipy.interpolate
+    import scipy.linalg  # noqa: F401
+
+
 def _travel_time(distance: float, letters: LetterSet) -> float:
     """Seconds of a pen-up move over ``distance`` (set units) at the set's own speed."""
     return TRAVEL_BASE + distance / (TRAVEL_SPEED_FACTOR * letters.speed)

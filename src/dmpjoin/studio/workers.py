@@ -15,8 +15,10 @@ the first write after it does not pay the worker's start and the strict reading 
 file: each worker takes one warm-up task and waits at a barrier until all have (a worker
 that waits takes no other task). The warm-up also computes what every write needs of each
 letter (:func:`prepare`); a write still learns the connectors of the letter pairs it
-meets for the first time. The studio starts the warm-up as soon as the Learn's child has
-saved the set, while the child reviews it (:func:`start_warm`).
+meets for the first time. A worker imports what writing imports on first use as it
+starts (:func:`~dmpjoin.handwriting.writer.load_dependencies`), not at its first write.
+The studio starts the warm-up as soon as the Learn's child has saved the set, while the
+child reviews it (:func:`start_warm`).
 
 A worker that dies is replaced: its request answers 500 (with an id in the log), the
 next ones go to a fresh pool.
@@ -63,8 +65,12 @@ def _identity(path: Path) -> tuple[int, int, int]:
 def _start_worker(barrier: Any) -> None:
     global _BARRIER
     from .._threads import limit_blas_threads
+    from ..handwriting.writer import load_dependencies
 
     limit_blas_threads()  # many small products: one BLAS thread per worker
+    # what the first write would import (0.25 s): a Learn starts the writers (start),
+    # so they import it while its child learns
+    load_dependencies()
     _BARRIER = barrier
 
 
