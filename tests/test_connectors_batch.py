@@ -11,6 +11,7 @@ from scipy.interpolate import CubicSpline
 
 from dmpjoin.errors import InvalidParameterError
 from dmpjoin.handwriting import LetterSet, write
+from dmpjoin.handwriting import connectors as connectors_module
 from dmpjoin.handwriting import letters as letters_module
 from dmpjoin.handwriting.cache import ConnectorCache
 from dmpjoin.handwriting.connectors import connector_paths
@@ -22,6 +23,7 @@ from dmpjoin.handwriting.timing import (
     JUNCTION_DIRECTION,
     EndSpec,
     TimingModel,
+    path_timings,
     time_path,
     time_paths,
 )
@@ -109,6 +111,47 @@ def test_time_paths_equal_time_path_path_by_path() -> None:
         time_paths(paths, model, 40.0, starts[:-1], ends)
     with pytest.raises(InvalidParameterError, match="at least two distinct"):
         time_paths([paths[0], np.ones((3, 2))], model, 40.0, starts[:2], ends[:2])
+
+
+def test_path_timings_are_the_timed_demonstrations_duration_and_interval() -> None:
+    model = TimingModel()
+    rng = np.random.default_rng(5)
+    paths, starts, ends = [], [], []
+    for k in range(BATCH_ROWS + 9):  # moving and resting ends (a rest holds), cusps
+        n = 5 + k % 4
+        points = np.cumsum(rng.normal(size=(n, 2)) + np.array([1.0, 0.0]), axis=0)
+        if k % 7 == 0:
+            points[-1] = points[-3]  # turns back: a cusp
+        paths.append(points * 5)
+        starts.append(EndSpec(bool(k % 2), np.array([0.6, 0.8]) if k % 3 else None))
+        ends.append(EndSpec(bool(k % 5), None, 25.0 if k % 4 else None))
+    timed = time_paths(paths, model, 40.0, starts, ends)
+    timings = path_timings(paths, model, 40.0, starts, ends)
+    assert len(timings) == len(paths)
+    assert {bool(spec.moving) for spec in ends} == {False, True}
+    for path, (duration, dt) in zip(timed, timings, strict=True):
+        assert duration == path.demo.duration and dt == path.demo.dt
+    with pytest.raises(InvalidParameterError, match="one start and one end per path"):
+        path_timings(paths, model, 40.0, starts[:-1], ends)
+
+
+def test_connector_paths_are_those_of_sampled_timing(hand: Path, monkeypatch) -> None:
+    # the reference: each connector from the power-law curve sampled (time_paths)
+    letters = learn_letters(hand)
+    ends = [e for e in _junctions(letters) if np.linalg.norm(e[2] - e[0]) > 0.1]
+    plain = ends[:3] + [e[:4] for e in ends[:3]]  # with accelerations and without
+    fast = connector_paths(plain, letters.timing, letters.gain, letters.x_height)
+
+    def sampled(paths, model, gain, starts, stops):
+        return [(p.demo.duration, p.demo.dt) for p in time_paths(paths, model, gain, starts, stops)]
+
+    monkeypatch.setattr(connectors_module, "path_timings", sampled)
+    slow = connector_paths(plain, letters.timing, letters.gain, letters.x_height)
+    for a, b in zip(fast, slow, strict=True):
+        np.testing.assert_array_equal(a.demo.t, b.demo.t)
+        np.testing.assert_array_equal(a.demo.y, b.demo.y)
+        np.testing.assert_array_equal(a.demo.velocity, b.demo.velocity)
+        np.testing.assert_array_equal(a.smooth, b.smooth)
 
 
 def test_connector_paths_time_each_as_alone(hand: Path) -> None:

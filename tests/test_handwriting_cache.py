@@ -150,3 +150,30 @@ def test_joined_strokes_met_again_equal_their_plain_rollout(
             np.testing.assert_allclose(s.trajectory.t, u.trajectory.t, rtol=1e-13, atol=0)
             np.testing.assert_allclose(s.trajectory.y, u.trajectory.y, rtol=0, atol=1e-12 * scale)
             np.testing.assert_allclose(s.trajectory.yd, u.trajectory.yd, rtol=1e-12, atol=1e-9)
+
+
+def test_a_retimed_primitive_is_the_validated_replacement(hand: LetterSet) -> None:
+    """strokejoin.retimed checks only what changes; the reference builds it through the
+    validating constructor (dataclasses.replace)."""
+    from dmpjoin.errors import InvalidParameterError, NonFiniteError
+    from dmpjoin.handwriting.strokejoin import retimed
+    from dmpjoin.primitive import Primitive
+
+    p = hand["n"].primitive("medial", "modified")
+    assert p.start_velocity.any() and p.end_velocity.any()
+    for tau in (0.3, 1.0, 2.5):
+        fast = retimed(p, tau)
+        reference = dataclasses.replace(
+            p,
+            config=dataclasses.replace(p.config, tau=tau),
+            start_velocity=p.start_velocity / tau,
+            end_velocity=p.end_velocity / tau,
+        )
+        assert isinstance(fast, Primitive) and fast == reference
+        assert fast.info == reference.info and fast.names == reference.names
+        assert not fast.start_velocity.flags.writeable
+        np.testing.assert_array_equal(fast.rollout().y, reference.rollout().y)
+    with pytest.raises(InvalidParameterError, match="tau"):
+        retimed(p, -1.0)
+    with np.errstate(over="ignore"), pytest.raises(NonFiniteError, match="start_velocity"):
+        retimed(p, 1e-320)  # the velocities overflow

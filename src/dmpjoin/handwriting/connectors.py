@@ -37,6 +37,7 @@ set's connectors from 2.33 to 1.42. With the cusps (and the letters' bend-timed 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -45,7 +46,7 @@ from .._validation import FloatArray
 from ..demonstration import MIN_SAMPLES, Demonstration
 from ..trajectory import Trajectory
 from .geometry import angles
-from .timing import EndSpec, TimedPath, TimingModel, time_paths
+from .timing import EndSpec, TimedPath, TimingModel, path_timings, time_paths
 
 #: Durations tried for a connector, as multiples of its power-law duration.
 DURATION_FACTORS = np.geomspace(0.4, 2.5, 15)
@@ -322,12 +323,22 @@ def connector_paths(
         starts.append(spec(v0, d0))
         stops.append(spec(v1, d1))
         accelerations.append(item[4:6] if len(item) > 4 else None)
-    timed = time_paths(paths, model, gain, starts, stops)
+    # a connector that meets accelerations takes only the duration and the sample
+    # interval of its power-law timed curve (path_timings: the curve is not sampled)
+    plain = [k for k, acc in enumerate(accelerations) if acc is None]
+    quick = [k for k, acc in enumerate(accelerations) if acc is not None]
+
+    def each(timer: Any, rows: list[int]) -> dict[int, Any]:
+        taken = [paths[k] for k in rows], [starts[k] for k in rows], [stops[k] for k in rows]
+        return dict(zip(rows, timer(taken[0], model, gain, *taken[1:]), strict=True))
+
+    timed, timings = each(time_paths, plain), each(path_timings, quick)
     out = []
-    for item, path, acc in zip(ends, timed, accelerations, strict=True):
+    for k, (item, acc) in enumerate(zip(ends, accelerations, strict=True)):
         if acc is None:
-            out.append(path)
+            out.append(timed[k])
             continue
+        timed_duration, dt = timings[k]
         p0, v0, p1, v1 = (np.asarray(x, dtype=float) for x in item[:4])
         a0, a1 = (np.asarray(a, dtype=float) for a in acc)
         reach = MAX_REACH * x_height
@@ -339,13 +350,13 @@ def connector_paths(
         if np.isfinite(x_height) and any(cusps):
             run = CUSP_RUN * x_height
             ends6 = (p0, v0, a0, p1, v1, a1)
-            t, y = cusp_connector(ends6, cusps, path.demo.duration, path.demo.dt, run, reach)
+            t, y = cusp_connector(ends6, cusps, timed_duration, dt, run, reach)
             out.append(TimedPath(Demonstration(t, y, v0, v1), y))
             continue
-        duration, share = connector_timing(p0, v0, a0, p1, v1, a1, path.demo.duration, reach)
+        duration, share = connector_timing(p0, v0, a0, p1, v1, a1, timed_duration, reach)
         # a whole number of the timed curve's sample intervals
-        steps = max(MIN_SAMPLES - 1, _samples(duration, path.demo.dt))
-        duration = steps * path.demo.dt
+        steps = max(MIN_SAMPLES - 1, _samples(duration, dt))
+        duration = steps * dt
         t, y, _ = quintic(p0, v0, share * a0, p1, v1, share * a1, duration, steps + 1)
         demo = Demonstration(t, y, v0, v1)
         out.append(TimedPath(demo, y))

@@ -10,23 +10,26 @@ import hashlib
 
 import numpy as np
 
-from .._validation import FloatArray
+from .._validation import FloatArray, as_float_array
 from ..joining import join, join_simple
-from ..primitive import Primitive
+from ..primitive import Primitive, derived_from
 from ..trajectory import Trajectory
 from .cache import Memo
 from .plan import Planned
 
 
 def retimed(p: Primitive, tau: float) -> Primitive:
-    """The primitive run ``tau`` times slower (velocities per second at the new tau)."""
+    """The primitive run ``tau`` times slower (velocities per second at the new tau).
+
+    Only what changes is checked: the configuration (its own constructor checks ``tau``)
+    and the velocities (finite); the rest is ``p``'s, checked when it was made."""
     if tau == 1.0:
         return p
-    return dataclasses.replace(
+    return derived_from(
         p,
         config=dataclasses.replace(p.config, tau=tau),
-        start_velocity=p.start_velocity / tau,
-        end_velocity=p.end_velocity / tau,
+        start_velocity=as_float_array(p.start_velocity / tau, "start_velocity"),
+        end_velocity=as_float_array(p.end_velocity / tau, "end_velocity"),
     )
 
 

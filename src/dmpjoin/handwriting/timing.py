@@ -55,7 +55,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -187,6 +187,40 @@ def time_paths(
         A path with fewer than two distinct points, or ``starts``/``ends`` of another
         length than ``paths``.
     """
+    return _time_all(paths, model, gain, starts, ends, sample=True)
+
+
+def path_timings(
+    paths: Sequence[ArrayLike],
+    model: TimingModel,
+    gain: float,
+    starts: Sequence[EndSpec],
+    ends: Sequence[EndSpec],
+) -> list[tuple[float, float]]:
+    """The duration and sample interval of each path as :func:`time_paths` times it
+    (``demo.duration``, ``demo.dt``, the same floats), without sampling the paths:
+    what a connector that meets the letters' accelerations takes from its power-law
+    timing (:func:`~dmpjoin.handwriting.connectors.connector_paths`).
+
+    Parameters and errors as for :func:`time_paths`.
+
+    Returns
+    -------
+    list of (float, float)
+        Seconds, in the order of ``paths``.
+    """
+    return _time_all(paths, model, gain, starts, ends, sample=False)
+
+
+def _time_all(
+    paths: Sequence[ArrayLike],
+    model: TimingModel,
+    gain: float,
+    starts: Sequence[EndSpec],
+    ends: Sequence[EndSpec],
+    sample: bool,
+) -> list[Any]:
+    """:func:`time_paths` (``sample``) or :func:`path_timings`."""
     if not len(starts) == len(ends) == len(paths):
         raise InvalidParameterError("time_paths needs one start and one end per path")
     groups: dict[tuple[int, tuple[int, ...]], list[int]] = {}
@@ -197,7 +231,7 @@ def time_paths(
             raise InvalidParameterError("a path needs at least two distinct (x, y) points")
         cleaned.append(pts)
         groups.setdefault((len(pts), tuple(find_cusps(pts, model.cusp_angle))), []).append(k)
-    out: list[TimedPath | None] = [None] * len(paths)
+    out: list[Any] = [None] * len(paths)
     chunks = [
         (cusps, members[i : i + BATCH_ROWS])
         for (_, cusps), members in groups.items()
@@ -211,6 +245,7 @@ def time_paths(
             gain,
             [starts[k] for k in members],
             [ends[k] for k in members],
+            sample,
         )
         for k, item in zip(members, timed, strict=True):
             out[k] = item
@@ -242,8 +277,10 @@ def _time_group(
     gain: float,
     starts: list[EndSpec],
     ends: list[EndSpec],
-) -> list[TimedPath]:
-    """:func:`time_paths` of B polylines ``(B, m, 2)`` with the same cusps."""
+    sample: bool = True,
+) -> list[Any]:
+    """:func:`time_paths` of B polylines ``(B, m, 2)`` with the same cusps; without
+    ``sample``, each one's ``(duration, dt)`` only (:func:`path_timings`)."""
     from scipy.interpolate import PchipInterpolator  # import dmpjoin.handwriting stays light
 
     dense, s, kappa, cusp_samples, tangents = smooth_paths(
@@ -286,7 +323,7 @@ def _time_group(
     bounds = [0, *cusp_samples, n_dense - 1]
     steady = np.diff(tau[:, bounds], axis=1)
     increasing = np.asarray((np.diff(tau, axis=1) > 0).all(axis=1))
-    out = []
+    out: list[Any] = []
     for row in range(rows):
         start, end = starts[row], ends[row]
         stops_at = [
@@ -298,6 +335,16 @@ def _time_group(
         n = max(4, int(np.ceil(total * model.rate - 1e-9)) + 1)
         stretch = (n - 1) / model.rate / total
         t = np.linspace(0.0, total, n)
+        times = t * stretch
+        # the pen rests a moment before it lifts: the learned primitive then ends at
+        # rest too (least squares on positions alone leaves the end velocity free)
+        extra = max(1, round(model.hold * model.rate)) if not end.moving and model.hold > 0 else 0
+        if extra:
+            times = np.concatenate([times, times[-1] + np.arange(1, extra + 1) / model.rate])
+        if not sample:  # as Demonstration reads them from its (uniform) stamps
+            span = times[-1] - times[0]
+            out.append((float(span), float(span / (times.shape[0] - 1))))
+            continue
         steady_t = steady_time(t, durations, ramps, stops_at, steady[row])
         steady_t[-1] = tau[row, -1]
         # arc length at the sample times: a monotone cubic through (tau, s), so that the
@@ -312,16 +359,10 @@ def _time_group(
         xy = np.column_stack(
             [np.interp(arc, s[row], path[:, 0]), np.interp(arc, s[row], path[:, 1])]
         )
-
-        t = t * stretch
-        if not end.moving and model.hold > 0:
-            # the pen rests a moment before it lifts: the learned primitive then ends at
-            # rest too (least squares on positions alone leaves the end velocity free)
-            extra = max(1, round(model.hold * model.rate))
-            t = np.concatenate([t, t[-1] + np.arange(1, extra + 1) / model.rate])
+        if extra:
             xy = np.concatenate([xy, np.repeat(xy[-1:], extra, axis=0)])
         demo = Demonstration(
-            t,
+            times,
             xy,
             start_velocity=_end_velocity(start, tangents[0][row], v[row, 0], stretch),
             end_velocity=_end_velocity(end, tangents[1][row], v[row, -1], stretch),
