@@ -20,7 +20,9 @@ def as_float_array(value: ArrayLike, name: str) -> FloatArray:
         array = np.array(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise TypeError(f"{name} must be numeric array data: {exc}") from None
-    if not np.all(np.isfinite(array)):
+    # the method, not np.all: the same test without numpy's dispatch (half the time on
+    # the small arrays this package checks a thousand times per written text)
+    if not np.isfinite(array).all():
         bad = int(np.count_nonzero(~np.isfinite(array)))
         raise NonFiniteError(f"{name} contains {bad} NaN or infinite value(s)")
     return array
