@@ -299,7 +299,9 @@ def connector_paths(
     -------
     list of TimedPath
         One per item of ``ends``, each as if timed alone (the paths are timed together
-        by :func:`~dmpjoin.handwriting.timing.time_paths`).
+        by :func:`~dmpjoin.handwriting.timing.time_paths`, or by
+        :func:`~dmpjoin.handwriting.timing.path_timings` where only the duration and
+        the sample interval are taken: with accelerations).
     """
     paths, starts, stops = [], [], []
 
