@@ -31,7 +31,7 @@ import numpy as np
 from .._cache import BoundedCache
 from .._validation import FloatArray
 from .connectors import hermite
-from .geometry import angles, arc_length
+from .geometry import angles, arc_length, resample
 
 #: x-heights of the chord left out at each end: there a join meets its letters.
 END_SPAN = 0.15
@@ -76,18 +76,11 @@ def crossings(start: FloatArray, end: FloatArray, ink: FloatArray) -> int:
 
 
 def turning(ink: FloatArray, step: float) -> float:
-    """The total turn (degrees) of a polyline resampled every ``step`` of arc length (0
-    for one shorter than ``step``: a dot)."""
-    ink = np.asarray(ink, dtype=float)
-    s = arc_length(ink)
-    if len(ink) < 2 or s[-1] < step:
-        return 0.0
-    at = np.arange(0.0, s[-1], step)
-    points = np.column_stack([np.interp(at, s, ink[:, k]) for k in range(ink.shape[1])])
-    d = np.diff(points, axis=0)
-    if len(d) < 2:
-        return 0.0
-    return float(angles(d[:-1], d[1:]).sum())
+    """The total turn (degrees) of a polyline resampled every ``step`` of arc length
+    (:func:`~dmpjoin.handwriting.geometry.resample`; 0 for a dot, one ``step`` long or
+    less)."""
+    d = np.diff(resample(ink, step), axis=0)
+    return float(angles(d[:-1], d[1:]).sum()) if len(d) > 1 else 0.0
 
 
 def _bowls(extras: Sequence[FloatArray], step: float) -> tuple[FloatArray, ...]:
@@ -133,8 +126,6 @@ def join_crosses(
     strokes (``exit_extras``, ``entry_extras``) that turn like a bowl, ``BOWL_TURN`` (along
     the chord or the connector's :func:`likely_path`)."""
     offset = np.asarray(offset, dtype=float)
-    step = TURN_STEP * x_height
-    bowls = (*_bowls(exit_extras, step), *(ink + offset for ink in _bowls(entry_extras, step)))
     key = (
         id(exit_ink),
         id(entry_ink),
@@ -154,6 +145,8 @@ def join_crosses(
         cut = chord * (END_SPAN * x_height / length)
         inner = (start + cut, end - cut)
         hits = crossings(*inner, exit_ink) + crossings(*inner, entry_ink + offset)
+        step = TURN_STEP * x_height
+        bowls = (*_bowls(exit_extras, step), *(ink + offset for ink in _bowls(entry_extras, step)))
         hits += sum(crossings(*inner, ink) for ink in bowls)
         if bowls and not hits:
             path = likely_path(start, end, entry_ink + offset, x_height)

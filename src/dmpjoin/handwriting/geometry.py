@@ -63,6 +63,33 @@ def turns(y: FloatArray, reach: float) -> FloatArray:
     return angles(y - y[before], y[after] - y)
 
 
+def resample(points: FloatArray, step: float, span: float = 1.0) -> FloatArray:
+    """Points every ``step`` (or a little less: whole intervals) along the middle
+    ``span`` of a path's arc length, both ends of it included.
+
+    Parameters
+    ----------
+    points : array of shape (n, 2)
+    step : float
+        Arc length, in ``points``' units.
+    span : float, default=1.0
+        Share of the arc length kept, centred.
+
+    Returns
+    -------
+    array of shape (m, 2)
+        At least 2 points (a path of one point as given).
+    """
+    points = np.asarray(points, dtype=float)
+    if len(points) < 2:
+        return points
+    s = arc_length(points)
+    cut = 0.5 * (1.0 - span) * s[-1]
+    n = max(2, int(np.ceil((s[-1] - 2 * cut) / step)) + 1)
+    q = np.linspace(cut, s[-1] - cut, n)
+    return np.column_stack([np.interp(q, s, points[:, 0]), np.interp(q, s, points[:, 1])])
+
+
 def angles(a: FloatArray, b: FloatArray) -> FloatArray:
     """Degrees between the vectors ``a`` and ``b`` (the last axis; 0 where either is 0).
 

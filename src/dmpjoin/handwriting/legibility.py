@@ -30,7 +30,7 @@ from scipy.spatial import cKDTree
 from .._validation import FloatArray
 from ..errors import InvalidParameterError
 from ..penpath import Handwriting
-from .geometry import CUSP_ANGLE, CUSP_REACH, turns
+from .geometry import CUSP_ANGLE, CUSP_REACH, resample, turns
 from .legibilityreport import KEPT as KEPT
 from .legibilityreport import STRAY as STRAY
 from .legibilityreport import TOUCHING as TOUCHING
@@ -71,18 +71,6 @@ DEFAULT_WORDS = (
 ).split()
 
 
-def _resample(points: FloatArray, step: float, span: float = 1.0) -> FloatArray:
-    """Points every ``step`` along the middle ``span`` of a path's arc length."""
-    points = np.asarray(points, dtype=float)
-    if len(points) < 2:
-        return points
-    s = arc_length(points)
-    cut = 0.5 * (1.0 - span) * s[-1]
-    n = max(2, int(np.ceil((s[-1] - 2 * cut) / step)) + 1)
-    q = np.linspace(cut, s[-1] - cut, n)
-    return np.column_stack([np.interp(q, s, points[:, 0]), np.interp(q, s, points[:, 1])])
-
-
 def shape_kept(
     alone: FloatArray,
     ink: FloatArray,
@@ -109,8 +97,8 @@ def shape_kept(
         In [0, 1]: the share of the middle ``SHAPE_SPAN`` of ``alone``'s arc length
         within ``NEAR * x_height`` of ``ink`` after the best translation.
     """
-    lone = _resample(alone, STEP * x_height, SHAPE_SPAN)
-    dense = _resample(ink, STEP * x_height)
+    lone = resample(alone, STEP * x_height, SHAPE_SPAN)
+    dense = resample(ink, STEP * x_height)
     tree = cKDTree(dense)
     near = NEAR * x_height
     guess = np.zeros(2) if shift is None else np.asarray(shift, dtype=float)
@@ -147,8 +135,8 @@ def stray(connector: FloatArray, left: FloatArray, right: FloatArray, x_height: 
 def near_share(later: FloatArray, earlier: FloatArray, x_height: float) -> float:
     """Share of ``later``'s middle ``APART_SPAN`` (of arc length) within ``NEAR``
     x-heights of ``earlier`` (both mm, as written)."""
-    points = _resample(later, STEP * x_height, APART_SPAN)
-    distance, _ = cKDTree(_resample(earlier, STEP * x_height)).query(points)
+    points = resample(later, STEP * x_height, APART_SPAN)
+    distance, _ = cKDTree(resample(earlier, STEP * x_height)).query(points)
     return float(np.mean(distance <= NEAR * x_height))
 
 
